@@ -1,0 +1,59 @@
+"""The ``lfd`` Typer application and its command groups.
+
+Stage modules (``lfd.cli.scene``, ``lfd.cli.seds``, ...) register their commands on :data:`app`
+or on the :data:`collect_app` group. Commands import heavy modules (MuJoCo, scipy) inside their
+bodies so ``lfd --help`` stays fast.
+"""
+
+from __future__ import annotations
+
+import functools
+from collections.abc import Callable
+from typing import Any
+
+import typer
+
+from lfd.errors import LfdError
+
+
+def _guard(func: Callable[..., Any]) -> Callable[..., Any]:
+    """Turn an :class:`LfdError` into a one-line red message and exit code 2; Ctrl-C into exit 130."""
+
+    @functools.wraps(func)
+    def wrapper(*args: Any, **kwargs: Any) -> Any:
+        try:
+            return func(*args, **kwargs)
+        except LfdError as exc:
+            typer.secho(f"error: {exc}", fg=typer.colors.RED, err=True)
+            raise typer.Exit(code=2) from None
+        except KeyboardInterrupt:
+            typer.secho("interrupted: finished work was saved; rerun the same command to resume.",
+                        fg=typer.colors.YELLOW, err=True)
+            raise typer.Exit(code=130) from None
+
+    return wrapper
+
+
+class LfdTyper(typer.Typer):
+    """A Typer whose commands report :class:`LfdError` as a clear message instead of a traceback."""
+
+    def command(self, *args: Any, **kwargs: Any) -> Callable[[Callable[..., Any]], Callable[..., Any]]:
+        register = super().command(*args, **kwargs)
+
+        def decorator(func: Callable[..., Any]) -> Callable[..., Any]:
+            register(_guard(func))
+            return func
+
+        return decorator
+
+
+app = LfdTyper(
+    name="lfd",
+    help="Teach simulated robots (Katana tabletop, UR-10 push cell) from demonstration and experience.",
+    no_args_is_help=True,
+    add_completion=False,
+    pretty_exceptions_enable=False,
+)
+collect_app = LfdTyper(help="Collect data in simulation: images, calibration points, demonstrations, pushes.",
+                       no_args_is_help=True)
+app.add_typer(collect_app, name="collect")

@@ -1,0 +1,46 @@
+"""``metrics.json``: the figures a command printed, written next to its outputs."""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+
+def _plain(value: Any) -> Any:
+    """Convert numpy scalars/arrays to JSON types; NaN/inf become ``None``."""
+    if isinstance(value, dict):
+        return {str(k): _plain(v) for k, v in value.items()}
+    if isinstance(value, list | tuple):
+        return [_plain(v) for v in value]
+    if isinstance(value, np.ndarray):
+        return _plain(value.tolist())
+    if isinstance(value, np.generic):
+        value = value.item()
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    if isinstance(value, Path):
+        return str(value)
+    return value
+
+
+def write_metrics(path: str | Path, metrics: dict[str, Any]) -> Path:
+    """Write ``metrics`` as pretty JSON to ``path`` (a file, or a folder to put ``metrics.json`` in)."""
+    path = Path(path)
+    if path.suffix != ".json":
+        path = path / "metrics.json"
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(json.dumps(_plain(metrics), indent=2, sort_keys=True) + "\n")
+    return path
+
+
+def read_metrics(path: str | Path) -> dict[str, Any]:
+    """Read a ``metrics.json`` (file or folder)."""
+    path = Path(path)
+    if path.is_dir():
+        path = path / "metrics.json"
+    data: dict[str, Any] = json.loads(path.read_text())
+    return data

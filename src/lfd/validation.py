@@ -1,0 +1,44 @@
+"""Validators for public entry points: return canonical float64 arrays or raise with the expected shape."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+import numpy.typing as npt
+
+from lfd.errors import InvalidInputError
+
+
+def check_array(
+    value: npt.ArrayLike,
+    name: str,
+    shape: Sequence[int | None] | None = None,
+    *,
+    finite: bool = True,
+) -> np.ndarray:
+    """Return ``value`` as a float64 array, checking its shape (``None`` = any size) and finiteness.
+
+    Raises:
+        InvalidInputError: naming ``name``, the expected and the actual shape, or the NaN/inf found.
+    """
+    try:
+        arr = np.asarray(value, dtype=np.float64)
+    except (TypeError, ValueError) as exc:
+        raise InvalidInputError(f"{name}: expected a numeric array, got {type(value).__name__}") from exc
+    if shape is not None:
+        expected = tuple("*" if s is None else s for s in shape)
+        ok = arr.ndim == len(shape) and all(s is None or s == a for s, a in zip(shape, arr.shape, strict=True))
+        if not ok:
+            raise InvalidInputError(f"{name}: expected shape {expected}, got {arr.shape}")
+    if finite and not np.all(np.isfinite(arr)):
+        raise InvalidInputError(f"{name}: contains NaN or infinite values")
+    return arr
+
+
+def check_positive(value: float, name: str) -> float:
+    """Return ``value`` as float if it is finite and > 0, else raise :class:`InvalidInputError`."""
+    v = float(value)
+    if not np.isfinite(v) or v <= 0:
+        raise InvalidInputError(f"{name}: expected a positive number, got {value}")
+    return v
