@@ -222,7 +222,7 @@ def plan_straight(
                                  f"straight line not feasible at {s[i] * 100:.0f}% of the way: {res.reason}")
         if np.any(np.abs(res.q - q_prev) > max_step + 1e-9):
             return CartesianPlan(False, q_path[:i], positions,
-                                 f"straight line needs a joint jump at {s[i] * 100:.0f}% of the way "
+                                 f"straight line not feasible at {s[i] * 100:.0f}% of the way: it needs a joint jump "
                                  f"(singularity or limit); try a slower speed or another start")
         q_path[i] = res.q
         q_prev = res.q

@@ -1,0 +1,70 @@
+"""``lfd scene``: render a snapshot of a cell; ``lfd demo``: the main job on built-in defaults."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import typer
+
+from lfd.cli.app import app
+
+#: Camera used when ``--camera`` is not given, per cell.
+DEFAULT_CAMERA = {"katana": "front", "ur10": "side"}
+
+
+def render_snapshot(cell_name: str, out: Path, camera: str | None, seed: int, width: int, height: int,
+                    settle_s: float = 0.5) -> dict[str, object]:
+    """Load a cell, scatter its objects from ``seed``, let them settle, render one camera to PNG."""
+    import numpy as np
+
+    from lfd.sim.cell import Cell
+    from lfd.sim.layout import scatter_objects
+    from lfd.viz.video import save_png
+
+    with Cell.load(cell_name) as cell:
+        cam = camera or DEFAULT_CAMERA.get(cell_name) or cell.camera_names[0]
+        scatter_objects(cell, np.random.default_rng(seed))
+        cell.step(int(settle_s / cell.timestep))
+        image = cell.render_rgb(cam, width, height)
+        save_png(out, image)
+        return {"cell": cell_name, "camera": cam, "png": str(out), "width": width, "height": height,
+                "seed": seed, "mean_intensity": float(image.mean())}
+
+
+@app.command("scene")
+def scene(
+    cell: str = typer.Argument(..., help="Cell to render: katana or ur10."),
+    out: Path = typer.Option(Path("data/scenes/scene.png"), "--out", help="PNG file to write."),
+    camera: str | None = typer.Option(None, "--camera", help="Camera name (default: the cell's overview)."),
+    seed: int = typer.Option(0, "--seed", help="Seed of the random object layout."),
+    width: int = typer.Option(640, "--width", min=16, max=1280),
+    height: int = typer.Option(480, "--height", min=16, max=960),
+) -> None:
+    """Render a snapshot of a cell (objects placed from --seed) to a PNG."""
+    from lfd.io.metrics import write_metrics
+
+    info = render_snapshot(cell, out, camera, seed, width, height)
+    write_metrics(out.with_name(out.stem + "_metrics.json"), info)
+    typer.echo(f"{cell}: camera '{info['camera']}' -> {out} ({width}x{height})")
+
+
+@app.command("demo")
+def demo(
+    out: Path = typer.Option(Path("data/demo"), "--out", help="Output folder."),
+    seed: int = typer.Option(0, "--seed"),
+) -> None:
+    """The main job on built-in defaults: snapshots of both cells from every camera."""
+    from rich.progress import track
+
+    from lfd.io.metrics import write_metrics
+    from lfd.sim.cell import CELL_FILES, Cell
+
+    jobs = []
+    for name in CELL_FILES:
+        with Cell.load(name) as cell:
+            jobs += [(name, cam) for cam in cell.camera_names]
+    results = []
+    for name, cam in track(jobs, description="rendering cells"):
+        results.append(render_snapshot(name, out / f"{name}_{cam}.png", cam, seed, 640, 480))
+    write_metrics(out, {"snapshots": results, "seed": seed})
+    typer.echo(f"wrote {len(results)} snapshots to {out}/")
