@@ -191,8 +191,8 @@ def plan_straight(
     """Plan a straight tool line from the current tool pose to ``position`` [m, world].
 
     Orientation: ``rotation`` (3, 3) slerped from the start, or ``axis`` for the approach axis, or
-    (neither) the start orientation kept; ``position_only`` leaves it free. The tool's peak speed is ``speed`` [m/s] on a
-    minimum-jerk profile. Every waypoint is solved by IK warm-started from the previous one; the
+    (neither) the start orientation kept; ``position_only`` leaves it free. The tool's peak speed
+    is ``speed`` [m/s] on a minimum-jerk profile. Every waypoint is solved by IK warm-started from the previous one; the
     plan fails (and nothing moves) if a waypoint is unreachable or the joints would jump faster than
     their velocity limits.
     """

@@ -9,11 +9,11 @@ from __future__ import annotations
 from dataclasses import dataclass
 from pathlib import Path
 
-import lfd._gl  # noqa: F401  (MUJOCO_GL default is set by the package import)
 import mujoco
 import numpy as np
 import numpy.typing as npt
 
+import lfd._gl  # noqa: F401  (MUJOCO_GL default is set by the package import)
 from lfd.errors import SceneError
 from lfd.paths import assets_dir
 from lfd.sim.camera import MUJOCO_TO_OPENCV, CameraIntrinsics
