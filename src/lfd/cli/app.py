@@ -37,7 +37,9 @@ def _guard(func: Callable[..., Any]) -> Callable[..., Any]:
 class LfdTyper(typer.Typer):
     """A Typer whose commands report :class:`LfdError` as a clear message instead of a traceback."""
 
-    def command(self, *args: Any, **kwargs: Any) -> Callable[[Callable[..., Any]], Callable[..., Any]]:  # type: ignore[override]
+    def command(  # type: ignore[override]
+        self, *args: Any, **kwargs: Any
+    ) -> Callable[[Callable[..., Any]], Callable[..., Any]]:
         register = super().command(*args, **kwargs)
 
         def decorator(func: Callable[..., Any]) -> Callable[..., Any]:

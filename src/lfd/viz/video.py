@@ -50,7 +50,8 @@ def write_mp4(path: str | Path, frames: list[np.ndarray], fps: float) -> Path:
         raise DataFileError(f"no frames to write to {path}")
     path.parent.mkdir(parents=True, exist_ok=True)
     h, w = frames[0].shape[:2]
-    writer = cv2.VideoWriter(str(path), cv2.VideoWriter_fourcc(*"mp4v")  # type: ignore[attr-defined], float(fps), (w, h))
+    fourcc = cv2.VideoWriter_fourcc(*"mp4v")  # type: ignore[attr-defined]
+    writer = cv2.VideoWriter(str(path), fourcc, float(fps), (w, h))
     if not writer.isOpened():
         raise DataFileError(f"cannot open a video writer for {path}")
     for frame in frames:
