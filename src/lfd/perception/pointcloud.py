@@ -1,0 +1,358 @@
+"""Point clouds from the cell's depth cameras, and object positions from them (study section 3.4).
+
+Pipeline (each step a function tests can call alone):
+
+1. :func:`render_cloud` renders one camera (RGB + depth), adds seeded depth noise, back-projects the
+   depth image to points in the OpenCV camera frame and maps them to the world with the camera's
+   ``cam2world`` (the *believed* extrinsics: :func:`perturb_extrinsics` makes them drift like the
+   study's Kinects).
+2. :func:`merge_clouds` concatenates the four clouds; :func:`passthrough` keeps a world-frame box
+   (the table area up to 10 cm above its surface).
+3. Per object, :class:`~lfd.perception.color_filter.RGBThreshold` keeps its colour and
+   :func:`remove_statistical_outliers` removes stray points (PCL's StatisticalOutlierRemoval).
+4. :func:`estimate_position` turns the object's points into a position.
+
+Position estimate. The study averaged the points. A mean of *surface* points is biased: the cameras
+see only the top and the sides facing them, so the mean sits above the centre (for a 7 cm ball about
+1.5 cm too high) and toward the cameras that see most of the object. The default ``"extent"``
+method uses the centre of the visible extent instead: x and y are the midpoint of the robust
+(2nd..98th percentile) extent of the points, z is half-way between the table surface and the top of
+the object (the 98th percentile of z). It needs no object model, so it also works for a toppled
+duck. ``"mean"`` is the study's plain average, kept for comparison.
+
+All positions are in the world frame [m]; colours are 8-bit RGB.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+
+import mujoco
+import numpy as np
+import numpy.typing as npt
+from scipy.spatial import cKDTree
+
+from lfd.errors import InvalidInputError
+from lfd.perception.color_filter import RGBThreshold
+from lfd.sim.cell import Cell
+from lfd.sim.transforms import make_transform, transform_points
+from lfd.validation import check_array
+
+POSITION_METHODS = ("extent", "mean")
+
+
+@dataclass(frozen=True)
+class PointCloud:
+    """Points (N, 3) float32 [m] in the world frame with their colours (N, 3) uint8."""
+
+    points: np.ndarray
+    colors: np.ndarray
+
+    def __post_init__(self) -> None:
+        if self.points.ndim != 2 or self.points.shape[1] != 3:
+            raise InvalidInputError(f"points: expected shape (*, 3), got {self.points.shape}")
+        if self.colors.shape != self.points.shape:
+            raise InvalidInputError(f"colors: expected shape {self.points.shape}, got {self.colors.shape}")
+
+    def __len__(self) -> int:
+        return int(self.points.shape[0])
+
+    def select(self, mask: np.ndarray) -> PointCloud:
+        """The points where ``mask`` (N,) bool is true (or at the given indices)."""
+        return PointCloud(self.points[mask], self.colors[mask])
+
+    @classmethod
+    def empty(cls) -> PointCloud:
+        return cls(np.zeros((0, 3), np.float32), np.zeros((0, 3), np.uint8))
+
+
+def perturb_extrinsics(cam2world: npt.ArrayLike, rng: np.random.Generator, *, translation_m: float = 0.0,
+                       rotation_deg: float = 0.0) -> np.ndarray:
+    """A drifted copy of ``cam2world`` (4, 4): the camera believed to be where it no longer is.
+
+    The drift is a rotation of ``rotation_deg`` [deg] about a random axis through the camera centre
+    and a translation of ``translation_m`` [m] in a random direction (fixed magnitudes, random
+    directions drawn from ``rng``).
+    """
+    t = check_array(cam2world, "cam2world", (4, 4))
+    axis = rng.normal(size=3)
+    axis /= np.linalg.norm(axis)
+    angle = np.deg2rad(rotation_deg)
+    k = np.array([[0, -axis[2], axis[1]], [axis[2], 0, -axis[0]], [-axis[1], axis[0], 0]])
+    rot = np.eye(3) + np.sin(angle) * k + (1 - np.cos(angle)) * (k @ k)
+    shift = rng.normal(size=3)
+    shift *= translation_m / np.linalg.norm(shift)
+    return make_transform(rot @ t[:3, :3], t[:3, 3] + shift)
+
+
+class FastRenderer:
+    """An offscreen renderer with shadows and reflections off, for RGB-D capture.
+
+    With software OpenGL a 320 x 240 RGB frame costs about 50 ms with shadows and 3 ms without,
+    which decides whether the four-camera vision can run at 5 Hz during a push.
+    """
+
+    def __init__(self, cell: Cell, width: int, height: int) -> None:
+        self.cell = cell
+        self.width, self.height = int(width), int(height)
+        self._renderer = mujoco.Renderer(cell.model, height=self.height, width=self.width)
+
+    def _update(self, camera: str) -> None:
+        self._renderer.update_scene(self.cell.data, camera=camera)
+        flags = self._renderer.scene.flags
+        flags[mujoco.mjtRndFlag.mjRND_SHADOW] = False
+        flags[mujoco.mjtRndFlag.mjRND_REFLECTION] = False
+
+    def rgb(self, camera: str) -> np.ndarray:
+        """RGB image (H, W, 3) uint8."""
+        self.cell.camera_id(camera)
+        self._renderer.disable_depth_rendering()
+        self._update(camera)
+        return self._renderer.render().copy()
+
+    def depth(self, camera: str) -> np.ndarray:
+        """Depth image (H, W) float32 [m along the optical axis]."""
+        self.cell.camera_id(camera)
+        self._renderer.enable_depth_rendering()
+        self._update(camera)
+        out = self._renderer.render().astype(np.float32)
+        self._renderer.disable_depth_rendering()
+        return out
+
+    def close(self) -> None:
+        self._renderer.close()
+
+
+def render_cloud(cell: Cell, camera: str, width: int = 320, height: int = 240, *,
+                 cam2world: npt.ArrayLike | None = None, depth_noise_m: float = 0.0,
+                 rng: np.random.Generator | None = None, max_depth_m: float = 4.0,
+                 renderer: FastRenderer | None = None,
+                 pixel_mask: Callable[[np.ndarray], np.ndarray] | None = None) -> PointCloud:
+    """Render ``camera`` (RGB + depth) and return its points in the world frame.
+
+    Args:
+        cam2world: extrinsics (4, 4) used to map the points (OpenCV camera frame to world);
+            defaults to the camera's true pose. Pass a perturbed one to simulate calibration drift.
+        depth_noise_m: standard deviation [m] of Gaussian noise added to every depth pixel
+            (needs ``rng``).
+        max_depth_m: pixels farther than this (and the background) are dropped.
+        renderer: a :class:`FastRenderer` of this size (no shadows); default the cell's renderer.
+        pixel_mask: optional ``f(rgb (H, W, 3)) -> (H, W) bool`` applied before back-projection
+            (a colour filter run on the image, so only the object's pixels become points).
+    """
+    if renderer is not None:
+        rgb, depth = renderer.rgb(camera), renderer.depth(camera).astype(np.float64)
+    else:
+        rgb = cell.render_rgb(camera, width, height)
+        depth = cell.render_depth(camera, width, height).astype(np.float64)
+    if depth_noise_m > 0:
+        if rng is None:
+            raise InvalidInputError("depth_noise_m > 0 needs a seeded rng")
+        depth = depth + rng.normal(0.0, depth_noise_m, size=depth.shape)
+    valid = (depth > 0.0) & (depth < max_depth_m)
+    if pixel_mask is not None:
+        valid &= pixel_mask(rgb)
+    v, u = np.nonzero(valid)
+    z = depth[v, u]
+    k = cell.camera_intrinsics(camera, width, height)
+    pts_cam = np.stack([(u - k.cx) * z / k.fx, (v - k.cy) * z / k.fy, z], axis=1)
+    t = cell.camera_pose(camera) if cam2world is None else check_array(cam2world, "cam2world", (4, 4))
+    pts_world = transform_points(t, pts_cam).astype(np.float32)
+    return PointCloud(pts_world, rgb[v, u])
+
+
+def merge_clouds(clouds: Sequence[PointCloud]) -> PointCloud:
+    """One cloud holding every point of ``clouds``."""
+    if not clouds:
+        return PointCloud.empty()
+    return PointCloud(np.concatenate([c.points for c in clouds]), np.concatenate([c.colors for c in clouds]))
+
+
+def passthrough(cloud: PointCloud, lower: npt.ArrayLike, upper: npt.ArrayLike) -> PointCloud:
+    """Keep the points inside the world-frame box ``lower`` (3,) .. ``upper`` (3,) [m]."""
+    lo = check_array(lower, "lower", (3,))
+    hi = check_array(upper, "upper", (3,))
+    p = cloud.points
+    keep = np.all((p >= lo) & (p <= hi), axis=1)
+    return cloud.select(keep)
+
+
+def remove_statistical_outliers(cloud: PointCloud, k: int = 8, std_ratio: float = 2.0) -> PointCloud:
+    """PCL-style statistical outlier removal.
+
+    For each point the mean distance to its ``k`` nearest neighbours is computed; points whose mean
+    distance exceeds (mean + ``std_ratio`` * std) over the cloud are dropped. Clouds with at most
+    ``k`` points are returned unchanged.
+    """
+    n = len(cloud)
+    if n <= k:
+        return cloud
+    tree = cKDTree(cloud.points)
+    dist, _ = tree.query(cloud.points, k=k + 1)
+    mean_d = dist[:, 1:].mean(axis=1)
+    limit = mean_d.mean() + std_ratio * mean_d.std()
+    return cloud.select(mean_d <= limit)
+
+
+def voxel_downsample(cloud: PointCloud, voxel_m: float) -> PointCloud:
+    """One point per occupied voxel of size ``voxel_m`` [m]: the mean position and mean colour."""
+    if len(cloud) == 0 or voxel_m <= 0:
+        return cloud
+    keys = np.floor(cloud.points / voxel_m).astype(np.int64)
+    _, inverse, counts = np.unique(keys, axis=0, return_inverse=True, return_counts=True)
+    inverse = inverse.ravel()
+    m = counts.shape[0]
+    pts = np.zeros((m, 3))
+    cols = np.zeros((m, 3))
+    np.add.at(pts, inverse, cloud.points)
+    np.add.at(cols, inverse, cloud.colors)
+    pts /= counts[:, None]
+    cols /= counts[:, None]
+    return PointCloud(pts.astype(np.float32), np.round(cols).astype(np.uint8))
+
+
+def estimate_position(points: npt.ArrayLike, *, table_z: float, method: str = "extent") -> np.ndarray:
+    """Position (3,) [m, world] of an object from its segmented points (N, 3); see the module doc.
+
+    ``method``: ``"extent"`` (centre of the visible extent; z half-way between the table surface
+    ``table_z`` and the object's top) or ``"mean"`` (the study's average of the points).
+    """
+    p = np.asarray(points, dtype=np.float64)
+    if p.ndim != 2 or p.shape[1] != 3 or p.shape[0] == 0:
+        raise InvalidInputError(f"points: expected a non-empty (*, 3) array, got {p.shape}")
+    if method == "mean":
+        return p.mean(axis=0)
+    if method == "extent":
+        lo = np.percentile(p[:, :2], 2.0, axis=0)
+        hi = np.percentile(p[:, :2], 98.0, axis=0)
+        top = float(np.percentile(p[:, 2], 98.0))
+        return np.array([(lo[0] + hi[0]) / 2.0, (lo[1] + hi[1]) / 2.0, (table_z + top) / 2.0])
+    raise InvalidInputError(f"unknown position method '{method}'. Available methods: {list(POSITION_METHODS)}")
+
+
+@dataclass(frozen=True)
+class Detection:
+    """An object found (or not) in a cloud.
+
+    Attributes:
+        found: enough points passed the colour and outlier filters.
+        position: estimated position (3,) [m, world]; NaN when not found.
+        n_points: points left after filtering.
+        points: the object's filtered cloud.
+    """
+
+    found: bool
+    position: np.ndarray
+    n_points: int
+    points: PointCloud
+
+
+@dataclass
+class VisionSystem:
+    """The four-camera vision of the push cell. Build once per cell; :meth:`capture` then :meth:`locate`.
+
+    Attributes:
+        cell: the cell to render.
+        cameras: depth camera names.
+        table_lower, table_upper: the pass-through box (3,) each [m, world]; the default z range is
+            the table surface -1 cm .. +10 cm.
+        width, height: render size [px].
+        depth_noise_m: Gaussian depth noise std [m] (seeded by the rng given to :meth:`capture`).
+        cam2world: believed extrinsics per camera (defaults to the true poses); see :meth:`drift`.
+        method: position estimate, ``"extent"`` or ``"mean"``.
+        min_points: fewer object points than this means "not found".
+    """
+
+    cell: Cell
+    cameras: tuple[str, ...]
+    table_lower: np.ndarray
+    table_upper: np.ndarray
+    table_z: float
+    width: int = 320
+    height: int = 240
+    depth_noise_m: float = 0.0
+    method: str = "extent"
+    min_points: int = 15
+    outlier_k: int = 8
+    outlier_std: float = 2.0
+    cam2world: dict[str, np.ndarray] = field(default_factory=dict)
+    fast: bool = True
+
+    def __post_init__(self) -> None:
+        self._renderer = FastRenderer(self.cell, self.width, self.height) if self.fast else None
+        for cam in self.cameras:
+            self.cell.camera_id(cam)
+        if self.method not in POSITION_METHODS:
+            raise InvalidInputError(f"unknown position method '{self.method}'. "
+                                    f"Available methods: {list(POSITION_METHODS)}")
+        self.table_lower = check_array(self.table_lower, "table_lower", (3,))
+        self.table_upper = check_array(self.table_upper, "table_upper", (3,))
+
+    @classmethod
+    def for_table(cls, cell: Cell, cameras: Sequence[str], *, table_z: float, half_x: float, half_y: float,
+                  center_xy: tuple[float, float] = (0.0, 0.0), height_m: float = 0.10,
+                  **kwargs: object) -> VisionSystem:
+        """A vision system whose pass-through box is the table (centre, half sizes [m]) up to
+        ``height_m`` above its surface at ``table_z`` [m]."""
+        lo = np.array([center_xy[0] - half_x, center_xy[1] - half_y, table_z - 0.01])
+        hi = np.array([center_xy[0] + half_x, center_xy[1] + half_y, table_z + height_m])
+        return cls(cell, tuple(cameras), lo, hi, float(table_z), **kwargs)  # type: ignore[arg-type]
+
+    def drift(self, rng: np.random.Generator, *, translation_m: float, rotation_deg: float) -> None:
+        """Perturb every camera's believed extrinsics (the study's drifting Kinects)."""
+        self.cell.forward()
+        for cam in self.cameras:
+            self.cam2world[cam] = perturb_extrinsics(self.cell.camera_pose(cam), rng,
+                                                     translation_m=translation_m, rotation_deg=rotation_deg)
+
+    def capture(self, rng: np.random.Generator | None = None) -> PointCloud:
+        """Render all cameras, merge, and keep the pass-through box: the filtered scene cloud."""
+        clouds = [render_cloud(self.cell, cam, self.width, self.height, cam2world=self.cam2world.get(cam),
+                               depth_noise_m=self.depth_noise_m, rng=rng, renderer=self._renderer)
+                  for cam in self.cameras]
+        return passthrough(merge_clouds(clouds), self.table_lower, self.table_upper)
+
+    def locate_now(self, threshold: RGBThreshold, rng: np.random.Generator | None = None) -> Detection:
+        """Render and locate one object, back-projecting only the pixels that pass its colour filter.
+
+        Same result as ``locate(capture(rng), threshold)`` (every filter is per point) at a fraction of
+        the cost; used to track the object at 5+ Hz during a push.
+        """
+        def mask(rgb: np.ndarray) -> np.ndarray:
+            return threshold.mask(rgb.reshape(-1, 3)).reshape(rgb.shape[:2])
+
+        clouds = [render_cloud(self.cell, cam, self.width, self.height, cam2world=self.cam2world.get(cam),
+                               depth_noise_m=self.depth_noise_m, rng=rng, renderer=self._renderer,
+                               pixel_mask=mask) for cam in self.cameras]
+        return self.locate(passthrough(merge_clouds(clouds), self.table_lower, self.table_upper), threshold)
+
+    def locate(self, cloud: PointCloud, threshold: RGBThreshold) -> Detection:
+        """Colour filter + outlier removal + position estimate for one object in a filtered cloud."""
+        obj = cloud.select(threshold.mask(cloud.colors))
+        obj = remove_statistical_outliers(obj, self.outlier_k, self.outlier_std)
+        if len(obj) < self.min_points:
+            return Detection(False, np.full(3, np.nan), len(obj), obj)
+        pos = estimate_position(obj.points, table_z=self.table_z, method=self.method)
+        return Detection(True, pos, len(obj), obj)
+
+    def close(self) -> None:
+        """Free the renderer."""
+        if self._renderer is not None:
+            self._renderer.close()
+
+
+__all__ = [
+    "POSITION_METHODS",
+    "Detection",
+    "FastRenderer",
+    "PointCloud",
+    "VisionSystem",
+    "estimate_position",
+    "merge_clouds",
+    "passthrough",
+    "perturb_extrinsics",
+    "remove_statistical_outliers",
+    "render_cloud",
+    "voxel_downsample",
+]
