@@ -1,0 +1,252 @@
+"""The Katana 6M180 of the tabletop cell: its :class:`ArmSpec`, base-frame helpers and top-down IK.
+
+Frames:
+
+- **world**: the cell's frame, z up, the table top is z = 0.
+- **base** (robot frame, the ROS ``base_link``): the bottom plane of the Katana's base housing, body
+  ``katana_base``. The practical's calibration maps camera pixels to this frame; use
+  :func:`world_to_base` / :func:`base_to_world` (or :func:`base_pose`) to convert.
+
+The chain (every joint about its local z; ROBOTS.md / ``katana_description``)::
+
+    J1  (0, 0, 0.2015)              J2  rpy (pi/2, 0, 0)     J3  (0.19, 0, 0)
+    J4  (0.139, 0, 0) rpy (pi,0,0)  J5  (0.1523, 0, 0) rpy (pi/2, 0, -pi/2)
+    tool (0, 0, -0.1505) rpy (0, pi/2, 0) from J5; tool +x is the approach axis.
+
+With the approach axis pointing straight down, J2-J4 form a planar arm whose wrist point (J4) sits
+``WRIST_TO_TOOL`` = 0.3028 m above the tool, J4 = J2 + J3 + pi/2 keeps the tool vertical, and J5 turns
+the tool about the vertical: the tool's yaw is ``J1 + J5 + const``. :func:`top_down_candidates`
+solves this in closed form; :func:`solve_top_down` uses those as seeds for the mink solver and keeps
+only solutions verified by forward kinematics. A two-finger grasp is symmetric under yaw + pi, which
+:func:`solve_top_down` exploits (``symmetric=True``) to stay inside the J5 range.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import numpy.typing as npt
+
+from lfd.robots.ik import IKResult, IKSolver, top_down_rotation
+from lfd.robots.spec import ArmSpec
+from lfd.sim.cell import Cell
+from lfd.sim.transforms import invert_transform, make_transform, rot_x, rot_y, rot_z, transform_points
+from lfd.validation import check_array
+
+#: Link offsets [m] (ROBOTS.md).
+BASE_TO_J2 = 0.2015
+UPPER_ARM = 0.19
+FOREARM = 0.139
+J4_TO_J5 = 0.1523
+J5_TO_TOOL = 0.1505
+#: Distance from the J4 axis to the tool point along the approach axis [m].
+WRIST_TO_TOOL = J4_TO_J5 + J5_TO_TOOL
+
+#: Joint limits [rad] (KNI encoder range), J1..J5.
+JOINT_LOWER = np.array([-3.025528, -0.135228, -2.221804, -2.033309, -2.993240])
+JOINT_UPPER = np.array([2.891097, 2.168572, 2.054223, 1.876133, 2.870985])
+
+#: Gripper command (gap between the pads [m]) when open / closed.
+GRIPPER_OPEN = 0.095
+GRIPPER_CLOSED = 0.0
+
+#: Arm posture at the ``home`` keyframe: upright, leaning back behind the base, out of the overhead camera's way.
+HOME_Q = (0.0, 2.0, -0.4, 0.0, 0.0)
+#: A typical top-down grasp posture 0.22 m in front of the base, 0.1 m below the base plane.
+IK_SEED_Q = (0.0, 0.6826, -1.7041, 0.5493, 0.0)
+
+KATANA = ArmSpec(
+    name="katana",
+    joints=("katana_j1", "katana_j2", "katana_j3", "katana_j4", "katana_j5"),
+    actuators=("katana_a1", "katana_a2", "katana_a3", "katana_a4", "katana_a5"),
+    tool_site="katana_tool",
+    base_body="katana_base",
+    home=HOME_Q,
+    ik_seed=IK_SEED_Q,
+    max_velocity=(2.21, 1.19, 1.19, 2.21, 2.21),
+    gripper_actuator="katana_gripper",
+    gripper_open=GRIPPER_OPEN,
+    gripper_closed=GRIPPER_CLOSED,
+    arm_bodies=("katana_link1",),
+    obstacle_bodies=("table", "pedestal"),
+    extra={"pedestal_height": 0.12, "finger_speed": 0.72},
+)
+
+
+# ---------------------------------------------------------------- frames
+def base_pose(cell: Cell) -> np.ndarray:
+    """``base2world`` (4, 4): pose of the Katana base frame (body ``katana_base``) in the world."""
+    b = cell.body_id(KATANA.base_body)
+    return make_transform(cell.data.xmat[b].reshape(3, 3), cell.data.xpos[b])
+
+
+def world_to_base(cell: Cell, points_world: npt.ArrayLike) -> np.ndarray:
+    """Points (3,) or (N, 3) [m] from the world frame to the Katana base frame."""
+    p = check_array(points_world, "points_world")
+    return transform_points(invert_transform(base_pose(cell)), p.reshape(-1, 3)).reshape(p.shape)
+
+
+def base_to_world(cell: Cell, points_base: npt.ArrayLike) -> np.ndarray:
+    """Points (3,) or (N, 3) [m] from the Katana base frame to the world frame."""
+    p = check_array(points_base, "points_base")
+    return transform_points(base_pose(cell), p.reshape(-1, 3)).reshape(p.shape)
+
+
+# ---------------------------------------------------------------- kinematics (closed form)
+def _rpy(roll: float, pitch: float, yaw: float) -> np.ndarray:
+    return rot_z(yaw) @ rot_y(pitch) @ rot_x(roll)
+
+
+def _joint(xyz: tuple[float, float, float], rpy: tuple[float, float, float], q: float) -> np.ndarray:
+    return make_transform(_rpy(*rpy), xyz) @ make_transform(rot_z(q), np.zeros(3))
+
+
+def fk_base(q: npt.ArrayLike) -> np.ndarray:
+    """``tool2base`` (4, 4) for joints ``q`` (5,) [rad], straight from the ROBOTS.md chain (numpy)."""
+    q = check_array(q, "q", (5,))
+    hp = np.pi / 2.0
+    t = _joint((0.0, 0.0, BASE_TO_J2), (0.0, 0.0, 0.0), q[0])
+    t = t @ _joint((0.0, 0.0, 0.0), (hp, 0.0, 0.0), q[1])
+    t = t @ _joint((UPPER_ARM, 0.0, 0.0), (0.0, 0.0, 0.0), q[2])
+    t = t @ _joint((FOREARM, 0.0, 0.0), (np.pi, 0.0, 0.0), q[3])
+    t = t @ _joint((J4_TO_J5, 0.0, 0.0), (hp, 0.0, -hp), q[4])
+    return t @ make_transform(_rpy(0.0, hp, 0.0), (0.0, 0.0, -J5_TO_TOOL))
+
+
+def tool_yaw(rotation: npt.ArrayLike) -> float:
+    """Yaw [rad] of a top-down tool rotation (3, 3): the inverse of :func:`top_down_rotation`."""
+    r = check_array(rotation, "rotation", (3, 3))
+    return float(np.arctan2(r[1, 2], r[0, 2]))  # tool z = (cos yaw, sin yaw, 0)
+
+
+def _wrap(a: float) -> float:
+    return float((a + np.pi) % (2.0 * np.pi) - np.pi)
+
+
+def top_down_candidates(position_base: npt.ArrayLike, yaw_base: float, *,
+                        symmetric: bool = False) -> list[np.ndarray]:
+    """Closed-form joint solutions (each (5,) [rad], inside the joint limits) putting the tool at
+    ``position_base`` [m, base frame], approach axis straight down, turned ``yaw_base`` [rad] about
+    the base z axis (rotation ``top_down_rotation(yaw_base)`` in the base frame).
+
+    Up to 4 arm solutions (reaching forward or over the top backwards, elbow up or down) times the
+    J5 options (``yaw`` and, if ``symmetric``, ``yaw + pi``; J5 +- 2 pi when inside the range).
+    An empty list means no top-down solution exists.
+    """
+    p = check_array(position_base, "position_base", (3,))
+    r_xy = float(np.hypot(p[0], p[1]))
+    h = p[2] + WRIST_TO_TOOL - BASE_TO_J2  # J4 height above the J2 axis
+    pans = [float(np.arctan2(p[1], p[0])) if r_xy > 1e-9 else 0.0]
+    pans.append(_wrap(pans[0] + np.pi))
+    yaws = [yaw_base] + ([yaw_base + np.pi] if symmetric else [])
+    out: list[np.ndarray] = []
+    for k, q1 in enumerate(pans):
+        for q1v in (q1, q1 - 2 * np.pi, q1 + 2 * np.pi):
+            if not JOINT_LOWER[0] <= q1v <= JOINT_UPPER[0]:
+                continue
+            r = r_xy if k == 0 else -r_xy
+            d = (r * r + h * h - UPPER_ARM ** 2 - FOREARM ** 2) / (2 * UPPER_ARM * FOREARM)
+            if abs(d) > 1.0:
+                continue
+            for sign in (1.0, -1.0):
+                q3 = sign * float(np.arccos(np.clip(d, -1.0, 1.0)))
+                q2 = float(np.arctan2(h, r) - np.arctan2(FOREARM * np.sin(q3), UPPER_ARM + FOREARM * np.cos(q3)))
+                q4 = q2 + q3 + np.pi / 2.0
+                q = np.array([q1v, q2, q3, q4, 0.0])
+                if np.any(q[:4] < JOINT_LOWER[:4] - 1e-9) or np.any(q[:4] > JOINT_UPPER[:4] + 1e-9):
+                    continue
+                yaw0 = tool_yaw(fk_base(q)[:3, :3])  # tool yaw = yaw0 + q5
+                for yaw in yaws:
+                    q5 = _wrap(yaw - yaw0)
+                    for q5v in (q5, q5 - 2 * np.pi, q5 + 2 * np.pi):
+                        if JOINT_LOWER[4] <= q5v <= JOINT_UPPER[4]:
+                            cand = q.copy()
+                            cand[4] = q5v
+                            out.append(cand)
+    return out
+
+
+def solve_top_down(
+    ik: IKSolver,
+    position: npt.ArrayLike,
+    yaw: float,
+    *,
+    cell: Cell | None = None,
+    frame: str = "world",
+    q0: npt.ArrayLike | None = None,
+    symmetric: bool = True,
+) -> IKResult:
+    """Top-down IK for the Katana: tool at ``position`` [m], approach axis pointing down, turned
+    ``yaw`` [rad] about the vertical (``top_down_rotation(yaw)``).
+
+    Args:
+        ik: an :class:`IKSolver` built for :data:`KATANA` on the cell.
+        position: target tool position (3,) in ``frame``.
+        yaw: tool yaw in ``frame`` [rad]; the fingers open along ``(-sin yaw, cos yaw, 0)``.
+        cell: needed to read the base pose (world frame targets). ``None`` assumes the cell's base
+            pose is the one of the shipped model, read from the IK solver's own model.
+        frame: ``"world"`` or ``"base"`` (Katana base frame).
+        q0: preferred joints (5,) [rad] (e.g. the current ones): the closest candidate is tried first.
+        symmetric: also accept ``yaw + pi`` (same two-finger grasp) when it suits J5 better.
+
+    Returns:
+        The :class:`IKResult` of the mink refinement of the best closed-form candidate, verified by
+        forward kinematics; if no candidate exists, the generic solver's unreachable result.
+    """
+    if frame not in ("world", "base"):
+        raise ValueError(f"frame must be 'world' or 'base', got '{frame}'")
+    pos = check_array(position, "position", (3,))
+    if cell is not None:
+        b2w = base_pose(cell)
+    else:
+        import mujoco
+
+        d = mujoco.MjData(ik.model)
+        mujoco.mj_kinematics(ik.model, d)
+        bid = mujoco.mj_name2id(ik.model, mujoco.mjtObj.mjOBJ_BODY, KATANA.base_body)
+        b2w = make_transform(d.xmat[bid].reshape(3, 3), d.xpos[bid])
+    base_yaw = float(np.arctan2(b2w[1, 0], b2w[0, 0]))
+    if frame == "world":
+        pos_world, yaw_world = pos, float(yaw)
+        pos_base = transform_points(invert_transform(b2w), pos[None])[0]
+        yaw_base = yaw_world - base_yaw
+    else:
+        pos_base, yaw_base = pos, float(yaw)
+        pos_world = transform_points(b2w, pos[None])[0]
+        yaw_world = yaw_base + base_yaw
+    cands = top_down_candidates(pos_base, yaw_base, symmetric=symmetric)
+    ref = np.asarray(KATANA.ik_seed if q0 is None else check_array(q0, "q0", (5,)))
+    cands.sort(key=lambda c: float(np.sum(np.abs(c - ref) / np.asarray(KATANA.max_velocity))))
+    first: IKResult | None = None
+    for cand in cands:
+        cyaw = yaw_world + _wrap(tool_yaw(fk_base(cand)[:3, :3]) - yaw_base)  # yaw or yaw + pi
+        res = ik.solve(pos_world, top_down_rotation(cyaw), q0=cand, restarts=0, max_iterations=30)
+        if res.success:
+            return res
+        first = first or res
+    if first is not None:
+        return first
+    return ik.solve(pos_world, top_down_rotation(yaw_world), restarts=1, max_iterations=100)
+
+
+__all__ = [
+    "BASE_TO_J2",
+    "FOREARM",
+    "GRIPPER_CLOSED",
+    "GRIPPER_OPEN",
+    "HOME_Q",
+    "IK_SEED_Q",
+    "J4_TO_J5",
+    "J5_TO_TOOL",
+    "JOINT_LOWER",
+    "JOINT_UPPER",
+    "KATANA",
+    "UPPER_ARM",
+    "WRIST_TO_TOOL",
+    "base_pose",
+    "base_to_world",
+    "fk_base",
+    "solve_top_down",
+    "tool_yaw",
+    "top_down_candidates",
+    "world_to_base",
+]
