@@ -1,0 +1,415 @@
+"""Kinesthetic teaching in simulation: record pick and place demonstrations by back-driving an arm.
+
+One demonstration (the practical's section 3.2.1):
+
+1. the cell is reset and the arm moves (position servos, joint-space minimum-jerk) to an initial
+   posture drawn at random around the task's target;
+2. its motors go "off" (:func:`~lfd.tasks.teacher.motors_off`: no servo torque; joint damping,
+   friction and the MJCF's gravity compensation still act, as on the Katana whose firmware keeps the
+   arm floating);
+3. the simulated teacher's hand (:class:`~lfd.tasks.teacher.TeacherHand`) pulls the tool along a
+   human-like path to the target and holds it there until the arm is at rest;
+4. joints, tool position and orientation are recorded at 100 Hz (every control period).
+
+Positions and orientations are recorded in the **arm's base frame** (``frame`` = the base body's
+name, e.g. ``katana_base``): what the real Katana reports. Files follow the project's demonstration
+schema ``lfd.demos/1`` (root attrs ``lfd_schema``, ``task``, ``frame``, ``units``; groups ``demo_000``...
+with ``t``, ``pos``, ``vel``, ``joints``, ``quat`` and the attr ``target``). Each demonstration is
+written as soon as it is finished (the whole file is rewritten to a temporary file and renamed, so a
+crash never leaves a half-written file); re-running the same command resumes after the last one.
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import mujoco
+import numpy as np
+import numpy.typing as npt
+
+from lfd.control.motion import move_to_joints, wait
+from lfd.errors import DataFileError, InvalidInputError, MotionError
+from lfd.robots.arm import Arm
+from lfd.robots.ik import IKSolver
+from lfd.robots.spec import ArmSpec
+from lfd.sim.cell import Cell
+from lfd.sim.transforms import matrix_to_quat
+from lfd.tasks.teacher import HandGains, TeacherHand, Tremor, make_hand_path, motors_off
+
+TASKS = ("pick", "place")
+SCHEMA = "lfd.demos/1"
+
+
+@dataclass(frozen=True)
+class TeachingSetup:
+    """Where and how a task is demonstrated. Boxes are in the arm's **base frame** [m].
+
+    Attributes:
+        task: ``pick`` or ``place``.
+        target_low, target_high: box the target (tool position at the end) is drawn from.
+        start_low, start_high: box of the initial tool position, relative to the target (or in the
+            base frame if not ``start_relative``).
+        min_distance: the initial tool position is at least this far from the target [m].
+        park_xy: world (x, y) [m] where the cell's free objects are put, out of the way, before each
+            demonstration (scene set-up; in order of ``Cell.object_names``).
+        point_down: the initial posture points the approach axis down and the hand's wrist spring
+            keeps it so (False for arms that cannot, e.g. the 3-joint test arm).
+        gains: the hand's impedance.
+        tremor_rms_m: RMS of the hand tremor per axis [m].
+        mean_speed: range of the hand's mean speed [m/s].
+        hold_min_s, hold_max_s: after the path ends, recording goes on at least ``hold_min_s`` and at
+            most ``hold_max_s`` [s], stopping once the tool is slower than ``rest_speed`` [m/s].
+        control_dt: recording / control period [s] (100 Hz).
+    """
+
+    task: str
+    target_low: tuple[float, float, float]
+    target_high: tuple[float, float, float]
+    start_low: tuple[float, float, float]
+    start_high: tuple[float, float, float]
+    point_down: bool = True
+    gains: HandGains = field(default_factory=HandGains)
+    tremor_rms_m: float = 0.0008
+    mean_speed: tuple[float, float] = (0.06, 0.10)
+    hold_min_s: float = 0.5
+    hold_max_s: float = 2.0
+    rest_speed: float = 0.003
+    control_dt: float = 0.01
+    start_relative: bool = True
+    min_distance: float = 0.05
+    park_xy: tuple[tuple[float, float], ...] = ()
+
+
+def katana_setup(task: str) -> TeachingSetup:
+    """The Katana's pick and place set-ups, in the Katana base frame (the table top is the plane
+    z = -0.12 of that frame: the base sits on a 12 cm pedestal), inside the region where the gripper
+    can point straight down (radius about 0.16-0.30 m from the base axis).
+
+    - pick: the grasp point of a block on the table (tool 2-3 cm above the table top); the initial
+      posture 8-14 cm higher and up to 8 cm to the side, gripper down.
+    - place: from a grasp point on the table to a spot 0-7 cm above the table (on a tower), at least
+      8 cm away; the gripper closed as if holding the block.
+    """
+    # the toy blocks wait at the far edge of the table, out of reach (> 0.55 m from the base)
+    park = ((0.33, -0.32), (0.33, -0.16), (0.33, 0.0), (0.33, 0.16), (0.33, 0.32))
+    if task == "pick":
+        return TeachingSetup("pick", target_low=(0.17, -0.10, -0.098), target_high=(0.25, 0.10, -0.09),
+                             start_low=(-0.04, -0.08, 0.08), start_high=(0.03, 0.08, 0.14), park_xy=park)
+    if task == "place":
+        return TeachingSetup("place", target_low=(0.17, -0.10, -0.095), target_high=(0.25, 0.10, -0.03),
+                             start_low=(0.17, -0.12, -0.098), start_high=(0.25, 0.12, -0.09),
+                             start_relative=False, min_distance=0.08, park_xy=park)
+    raise InvalidInputError(f"unknown task '{task}'. Available tasks: {list(TASKS)}")
+
+
+@dataclass(frozen=True)
+class Demonstration:
+    """One recorded demonstration, in the arm's base frame.
+
+    Attributes:
+        t: time since the motors went off (T,) [s], 100 Hz.
+        pos: tool position (T, 3) [m]; vel: its finite-difference velocity (T, 3) [m/s].
+        joints: joint angles (T, dof) [rad]; quat: tool orientation (T, 4) (w, x, y, z).
+        target: the taught target (3,) [m]; hand: the hand's intended path (T, 3) [m].
+        task, frame: task name and frame name.
+    """
+
+    t: np.ndarray
+    pos: np.ndarray
+    vel: np.ndarray
+    joints: np.ndarray
+    quat: np.ndarray
+    target: np.ndarray
+    hand: np.ndarray
+    task: str
+    frame: str
+
+    @property
+    def final_error_m(self) -> float:
+        """Distance of the last recorded tool position from the target [m]."""
+        return float(np.linalg.norm(self.pos[-1] - self.target))
+
+
+# ------------------------------------------------------------------ frames
+def base2world(cell: Cell, spec: ArmSpec) -> tuple[np.ndarray, np.ndarray]:
+    """Position (3,) and rotation (3, 3) of the arm's base frame (its base body) in the world."""
+    b = cell.body_id(spec.base_body)
+    return cell.data.xpos[b].copy(), cell.data.xmat[b].reshape(3, 3).copy()
+
+
+def to_world(cell: Cell, spec: ArmSpec, p_base: npt.ArrayLike) -> np.ndarray:
+    t, r = base2world(cell, spec)
+    return np.asarray(p_base, dtype=float) @ r.T + t
+
+
+def to_base(cell: Cell, spec: ArmSpec, p_world: npt.ArrayLike) -> np.ndarray:
+    t, r = base2world(cell, spec)
+    return (np.asarray(p_world, dtype=float) - t) @ r
+
+
+# ------------------------------------------------------------------ one demonstration
+def park_objects(cell: Cell, park_xy: tuple[tuple[float, float], ...]) -> None:
+    """Put the cell's free objects at ``park_xy`` (world x, y [m]; same height, at rest): set-up only."""
+    for name, xy in zip(cell.object_names, park_xy, strict=False):
+        pose = cell.body_pose(name)
+        cell.set_object_pose(name, (xy[0], xy[1], pose.position[2]), quat=pose.quat)
+
+
+def _initial_posture(arm: Arm, ik: IKSolver, setup: TeachingSetup, rng: np.random.Generator,
+                     tries: int = 30) -> tuple[np.ndarray, np.ndarray]:
+    """Draw a target and a reachable initial posture; returns (target in base frame, q_start)."""
+    cell, spec = arm.cell, arm.spec
+    down = np.array([0.0, 0.0, -1.0])
+    for _ in range(tries):
+        target = rng.uniform(setup.target_low, setup.target_high)
+        start = rng.uniform(setup.start_low, setup.start_high)
+        if setup.start_relative:
+            start = start + target
+        if np.linalg.norm(start - target) < setup.min_distance:
+            continue
+        # the target must be reachable the way the task ends (top-down for pointing arms)
+        for p in (target, start):
+            res = ik.solve(to_world(cell, spec, p), axis=down if setup.point_down else None, restarts=3)
+            if not res.success:
+                break
+        else:
+            return target, res.q
+    raise MotionError(f"no reachable initial posture/target found for '{setup.task}' in {tries} draws; "
+                      "check the set-up's boxes against the arm's reach")
+
+
+def record_demonstration(cell: Cell, spec: ArmSpec, setup: TeachingSetup, rng: np.random.Generator,
+                         ik: IKSolver | None = None) -> Demonstration:
+    """Move to a random initial posture, switch the motors off and let the teacher's hand back-drive
+    the arm to a random target; returns the 100 Hz recording (base frame)."""
+    arm = Arm(cell, spec)
+    ik = ik or IKSolver(cell, spec)
+    m, d = cell.model, cell.data
+    for _attempt in range(5):
+        cell.reset()
+        park_objects(cell, setup.park_xy)
+        target_base, q_start = _initial_posture(arm, ik, setup, rng)
+        if spec.gripper_actuator:  # pick: open to grasp; place: closed as if holding the block
+            arm.set_gripper(spec.gripper_open if setup.task == "pick" else spec.gripper_closed)
+        res = move_to_joints(arm, q_start, speed_scale=0.5)
+        if res.success:
+            break
+    else:
+        raise MotionError(f"could not reach an initial posture: {res.reason}")
+    wait(arm, 0.3)
+    target_w = to_world(cell, spec, target_base)
+    up = np.array([0.0, 0.0, 1.0])
+    b_pos, b_rot = base2world(cell, spec)
+    mujoco.mj_forward(m, d)
+    p0 = arm.tool_pose()[0]
+    path = make_hand_path(p0, target_w, setup.task, rng, mean_speed=setup.mean_speed, up=up)
+    tremor = Tremor.random(rng, setup.tremor_rms_m) if setup.tremor_rms_m > 0 else None
+    hand = TeacherHand(arm, path, tremor, setup.gains, down=(0.0, 0.0, -1.0) if setup.point_down else None)
+    n_sub = max(1, int(round(setup.control_dt / cell.timestep)))
+    dt = cell.timestep
+    site = arm.tool_site_id
+    ts, ps, qs, quats, hs = [], [], [], [], []
+
+    def record(t: float) -> None:
+        mujoco.mj_kinematics(m, d)  # poses of the current qpos (after mj_step they lag one step)
+        ts.append(t)
+        ps.append((d.site_xpos[site] - b_pos) @ b_rot)
+        quats.append(matrix_to_quat(b_rot.T @ d.site_xmat[site].reshape(3, 3)))
+        qs.append(d.qpos[arm.qpos_idx].copy())
+        hs.append((path.position(t) - b_pos) @ b_rot)
+
+    with motors_off(arm):
+        record(0.0)
+        k = 0
+        t_end_max = path.duration_s + setup.hold_max_s
+        while True:
+            for i in range(n_sub):
+                hand.step(k * setup.control_dt + i * dt)
+            k += 1
+            t = k * setup.control_dt
+            record(t)
+            speed = float(np.linalg.norm(ps[-1] - ps[-2])) / setup.control_dt
+            if t >= path.duration_s + setup.hold_min_s and speed < setup.rest_speed:
+                break
+            if t >= t_end_max:
+                break
+    t_arr = np.asarray(ts)
+    pos = np.asarray(ps)
+    vel = np.gradient(pos, t_arr, axis=0)
+    return Demonstration(t=t_arr, pos=pos, vel=vel, joints=np.asarray(qs), quat=np.asarray(quats),
+                         target=np.asarray(target_base, dtype=float), hand=np.asarray(hs), task=setup.task,
+                         frame=spec.base_body)
+
+
+# ------------------------------------------------------------------ files
+def write_demo_file(path: str | Path, demos: list[Demonstration], attrs: dict[str, object] | None = None) -> Path:
+    """Write ``demos`` in the ``lfd.demos/1`` schema, atomically (temporary file + rename)."""
+    import h5py
+
+    path = Path(path)
+    if not demos:
+        raise InvalidInputError("no demonstrations to write")
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(path.name + ".tmp")
+    with h5py.File(tmp, "w") as f:
+        f.attrs["lfd_schema"] = SCHEMA
+        f.attrs["task"] = demos[0].task
+        f.attrs["frame"] = demos[0].frame
+        f.attrs["units"] = "m"
+        for k, v in (attrs or {}).items():
+            f.attrs[k] = v
+        for i, demo in enumerate(demos):
+            g = f.create_group(f"demo_{i:03d}")
+            g.create_dataset("t", data=demo.t)
+            g.create_dataset("pos", data=demo.pos)
+            g.create_dataset("vel", data=demo.vel)
+            g.create_dataset("joints", data=demo.joints)
+            g.create_dataset("quat", data=demo.quat)
+            g.create_dataset("hand", data=demo.hand)
+            g.attrs["target"] = demo.target
+    with open(tmp, "rb+") as fh:
+        os.fsync(fh.fileno())
+    os.replace(tmp, path)
+    return path
+
+
+def read_demo_file(path: str | Path) -> tuple[list[Demonstration], dict[str, object]]:
+    """Read a file written by :func:`write_demo_file` (any ``lfd.demos/1`` file with joints)."""
+    import h5py
+
+    path = Path(path)
+    if not path.is_file():
+        raise DataFileError(f"{path}: demonstration file not found")
+    try:
+        with h5py.File(path, "r") as f:
+            attrs = {k: (v.decode() if isinstance(v, bytes) else v) for k, v in f.attrs.items()}
+            if attrs.get("lfd_schema") != SCHEMA:
+                raise DataFileError(f"{path}: not an {SCHEMA} file (lfd_schema={attrs.get('lfd_schema')!r})")
+            demos = []
+            for name in sorted(k for k in f if k.startswith("demo_")):
+                g = f[name]
+                pos = g["pos"][()]
+                t = g["t"][()]
+                demos.append(Demonstration(
+                    t=t, pos=pos, vel=g["vel"][()] if "vel" in g else np.gradient(pos, t, axis=0),
+                    joints=g["joints"][()] if "joints" in g else np.zeros((len(t), 0)),
+                    quat=g["quat"][()] if "quat" in g else np.tile([1.0, 0, 0, 0], (len(t), 1)),
+                    target=np.asarray(g.attrs["target"], dtype=float),
+                    hand=g["hand"][()] if "hand" in g else pos, task=str(attrs.get("task", "")),
+                    frame=str(attrs.get("frame", ""))))
+    except OSError as exc:
+        raise DataFileError(f"{path}: not a readable HDF5 file ({exc})") from None
+    return demos, attrs
+
+
+@dataclass(frozen=True)
+class CollectResult:
+    """Outcome of :func:`collect_demos`: the file, every demonstration in it, how many were new."""
+
+    path: Path
+    demos: list[Demonstration]
+    new: int
+    resumed: int
+
+
+def demo_rng(seed: int, index: int) -> np.random.Generator:
+    """The random stream of demonstration ``index``: independent of the others, so a resumed run
+    records exactly what an uninterrupted one would."""
+    return np.random.default_rng([int(seed), int(index)])
+
+
+def collect_demos(cell: Cell, spec: ArmSpec, setup: TeachingSetup, n: int, path: str | Path, *, seed: int = 0,
+                  overwrite: bool = False,
+                  on_demo: Callable[[int, Demonstration], None] | None = None) -> CollectResult:
+    """Record ``n`` demonstrations into ``path``, resuming a partial file from an earlier run.
+
+    Raises:
+        DataFileError: ``path`` holds demonstrations of another task, arm or seed (use ``overwrite``).
+    """
+    if n < 1:
+        raise InvalidInputError(f"n must be >= 1, got {n}")
+    path = Path(path)
+    demos: list[Demonstration] = []
+    attrs = {"lfd_seed": int(seed), "arm": spec.name, "generator": "lfd.tasks.teaching (simulated teacher)"}
+    if path.exists() and not overwrite:
+        old, old_attrs = read_demo_file(path)
+        mismatch = [k for k in ("lfd_seed", "arm") if old_attrs.get(k) != attrs[k]]
+        if old_attrs.get("task") != setup.task:
+            mismatch.append("task")
+        if mismatch:
+            raise DataFileError(
+                f"{path} holds demonstrations with another {', '.join(mismatch)} "
+                f"(task={old_attrs.get('task')!r}, seed={old_attrs.get('lfd_seed')!r}, arm={old_attrs.get('arm')!r}); "
+                "pass --overwrite or another --out")
+        demos = old[:n]
+    resumed = len(demos)
+    ik = IKSolver(cell, spec)
+    for i in range(resumed, n):
+        demo = record_demonstration(cell, spec, setup, demo_rng(seed, i), ik=ik)
+        demos.append(demo)
+        write_demo_file(path, demos, attrs)
+        if on_demo is not None:
+            on_demo(i, demo)
+    if resumed >= n and resumed > 0:
+        write_demo_file(path, demos, attrs)  # a file asked for fewer demos than it holds is trimmed
+    return CollectResult(path, demos, n - resumed, resumed)
+
+
+# ------------------------------------------------------------------ plot
+def plot_demos(demos: list[Demonstration], path: str | Path, title: str = "") -> Path:
+    """PNG: the demonstrations in 3-D (tool position, base frame) and per axis against time, with
+    the hand's intended paths dashed and the targets marked."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig = plt.figure(figsize=(13, 5.5))
+    ax3 = fig.add_subplot(1, 2, 1, projection="3d")
+    axes = [fig.add_subplot(3, 2, 2 * i + 2) for i in range(3)]
+    colors = plt.cm.viridis(np.linspace(0, 0.9, max(len(demos), 1)))
+    for i, (demo, c) in enumerate(zip(demos, colors, strict=False)):
+        ax3.plot(*demo.pos.T, color=c, label=f"demo {i}")
+        ax3.plot(*demo.hand.T, color=c, ls="--", lw=0.8)
+        ax3.scatter(*demo.pos[0], color=c, marker="o", s=15)
+        ax3.scatter(*demo.target, color="r", marker="x", s=30)
+        for k, ax in enumerate(axes):
+            ax.plot(demo.t, demo.pos[:, k], color=c)
+            ax.plot(demo.t, demo.hand[:, k], color=c, ls="--", lw=0.8)
+    frame = demos[0].frame if demos else ""
+    ax3.set_xlabel("x [m]")
+    ax3.set_ylabel("y [m]")
+    ax3.set_zlabel("z [m]")
+    ax3.set_title(title or f"{demos[0].task if demos else ''} demonstrations ({frame} frame)")
+    ax3.legend(fontsize=7, loc="upper left")
+    for k, ax in enumerate(axes):
+        ax.set_ylabel(f"{'xyz'[k]} [m]")
+        ax.grid(alpha=0.3)
+    axes[-1].set_xlabel("t [s]  (solid: recorded tool, dashed: teacher's intended path)")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+__all__ = [
+    "TASKS",
+    "CollectResult",
+    "Demonstration",
+    "TeachingSetup",
+    "base2world",
+    "collect_demos",
+    "demo_rng",
+    "katana_setup",
+    "plot_demos",
+    "read_demo_file",
+    "record_demonstration",
+    "to_base",
+    "to_world",
+    "write_demo_file",
+]
