@@ -212,7 +212,7 @@
 
     <!-- ================================================================ cameras -->
     <camera name="overhead" pos="-0.05 0 1.8" xyaxes="0 -1 0 1 0 0" fovy="29"/>
-    <camera name="front" pos="0.65 -0.8 0.85" xyaxes="0.6983 0.7158 -0.0000 -0.3233 0.3154 0.8922" fovy="45"/>
+    <camera name="front" pos="0.65 -0.8 0.85" xyaxes="0.6983 0.7158 -0.0000 -0.3233 0.3154 0.8922" fovy="40"/>
   </worldbody>
 
   <tendon>
@@ -228,11 +228,11 @@
   </equality>
 
   <actuator>
-    <position name="katana_a1" class="katana" joint="katana_j1" kp="60" forcerange="-10 10"/>
-    <position name="katana_a2" class="katana" joint="katana_j2" kp="60" forcerange="-10 10"/>
-    <position name="katana_a3" class="katana" joint="katana_j3" kp="40" forcerange="-6 6"/>
-    <position name="katana_a4" class="katana" joint="katana_j4" kp="25" forcerange="-4 4"/>
-    <position name="katana_a5" class="katana" joint="katana_j5" kp="10" forcerange="-2 2"/>
+    <position name="katana_a1" class="katana" joint="katana_j1" kp="100" forcerange="-10 10"/>
+    <position name="katana_a2" class="katana" joint="katana_j2" kp="100" forcerange="-10 10"/>
+    <position name="katana_a3" class="katana" joint="katana_j3" kp="70" forcerange="-6 6"/>
+    <position name="katana_a4" class="katana" joint="katana_j4" kp="40" forcerange="-4 4"/>
+    <position name="katana_a5" class="katana" joint="katana_j5" kp="15" forcerange="-2 2"/>
     <position name="katana_gripper" class="katana" tendon="katana_gripper_gap" kp="200" forcerange="-10 10"
               ctrlrange="0 0.1"/>
   </actuator>
