@@ -1,1 +1,39 @@
-"""lfd.learn"""
+"""lfd.learn: the learning core (numpy/scipy only, no MuJoCo): PCA recogniser, GMM, GMR, SEDS, metrics."""
+
+from lfd.learn.gmm import GaussianMixture, SelectKResult, select_k
+from lfd.learn.gmr import GMR, gmr_predict
+from lfd.learn.metrics import (
+    DSEvaluation,
+    converged_fraction,
+    dtw_distance,
+    edot,
+    evaluate_ds,
+    random_starts,
+    velocity_rmse,
+)
+from lfd.learn.pca import UNKNOWN, PCARecognizer, StorageSaving
+from lfd.learn.seds import Rollout, SEDSModel, TrainResult, choose_k, fit_seds, fit_seds_trials
+
+__all__ = [
+    "GMR",
+    "UNKNOWN",
+    "DSEvaluation",
+    "GaussianMixture",
+    "PCARecognizer",
+    "Rollout",
+    "SEDSModel",
+    "SelectKResult",
+    "StorageSaving",
+    "TrainResult",
+    "choose_k",
+    "converged_fraction",
+    "dtw_distance",
+    "edot",
+    "evaluate_ds",
+    "fit_seds",
+    "fit_seds_trials",
+    "gmr_predict",
+    "random_starts",
+    "select_k",
+    "velocity_rmse",
+]

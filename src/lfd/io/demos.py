@@ -1,0 +1,312 @@
+"""Demonstration files: LASA ``.mat``, the project's HDF5 schema ``lfd.demos/1``, and CSV.
+
+HDF5 schema ``lfd.demos/1`` (fixed; the kinesthetic-teaching stage writes it with :func:`write_demos`):
+
+- root attrs: ``lfd_schema = "lfd.demos/1"``, ``task`` (str), ``frame`` (str), ``units = "m"``;
+- one group per demonstration ``demo_000``, ``demo_001``, ... with datasets ``t (T,)`` [s],
+  ``pos (T, d)`` [m], optional ``vel (T, d)`` [m/s], ``joints (T, n)`` [rad], ``quat (T, 4)`` (w, x, y, z),
+  and group attr ``target (d,)``.
+
+When ``vel`` is absent it is ``np.gradient(pos, t)``. LASA and CSV demonstrations end at their target
+(target = last sample). For training, positions are taken relative to each demo's target.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import numpy.typing as npt
+
+from lfd.errors import DataFileError
+
+SCHEMA = "lfd.demos/1"
+SUFFIXES = (".mat", ".h5", ".hdf5", ".csv")
+MIN_SAMPLES = 3
+
+
+@dataclass(frozen=True)
+class Demo:
+    """One demonstration.
+
+    Attributes:
+        t: times in [s], shape (T,), strictly increasing.
+        pos: positions, shape (T, d), in the file's frame and units.
+        vel: velocities, shape (T, d), units per second.
+        target: the demonstration's target, shape (d,).
+        name: where it came from (``file`` or ``file:demo``).
+        joints: optional joint angles [rad], shape (T, n).
+        quat: optional orientations (w, x, y, z), shape (T, 4).
+    """
+
+    t: np.ndarray
+    pos: np.ndarray
+    vel: np.ndarray
+    target: np.ndarray
+    name: str = ""
+    joints: np.ndarray | None = None
+    quat: np.ndarray | None = None
+
+    @property
+    def dim(self) -> int:
+        """Dimension d of the positions."""
+        return int(self.pos.shape[1])
+
+    @property
+    def rel(self) -> np.ndarray:
+        """Positions relative to the target (target at the origin), shape (T, d)."""
+        return self.pos - self.target
+
+    def subsample(self, step: int) -> Demo:
+        """Every ``step``-th sample (times, positions, velocities, joints, quats)."""
+        s = slice(None, None, int(step))
+        return Demo(self.t[s], self.pos[s], self.vel[s], self.target, self.name,
+                    None if self.joints is None else self.joints[s], None if self.quat is None else self.quat[s])
+
+
+def _make_demo(name: str, t: np.ndarray, pos: np.ndarray, vel: np.ndarray | None,
+               target: np.ndarray | None, joints: np.ndarray | None = None,
+               quat: np.ndarray | None = None) -> Demo:
+    t = np.asarray(t, dtype=float).ravel()
+    pos = np.asarray(pos, dtype=float)
+    if pos.ndim != 2 or pos.shape[1] < 1:
+        raise DataFileError(f"{name}: pos must have shape (T, d), got {pos.shape}")
+    T = pos.shape[0]
+    if T < MIN_SAMPLES:
+        raise DataFileError(f"{name}: too short ({T} samples; need at least {MIN_SAMPLES})")
+    if t.shape != (T,):
+        raise DataFileError(f"{name}: t has {t.size} samples but pos has {T}")
+    for label, arr in (("t", t), ("pos", pos), ("vel", vel), ("target", target), ("joints", joints),
+                       ("quat", quat)):
+        if arr is not None and not np.all(np.isfinite(arr)):
+            raise DataFileError(f"{name}: {label} contains NaN or infinite values")
+    if np.any(np.diff(t) <= 0):
+        raise DataFileError(f"{name}: t must be strictly increasing")
+    if vel is None:
+        vel = np.gradient(pos, t, axis=0)
+    vel = np.asarray(vel, dtype=float)
+    if vel.shape != pos.shape:
+        raise DataFileError(f"{name}: vel has shape {vel.shape}, pos {pos.shape}")
+    tgt = pos[-1].copy() if target is None else np.asarray(target, dtype=float).ravel()
+    if tgt.shape != (pos.shape[1],):
+        raise DataFileError(f"{name}: target has shape {tgt.shape}, expected ({pos.shape[1]},)")
+    for label, arr, width in (("joints", joints, None), ("quat", quat, 4)):
+        if arr is not None and (arr.ndim != 2 or arr.shape[0] != T or (width and arr.shape[1] != width)):
+            raise DataFileError(f"{name}: {label} has shape {arr.shape}, expected ({T}, {width or 'n'})")
+    return Demo(t, pos, vel, tgt, name, joints, quat)
+
+
+def load_lasa(path: str | Path) -> list[Demo]:
+    """Read a LASA handwriting ``.mat`` file (``demos{n}.pos/.vel/.t``, 2 x T arrays; target = last sample)."""
+    import scipy.io
+
+    path = Path(path)
+    try:
+        mat = scipy.io.loadmat(path, squeeze_me=False)
+    except Exception as exc:  # scipy raises several types for corrupt files
+        raise DataFileError(f"{path}: not a readable .mat file ({exc})") from None
+    if "demos" not in mat:
+        raise DataFileError(f"{path}: no 'demos' variable (found {sorted(k for k in mat if not k.startswith('_'))})")
+    demos = np.asarray(mat["demos"]).ravel()
+    out: list[Demo] = []
+    for i, entry in enumerate(demos):
+        name = f"{path.name}:demo{i + 1}"
+        try:
+            rec = entry[0, 0] if isinstance(entry, np.ndarray) and entry.dtype.names is None else entry
+            fields = rec.dtype.names or ()
+            if "pos" not in fields or "t" not in fields:
+                raise DataFileError(f"{name}: demo lacks 'pos' or 't' (fields {list(fields)})")
+            pos = np.asarray(rec["pos"]).reshape(-1)[0] if rec["pos"].dtype == object else rec["pos"]
+            t = np.asarray(rec["t"]).reshape(-1)[0] if rec["t"].dtype == object else rec["t"]
+            vel = None
+            if "vel" in fields:
+                vel = np.asarray(rec["vel"]).reshape(-1)[0] if rec["vel"].dtype == object else rec["vel"]
+                vel = np.asarray(vel, dtype=float).T
+        except (IndexError, ValueError, TypeError) as exc:
+            raise DataFileError(f"{name}: unexpected struct layout ({exc})") from None
+        out.append(_make_demo(name, np.asarray(t, float), np.asarray(pos, float).T, vel, None))
+    if not out:
+        raise DataFileError(f"{path}: 'demos' is empty")
+    return out
+
+
+def load_csv(path: str | Path) -> Demo:
+    """Read one CSV demonstration: columns ``t, x, y[, z]``, comma separated, header row optional."""
+    path = Path(path)
+    try:
+        lines = [ln for ln in path.read_text().splitlines() if ln.strip() and not ln.lstrip().startswith("#")]
+    except (OSError, UnicodeDecodeError) as exc:
+        raise DataFileError(f"{path}: cannot read ({exc})") from None
+    if lines and any(c.isalpha() and c not in "eE" for c in lines[0].replace("nan", "").replace("NaN", "")):
+        header = [h.strip().lower() for h in lines[0].split(",")]
+        expected = ["t", "x", "y", "z"][: len(header)]
+        if header != expected or len(header) < 3:
+            raise DataFileError(f"{path}: wrong columns {header}; expected t, x, y[, z]")
+        lines = lines[1:]
+    try:
+        rows = [[float(v) for v in ln.split(",")] for ln in lines]
+    except ValueError as exc:
+        raise DataFileError(f"{path}: non-numeric value ({exc})") from None
+    widths = {len(r) for r in rows}
+    if not rows:
+        raise DataFileError(f"{path}: no data rows")
+    if len(widths) != 1 or widths.pop() not in (3, 4):
+        raise DataFileError(f"{path}: wrong columns (need 3 or 4 per row: t, x, y[, z])")
+    data = np.array(rows)
+    return _make_demo(path.name, data[:, 0], data[:, 1:], None, None)
+
+
+def load_h5(path: str | Path) -> tuple[list[Demo], dict[str, str]]:
+    """Read an ``lfd.demos/1`` HDF5 file; returns the demos and the root attrs (task, frame, units)."""
+    import h5py
+
+    path = Path(path)
+    try:
+        f = h5py.File(path, "r")
+    except OSError as exc:
+        raise DataFileError(f"{path}: not a readable HDF5 file ({exc})") from None
+    with f:
+        schema = f.attrs.get("lfd_schema")
+        schema = schema.decode() if isinstance(schema, bytes) else schema
+        if schema != SCHEMA:
+            raise DataFileError(f"{path}: lfd_schema is {schema!r}, expected {SCHEMA!r}")
+        meta = {k: (v.decode() if isinstance(v, bytes) else str(v)) for k, v in f.attrs.items()}
+        names = sorted(k for k in f if k.startswith("demo_"))
+        if not names:
+            raise DataFileError(f"{path}: no demo_### groups")
+        demos = []
+        for g_name in names:
+            g = f[g_name]
+            name = f"{path.name}:{g_name}"
+            if "t" not in g or "pos" not in g:
+                raise DataFileError(f"{name}: missing dataset 't' or 'pos' (found {sorted(g)})")
+
+            def opt(key: str, g: h5py.Group = g) -> np.ndarray | None:
+                return np.asarray(g[key][()], dtype=float) if key in g else None
+
+            target = g.attrs.get("target")
+            demos.append(_make_demo(name, g["t"][()], np.asarray(g["pos"][()], float), opt("vel"),
+                                    None if target is None else np.asarray(target, float),
+                                    opt("joints"), opt("quat")))
+    return demos, meta
+
+
+def load_demo_file(path: str | Path) -> list[Demo]:
+    """Read one file by its suffix (.mat, .h5/.hdf5, .csv)."""
+    path = Path(path)
+    if not path.exists():
+        raise DataFileError(f"{path}: file not found")
+    suffix = path.suffix.lower()
+    if suffix == ".mat":
+        return load_lasa(path)
+    if suffix in (".h5", ".hdf5"):
+        return load_h5(path)[0]
+    if suffix == ".csv":
+        return [load_csv(path)]
+    raise DataFileError(f"{path}: unsupported file type {suffix!r}; expected one of {list(SUFFIXES)}")
+
+
+def load_demos(paths: str | Path | Iterable[str | Path]) -> list[Demo]:
+    """Load demonstrations from files and/or folders (a folder: all its .mat/.h5/.hdf5/.csv, sorted).
+
+    Raises:
+        DataFileError: a path is missing, a folder holds no demonstration files, a file is corrupt,
+            has wrong columns, NaN, is too short, or the demos disagree on the dimension.
+    """
+    if isinstance(paths, str | Path):
+        paths = [paths]
+    demos: list[Demo] = []
+    for p in paths:
+        p = Path(p)
+        if p.is_dir():
+            files = sorted(f for f in p.iterdir() if f.suffix.lower() in SUFFIXES)
+            if not files:
+                raise DataFileError(f"{p}: folder holds no demonstration files ({', '.join(SUFFIXES)})")
+            for f in files:
+                demos.extend(load_demo_file(f))
+        else:
+            demos.extend(load_demo_file(p))
+    if not demos:
+        raise DataFileError("no demonstrations given")
+    dims = {d.dim for d in demos}
+    if len(dims) > 1:
+        raise DataFileError(f"demonstrations have different dimensions {sorted(dims)}")
+    return demos
+
+
+def write_demos(
+    path: str | Path,
+    demos: Sequence[Demo],
+    *,
+    task: str = "",
+    frame: str = "world",
+    units: str = "m",
+) -> Path:
+    """Write demonstrations in the ``lfd.demos/1`` HDF5 schema (see the module docstring)."""
+    import h5py
+
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    with h5py.File(path, "w") as f:
+        f.attrs["lfd_schema"] = SCHEMA
+        f.attrs["task"] = task
+        f.attrs["frame"] = frame
+        f.attrs["units"] = units
+        for i, d in enumerate(demos):
+            g = f.create_group(f"demo_{i:03d}")
+            g.create_dataset("t", data=np.asarray(d.t, float))
+            g.create_dataset("pos", data=np.asarray(d.pos, float))
+            g.create_dataset("vel", data=np.asarray(d.vel, float))
+            if d.joints is not None:
+                g.create_dataset("joints", data=np.asarray(d.joints, float))
+            if d.quat is not None:
+                g.create_dataset("quat", data=np.asarray(d.quat, float))
+            g.attrs["target"] = np.asarray(d.target, float)
+    return path
+
+
+def make_demo(
+    t: npt.ArrayLike, pos: npt.ArrayLike, *, vel: npt.ArrayLike | None = None,
+    target: npt.ArrayLike | None = None, joints: npt.ArrayLike | None = None,
+    quat: npt.ArrayLike | None = None, name: str = "",
+) -> Demo:
+    """Build a validated :class:`Demo` (``vel`` by ``np.gradient`` if omitted; target = last sample)."""
+    def arr(a: npt.ArrayLike | None) -> np.ndarray | None:
+        return None if a is None else np.asarray(a, dtype=float)
+
+    pos_a = arr(pos)
+    assert pos_a is not None
+    t_a = arr(t)
+    assert t_a is not None
+    return _make_demo(name, t_a, pos_a, arr(vel), arr(target), arr(joints), arr(quat))
+
+
+def stack_demos(demos: Sequence[Demo], step: int = 1) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Training arrays from demos: positions relative to each target, velocities, and the mean target.
+
+    Returns:
+        X (N, d) relative positions, Xd (N, d) velocities, attractor (d,).
+    """
+    if not demos:
+        raise DataFileError("no demonstrations given")
+    subs = [d.subsample(step) for d in demos]
+    X = np.vstack([d.rel for d in subs])
+    Xd = np.vstack([d.vel for d in subs])
+    att = np.mean([d.target for d in demos], axis=0)
+    return X, Xd, att
+
+
+__all__ = [
+    "SCHEMA",
+    "Demo",
+    "load_csv",
+    "load_demo_file",
+    "load_demos",
+    "load_h5",
+    "load_lasa",
+    "make_demo",
+    "stack_demos",
+    "write_demos",
+]

@@ -1,0 +1,82 @@
+"""Figures of the learning core: PCA eigen-images, SEDS fields with demonstrations and reproductions."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+
+def save_eigen_images(recognizer: Any, path: str | Path, max_images: int = 12) -> Path:
+    """Save the recogniser's mean image and first eigen-images side by side as one PNG."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    eig = recognizer.eigen_images()[:max_images]
+    imgs = [recognizer.reconstruct(None)] + list(eig)
+    titles = ["mean"] + [f"e{i + 1}" for i in range(len(eig))]
+    fig, axes = plt.subplots(1, len(imgs), figsize=(1.8 * len(imgs), 2.0), squeeze=False)
+    for ax, img, title in zip(axes[0], imgs, titles, strict=True):
+        ax.imshow(img, cmap="gray")
+        ax.set_title(title, fontsize=8)
+        ax.axis("off")
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=100, bbox_inches="tight")
+    plt.close(fig)
+    return path
+
+
+def plot_seds(
+    model: Any, demos: Sequence[Any], path: str | Path, dt: float = 0.01, max_steps: int = 3000, tol: float = 0.1
+) -> Path:
+    """Demonstrations (dots), streamlines of the learned field and reproductions from the demo starts.
+
+    2-D: one panel with streamlines; d > 2: the three axis-pair projections (no streamlines).
+    """
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    starts = np.array([d.pos[0] for d in demos])
+    ro = model.rollout(starts, dt=dt, max_steps=max_steps, tol=tol)
+    allpos = np.vstack([d.pos for d in demos] + [p for p in ro.paths])
+    lo, hi = allpos.min(axis=0), allpos.max(axis=0)
+    pad = 0.1 * (hi - lo) + 1e-9
+    lo, hi = lo - pad, hi + pad
+    att = model.attractor
+    if model.d == 2:
+        fig, ax = plt.subplots(figsize=(6, 5))
+        gx, gy = np.meshgrid(np.linspace(lo[0], hi[0], 60), np.linspace(lo[1], hi[1], 60))
+        V = model.velocity(np.column_stack([gx.ravel(), gy.ravel()]))
+        ax.streamplot(gx, gy, V[:, 0].reshape(gx.shape), V[:, 1].reshape(gx.shape), color="0.7",
+                      density=1.2, linewidth=0.6)
+        panels = [(ax, 0, 1)]
+    else:
+        fig, axes = plt.subplots(1, 3, figsize=(14, 4.5))
+        panels = [(axes[0], 0, 1), (axes[1], 0, 2), (axes[2], 1, 2)]
+    for ax, i, j in panels:
+        for n, d in enumerate(demos):
+            ax.plot(d.pos[:, i], d.pos[:, j], "r.", ms=1.5, label="demonstrations" if n == 0 else None)
+        for n, p in enumerate(ro.paths):
+            ax.plot(p[:, i], p[:, j], "b-", lw=1.2, label="reproductions" if n == 0 else None)
+        ax.plot(starts[:, i], starts[:, j], "ko", ms=4, mfc="none")
+        ax.plot(att[i], att[j], "k*", ms=12, label="target")
+        ax.set_xlim(lo[i], hi[i])
+        ax.set_ylim(lo[j], hi[j])
+        ax.set_xlabel(f"x{i + 1}")
+        ax.set_ylabel(f"x{j + 1}")
+    panels[0][0].legend(loc="best", fontsize=8)
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=110, bbox_inches="tight")
+    plt.close(fig)
+    return path
+
+
+__all__ = ["plot_seds", "save_eigen_images"]

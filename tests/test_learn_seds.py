@@ -1,0 +1,121 @@
+"""SEDS: recovers a known linear system, is always stable (hypothesis), round-trips through HDF5."""
+
+from pathlib import Path
+
+import h5py
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+from scipy.linalg import expm
+
+from lfd.errors import DataFileError, InvalidInputError, TrainingError
+from lfd.learn import SEDSModel, choose_k, fit_seds, fit_seds_trials
+from lfd.learn.seds import _Layout, _objective
+
+LASA = Path(__file__).resolve().parents[1] / ".." / "shared" / "lasa"
+
+
+def _linear_demos(A, starts, T=4.0, n=200):
+    ts = np.linspace(0, T, n)
+    X = np.vstack([np.stack([expm(A * t) @ x0 for t in ts]) for x0 in starts])
+    return X, X @ A.T
+
+
+def test_recovers_known_stable_linear_system():
+    A = np.array([[-1.0, 2.0], [-2.5, -1.5]])
+    assert np.linalg.eigvalsh(A + A.T).max() < 0
+    X, Xd = _linear_demos(A, [np.array([3.0, 1.0]), np.array([-2.0, 2.5]), np.array([0.5, -3.0])])
+    res = fit_seds(X, Xd, K=1, seed=0, max_iter=200)
+    np.testing.assert_allclose(res.model.A[0], A, atol=2e-3)
+    assert res.rmse < 1e-2 and res.max_eig < 0
+
+
+@pytest.mark.parametrize("objective", ["mse", "likelihood"])
+def test_gradient_matches_finite_differences(objective):
+    rng = np.random.default_rng(0)
+    X = rng.standard_normal((60, 3))
+    Xd = -X + 0.2 * rng.standard_normal((60, 3))
+    lay = _Layout(2, 3, objective == "likelihood")
+    th = 0.3 * rng.standard_normal(lay.size)
+    _, g = _objective(th, lay, X, Xd, 0.05, objective)
+    h = 1e-6
+    num = np.array([(_objective(th + h * e, lay, X, Xd, 0.05, objective)[0]
+                     - _objective(th - h * e, lay, X, Xd, 0.05, objective)[0]) / (2 * h) for e in np.eye(lay.size)])
+    np.testing.assert_allclose(g, num, atol=1e-7)
+
+
+@settings(max_examples=8, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(seed=st.integers(0, 2**16), d=st.sampled_from([2, 3]), K=st.integers(1, 3),
+       objective=st.sampled_from(["mse", "likelihood"]))
+def test_stability_holds_for_arbitrary_demonstrations(seed, d, K, objective):
+    rng = np.random.default_rng(seed)
+    # arbitrary (even divergent, noisy) demonstrations
+    X = rng.standard_normal((40, d)) * rng.uniform(0.1, 50)
+    Xd = rng.standard_normal((40, d)) * rng.uniform(0.1, 50) + rng.uniform(-2, 2) * X
+    res = fit_seds(X, Xd, K=K, objective=objective, seed=seed, max_iter=15)
+    A = res.model.A
+    assert np.linalg.eigvalsh(A + np.transpose(A, (0, 2, 1))).max() < 0
+    assert res.model.check_stability() < 0
+    # time in the data's own scale (rms|x| / rms|xdot|): the margin guarantees contraction in those units
+    tau = res.model.metadata["scale_x"] / res.model.metadata["scale_v"]
+    ro = res.model.rollout(X[:5] * 1.2, dt=0.05 * tau, max_steps=20_000, tol=1e-2 * np.abs(X).max(),
+                           keep_paths=False)
+    assert ro.converged.all()
+
+
+def test_save_load_identical_and_file_layout(tmp_path):
+    A = np.array([[-1.0, 1.0], [-1.0, -2.0]])
+    X, Xd = _linear_demos(A, [np.array([2.0, 1.0]), np.array([-1.0, 2.0])], n=80)
+    X3 = np.hstack([X, 0.3 * X[:, :1]])
+    Xd3 = np.hstack([Xd, 0.3 * Xd[:, :1]])
+    res = fit_seds(X3, Xd3, K=2, seed=1, max_iter=40, attractor=[0.5, -0.2, 1.0], objective="likelihood")
+    path = res.model.save(tmp_path / "m.h5")
+    with h5py.File(path) as f:
+        assert f["priors"].shape == (2,) and f["means"].shape == (2, 6) and f["covariances"].shape == (2, 6, 6)
+        np.testing.assert_array_equal(f.attrs["attractor"], [0.5, -0.2, 1.0])
+        assert f.attrs["objective"] == "likelihood" and f.attrs["K"] == 2 and "final_error" in f.attrs
+    m2 = SEDSModel.load(path)
+    Q = np.random.default_rng(0).standard_normal((20, 3))
+    np.testing.assert_array_equal(res.model.velocity(Q), m2.velocity(Q))
+    np.testing.assert_allclose(m2.velocity_one(Q[3]), m2.velocity(Q[3:4])[0], atol=1e-12)
+    np.testing.assert_array_equal(res.model.rollout(Q[:2], max_steps=50).final, m2.rollout(Q[:2], max_steps=50).final)
+
+
+def test_unstable_model_is_refused(tmp_path):
+    S = np.eye(2)
+    A = np.array([[0.5, 0.0], [0.0, -1.0]])  # not negative definite
+    cov = np.block([[S, (A @ S).T], [A @ S, A @ S @ A.T + 0.1 * np.eye(2)]])
+    m = SEDSModel([1.0], [[0.0, 0.0, 0.0, 0.0]], [cov])
+    with pytest.raises(TrainingError, match="stability"):
+        m.save(tmp_path / "bad.h5")
+    from lfd.io.models import write_model_h5
+
+    write_model_h5(tmp_path / "bad.h5", {"priors": [1.0], "means": np.zeros((1, 4)), "covariances": [cov]}, {})
+    with pytest.raises(TrainingError):
+        SEDSModel.load(tmp_path / "bad.h5")
+    with pytest.raises(DataFileError, match="not found"):
+        SEDSModel.load(tmp_path / "missing.h5")
+
+
+def test_bad_arguments():
+    X = np.random.default_rng(0).standard_normal((30, 2))
+    with pytest.raises(InvalidInputError, match="objective"):
+        fit_seds(X, -X, 2, objective="foo")
+    with pytest.raises(InvalidInputError, match="K"):
+        fit_seds(X, -X, 0)
+
+
+@pytest.mark.skipif(not (LASA / "Angle.mat").exists(), reason="LASA data not available")
+def test_lasa_angle_short_fit_converges():
+    from lfd.io.demos import load_lasa, stack_demos
+
+    demos = [d.subsample(4) for d in load_lasa(LASA / "Angle.mat")]
+    X, Xd, att = stack_demos(demos[:4])
+    assert 1 <= choose_k(X, Xd, k_max=6) <= 6
+    best, runs = fit_seds_trials(X, Xd, 3, trials=2, seed=0, max_iter=60, attractor=att)
+    assert len(runs) == 2 and best.final_error == min(r.final_error for r in runs)
+    assert best.final_error < best.initial_error
+    starts = np.array([d.pos[0] for d in demos])
+    ro = best.model.rollout(starts, dt=0.01, max_steps=20_000, tol=1.0, keep_paths=False)
+    assert ro.converged.all()
