@@ -446,7 +446,7 @@ def choose_k(
     k_max: int = 15,
     criterion: str = "bic",
     seed: int = 0,
-    subsample: int = 10,
+    subsample: int = 20,
 ) -> int:
     """Number of components by GMM-BIC (or AIC) over normalised ``[x; xdot]``, K in 1..k_max.
 
@@ -467,7 +467,7 @@ def fit_seds(
     objective: str = "mse",
     max_iter: int = 300,
     seed: int = 0,
-    margin: float = 0.03,
+    margin: float = 0.01,
     attractor: npt.ArrayLike | None = None,
     tol: float = 1e-9,
 ) -> TrainResult:

@@ -1,0 +1,61 @@
+"""lfd train-seds / eval-seds through CliRunner, on tiny CSV demonstrations."""
+
+import json
+
+import numpy as np
+from typer.testing import CliRunner
+
+from lfd.cli import app
+
+runner = CliRunner()
+
+
+def _write_csv_demos(folder, n=3):
+    folder.mkdir()
+    A = np.array([[-1.0, 1.5], [-1.5, -1.0]])
+    for i in range(n):
+        x = np.array([3.0 * np.cos(i), 3.0 * np.sin(i + 0.3)])
+        rows = []
+        for k in range(120):
+            rows.append((0.05 * k, *x))
+            x = x + 0.05 * (A @ x)
+        np.savetxt(folder / f"demo_{i}.csv", np.array(rows), delimiter=",", header="t,x,y", comments="")
+    return folder
+
+
+def test_train_then_eval(tmp_path):
+    demos = _write_csv_demos(tmp_path / "demos")
+    out = tmp_path / "out" / "model.h5"
+    res = runner.invoke(app, ["train-seds", "--demos", str(demos), "--K", "2", "--trials", "2",
+                              "--max-iter", "30", "--seed", "1", "--out", str(out)])
+    assert res.exit_code == 0, res.output
+    assert "trial 1/2" in res.output and "trial 2/2" in res.output and "final error" in res.output
+    assert out.exists() and out.with_suffix(".png").exists() and (out.parent / "metrics.json").exists()
+    res = runner.invoke(app, ["eval-seds", str(out), "--demos", str(demos), "--json", "--n-random", "10"])
+    assert res.exit_code == 0, res.output
+    data = json.loads(res.output)
+    assert set(data) == {"rmse", "edot", "dtwd", "max_eig", "converged_fraction"}
+    assert data["max_eig"] < 0 and data["converged_fraction"] == 1.0
+
+
+def test_select_k_bic(tmp_path):
+    demos = _write_csv_demos(tmp_path / "demos", 2)
+    out = tmp_path / "m.h5"
+    res = runner.invoke(app, ["train-seds", "--demos", str(demos / "demo_0.csv"), "--demos",
+                              str(demos / "demo_1.csv"), "--select-k", "bic", "--max-iter", "10",
+                              "--out", str(out)])
+    assert res.exit_code == 0, res.output
+    assert "GMM-BIC" in res.output
+
+
+def test_missing_and_corrupt_files_exit_2(tmp_path):
+    res = runner.invoke(app, ["train-seds", "--demos", str(tmp_path / "nope.csv"), "--out", str(tmp_path / "m.h5")])
+    assert res.exit_code == 2
+    assert "not found" in res.output
+    bad = tmp_path / "bad.h5"
+    bad.write_bytes(b"garbage")
+    res = runner.invoke(app, ["eval-seds", str(bad), "--demos", str(tmp_path)])
+    assert res.exit_code == 2
+    assert "HDF5" in res.output
+    res = runner.invoke(app, ["train-seds", "--demos", str(tmp_path), "--objective", "foo"])
+    assert res.exit_code == 2 and "objective" in res.output
