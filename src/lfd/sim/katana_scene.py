@@ -90,6 +90,12 @@ TOWER_ORDER = ("block_brick", "block_cube", "block_cylinder", "block_small_cube"
 #: closed-form limit 0.15-0.32 m at grasp height, and clear of the pedestal).
 REACH_R_MIN = 0.17
 REACH_R_MAX = 0.28
+#: Tool height [m, world] for the wrist-camera capture over the cross: a 4.5 cm block fills about a
+#: third of a 640 x 480 ``katana_wrist`` image.
+CAPTURE_HEIGHT = 0.10
+#: Lowest safe tool height [m, world] for joint-space moves between spots: fingers clear the
+#: pedestal top (0.12 m) when the arm swings round it.
+TRANSIT_HEIGHT = 0.16
 
 
 def block_info(name: str) -> BlockInfo:
@@ -107,6 +113,25 @@ def capture_cross_position(cell: Cell) -> np.ndarray:
 def tower_spot_position(cell: Cell) -> np.ndarray:
     """World position (3,) [m] of the tower spot (site ``tower_spot``, on the table)."""
     return cell.site_pose("tower_spot")[0]
+
+
+def capture_tool_position(cell: Cell, height: float = CAPTURE_HEIGHT) -> np.ndarray:
+    """World tool position (3,) [m] for the wrist-camera capture, ``height`` above the cross."""
+    return capture_cross_position(cell) + np.array([0.0, 0.0, height])
+
+
+def radial_yaw(cell: Cell, position: npt.ArrayLike) -> float:
+    """World tool yaw [rad] whose fingers open tangentially at ``position`` [m, world] (bearing of the
+    point seen from the base axis): the fingers then stay clear of the pedestal. Use it to place
+    blocks on the tower spot."""
+    p = world_to_base(cell, check_array(position, "position", (3,)))
+    return float(np.arctan2(p[1], p[0]))
+
+
+def transit_height(name: str, support_z: float = 0.0, clearance: float = 0.03) -> float:
+    """Tool height [m, world] for carrying ``name`` over a support at ``support_z`` (e.g. the tower
+    top): at least :data:`TRANSIT_HEIGHT`, and the block's bottom ``clearance`` above the support."""
+    return max(TRANSIT_HEIGHT, support_z + block_info(name).grasp_height + clearance)
 
 
 def grasp_tool_height(name: str, support_z: float = 0.0) -> float:
@@ -226,6 +251,8 @@ def tower_heights(order: tuple[str, ...] = TOWER_ORDER) -> list[float]:
 
 __all__ = [
     "BLOCKS",
+    "CAPTURE_HEIGHT",
+    "TRANSIT_HEIGHT",
     "PAD_LENGTH",
     "REACH_R_MAX",
     "REACH_R_MIN",
@@ -236,10 +263,13 @@ __all__ = [
     "block_info",
     "block_reachable",
     "capture_cross_position",
+    "capture_tool_position",
     "grasp_tool_height",
     "grasp_yaw",
+    "radial_yaw",
     "random_block_layout",
     "top_down_reachable",
     "tower_heights",
     "tower_spot_position",
+    "transit_height",
 ]
