@@ -333,6 +333,22 @@ def push_pose(x: float, y: float, z: float, theta: float) -> tuple[np.ndarray, n
     return np.array([x, y, z], dtype=float), push_rotation(theta)
 
 
+def push_line_reachable(ik: UR10IKSolver, x: float, y: float, z: float, theta: float, *,
+                        before: float = 0.1, after: float = 0.1, n: int = 5) -> bool:
+    """True if the study's push through object point (x, y, z) [m, world] in direction ``theta``
+    [rad] has closed-form IK at ``n`` points from ``before`` behind to ``after`` past the point.
+
+    Cheap (no iterations, ~0.1 ms per point): use it to choose feasible directions before planning.
+    With the 45 deg tool, pushes pointing radially away from the arm's axis fail for objects within
+    about 0.45 m of it (the wrist would have to cross the base axis), and pushes toward the axis fail
+    near the outer reach.
+    """
+    rot = push_rotation(theta)
+    d = np.array([np.cos(theta), np.sin(theta), 0.0])
+    centre = np.array([x, y, z], dtype=float)
+    return all(ik.closed_form_seeds(centre + s * d, rot) for s in np.linspace(-before, after, n))
+
+
 __all__ = [
     "PUSH_PITCH",
     "PUSH_ROLL",
@@ -358,6 +374,7 @@ __all__ = [
     "ur10_ik_seeds",
     "wrap_toward",
     "base2world",
+    "push_line_reachable",
     "push_pose",
     "push_rotation",
     "tcp2flange",
