@@ -1,4 +1,9 @@
-"""``lfd collect demos`` (kinesthetic teaching in simulation) and ``lfd run-ds`` (the practical's DSTest)."""
+"""``lfd collect demos`` (kinesthetic teaching in simulation) and ``lfd run-ds`` (the practical's DSTest).
+
+Default files (under ``$LFD_DATA`` or ``./data``): demonstrations ``demos/<task>.h5``, SEDS models
+``models/seds_<task>.h5`` (train them with ``lfd train-seds --demos data/demos/<task>.h5 --out
+data/models/seds_<task>.h5``), runs ``runs/ds_<task>_seed<S>/``.
+"""
 
 from __future__ import annotations
 
@@ -6,7 +11,7 @@ from pathlib import Path
 
 import typer
 
-from lfd.cli.app import app, collect_app  # noqa: F401  (run-ds comes next)
+from lfd.cli.app import app, collect_app
 
 _TASKS = ("pick", "place")
 
@@ -69,3 +74,126 @@ def collect_demos_cmd(
     console.print(f"[green]{len(result.demos)} {task} demonstrations[/] ({result.new} new, {result.resumed} "
                   f"resumed) in {path}; end error max {max(errors_mm):.2f} mm"
                   + (f"; plot {png}" if png else "") + f"; {mpath}")
+
+
+@app.command("run-ds")
+def run_ds_cmd(
+    task: str = typer.Option(..., "--task", help="pick or place."),
+    target: tuple[float, float, float] = typer.Option(..., "--target", help="Target tool position X Y Z [m]."),
+    frame: str = typer.Option("base", "--frame", help="Frame of the targets: base (katana_base) or world."),
+    seed: int = typer.Option(0, "--seed", help="Seed of the random initial posture."),
+    yaw: float | None = typer.Option(None, "--yaw", help="Tool yaw about the vertical [rad, world] "
+                                     "[default: keep the initial posture's]."),
+    move_target_at: float | None = typer.Option(None, "--move-target-at", help="Move the target at T [s]."),
+    new_target: tuple[float, float, float] | None = typer.Option(None, "--new-target",
+                                                                 help="The moved target X Y Z [m]."),
+    model_path: Path | None = typer.Option(None, "--model", help="SEDS model [default: data/models/seds_<task>.h5]."),
+    demos_path: Path | None = typer.Option(None, "--demos", help="Demonstrations for the plot "
+                                           "[default: data/demos/<task>.h5 if present]."),
+    out: Path | None = typer.Option(None, "--out", help="Output folder [default: data/runs/ds_<task>_seed<S>]."),
+    video: bool = typer.Option(True, "--video/--no-video", help="Record an MP4 from the front camera."),
+    max_time: float = typer.Option(20.0, "--max-time", help="Give up after this long [s]."),
+) -> None:
+    """Execute the learned pick/place DS on the Katana through IK (the practical's DSTest).
+
+    The arm first goes to a random initial posture (seeded); the DS is integrated toward the target
+    (positions relative to the target) and every step is turned into joint set-points by mink IK with
+    the gripper pointing down. Unreachable targets are refused before anything moves (exit 2).
+    """
+    _check_task(task)
+    import numpy as np
+    from rich.console import Console
+
+    from lfd.control.motion import move_to_joints
+    from lfd.errors import DataFileError, InvalidInputError
+    from lfd.io.metrics import write_metrics
+    from lfd.learn.seds import SEDSModel
+    from lfd.paths import default_data_dir
+    from lfd.robots.arm import Arm
+    from lfd.robots.ik import IKSolver
+    from lfd.robots.katana import KATANA
+    from lfd.sim.cell import Cell
+    from lfd.tasks.ds_execution import (
+        current_yaw,
+        initial_posture,
+        plot_run,
+        reach_check,
+        run_ds,
+        save_run_h5,
+        simulate_ds,
+        tracking_deviation,
+    )
+    from lfd.tasks.teaching import katana_setup, park_objects, read_demo_file, to_base
+    from lfd.viz.video import VideoRecorder
+
+    if frame not in ("base", "world"):
+        raise InvalidInputError(f"--frame must be one of ['base', 'world'], got '{frame}'")
+    if (move_target_at is None) != (new_target is None):
+        raise InvalidInputError("--move-target-at and --new-target go together")
+    console = Console()
+    data = default_data_dir()
+    model_file = model_path or data / "models" / f"seds_{task}.h5"
+    if not model_file.is_file():
+        raise DataFileError(f"{model_file}: no SEDS model; train one with `lfd train-seds --demos "
+                            f"{data / 'demos' / (task + '.h5')} --out {model_file}` or pass --model")
+    model = SEDSModel.load(model_file)
+    cell = Cell.load("katana")
+    setup = katana_setup(task)
+    park_objects(cell, setup.park_xy)
+    tgt = np.asarray(target, dtype=float)
+    new_tgt = None if new_target is None else np.asarray(new_target, dtype=float)
+    if frame == "world":
+        tgt = to_base(cell, KATANA, tgt)
+        new_tgt = None if new_tgt is None else to_base(cell, KATANA, new_tgt)
+    ik = IKSolver(cell, KATANA)
+    arm = Arm(cell, KATANA)
+    # refuse unreachable targets before anything moves (top-down reach hardly depends on the yaw
+    # for a two-finger grasp: it is checked again with the run's yaw once the posture is known)
+    reach_check(cell, KATANA, ik, tgt, 0.0 if yaw is None else yaw)
+    if new_tgt is not None:
+        reach_check(cell, KATANA, ik, new_tgt, 0.0 if yaw is None else yaw)
+    rng = np.random.default_rng(seed)
+    q0 = initial_posture(cell, KATANA, ik, setup, tgt, rng)
+    yaw_run = yaw
+    if yaw_run is None:
+        arm.teleport(q0)  # probe only: read the initial posture's yaw, then back home
+        yaw_run = current_yaw(arm)
+        cell.reset()
+        park_objects(cell, setup.park_xy)
+        reach_check(cell, KATANA, ik, tgt, yaw_run)
+        if new_tgt is not None:
+            reach_check(cell, KATANA, ik, new_tgt, yaw_run)
+    res = move_to_joints(arm, q0, speed_scale=0.5)
+    if not res.success:
+        from lfd.errors import MotionError
+
+        raise MotionError(f"could not reach the initial posture: {res.reason}")
+    out_dir = out or data / "runs" / f"ds_{task}_seed{seed}"
+    rec = VideoRecorder(cell, "front") if video else None
+    if rec is not None:
+        rec.snapshot()
+    with console.status(f"running the {task} DS"):
+        run = run_ds(cell, KATANA, model, tgt, ik=ik, yaw=yaw_run, move_target_at=move_target_at,
+                     new_target=new_tgt, max_time=max_time, check_reach=False, observer=rec)
+    sim = simulate_ds(model, run.pos[0], run.target_t[0], max_time=max_time, move_target_at=move_target_at,
+                      new_target=new_tgt)
+    demos_file = demos_path or data / "demos" / f"{task}.h5"
+    demos_rel = []
+    if demos_file.is_file():
+        demos_rel = [d.pos - d.target for d in read_demo_file(demos_file)[0]]
+    out_dir.mkdir(parents=True, exist_ok=True)
+    traj = save_run_h5(run, out_dir / "trajectory.h5", task)
+    png = plot_run(run, demos_rel, sim, out_dir / "ds_run.png", title=f"{task}: executed vs DS simulation")
+    mp4 = rec.save(out_dir / "video.mp4") if rec is not None else None
+    cell.close()
+    metrics = {"task": task, "seed": seed, "model": model_file, **run.metrics(),
+               "sim_vs_executed": tracking_deviation(run.pos, sim),
+               "moved_target": None if new_tgt is None else {"at_s": move_target_at, "new_target": new_tgt},
+               "files": {"trajectory": traj, "plot": png, "video": mp4}}
+    mpath = write_metrics(out_dir / "metrics.json", metrics)
+    colour = "green" if run.converged and run.final_error_m < 0.005 else "red"
+    console.print(f"[{colour}]{task}: {'converged' if run.converged else 'NOT converged'}[/] in "
+                  f"{run.duration_s:.2f} s, final error {run.final_error_m * 1000:.2f} mm, "
+                  f"joint-limit violations {run.joint_limit_violations}, arm/table contact steps "
+                  f"{run.contact_steps}, IK fallbacks {run.ik_fallbacks}")
+    console.print(f"wrote {traj}, {png}" + (f", {mp4}" if mp4 else "") + f", {mpath}")
