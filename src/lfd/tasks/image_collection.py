@@ -1,0 +1,366 @@
+"""``lfd collect images``: wrist-camera images of each block on the capture cross (practical 2.2.3).
+
+As on the real robot: the arm goes to the image-capture pose above the marked cross (the practical's
+``pca`` command: tool straight down, ``capture_height`` above the cross, gripper open so the fingers
+stay out of the view), then each block is put on the cross in turn, at a random yaw and a few mm off
+the centre (that is the student placing it: :meth:`Cell.set_object_pose`; the other blocks wait off
+the table), and the wrist camera grabs a 640 x 480 RGB image (``grab``). One image of the empty cross
+is the background (``bknd``). Test images get lighting jitter (every light's position moved and its
+intensity scaled) unless told otherwise, so the test set has lighting the training set never saw.
+
+The collection is first *planned* (:func:`plan_image_collection`: every shot's object, yaw, offset and
+lighting drawn from one seeded generator) and then *executed* (:func:`collect_images`), which appends
+each image to the HDF5 file (:mod:`lfd.io.image_sets`) and flushes; rerunning the same command resumes
+after the last saved image.
+
+The scene has five blocks; ``UNKNOWN_BLOCK`` is an extra, untrained-looking block (an orange hexagonal
+nut-like prism) added to the cell here so that rejection of an untrained object can be measured while
+all five catalogue blocks are trained.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+from collections.abc import Callable
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from lfd.errors import InvalidInputError, MotionError, SceneError
+from lfd.io.image_sets import EMPTY_LABEL, ImageRecord, ImageSetWriter
+
+#: The five blocks of the Katana cell (agreed names; see :mod:`lfd.sim.katana_scene`).
+KATANA_BLOCKS = ("block_cube", "block_cylinder", "block_prism", "block_brick", "block_small_cube")
+#: Name of the extra block added for rejection tests (never in the default training objects).
+UNKNOWN_BLOCK = "block_unknown"
+#: Wrist camera name.
+WRIST_CAMERA = "katana_wrist"
+#: Default tool height above the cross for image capture [m] (the wrist camera is then ~0.2 m up).
+CAPTURE_HEIGHT = 0.12
+
+Progress = Callable[[int, int], None]
+
+
+# ---------------------------------------------------------------- scene adapter
+def load_katana_cell(with_unknown_block: bool = True):  # -> Cell
+    """The Katana cell, optionally with :data:`UNKNOWN_BLOCK` added (an orange hexagonal prism,
+    0.05 m across, 0.025 m high), parked off the table."""
+    import mujoco
+
+    from lfd.sim.cell import Cell
+
+    cell = Cell.load("katana")
+    if not with_unknown_block:
+        return cell
+    spec = cell.spec()
+    body = spec.worldbody.add_body(name=UNKNOWN_BLOCK, pos=[2.0, 0.0, -0.7])
+    body.add_freejoint(name=f"{UNKNOWN_BLOCK}_free")
+    ang = np.arange(6) * np.pi / 3
+    r, h = 0.025, 0.0125
+    verts = np.concatenate([np.stack([r * np.cos(ang), r * np.sin(ang), np.full(6, z)], axis=1)
+                            for z in (-h, h)])
+    spec.add_mesh(name="unknown_hex_mesh", uservert=verts.ravel().tolist())
+    body.add_geom(name=f"{UNKNOWN_BLOCK}_geom", type=mujoco.mjtGeom.mjGEOM_MESH, meshname="unknown_hex_mesh",
+                  rgba=[0.95, 0.5, 0.1, 1.0], density=600)
+    for key in list(spec.keys):  # a keyframe's qpos would no longer match
+        spec.delete(key)
+    try:
+        model = spec.compile()
+    except ValueError as exc:
+        raise SceneError(f"cannot add {UNKNOWN_BLOCK} to the katana cell: {exc}") from exc
+    out = Cell(model, None, "katana", xml=spec.to_xml())
+    out.path = cell.path  # keeps Cell.spec() usable for IK (from the original file; fine, objects only)
+    return out
+
+
+def block_rest_z(cell, name: str) -> float:  # noqa: ANN001
+    """Body-origin height [m] of a block resting upright on the table (from its geom's AABB)."""
+    try:
+        from lfd.sim.katana_scene import block_info
+
+        return float(block_info(name).rest_z)
+    except (ImportError, SceneError):
+        pass
+    b = cell.body_id(name)
+    g = int(cell.model.body_geomadr[b])
+    return float(cell.model.geom_aabb[g][5])  # half-height of the local AABB
+
+
+def park_position(k: int) -> np.ndarray:
+    """Where block ``k`` waits while not in use: off the table, outside every camera's view [m, world]."""
+    return np.array([2.5 + 0.2 * k, 2.5, -0.7])
+
+
+def park_blocks(cell, names) -> None:  # noqa: ANN001
+    """Move the blocks ``names`` to their own waiting spots off the table."""
+    order = scene_blocks(cell)
+    for n in names:
+        cell.set_object_pose(n, park_position(order.index(n) if n in order else len(order)), 0.0)
+
+
+def scene_blocks(cell) -> list[str]:  # noqa: ANN001
+    """The block bodies present in the cell (free objects named ``block_*``)."""
+    return [n for n in cell.object_names if n.startswith("block_")]
+
+
+def set_home(cell, arm) -> None:  # noqa: ANN001
+    """Put the arm at its home posture (scene set-up) when the cell has no ``home`` keyframe."""
+    import mujoco
+
+    if mujoco.mj_name2id(cell.model, mujoco.mjtObj.mjOBJ_KEY, "home") < 0:
+        arm.teleport(arm.spec.home)
+    if arm.gripper_id is not None:
+        arm.set_gripper(arm.spec.gripper_open)
+
+
+# ---------------------------------------------------------------- lighting
+@dataclass(frozen=True)
+class Lighting:
+    """Light parameters for one shot: every light's position [m] and diffuse colour (L, 3)."""
+
+    pos: np.ndarray
+    diffuse: np.ndarray
+
+
+def nominal_lighting(model) -> Lighting:  # noqa: ANN001
+    return Lighting(model.light_pos.copy(), model.light_diffuse.copy())
+
+
+def jitter_lighting(nominal: Lighting, rng: np.random.Generator, *, pos_jitter_m: float = 0.3,
+                    intensity_range: tuple[float, float] = (0.7, 1.3)) -> Lighting:
+    """Random lighting: each light moved uniformly within +-``pos_jitter_m`` per axis, its diffuse
+    intensity scaled by a factor drawn from ``intensity_range``."""
+    n = nominal.pos.shape[0]
+    pos = nominal.pos + rng.uniform(-pos_jitter_m, pos_jitter_m, (n, 3))
+    scale = rng.uniform(*intensity_range, (n, 1))
+    return Lighting(pos, np.clip(nominal.diffuse * scale, 0.0, 1.0))
+
+
+def apply_lighting(model, light: Lighting) -> None:  # noqa: ANN001
+    model.light_pos[:] = light.pos
+    model.light_diffuse[:] = light.diffuse
+
+
+# ---------------------------------------------------------------- plan
+@dataclass(frozen=True)
+class Shot:
+    """One planned image: ``label`` (object name or ``"empty"``), ``split``, yaw [rad], offset (2,) [m],
+    and the lighting (None = nominal)."""
+
+    label: str
+    split: str
+    yaw: float
+    offset: tuple[float, float]
+    light_pos: tuple | None = None
+    light_diffuse: tuple | None = None
+
+
+@dataclass(frozen=True)
+class CollectionPlan:
+    """Every shot of a collection, in order, plus the options that produced it."""
+
+    shots: tuple[Shot, ...]
+    objects: tuple[str, ...]
+    unknown_objects: tuple[str, ...]
+    width: int
+    height: int
+    seed: int
+    capture_height: float
+    options: dict = field(default_factory=dict)
+
+    def hash(self) -> str:
+        """Identifies the plan (resume only into a file written by the same plan)."""
+        doc = {"shots": [asdict(s) for s in self.shots], "w": self.width, "h": self.height,
+               "capture_height": self.capture_height}
+        return hashlib.sha1(json.dumps(doc, sort_keys=True, default=float).encode()).hexdigest()
+
+
+def plan_image_collection(
+    model,  # noqa: ANN001  (MjModel: for the nominal lights)
+    objects: list[str] | tuple[str, ...] = KATANA_BLOCKS,
+    *,
+    images_per_object: int = 10,
+    test_per_object: int | None = 5,
+    test_fraction: float | None = None,
+    unknown_objects: list[str] | tuple[str, ...] = (UNKNOWN_BLOCK,),
+    unknown_images: int = 5,
+    empty_images: int = 5,
+    seed: int = 0,
+    max_offset_m: float = 0.005,
+    jitter_train: bool = False,
+    jitter_test: bool = True,
+    pos_jitter_m: float = 0.3,
+    intensity_range: tuple[float, float] = (0.7, 1.3),
+    width: int = 640,
+    height: int = 480,
+    capture_height: float = CAPTURE_HEIGHT,
+) -> CollectionPlan:
+    """Draw every shot from ``np.random.default_rng(seed)``.
+
+    ``images_per_object`` training images per object; test images per object either
+    ``test_per_object`` or (``test_fraction`` given) a fraction of ``images_per_object`` moved from
+    training to testing, as in the practical. ``unknown_objects`` (``unknown_images`` each) and the empty
+    cross (``empty_images``) go to the test split only, for the rejection rate.
+    """
+    if images_per_object < 1:
+        raise InvalidInputError(f"images_per_object: expected >= 1, got {images_per_object}")
+    if not objects:
+        raise InvalidInputError("objects: give at least one object")
+    if test_fraction is not None:
+        if not 0.0 <= test_fraction < 1.0:
+            raise InvalidInputError(f"test_fraction: expected in [0, 1), got {test_fraction}")
+        n_test = int(round(test_fraction * images_per_object))
+        n_train = images_per_object - n_test
+    else:
+        n_train, n_test = images_per_object, int(test_per_object or 0)
+    rng = np.random.default_rng(seed)
+    nominal = nominal_lighting(model)
+
+    def shot(label: str, split: str, jitter: bool) -> Shot:
+        if label == EMPTY_LABEL:
+            yaw, off = 0.0, (0.0, 0.0)
+        else:
+            yaw = float(rng.uniform(-np.pi, np.pi))
+            r = max_offset_m * np.sqrt(rng.uniform())
+            a = rng.uniform(0, 2 * np.pi)
+            off = (float(r * np.cos(a)), float(r * np.sin(a)))
+        if jitter:
+            li = jitter_lighting(nominal, rng, pos_jitter_m=pos_jitter_m, intensity_range=intensity_range)
+            return Shot(label, split, yaw, off, tuple(li.pos.ravel().tolist()), tuple(li.diffuse.ravel().tolist()))
+        return Shot(label, split, yaw, off)
+
+    shots = []
+    for obj in objects:
+        shots += [shot(obj, "train", jitter_train) for _ in range(n_train)]
+        shots += [shot(obj, "test", jitter_test) for _ in range(n_test)]
+    for obj in unknown_objects:
+        shots += [shot(obj, "test", jitter_test) for _ in range(unknown_images)]
+    shots += [shot(EMPTY_LABEL, "test", jitter_test) for _ in range(empty_images)]
+    opts = {"images_per_object": images_per_object, "n_train": n_train, "n_test": n_test,
+            "unknown_images": unknown_images, "empty_images": empty_images, "max_offset_m": max_offset_m,
+            "jitter_train": jitter_train, "jitter_test": jitter_test, "pos_jitter_m": pos_jitter_m,
+            "intensity_range": list(intensity_range)}
+    return CollectionPlan(tuple(shots), tuple(objects), tuple(unknown_objects), int(width), int(height),
+                          int(seed), float(capture_height), opts)
+
+
+# ---------------------------------------------------------------- execute
+@dataclass(frozen=True)
+class CollectionResult:
+    """Outcome of :func:`collect_images`."""
+
+    path: Path
+    n_images: int
+    n_new: int
+    resumed: bool
+    capture_q: np.ndarray
+    camera_pose: np.ndarray
+    counts: dict[str, dict[str, int]]
+
+
+def move_to_capture_pose(cell, arm, ik, height: float = CAPTURE_HEIGHT):  # noqa: ANN001
+    """Send the arm (through joint space, collision-checked) to the tool pose straight down
+    ``height`` [m] above the capture cross, gripper open; returns the joint vector."""
+    from lfd.control.motion import actuate_gripper, move_to_joints
+    from lfd.robots.katana import solve_top_down
+    from lfd.sim.katana_scene import capture_cross_position
+
+    target = capture_cross_position(cell) + np.array([0.0, 0.0, height])
+    res = solve_top_down(ik, target, 0.0, cell=cell, q0=arm.q)
+    res.raise_if_failed()
+    motion = move_to_joints(arm, res.q, speed_scale=0.5)
+    if not motion.success:
+        raise MotionError(f"could not reach the image-capture pose: {motion.reason}")
+    actuate_gripper(arm, arm.spec.gripper_open, 0.5)
+    return res.q
+
+
+def collect_images(
+    plan: CollectionPlan,
+    output: str | Path,
+    *,
+    cell=None,  # noqa: ANN001
+    resume: bool = True,
+    progress: Progress | None = None,
+) -> CollectionResult:
+    """Execute ``plan`` in the Katana cell and write the HDF5 image set ``output``."""
+    from lfd.robots.arm import Arm
+    from lfd.robots.ik import IKSolver
+    from lfd.robots.katana import KATANA
+    from lfd.sim.katana_scene import capture_cross_position
+
+    needs_unknown = any(s.label == UNKNOWN_BLOCK for s in plan.shots)
+    cell = cell or load_katana_cell(with_unknown_block=needs_unknown)
+    blocks = scene_blocks(cell)
+    missing = sorted({s.label for s in plan.shots} - set(blocks) - {EMPTY_LABEL})
+    if missing:
+        raise SceneError(f"objects {missing} are not in the cell. Available objects: {blocks}")
+    arm = Arm(cell, KATANA)
+    ik = IKSolver(cell, KATANA)
+    set_home(cell, arm)
+    park_blocks(cell, blocks)
+    q = move_to_capture_pose(cell, arm, ik, plan.capture_height)
+    cross = capture_cross_position(cell)
+    nominal = nominal_lighting(cell.model)
+    cam_pose = cell.camera_pose(WRIST_CAMERA)
+    attrs = {"camera": WRIST_CAMERA, "seed": plan.seed, "object_names": list(plan.objects),
+             "unknown_objects": list(plan.unknown_objects), "capture_height": plan.capture_height,
+             "capture_q": q.tolist(), "options": plan.options,
+             "notes": "lfd collect images: Katana wrist camera over the capture cross"}
+    w, h = plan.width, plan.height
+    counts: dict[str, dict[str, int]] = {}
+    with ImageSetWriter(output, width=w, height=h, n_lights=cell.model.nlight, plan_hash=plan.hash(),
+                        n_planned=len(plan.shots), attrs=attrs, resume=resume) as writer:
+        start = writer.count
+        if not writer.has_background:
+            apply_lighting(cell.model, nominal)
+            writer.set_background(cell.render_rgb(WRIST_CAMERA, w, h), cam_pose)
+        try:
+            for i, s in enumerate(plan.shots):
+                counts.setdefault(s.split, {}).setdefault(s.label, 0)
+                counts[s.split][s.label] += 1
+                if i < start:
+                    continue
+                light = nominal if s.light_pos is None else Lighting(
+                    np.array(s.light_pos).reshape(-1, 3), np.array(s.light_diffuse).reshape(-1, 3))
+                apply_lighting(cell.model, light)
+                obj_pos = np.full(3, np.nan)
+                if s.label != EMPTY_LABEL:
+                    obj_pos = np.array([cross[0] + s.offset[0], cross[1] + s.offset[1], block_rest_z(cell, s.label)])
+                    cell.set_object_pose(s.label, obj_pos, s.yaw)
+                img = cell.render_rgb(WRIST_CAMERA, w, h)
+                if s.label != EMPTY_LABEL:
+                    park_blocks(cell, [s.label])
+                writer.append(ImageRecord(img, s.label, s.split, s.yaw, np.array(s.offset), obj_pos,
+                                          light.pos, light.diffuse, cell.camera_pose(WRIST_CAMERA)))
+                if progress is not None:
+                    progress(i + 1, len(plan.shots))
+        finally:
+            apply_lighting(cell.model, nominal)
+        if writer.count >= len(plan.shots):
+            writer.mark_complete()
+        n = writer.count
+        resumed = writer.resumed and start > 0
+    return CollectionResult(Path(output), n, n - start, resumed, q, cam_pose, counts)
+
+
+__all__ = [
+    "CAPTURE_HEIGHT",
+    "KATANA_BLOCKS",
+    "UNKNOWN_BLOCK",
+    "WRIST_CAMERA",
+    "CollectionPlan",
+    "CollectionResult",
+    "Lighting",
+    "Shot",
+    "apply_lighting",
+    "collect_images",
+    "jitter_lighting",
+    "load_katana_cell",
+    "move_to_capture_pose",
+    "nominal_lighting",
+    "park_blocks",
+    "plan_image_collection",
+]
