@@ -66,9 +66,9 @@
     <!-- table: two halves, default wood (x < 0) and rubber (x > 0) -->
     <body name="table" childclass="cell">
       <geom name="table_half_a" type="box" size="0.5 1 0.02" pos="-0.5 0 -0.02"
-            rgba="0.72 0.58 0.45 1" friction="0.4 0.005 0.002"/>
+            rgba="0.72 0.58 0.45 1" friction="0.4 0.005 0.001"/>
       <geom name="table_half_b" type="box" size="0.5 1 0.02" pos="0.5 0 -0.02"
-            rgba="0.17 0.17 0.17 1" friction="1.0 0.01 0.005"/>
+            rgba="0.17 0.17 0.17 1" friction="1.0 0.01 0.004"/>
       <geom name="table_leg_1" class="cell_visual" type="box" size="0.03 0.03 0.38" pos="0.93 0.93 -0.42"/>
       <geom name="table_leg_2" class="cell_visual" type="box" size="0.03 0.03 0.38" pos="-0.93 0.93 -0.42"/>
       <geom name="table_leg_3" class="cell_visual" type="box" size="0.03 0.03 0.38" pos="-0.93 -0.93 -0.42"/>

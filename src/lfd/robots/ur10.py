@@ -15,6 +15,7 @@ DH parameters, limits and masses are those of ``/shared/ROBOTS.md`` (public UR-1
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, replace
 from typing import Any
 
@@ -77,7 +78,7 @@ UR10 = ArmSpec(
 
 
 def _dh(theta: float, d: float, a: float, alpha: float) -> np.ndarray:
-    ct, st, ca, sa = np.cos(theta), np.sin(theta), np.cos(alpha), np.sin(alpha)
+    ct, st, ca, sa = math.cos(theta), math.sin(theta), math.cos(alpha), math.sin(alpha)
     return np.array([
         [ct, -st * ca, st * sa, a * ct],
         [st, ct * ca, -ct * sa, a * st],
@@ -123,12 +124,15 @@ def ur10_flange_world(q: npt.ArrayLike) -> np.ndarray:
     return base2world() @ ur10_dh_fk(q)
 
 
-def _dh_inv(theta: float, i: int) -> np.ndarray:
-    t = _dh(theta, UR10_DH_D[i], UR10_DH_A[i], UR10_DH_ALPHA[i])
+def _rigid_inv(t: np.ndarray) -> np.ndarray:
     inv = np.eye(4)
     inv[:3, :3] = t[:3, :3].T
     inv[:3, 3] = -t[:3, :3].T @ t[:3, 3]
     return inv
+
+
+def _dh_inv(theta: float, i: int) -> np.ndarray:
+    return _rigid_inv(_dh(theta, UR10_DH_D[i], UR10_DH_A[i], UR10_DH_ALPHA[i]))
 
 
 @dataclass(frozen=True)
@@ -169,7 +173,7 @@ def ur10_analytic_ik(flange2base: npt.ArrayLike, *, singular_tol: float = 1e-9) 
     sols: list[AnalyticIKSolution] = []
     phi = np.arctan2(p05[1], p05[0])
     psi = np.arccos(np.clip(d4 / r_xy, -1.0, 1.0))
-    t60 = np.linalg.inv(t06)
+    t60 = _rigid_inv(t06)
     for s_sh in (1, -1):
         q1 = phi + s_sh * psi + np.pi / 2
         s1, c1 = np.sin(q1), np.cos(q1)
@@ -194,7 +198,7 @@ def ur10_analytic_ik(flange2base: npt.ArrayLike, *, singular_tol: float = 1e-9) 
                 q3 = s_el * np.arccos(np.clip(c3, -1.0, 1.0))
                 q2 = -np.arctan2(p13[1], -p13[0]) + np.arcsin(np.clip(a3 * np.sin(q3) / n13, -1.0, 1.0))
                 t13 = _dh(q2, UR10_DH_D[1], a2, UR10_DH_ALPHA[1]) @ _dh(q3, UR10_DH_D[2], a3, UR10_DH_ALPHA[2])
-                t34 = np.linalg.inv(t13) @ t14
+                t34 = _rigid_inv(t13) @ t14
                 q4 = np.arctan2(t34[1, 0], t34[0, 0])
                 q = (np.array([q1, q2, q3, q4, q5, q6]) + np.pi) % (2 * np.pi) - np.pi
                 sols.append(AnalyticIKSolution(q, s_sh, s_wr, s_el))
@@ -276,6 +280,7 @@ class UR10IKSolver(IKSolver):
         pos, rot = self.fk(q_zero)
         flange2world0 = np.linalg.inv(self._world2base) @ ur10_dh_fk(q_zero)
         self._flange2tcp = np.linalg.inv(np.linalg.inv(flange2world0) @ make_transform(rot, pos))
+        self._seed_branch: tuple[int, int, int] | None = None
 
     def closed_form_seeds(self, position: npt.ArrayLike, rotation: npt.ArrayLike,
                           q_ref: npt.ArrayLike | None = None) -> list[np.ndarray]:
@@ -284,7 +289,12 @@ class UR10IKSolver(IKSolver):
         tcp2world = make_transform(check_array(rotation, "rotation", (3, 3)), check_array(position, "position", (3,)))
         flange2base = self._world2base @ tcp2world @ self._flange2tcp
         ref = np.asarray(self.spec.ik_seed if q_ref is None else q_ref, dtype=float)
-        ref_branch = _branch_of(ref)
+        if q_ref is None:
+            if self._seed_branch is None:
+                self._seed_branch = _branch_of(ref)
+            ref_branch = self._seed_branch
+        else:
+            ref_branch = _branch_of(ref)
         scored = []
         for sol in ur10_analytic_ik(flange2base):
             q = wrap_toward(sol.q, ref, self.lower, self.upper)
@@ -301,6 +311,12 @@ class UR10IKSolver(IKSolver):
             return super().solve(position, rotation, axis=axis, q0=q0, max_iterations=max_iterations,
                                  restarts=restarts)
         iterations = 0
+        if q0 is not None:
+            # warm start (e.g. along a straight line): a few mink iterations from q0 keep the branch
+            res = super().solve(position, rotation, q0=q0, max_iterations=8, restarts=0)
+            if res.success:
+                return res
+            iterations += res.iterations
         last: IKResult | None = None
         for seed in self.closed_form_seeds(position, rotation, q0):
             res = super().solve(position, rotation, q0=seed, max_iterations=20, restarts=0)

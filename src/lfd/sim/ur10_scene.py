@@ -102,8 +102,8 @@ class Surface:
 
 
 SURFACES: dict[str, Surface] = {
-    "wood": Surface("wood", (0.4, 0.005, 0.002), (0.72, 0.58, 0.45, 1.0)),
-    "rubber": Surface("rubber", (1.0, 0.01, 0.005), (0.17, 0.17, 0.17, 1.0)),
+    "wood": Surface("wood", (0.4, 0.005, 0.001), (0.72, 0.58, 0.45, 1.0)),
+    "rubber": Surface("rubber", (1.0, 0.01, 0.004), (0.17, 0.17, 0.17, 1.0)),
 }
 
 TABLE_HALVES = ("table_half_a", "table_half_b")
