@@ -1,0 +1,338 @@
+"""Perception commands: ``lfd collect images``, ``lfd collect calibration``, ``lfd train-pca``,
+``lfd calibrate`` and ``lfd localize`` (Katana study, practical section 2 and 4.2.1)."""
+
+from __future__ import annotations
+
+from contextlib import contextmanager
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from lfd.cli.app import app, collect_app
+from lfd.errors import InvalidInputError
+
+_BLOCKS = "block_cube,block_cylinder,block_prism,block_brick,block_small_cube"
+
+
+def _data(*parts: str) -> Path:
+    from lfd.paths import default_data_dir
+
+    return default_data_dir().joinpath(*parts)
+
+
+@contextmanager
+def _progress(description: str, total: int):  # noqa: ANN202
+    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
+
+    with Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TimeRemainingColumn(),
+                  transient=True) as bar:
+        task = bar.add_task(description, total=total)
+        yield lambda done, n: bar.update(task, completed=done, total=n)
+
+
+def _names(text: str) -> list[str]:
+    out = [t.strip() for t in text.split(",") if t.strip()]
+    return out
+
+
+# ---------------------------------------------------------------- collect images
+@collect_app.command("images")
+def collect_images_cmd(
+    output: Annotated[Path | None, typer.Option(help="HDF5 image set (default data/images/image_set.h5)")] = None,
+    objects: Annotated[str, typer.Option(help="comma-separated blocks to photograph")] = _BLOCKS,
+    images_per_object: Annotated[int, typer.Option(help="training images per object")] = 10,
+    test_per_object: Annotated[int, typer.Option(help="test images per object")] = 5,
+    test_fraction: Annotated[float | None, typer.Option(
+        help="instead: fraction of images-per-object moved to the test set")] = None,
+    unknown_objects: Annotated[str, typer.Option(help="untrained blocks, test set only ('' for none)")] = \
+        "block_unknown",
+    unknown_images: Annotated[int, typer.Option(help="test images per untrained block")] = 5,
+    empty_images: Annotated[int, typer.Option(help="test images of the empty cross")] = 5,
+    jitter_test: Annotated[bool, typer.Option(help="lighting jitter on the test images")] = True,
+    jitter_train: Annotated[bool, typer.Option(help="lighting jitter on the training images")] = True,
+    width: Annotated[int, typer.Option(help="image width [px]")] = 640,
+    height: Annotated[int, typer.Option(help="image height [px]")] = 480,
+    png: Annotated[bool, typer.Option(help="also write training/ and testing/ PNG folders")] = False,
+    resume: Annotated[bool, typer.Option(help="continue an interrupted collection with the same plan")] = True,
+    seed: Annotated[int, typer.Option(help="seed of yaw, offset and lighting draws")] = 0,
+) -> None:
+    """Photograph each block on the capture cross with the wrist camera (the practical's pca/grab)."""
+    from lfd.io.image_sets import export_pngs, load_image_set
+    from lfd.io.metrics import write_metrics
+    from lfd.tasks.image_collection import collect_images, load_katana_cell, plan_image_collection
+
+    output = output or _data("images", "image_set.h5")
+    unknown = _names(unknown_objects)
+    cell = load_katana_cell(with_unknown_block="block_unknown" in unknown)
+    plan = plan_image_collection(cell.model, _names(objects), images_per_object=images_per_object,
+                                 test_per_object=test_per_object, test_fraction=test_fraction,
+                                 unknown_objects=unknown, unknown_images=unknown_images, empty_images=empty_images,
+                                 seed=seed, jitter_train=jitter_train, jitter_test=jitter_test, width=width,
+                                 height=height)
+    with _progress("grabbing wrist images", len(plan.shots)) as cb:
+        res = collect_images(plan, output, cell=cell, resume=resume, progress=cb)
+    if png:
+        export_pngs(load_image_set(output), Path(output).parent)
+    n_train = sum(res.counts.get("train", {}).values())
+    n_test = sum(res.counts.get("test", {}).values())
+    write_metrics(Path(output).parent, {"command": "collect images", "n_images": res.n_images, "n_train": n_train,
+                                        "n_test": n_test, "counts": res.counts, "seed": seed,
+                                        "resumed": res.resumed})
+    typer.echo(f"{res.n_images} images ({n_train} train, {n_test} test; {res.n_new} new"
+               f"{', resumed' if res.resumed else ''}) of {width}x{height} -> {output}")
+
+
+# ---------------------------------------------------------------- train-pca
+@app.command("train-pca")
+def train_pca_cmd(
+    images: Annotated[Path | None, typer.Option(help="HDF5 image set (default data/images/image_set.h5)")] = None,
+    output: Annotated[Path | None, typer.Option(help="output folder (default data/pca)")] = None,
+    objects: Annotated[str | None, typer.Option(
+        help="comma-separated objects to train (default: the set's objects)")] = None,
+    energy: Annotated[float, typer.Option(help="PCA energy threshold")] = 0.85,
+    n_components: Annotated[int | None, typer.Option(help="fix the number of eigen-images instead")] = None,
+    width: Annotated[int, typer.Option(help="resized width [px]")] = 128,
+    height: Annotated[int, typer.Option(help="resized height [px]")] = 96,
+    subtract_background: Annotated[bool, typer.Option(help="subtract the empty-cross image")] = True,
+    align: Annotated[bool, typer.Option(help="segment the object and turn it to its principal axis")] = True,
+    normalize: Annotated[str, typer.Option(help="none, unit or table")] = "table",
+    reject_factor: Annotated[float, typer.Option(help="rejection distance / largest training distance")] = 1.0,
+    seed: Annotated[int, typer.Option(help="unused by the deterministic PCA; recorded")] = 0,
+) -> None:
+    """Train the PCA recogniser on the training split; evaluate accuracy and rejection on the test split."""
+    import numpy as np
+
+    from lfd.io.image_sets import load_image_set
+    from lfd.io.metrics import write_metrics
+    from lfd.perception.recognition import Preprocessing, Recognition, confusion_matrix
+
+    images = images or _data("images", "image_set.h5")
+    output = output or _data("pca")
+    s = load_image_set(images)
+    trained = _names(objects) if objects else s.object_names
+    tr = s.mask("train", trained)
+    if tr.sum() < 2:
+        raise InvalidInputError(f"{images}: fewer than 2 training images of {trained}")
+    prep = Preprocessing(width, height, subtract_background, normalize, align)
+    with _progress("training PCA", 1) as cb:
+        rec = Recognition.train(s.images[tr], s.labels[tr], s.background, prep=prep, energy=energy,
+                                n_components=n_components, reject_factor=reject_factor)
+        cb(1, 1)
+    rec.save(output)
+    te = s.mask("test", trained)
+    neg = s.mask("test", exclude=trained)
+    classes = rec.label_names
+    metrics: dict = {"command": "train-pca", "images": str(images), "objects": classes, "energy": energy,
+                     "n_components": rec.recognizer.n_components, "n_train": int(tr.sum()),
+                     "preprocessing": prep.__dict__, "reject_threshold": rec.recognizer.reject_threshold,
+                     "seed": seed}
+    acc = float("nan")
+    if te.any():
+        p = rec.predict(s.images[te])
+        acc = float(np.mean(np.array(p.names) == s.labels[te]))
+        cm = confusion_matrix(list(s.labels[te]), p.names, classes)
+        metrics.update({"accuracy": acc, "n_test": int(te.sum()), "false_reject_rate": float(p.rejected.mean()),
+                        "confusion_matrix": cm.tolist(), "confusion_columns": [*classes, "unknown"]})
+        _plot_confusion(cm, classes, Path(output) / "confusion_matrix.png")
+    rej = float("nan")
+    if neg.any():
+        q = rec.predict(s.images[neg])
+        rej = float(q.rejected.mean())
+        per = {lab: float(q.rejected[s.labels[neg] == lab].mean()) for lab in sorted(set(s.labels[neg]))}
+        metrics.update({"reject_rate": rej, "n_reject_test": int(neg.sum()), "reject_rate_by_label": per})
+    saving = rec.recognizer.storage_saving()
+    metrics["storage"] = {"before": saving.before, "after": saving.after, "saving": saving.saving,
+                          "bytes_before_int32": 4 * saving.before, "bytes_after_int32": 4 * saving.after}
+    _plot_pca(rec, Path(output))
+    write_metrics(output, metrics)
+    typer.echo(f"PCA: {rec.recognizer.n_components} eigen-images for {energy:.0%} energy, {int(tr.sum())} training "
+               f"images; accuracy {acc:.1%} on {int(te.sum())} test images; rejected {rej:.1%} of "
+               f"{int(neg.sum())} untrained/empty; memory saved {saving.saving:.0%} -> {output}")
+
+
+def _plot_confusion(cm, classes: list[str], path: Path) -> None:  # noqa: ANN001
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    cols = [*classes, "unknown"]
+    fig, ax = plt.subplots(figsize=(1.2 * len(cols) + 2, 0.9 * len(classes) + 2))
+    ax.imshow(cm, cmap="Blues")
+    for i in range(cm.shape[0]):
+        for j in range(cm.shape[1]):
+            ax.text(j, i, str(cm[i, j]), ha="center", va="center")
+    ax.set_xticks(range(len(cols)), [c.replace("block_", "") for c in cols], rotation=30)
+    ax.set_yticks(range(len(classes)), [c.replace("block_", "") for c in classes])
+    ax.set_xlabel("predicted")
+    ax.set_ylabel("true")
+    fig.tight_layout()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
+
+
+def _plot_pca(rec, folder: Path) -> None:  # noqa: ANN001
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    import numpy as np
+
+    try:
+        from lfd.viz.learn_plots import save_eigen_images
+
+        save_eigen_images(rec.recognizer, folder / "eigen_images.png")
+    except ImportError:
+        ev = rec.recognizer.eigen_images()
+        fig, axes = plt.subplots(1, len(ev), figsize=(2 * len(ev), 2), squeeze=False)
+        for a, e in zip(axes[0], ev, strict=True):
+            a.imshow(e, cmap="gray")
+            a.axis("off")
+        fig.savefig(folder / "eigen_images.png", dpi=100)
+        plt.close(fig)
+    lam = rec.recognizer.eigenvalues_
+    cum = np.cumsum(lam) / lam.sum()
+    fig, ax = plt.subplots(figsize=(5, 3.5))
+    ax.plot(np.arange(1, len(cum) + 1), cum, "o-", ms=3)
+    ax.axhline(rec.recognizer.energy, color="r", ls="--", label=f"threshold {rec.recognizer.energy:.2f}")
+    ax.axvline(rec.recognizer.n_components, color="g", ls=":", label=f"k = {rec.recognizer.n_components}")
+    ax.set_xlabel("number of eigen-images")
+    ax.set_ylabel("cumulative energy")
+    ax.legend()
+    fig.tight_layout()
+    fig.savefig(folder / "cumulative_energy.png", dpi=100)
+    plt.close(fig)
+
+
+# ---------------------------------------------------------------- calibration
+@collect_app.command("calibration")
+def collect_calibration_cmd(
+    output: Annotated[Path | None, typer.Option(help="points JSON (default data/calibration/points.json)")] = None,
+    points: Annotated[int, typer.Option(help="points used for fitting")] = 8,
+    validate: Annotated[int, typer.Option(help="new points for validation")] = 10,
+    block: Annotated[str, typer.Option(help="block placed on each point")] = "block_cube",
+    pixel_noise: Annotated[float, typer.Option(help="std of centroid noise [px]")] = 0.5,
+    placement_noise: Annotated[float, typer.Option(help="std of placement error [m]")] = 0.001,
+    save_images: Annotated[bool, typer.Option(help="write the overhead images as PNG")] = False,
+    seed: Annotated[int, typer.Option(help="seed of points and noise")] = 0,
+) -> None:
+    """Move the tool to table points (FK) and locate a block there in the overhead image."""
+    from lfd.io.metrics import write_metrics
+    from lfd.tasks.calibration_collection import collect_calibration_points, save_points
+
+    output = output or _data("calibration", "points.json")
+    with _progress("calibration points", points + validate) as cb:
+        pts = collect_calibration_points(points, validate, seed=seed, block=block, pixel_noise_px=pixel_noise,
+                                         placement_noise_m=placement_noise, progress=cb,
+                                         image_dir=Path(output).parent / "images" if save_images else None)
+    save_points(output, pts)
+    n_fit = int((pts.split == "fit").sum())
+    write_metrics(Path(output).parent / "collect_metrics.json",
+                  {"command": "collect calibration", "n_fit": n_fit, "n_validate": int(len(pts.split) - n_fit),
+                   **pts.meta})
+    typer.echo(f"{len(pts.split)} point pairs ({n_fit} fit, {len(pts.split) - n_fit} validate; "
+               f"{pts.meta['n_failed']} failed) -> {output}")
+
+
+@app.command("calibrate")
+def calibrate_cmd(
+    points: Annotated[Path | None, typer.Option(help="points JSON (default data/calibration/points.json)")] = None,
+    output: Annotated[Path | None, typer.Option(help="calibration file (default data/calibration/calibration.json)")]
+    = None,
+    method: Annotated[str, typer.Option(help="two-stage, umeyama, ransac or soft-l1")] = "two-stage",
+    threshold_mm: Annotated[float, typer.Option(help="inlier threshold of ransac / soft-l1 scale [mm]")] = 5.0,
+    seed: Annotated[int, typer.Option(help="seed of RANSAC sampling")] = 0,
+) -> None:
+    """Fit X_robot = G R(theta) X_cam + P to the fit points; validate on the new points (RMS mm)."""
+    import numpy as np
+
+    from lfd.io.calibration_file import save_calibration
+    from lfd.io.metrics import write_metrics
+    from lfd.learn.calibration import METHODS, fit_calibration
+    from lfd.tasks.calibration_collection import load_points
+
+    if method not in METHODS:
+        raise InvalidInputError(f"unknown method '{method}'. Available methods: {list(METHODS)}")
+    points = points or _data("calibration", "points.json")
+    output = output or _data("calibration", "calibration.json")
+    pts = load_points(points)
+    uv, xy = pts.select("fit")
+    cal = fit_calibration(uv, xy, method, rng=np.random.default_rng(seed), threshold_m=threshold_mm / 1000)
+    vuv, vxy = pts.select("validate")
+    val = float(cal.rms_error_m(vuv, vxy) * 1000) if len(vuv) else float("nan")
+    others = {m: float(fit_calibration(uv, xy, m, rng=np.random.default_rng(seed)).rms_error_m(vuv, vxy) * 1000)
+              for m in METHODS} if len(vuv) else {}
+    save_calibration(output, cal, camera=pts.meta.get("camera", "overhead"),
+                     image_size=(pts.meta.get("image_width", 640), pts.meta.get("image_height", 480)),
+                     table_z=pts.meta.get("table_z", float("nan")))
+    write_metrics(Path(output).parent, {
+        "command": "calibrate", "method": method, "G": cal.scale, "theta": cal.theta,
+        "P": cal.translation.tolist(), "flip_v": cal.flip_v, "n_fit": len(uv), "n_validate": len(vuv),
+        "fit_rms_mm": cal.rms_m * 1000, "residuals_mm": (cal.residuals_m * 1000).tolist(),
+        "inliers": cal.inliers.tolist(), "validation_rms_mm": val,
+        "validation_max_mm": float(cal.errors_m(vuv, vxy).max() * 1000) if len(vuv) else float("nan"),
+        "validation_rms_mm_by_method": others, "seed": seed})
+    typer.echo(f"{method}: G = {cal.scale * 1000:.4f} mm/px, theta = {np.degrees(cal.theta):.2f} deg, "
+               f"P = ({cal.translation[0]:.4f}, {cal.translation[1]:.4f}) m; fit RMS {cal.rms_m * 1000:.2f} mm on "
+               f"{len(uv)} points, validation RMS {val:.2f} mm on {len(vuv)} new points -> {output}")
+
+
+@app.command("localize")
+def localize_cmd(
+    calibration: Annotated[Path | None, typer.Option(help="calibration file")] = None,
+    output: Annotated[Path | None, typer.Option(help="output folder (default data/localize)")] = None,
+    blocks: Annotated[str, typer.Option(help="blocks scattered at random")] = _BLOCKS,
+    max_obj: Annotated[int, typer.Option(help="MAX_OBJ")] = 10,
+    threshold: Annotated[float, typer.Option(help="LOCALIZATION_THRESHOLD")] = 20.0,
+    mode: Annotated[str, typer.Option(help="chroma (shadow-invariant) or grey (the practical's)")] = "chroma",
+    seed: Annotated[int, typer.Option(help="seed of the random layout")] = 0,
+) -> None:
+    """Scatter blocks at random, locate them in the overhead image, report robot-frame errors (truth for scoring)."""
+    import cv2
+    import numpy as np
+
+    from lfd.io.calibration_file import load_calibration
+    from lfd.io.metrics import write_metrics
+    from lfd.perception.localization import draw_overlay, localize_blobs, match_to_truth
+    from lfd.robots.arm import Arm
+    from lfd.robots.katana import KATANA, world_to_base
+    from lfd.sim.katana_scene import apply_layout, random_block_layout
+    from lfd.tasks.calibration_collection import OVERHEAD_CAMERA
+    from lfd.tasks.image_collection import load_katana_cell, park_blocks, scene_blocks, set_home
+
+    calibration = calibration or _data("calibration", "calibration.json")
+    output = output or _data("localize")
+    cf = load_calibration(calibration)
+    names = _names(blocks)
+    cell = load_katana_cell(with_unknown_block=False)
+    set_home(cell, Arm(cell, KATANA))
+    park_blocks(cell, scene_blocks(cell))
+    w, h = cf.image_size
+    with _progress("localising", 2) as cb:
+        background = cell.render_rgb(OVERHEAD_CAMERA, w, h)
+        layout = random_block_layout(np.random.default_rng(seed), cell, names)
+        apply_layout(cell, layout)
+        img = cell.render_rgb(OVERHEAD_CAMERA, w, h)
+        cb(1, 2)
+        loc = localize_blobs(img, background, max_obj=max_obj, threshold=threshold, mode=mode,
+                             calibration=cf.calibration)
+        cb(2, 2)
+    true_xy = np.array([world_to_base(cell, layout[n][0])[:2] for n in names])
+    found = loc.positions_robot if loc.positions_robot is not None else np.zeros((0, 2))
+    idx, dist = match_to_truth(found, true_xy)
+    labels = ["?"] * len(loc.blobs)
+    for n, i in zip(names, idx, strict=True):
+        if i >= 0:
+            labels[i] = n.replace("block_", "")
+    Path(output).mkdir(parents=True, exist_ok=True)
+    cv2.imwrite(str(Path(output) / "overlay.png"), cv2.cvtColor(draw_overlay(img, loc, labels), cv2.COLOR_RGB2BGR))
+    err_mm = dist * 1000
+    write_metrics(output, {"command": "localize", "n_blocks": len(names), "n_found": len(loc.blobs),
+                           "errors_mm": {n: e for n, e in zip(names, err_mm.tolist(), strict=True)},
+                           "max_error_mm": float(np.nanmax(err_mm)) if len(err_mm) else float("nan"),
+                           "mean_error_mm": float(np.nanmean(err_mm)) if len(err_mm) else float("nan"),
+                           "positions_robot": found.tolist(), "mode": mode, "seed": seed})
+    typer.echo(f"found {len(loc.blobs)} of {len(names)} blocks; error mean {np.nanmean(err_mm):.2f} mm, "
+               f"max {np.nanmax(err_mm):.2f} mm (robot frame) -> {output}")
