@@ -120,6 +120,31 @@ class FastRenderer:
         self._renderer.disable_depth_rendering()
         return out
 
+    def rgbd(self, camera: str) -> tuple[np.ndarray, np.ndarray]:
+        """RGB (H, W, 3) uint8 and depth (H, W) float64 [m] from a single render pass.
+
+        Reads the colour and depth buffers of one ``mjr_render`` (half the cost of two renders),
+        converting the reversed-Z buffer to metric depth exactly as ``mujoco.Renderer`` does.
+        """
+        self.cell.camera_id(camera)
+        r = self._renderer
+        self._update(camera)
+        if r._gl_context:
+            r._gl_context.make_current()
+        rgb = np.empty((self.height, self.width, 3), dtype=np.uint8)
+        zbuf = np.empty((self.height, self.width), dtype=np.float32)
+        mujoco.mjr_render(r._rect, r._scene, r._mjr_context)
+        mujoco.mjr_readPixels(rgb, zbuf, r._rect, r._mjr_context)
+        m = self.cell.model
+        znear = np.float32(m.vis.map.znear * m.stat.extent)
+        zfar = np.float32(m.vis.map.zfar * m.stat.extent)
+        c_coef = -(zfar + znear) / (zfar - znear)
+        d_coef = -(np.float32(2) * zfar * znear) / (zfar - znear)
+        c_coef = np.float32(-0.5) * c_coef - np.float32(0.5)
+        d_coef = np.float32(-0.5) * d_coef
+        depth = (d_coef / (zbuf.astype(np.float64) + c_coef)).astype(np.float32).astype(np.float64)
+        return np.flipud(rgb).copy(), np.flipud(depth).copy()
+
     def close(self) -> None:
         self._renderer.close()
 
@@ -142,7 +167,7 @@ def render_cloud(cell: Cell, camera: str, width: int = 320, height: int = 240, *
             (a colour filter run on the image, so only the object's pixels become points).
     """
     if renderer is not None:
-        rgb, depth = renderer.rgb(camera), renderer.depth(camera).astype(np.float64)
+        rgb, depth = renderer.rgbd(camera)
     else:
         rgb = cell.render_rgb(camera, width, height)
         depth = cell.render_depth(camera, width, height).astype(np.float64)
@@ -199,8 +224,11 @@ def voxel_downsample(cloud: PointCloud, voxel_m: float) -> PointCloud:
     """One point per occupied voxel of size ``voxel_m`` [m]: the mean position and mean colour."""
     if len(cloud) == 0 or voxel_m <= 0:
         return cloud
-    keys = np.floor(cloud.points / voxel_m).astype(np.int64)
-    _, inverse, counts = np.unique(keys, axis=0, return_inverse=True, return_counts=True)
+    cells = np.floor(cloud.points / voxel_m).astype(np.int64)
+    cells -= cells.min(axis=0)
+    span = cells.max(axis=0) + 1
+    keys = (cells[:, 0] * span[1] + cells[:, 1]) * span[2] + cells[:, 2]
+    _, inverse, counts = np.unique(keys, return_inverse=True, return_counts=True)
     inverse = inverse.ravel()
     m = counts.shape[0]
     pts = np.zeros((m, 3))

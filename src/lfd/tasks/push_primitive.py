@@ -1,0 +1,281 @@
+"""The study's push primitive (section 3.3.2): approach behind the object, push through it, retreat.
+
+Given the object at (X, Y, Z) [m, world], a direction ``theta`` [rad] and a distance D:
+
+1. **Approach** to the pre-push pose (X - a cos theta, Y - a sin theta, Z) with the study's tool
+   orientation (roll pi, pitch pi/4, yaw theta), a = 0.10 m behind the object. The study kept a
+   5 cm dome around the object out of the approach planning; here the arm first makes a joint move
+   to a point ``safe_height`` above the pre-push point (the sampled tool path of that move is
+   checked against the dome and the height raised if it enters it), then descends straight down.
+2. **Push**: a straight tool line through the object to (X + D cos theta, Y + D sin theta, Z).
+3. **Retreat**: straight up by ``safe_height``.
+
+Everything is planned before anything moves (:func:`plan_push`, inspectable on its own); a push
+whose approach or line cannot be planned is *skipped* with its reason and the arm does not move.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+from lfd.control.motion import (
+    MIN_JERK_PEAK,
+    CartesianPlan,
+    MotionResult,
+    Observer,
+    follow_joint_path,
+    min_jerk,
+    plan_straight,
+    wait,
+)
+from lfd.robots.arm import Arm
+from lfd.robots.ik import IKSolver
+from lfd.sim.transforms import rpy_to_matrix
+from lfd.validation import check_array, check_positive
+
+#: The study's push orientation: roll pi, pitch pi/4 (tool tilted 45 deg down), yaw = direction.
+PUSH_ROLL = np.pi
+PUSH_PITCH = np.pi / 4
+
+#: Skip reasons (the keys of the "skipped by reason" summary).
+SKIP_APPROACH_IK = "approach_ik"
+SKIP_APPROACH_DOME = "approach_dome"
+SKIP_DESCENT = "descent_line"
+SKIP_PUSH_LINE = "push_line"
+SKIP_RETREAT = "retreat_line"
+SKIP_APPROACH_COLLISION = "approach_collision"
+SKIP_NOT_FOUND = "object_not_found"
+SKIP_REASONS = (SKIP_APPROACH_IK, SKIP_APPROACH_DOME, SKIP_DESCENT, SKIP_PUSH_LINE, SKIP_RETREAT,
+                SKIP_APPROACH_COLLISION, SKIP_NOT_FOUND)
+
+
+def push_rotation(theta: float) -> np.ndarray:
+    """Tool rotation (3, 3, world) of a push along ``theta`` [rad]: RPY (pi, pi/4, theta)."""
+    return rpy_to_matrix(PUSH_ROLL, PUSH_PITCH, float(theta))
+
+
+@dataclass(frozen=True)
+class PushCommand:
+    """A push as the study commanded it.
+
+    Attributes:
+        position: object position (3,) [m, world] (the push height is its z).
+        theta: push direction [rad] about the world z axis.
+        distance: how far past the object's centre the tool goes [m] (the study: 0.10).
+        approach_offset: pre-push distance behind the object [m] (the study: 0.10).
+        safe_height: approach/retreat height above the push line [m].
+        dome_radius: radius of the keep-out dome around the object during the approach [m].
+        speed: peak tool speed of the push line [m/s].
+    """
+
+    position: np.ndarray
+    theta: float
+    distance: float = 0.10
+    approach_offset: float = 0.10
+    safe_height: float = 0.15
+    dome_radius: float = 0.05
+    speed: float = 0.10
+
+    @property
+    def direction(self) -> np.ndarray:
+        """Unit push direction (3,) in the world xy plane."""
+        return np.array([np.cos(self.theta), np.sin(self.theta), 0.0])
+
+    @property
+    def start(self) -> np.ndarray:
+        """Pre-push tool position (3,) [m, world]."""
+        return self.position - self.approach_offset * self.direction
+
+    @property
+    def end(self) -> np.ndarray:
+        """End of the push line (3,) [m, world]."""
+        return self.position + self.distance * self.direction
+
+    @property
+    def rotation(self) -> np.ndarray:
+        return push_rotation(self.theta)
+
+
+@dataclass(frozen=True)
+class PushPlan:
+    """Joint paths of a whole push, solved before moving.
+
+    ``q_above`` is the joint target above the pre-push point; ``descent``, ``push`` and ``retreat``
+    are straight tool lines. ``reason`` is one of :data:`SKIP_REASONS` when ``success`` is false,
+    with ``detail`` saying more.
+    """
+
+    success: bool
+    command: PushCommand
+    q_above: np.ndarray | None = None
+    approach_path: np.ndarray | None = None
+    descent: CartesianPlan | None = None
+    push: CartesianPlan | None = None
+    retreat: CartesianPlan | None = None
+    reason: str = ""
+    detail: str = ""
+
+
+@dataclass(frozen=True)
+class PushResult:
+    """Outcome of :func:`execute_push`.
+
+    Attributes:
+        executed: the push line was run (fully or until a collision).
+        skipped: nothing was pushed: planning failed, or the approach collided; ``reason`` says why.
+        reason: a skip reason from :data:`SKIP_REASONS`, or ``"push_collision"`` if the push line
+            was stopped by an arm/obstacle contact, else empty.
+        detail: the planner's or motion's own message.
+        push_start_time, push_end_time: simulated times [s] of the push line.
+        tool_error_m: tool position error at the end of the push line [m] (NaN if not executed).
+        push_motion: the push line's :class:`MotionResult`.
+    """
+
+    executed: bool
+    skipped: bool
+    reason: str = ""
+    detail: str = ""
+    push_start_time: float = float("nan")
+    push_end_time: float = float("nan")
+    tool_error_m: float = float("nan")
+    push_motion: MotionResult | None = None
+
+
+def _joint_path(arm: Arm, q_from: np.ndarray, q_to: np.ndarray, speed_scale: float,
+                control_dt: float) -> np.ndarray:
+    vmax = arm.max_velocity * speed_scale
+    duration = float(np.max(MIN_JERK_PEAK * np.abs(q_to - q_from) / vmax))
+    n = max(1, int(np.ceil(duration / control_dt)))
+    s = min_jerk(np.arange(1, n + 1) / n)[:, None]
+    return q_from + s * (q_to - q_from)
+
+
+def _dome_clearance(ik: IKSolver, path: np.ndarray, center: np.ndarray, samples: int = 25) -> float:
+    """Smallest distance [m] of the sampled tool path to the dome centre (object position)."""
+    idx = np.unique(np.linspace(0, len(path) - 1, min(samples, len(path))).astype(int))
+    return float(min(np.linalg.norm(ik.fk(path[i])[0] - center) for i in idx))
+
+
+def plan_push(arm: Arm, ik: IKSolver, command: PushCommand, *, q_start: np.ndarray | None = None,
+              seeds: list[np.ndarray] | None = None, speed_scale: float = 0.5,
+              control_dt: float = 0.01) -> PushPlan:
+    """Plan the whole push from the arm's joints ``q_start`` (default: its current set-points).
+
+    ``seeds``: IK initial guesses for the point above the pre-push pose, tried in order (default:
+    ``q_start`` then the spec's ``ik_seed``); the first one whose approach, descent, push and
+    retreat can all be planned wins, otherwise the first failure's reason is returned.
+    """
+    check_positive(command.distance, "distance")
+    q0 = arm.command if q_start is None else check_array(q_start, "q_start", (arm.spec.dof,))
+    candidates = list(seeds) if seeds is not None else [q0, np.asarray(arm.spec.ik_seed, dtype=float)]
+    first_fail: PushPlan | None = None
+    for seed in candidates:
+        plan = _plan_from_seed(arm, ik, command, q0, np.asarray(seed, dtype=float), speed_scale, control_dt)
+        if plan.success:
+            return plan
+        if first_fail is None or (first_fail.reason == SKIP_APPROACH_IK and plan.reason != SKIP_APPROACH_IK):
+            first_fail = plan
+    assert first_fail is not None
+    return first_fail
+
+
+def _plan_from_seed(arm: Arm, ik: IKSolver, command: PushCommand, q0: np.ndarray, seed: np.ndarray,
+                    speed_scale: float, control_dt: float) -> PushPlan:
+    rot = command.rotation
+    center = command.position
+    res = None
+    path = None
+    detail = ""
+    for extra in (0.0, 0.10, 0.20):  # raise the approach point if the joint move enters the dome
+        above = command.start + np.array([0.0, 0.0, command.safe_height + extra])
+        res = ik.solve(above, rot, q0=seed, restarts=0)
+        if not res.success:
+            return PushPlan(False, command, reason=SKIP_APPROACH_IK, detail=res.reason)
+        path = _joint_path(arm, q0, res.q, speed_scale, control_dt)
+        clearance = _dome_clearance(ik, path, center)
+        if clearance > command.dome_radius:
+            break
+        detail = f"approach passes {clearance * 1000:.0f} mm from the object (dome {command.dome_radius} m)"
+    else:
+        return PushPlan(False, command, reason=SKIP_APPROACH_DOME, detail=detail)
+    assert res is not None and path is not None
+    descent = plan_straight(arm, ik, command.start, rot, speed=0.15, control_dt=control_dt, q_start=res.q)
+    if not descent.success:
+        return PushPlan(False, command, res.q, path, reason=SKIP_DESCENT, detail=descent.reason)
+    push = plan_straight(arm, ik, command.end, rot, speed=command.speed, control_dt=control_dt,
+                         q_start=descent.q_path[-1])
+    if not push.success:
+        return PushPlan(False, command, res.q, path, descent, reason=SKIP_PUSH_LINE, detail=push.reason)
+    up = command.end + np.array([0.0, 0.0, command.safe_height])
+    retreat = plan_straight(arm, ik, up, rot, speed=0.3, control_dt=control_dt, q_start=push.q_path[-1])
+    if not retreat.success:
+        return PushPlan(False, command, res.q, path, descent, push, reason=SKIP_RETREAT, detail=retreat.reason)
+    return PushPlan(True, command, res.q, path, descent, push, retreat)
+
+
+def execute_push(arm: Arm, plan: PushPlan, *, control_dt: float = 0.01, observer: Observer | None = None,
+                 on_phase: Callable[[str], None] | None = None, settle_s: float = 0.3) -> PushResult:
+    """Run a successful :class:`PushPlan` on the arm's servos.
+
+    ``on_phase(name)`` is called at the start of each phase: ``"approach"``, ``"push"``,
+    ``"retreat"``, ``"done"`` (recording can start at ``"push"``, as the study's rosbags did).
+    Contacts between the arm and its obstacles stop the motion: during the approach the push
+    counts as skipped (``approach_collision``), during the push it is executed with reason
+    ``push_collision``.
+    """
+    if not plan.success:
+        return PushResult(False, True, plan.reason, plan.detail)
+    assert plan.approach_path is not None and plan.descent and plan.push and plan.retreat
+
+    def phase(name: str) -> None:
+        if on_phase is not None:
+            on_phase(name)
+
+    cell = arm.cell
+    phase("approach")
+    for path in (plan.approach_path, plan.descent.q_path):
+        hits, why = follow_joint_path(arm, path, control_dt=control_dt, observer=observer)
+        if hits:
+            phase("done")
+            return PushResult(False, True, SKIP_APPROACH_COLLISION, why)
+    wait(arm, settle_s, control_dt=control_dt, observer=observer)
+    phase("push")
+    t0 = cell.time
+    hits, why = follow_joint_path(arm, plan.push.q_path, control_dt=control_dt, observer=observer)
+    t1 = cell.time
+    err = float(np.linalg.norm(arm.tool_pose()[0] - plan.command.end))
+    motion = MotionResult(not hits, t1 - t0, err, hits, f"collision: {why}" if hits else "")
+    if hits:
+        phase("done")
+        return PushResult(True, False, "push_collision", why, t0, t1, err, motion)
+    phase("retreat")
+    follow_joint_path(arm, plan.retreat.q_path, control_dt=control_dt, observer=observer,
+                      check_collisions=False)
+    phase("done")
+    return PushResult(True, False, "", "", t0, t1, err, motion)
+
+
+def push(arm: Arm, ik: IKSolver, position: np.ndarray, theta: float, distance: float = 0.10, *,
+         observer: Observer | None = None, on_phase: Callable[[str], None] | None = None,
+         **command_kwargs: float) -> PushResult:
+    """Plan and run the study's push of an object at ``position`` (3,) [m, world] along ``theta``."""
+    cmd = PushCommand(check_array(position, "position", (3,)), float(theta), float(distance),
+                      **command_kwargs)
+    return execute_push(arm, plan_push(arm, ik, cmd), observer=observer, on_phase=on_phase)
+
+
+__all__ = [
+    "PUSH_PITCH",
+    "PUSH_ROLL",
+    "SKIP_REASONS",
+    "PushCommand",
+    "PushPlan",
+    "PushResult",
+    "execute_push",
+    "plan_push",
+    "push",
+    "push_rotation",
+]
