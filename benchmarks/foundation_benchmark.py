@@ -59,21 +59,38 @@ def ur10_targets(ik: IKSolver, rng: np.random.Generator, n: int) -> list[tuple[n
     return out
 
 
-def time_ik(cell_name: str, spec_name: str, n: int, rng: np.random.Generator) -> dict[str, float]:
-    import importlib
+def time_ik(cell_name: str, n: int, rng: np.random.Generator) -> dict[str, float]:
+    """Cold-start IK on ``n`` reachable targets: the Katana's top-down solver (closed-form seeds refined
+    by mink) or the UR-10's 6-D solver (closed-form seeds refined by mink)."""
+    from lfd.robots import katana
+    from lfd.robots.ur10 import UR10IKSolver
 
-    spec = getattr(importlib.import_module(f"lfd.robots.{cell_name}"), spec_name)
     cell = Cell.load(cell_name)
-    ik = IKSolver(cell, spec)
-    targets = katana_targets(ik, rng, n) if cell_name == "katana" else ur10_targets(ik, rng, n)
+    if cell_name == "katana":
+        ik = IKSolver(cell, katana.KATANA)
+        targets = katana_targets(ik, rng, n)
+
+        def solve(pos: np.ndarray, rot: np.ndarray):  # type: ignore[no-untyped-def]
+            return katana.solve_top_down(ik, pos, katana.tool_yaw(rot), cell=cell)
+    else:
+        ik = UR10IKSolver(cell)
+        targets = ur10_targets(ik, rng, n)
+
+        def solve(pos: np.ndarray, rot: np.ndarray):  # type: ignore[no-untyped-def]
+            return ik.solve(pos, rot)
     times, pos_err, ori_err, ok = [], [], [], 0
     for pos, rot in targets:
         t0 = time.perf_counter()
-        res = ik.solve(pos, rot)
+        res = solve(pos, rot)
         times.append(time.perf_counter() - t0)
         fk_pos, fk_rot = ik.fk(res.q)  # independent recompute of the returned joints
         perr = float(np.linalg.norm(fk_pos - pos))
-        oerr = float(np.degrees(np.arccos(np.clip((np.trace(fk_rot.T @ rot) - 1) / 2, -1, 1))))
+        # the two-finger grasp is symmetric under yaw + pi: compare the approach axis and the finger line
+        if cell_name == "katana":
+            oerr = float(np.degrees(max(np.arccos(np.clip(fk_rot[:, 0] @ rot[:, 0], -1, 1)),
+                                        np.arccos(np.clip(abs(fk_rot[:, 1] @ rot[:, 1]), -1, 1)))))
+        else:
+            oerr = float(np.degrees(np.arccos(np.clip((np.trace(fk_rot.T @ rot) - 1) / 2, -1, 1))))
         ok += int(res.success and perr <= 1e-3 and oerr <= 1.0)
         pos_err.append(perr)
         ori_err.append(oerr)
@@ -99,8 +116,8 @@ def main() -> None:
     parser.add_argument("--out", type=Path, default=Path("data/benchmarks/foundation"))
     args = parser.parse_args()
     rng = np.random.default_rng(args.seed)
-    katana = time_ik("katana", "KATANA", args.targets, rng)
-    ur10 = time_ik("ur10", "UR10", args.targets, rng)
+    katana = time_ik("katana", args.targets, rng)
+    ur10 = time_ik("ur10", args.targets, rng)
     rtf_k, rtf_u = real_time_factor("katana"), real_time_factor("ur10")
     metrics = {"ik_ms_katana": katana["ik_ms_median"], "ik_ms_ur10": ur10["ik_ms_median"],
                "rtf_katana": rtf_k, "rtf_ur10": rtf_u, "katana": katana, "ur10": ur10, "seed": args.seed}

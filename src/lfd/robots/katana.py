@@ -150,7 +150,8 @@ def top_down_candidates(position_base: npt.ArrayLike, yaw_base: float, *,
             for sign in (1.0, -1.0):
                 q3 = sign * float(np.arccos(np.clip(d, -1.0, 1.0)))
                 q2 = float(np.arctan2(h, r) - np.arctan2(FOREARM * np.sin(q3), UPPER_ARM + FOREARM * np.cos(q3)))
-                q4 = q2 + q3 + np.pi / 2.0
+                q2 = _wrap(q2)
+                q4 = _wrap(q2 + q3 + np.pi / 2.0)  # a 2 pi turn of J4 points the tool down as well
                 q = np.array([q1v, q2, q3, q4, 0.0])
                 if np.any(q[:4] < JOINT_LOWER[:4] - 1e-9) or np.any(q[:4] > JOINT_UPPER[:4] + 1e-9):
                     continue
