@@ -18,12 +18,12 @@ def render_snapshot(cell_name: str, out: Path, camera: str | None, seed: int, wi
     import numpy as np
 
     from lfd.sim.cell import Cell
-    from lfd.sim.layout import scatter_objects
+    from lfd.sim.layout import random_layout
     from lfd.viz.video import save_png
 
     with Cell.load(cell_name) as cell:
         cam = camera or DEFAULT_CAMERA.get(cell_name) or cell.camera_names[0]
-        scatter_objects(cell, np.random.default_rng(seed))
+        random_layout(cell, np.random.default_rng(seed))
         cell.step(int(settle_s / cell.timestep))
         image = cell.render_rgb(cam, width, height)
         save_png(out, image)
