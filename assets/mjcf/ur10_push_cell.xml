@@ -18,8 +18,10 @@
 
   <visual>
     <global offwidth="1280" offheight="960" azimuth="135" elevation="-25"/>
-    <headlight ambient="0.25 0.25 0.25" diffuse="0.35 0.35 0.35" specular="0 0 0"/>
-    <quality shadowsize="4096"/>
+    <headlight ambient="0.3 0.3 0.3" diffuse="0.4 0.4 0.4" specular="0 0 0"/>
+    <!-- software GL here: 1024 shadow map and no MSAA keep a 640x480 render near 50 ms (no mixed
+         colours at object edges either, like a Kinect) -->
+    <quality shadowsize="1024" offsamples="0"/>
     <map znear="0.01" zfar="50"/>
   </visual>
 
@@ -48,7 +50,7 @@
             friction="0.35 0.005 0.0" solref="0.02 0.8" solimp="0.85 0.95 0.003"/>
     </default>
     <default class="brick">
-      <geom contype="1" conaffinity="3" material="matte" rgba="0.95 0.82 0.05 1" condim="3"
+      <geom contype="1" conaffinity="3" material="matte" rgba="1.0 0.93 0.05 1" condim="3"
             friction="0.35 0.005 0.0" mass="0.001"/>
     </default>
   </default>
@@ -57,7 +59,7 @@
 
   <worldbody>
     <light name="top" pos="0 0 1.38" dir="0 0 -1" directional="true" castshadow="true"
-           diffuse="0.45 0.45 0.45" specular="0.05 0.05 0.05" ambient="0 0 0"/>
+           diffuse="0.35 0.35 0.35" specular="0.05 0.05 0.05" ambient="0 0 0"/>
     <light name="fill" pos="1.5 -1.5 1.3" dir="-1 1 -0.8" directional="true" castshadow="false"
            diffuse="0.12 0.12 0.12" specular="0 0 0"/>
     <geom name="floor" type="plane" size="5 5 0.1" pos="0 0 -0.8" material="floor_mat" contype="1"
@@ -113,7 +115,7 @@
     <camera name="depth_cam_4" pos="0.94 -0.94 1.03" fovy="45"
             xyaxes="0.7071 0.7071 0 -0.4331 0.4331 0.7905"/>
     <!-- side camera on a tripod outside the frame: overview for snapshots and videos -->
-    <camera name="side" pos="0.6 -2.35 1.3" fovy="45" xyaxes="0.9689 0.2474 0 -0.0943 0.3693 0.9245"/>
+    <camera name="side" pos="0.6 -2.35 1.3" fovy="52" xyaxes="0.9689 0.2474 0 -0.0943 0.3693 0.9245"/>
 
     <!-- red ball: 7 cm, condim 6 with rolling friction from the surface so it stops -->
     <body name="ball" pos="0.3 -0.3 0.035">
