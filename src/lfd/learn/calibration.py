@@ -179,7 +179,8 @@ def _umeyama(x_cam: np.ndarray, xy: np.ndarray, allow_reflection: bool = False
         raise TrainingError("calibration degenerate: all camera points coincide")
     cov = dr.T @ dc / x_cam.shape[0]
     u, d, vt = np.linalg.svd(cov)
-    det_sign = float(np.sign(np.linalg.det(cov))) or 1.0
+    # det(U) det(V) rather than sign(det(cov)): also right when cov has rank 1 (two points)
+    det_sign = float(np.sign(np.linalg.det(u) * np.linalg.det(vt))) or 1.0
     s = np.diag([1.0, 1.0 if allow_reflection else det_sign])
     rot = u @ s @ vt
     scale = float(np.trace(np.diag(d) @ s) / var_c)
