@@ -67,7 +67,8 @@ def main() -> None:
                        args.width, args.height) for j in (True, False)}
     s = sets[True]
     lines: list[str] = []
-    metrics: dict = {"seed": args.seed, "per_object": args.per_object, "n_test": int(s.mask("test", s.object_names).sum())}
+    n_test = int(s.mask("test", s.object_names).sum())
+    metrics: dict = {"seed": args.seed, "per_object": args.per_object, "n_test": n_test}
     base = Preprocessing()
 
     lines.append("1. eigen-images k (training lighting jittered, aligned):\n   k  accuracy  reject")
