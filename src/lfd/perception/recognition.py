@@ -212,7 +212,7 @@ class Recognition:
         if len(names) < 1 or len(labels) < 2:
             raise TrainingError(f"PCA needs at least 2 training images; got {len(labels)}")
         y = np.array([names.index(str(s)) for s in labels])
-        x = preprocess(images, background, prep)
+        x, _ = preprocess(images, background, prep, return_found=True)
         rec = PCARecognizer(energy=energy, n_components=n_components, reject_factor=reject_factor)
         rec.fit(x, y, label_names=names)
         bg = None if background is None else np.asarray(background)
