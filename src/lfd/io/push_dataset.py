@@ -94,13 +94,21 @@ class PushDataset:
 
     # ---------------------------------------------------------------- opening
     @staticmethod
-    def _h5(path: Path, mode: str) -> h5py.File:
-        try:
-            return h5py.File(path, mode)
-        except OSError as exc:
-            raise DataFileError(
-                f"{path} is not a readable HDF5 push dataset (corrupt or truncated file: {exc}). "
-                "Move it away or choose another --out.") from None
+    def _h5(path: Path, mode: str, retries: int = 25) -> h5py.File:
+        """Open the file; while another process holds it (HDF5 file lock, e.g. a reader peeking
+        during a collection) retry for about 5 s before calling it unreadable."""
+        for attempt in range(retries + 1):
+            try:
+                return h5py.File(path, mode)
+            except OSError as exc:
+                locked = "lock" in str(exc).lower() or "resource temporarily unavailable" in str(exc).lower()
+                if locked and attempt < retries:
+                    time.sleep(0.2)
+                    continue
+                raise DataFileError(
+                    f"{path} is not a readable HDF5 push dataset (corrupt or truncated file: {exc}). "
+                    "Move it away or choose another --out.") from None
+        raise AssertionError("unreachable")
 
     @classmethod
     def open(cls, path: str | Path, *, create: dict[str, Any] | None = None) -> PushDataset:

@@ -68,7 +68,7 @@ class CollectionConfig:
     depth_noise_m: float = 0.002
     drift_mm: float = 0.0
     drift_deg: float = 0.0
-    cloud_voxel_m: float = 0.01
+    cloud_voxel_m: float = 0.02
     max_attempts: int = 8
     settle_max_s: float = 4.0
 
@@ -120,7 +120,9 @@ class TrialContext:
                         for o in ur10_scene.OBJECTS if o != config.object}
         self.catalogue = ur10_scene.get_object(config.object)
         self.arm = Arm(self.cell, UR10)
-        self.ik = IKSolver(self.cell, UR10)
+        # 0.5 mm / 0.2 deg: waypoint tolerances of the push lines (the default 0.1 mm refused lines
+        # whose last waypoint converged to 0.11 mm)
+        self.ik = IKSolver(self.cell, UR10, position_tol=5e-4, orientation_tol=np.deg2rad(0.2))
         self.home = self.cell.data.qpos[self.arm.qpos_idx].copy()
         self.threshold = threshold_for(config.object)
         self.vision = VisionSystem.for_table(self.cell, DEPTH_CAMERAS, table_z=0.0, half_x=0.98, half_y=0.98,
@@ -363,6 +365,14 @@ def run_trial(ctx: TrialContext, index: int, start: list[float] | None) -> Trial
         ctx.settle(0.1)
     true1, quat1 = ctx.true_centre()
     end_body = (ctx.cell.body_pose(c.object).position.copy(), ctx.cell.body_pose(c.object).quat.copy())
+    if not executed:
+        # no push could be planned from here: move the object somewhere new for the next trial
+        # (the study's human intervention, done automatically)
+        ctx.scene.reset_object(ctx.cell, c.object, rng)
+        ctx.settle(0.3)
+        end_body = (ctx.cell.body_pose(c.object).position.copy(), ctx.cell.body_pose(c.object).quat.copy())
+        ctx.place(*start_body)
+        resets += 1
     cloud1 = ctx.vision.capture(rng)
     obj1 = ctx.vision.locate(cloud1, ctx.threshold)
 

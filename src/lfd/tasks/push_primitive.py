@@ -184,36 +184,36 @@ def plan_push(arm: Arm, ik: IKSolver, command: PushCommand, *, q_start: np.ndarr
 
 def _plan_from_seed(arm: Arm, ik: IKSolver, command: PushCommand, q0: np.ndarray, seed: np.ndarray,
                     speed_scale: float, control_dt: float) -> PushPlan:
+    """One planning attempt. The low pre-push pose is the hard one (45 deg tool near the table), so
+    it is solved first; the descent is planned upward from it and reversed."""
     rot = command.rotation
-    center = command.position
-    res = None
-    path = None
+    low = ik.solve(command.start, rot, q0=seed, restarts=0)
+    if not low.success:
+        return PushPlan(False, command, reason=SKIP_APPROACH_IK, detail=low.reason)
     detail = ""
     for extra in (0.0, 0.10, 0.20):  # raise the approach point if the joint move enters the dome
         above = command.start + np.array([0.0, 0.0, command.safe_height + extra])
-        res = ik.solve(above, rot, q0=seed, restarts=0)
-        if not res.success:
-            return PushPlan(False, command, reason=SKIP_APPROACH_IK, detail=res.reason)
-        path = _joint_path(arm, q0, res.q, speed_scale, control_dt)
-        clearance = _dome_clearance(ik, path, center)
+        up = plan_straight(arm, ik, above, rot, speed=0.15, control_dt=control_dt, q_start=low.q)
+        if not up.success:
+            return PushPlan(False, command, reason=SKIP_DESCENT, detail=up.reason)
+        q_above = up.q_path[-1]
+        path = _joint_path(arm, q0, q_above, speed_scale, control_dt)
+        clearance = _dome_clearance(ik, path, command.position)
         if clearance > command.dome_radius:
             break
         detail = f"approach passes {clearance * 1000:.0f} mm from the object (dome {command.dome_radius} m)"
     else:
         return PushPlan(False, command, reason=SKIP_APPROACH_DOME, detail=detail)
-    assert res is not None and path is not None
-    descent = plan_straight(arm, ik, command.start, rot, speed=0.15, control_dt=control_dt, q_start=res.q)
-    if not descent.success:
-        return PushPlan(False, command, res.q, path, reason=SKIP_DESCENT, detail=descent.reason)
-    push = plan_straight(arm, ik, command.end, rot, speed=command.speed, control_dt=control_dt,
-                         q_start=descent.q_path[-1])
+    down_q = np.vstack([up.q_path[::-1][1:], low.q[None, :]])
+    descent = CartesianPlan(True, down_q, up.positions[::-1])
+    push = plan_straight(arm, ik, command.end, rot, speed=command.speed, control_dt=control_dt, q_start=low.q)
     if not push.success:
-        return PushPlan(False, command, res.q, path, descent, reason=SKIP_PUSH_LINE, detail=push.reason)
-    up = command.end + np.array([0.0, 0.0, command.safe_height])
-    retreat = plan_straight(arm, ik, up, rot, speed=0.3, control_dt=control_dt, q_start=push.q_path[-1])
+        return PushPlan(False, command, q_above, path, descent, reason=SKIP_PUSH_LINE, detail=push.reason)
+    top = command.end + np.array([0.0, 0.0, command.safe_height])
+    retreat = plan_straight(arm, ik, top, rot, speed=0.3, control_dt=control_dt, q_start=push.q_path[-1])
     if not retreat.success:
-        return PushPlan(False, command, res.q, path, descent, push, reason=SKIP_RETREAT, detail=retreat.reason)
-    return PushPlan(True, command, res.q, path, descent, push, retreat)
+        return PushPlan(False, command, q_above, path, descent, push, reason=SKIP_RETREAT, detail=retreat.reason)
+    return PushPlan(True, command, q_above, path, descent, push, retreat)
 
 
 def execute_push(arm: Arm, plan: PushPlan, *, control_dt: float = 0.01, observer: Observer | None = None,

@@ -1,0 +1,81 @@
+"""``lfd collect pushes``: autonomous random-push data collection in the UR-10 cell.
+
+Default file (under ``$LFD_DATA`` or ``./data``): ``pushes/<object>_<surface>/pushes.h5`` with
+``metrics.json`` beside it. Rerunning the same command resumes the file up to ``--n`` trials.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import typer
+
+from lfd.cli.app import collect_app
+
+
+@collect_app.command("pushes")
+def collect_pushes_cmd(
+    object_name: str = typer.Option(..., "--object", help="ball, duck or brick."),
+    surface: str = typer.Option(..., "--surface", help="wood or rubber (the whole table)."),
+    n: int = typer.Option(50, "--n", min=1, help="Number of trials in the file (resumes up to it)."),
+    workers: int = typer.Option(1, "--workers", min=1, help="Parallel processes (each loads its own cell)."),
+    directions: str = typer.Option("uniform", "--directions", help="uniform, or 32 (the study's discrete set)."),
+    keep_reachable: bool = typer.Option(False, "--keep-reachable",
+                                        help="Only directions that keep the object in the pushable region."),
+    seed: int = typer.Option(0, "--seed", help="Dataset seed; trial i uses a seed derived from (seed, i)."),
+    out: Path | None = typer.Option(None, "--out", help="HDF5 file [default: data/pushes/<object>_<surface>/"
+                                    "pushes.h5]."),
+    metrics_path: Path | None = typer.Option(None, "--metrics", help="[default: metrics.json next to the file]"),
+    image_hz: float = typer.Option(2.0, "--image-hz", min=0.0, help="Wrist/side JPEG rate [Hz] (0 = none)."),
+    vision_hz: float = typer.Option(5.0, "--vision-hz", min=0.5, help="Vision tracking rate during a push [Hz]."),
+    depth_noise_mm: float = typer.Option(2.0, "--depth-noise-mm", min=0.0, help="Depth noise std [mm]."),
+    drift_mm: float = typer.Option(0.0, "--drift-mm", min=0.0, help="Camera extrinsics drift [mm]."),
+    drift_deg: float = typer.Option(0.0, "--drift-deg", min=0.0, help="Camera extrinsics drift [deg]."),
+    episode_len: int = typer.Option(10, "--episode-len", min=1,
+                                    help="Trials per episode (each episode starts from a fresh placement)."),
+) -> None:
+    """Push one object in random directions and record every trial (resumable, crash-safe).
+
+    Each trial: find the object with the four depth cameras (reset it automatically if it left the
+    pushable region), push it 10 cm through its centre from 10 cm behind, track it at 5 Hz, record
+    joints, wrist and side images and the point clouds. Unplannable directions are redrawn and
+    counted by reason.
+    """
+    import time
+
+    from rich.console import Console
+    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
+
+    from lfd.io.metrics import write_metrics
+    from lfd.paths import default_data_dir
+    from lfd.tasks.push_collection import CollectionConfig, collect_pushes
+
+    path = out or default_data_dir() / "pushes" / f"{object_name}_{surface}" / "pushes.h5"
+    config = CollectionConfig(
+        object=object_name, surface=surface, n=n, out=str(path), seed=seed, directions=directions,
+        keep_reachable=keep_reachable, workers=workers, episode_len=episode_len, vision_hz=vision_hz,
+        image_hz=image_hz, depth_noise_m=depth_noise_mm / 1000.0, drift_mm=drift_mm, drift_deg=drift_deg,
+    ).validate()
+    console = Console()
+    t0 = time.perf_counter()
+    with Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TimeRemainingColumn(),
+                  console=console, transient=True) as progress:
+        bar = progress.add_task(f"{object_name} on {surface}", total=n)
+
+        def on_progress(done: int, total: int) -> None:
+            progress.update(bar, completed=done, total=total)
+
+        summary = collect_pushes(config, progress=on_progress)
+    wall = time.perf_counter() - t0
+    metrics = summary.metrics()
+    metrics.update({"object": object_name, "surface": surface, "seed": seed, "workers": workers,
+                    "directions": directions, "keep_reachable": keep_reachable, "wall_s": wall,
+                    "trials_per_min": summary.new_trials / (wall / 60.0) if summary.new_trials else 0.0})
+    mpath = write_metrics(metrics_path or path.parent / "metrics.json", metrics)
+    skipped = ", ".join(f"{k} {v}" for k, v in sorted(summary.skipped.items())) or "none"
+    console.print(f"[green]{summary.trials} trials[/] in {path} ({summary.new_trials} new, "
+                  f"{summary.executed} pushed); skipped directions by reason: {skipped}; "
+                  f"automatic resets {summary.resets}")
+    console.print(f"wall {wall:.1f} s, {metrics['trials_per_min']:.1f} trials/min; vision error median "
+                  f"{summary.vision_median_err_mm:.1f} mm during pushes, "
+                  f"{summary.vision_start_median_err_mm:.1f} mm at rest; outcomes {summary.outcomes}; {mpath}")

@@ -1,0 +1,120 @@
+"""HDF5 push datasets: round trip, partial groups from a kill, corrupt files, resume bookkeeping."""
+
+import json
+
+import h5py
+import numpy as np
+import pytest
+from typer.testing import CliRunner
+
+from lfd.errors import DataFileError
+from lfd.io.push_dataset import PushDataset, TrialRecord, trial_name
+from lfd.tasks.push_collection import CollectionConfig, choose_direction, pending_tasks, trial_rng
+
+ATTRS = {"object": "brick", "surface": "wood", "seed": 3}
+
+
+def _record(i: int) -> TrialRecord:
+    return TrialRecord(
+        i,
+        {"theta": 0.5, "success": True, "skipped_attempts": ["push_line"], "end_pose": [0.1, 0.2, 0, 1, 0, 0, 0]},
+        {"time": np.arange(5) * 0.2, "vision_pos": np.ones((5, 3)), "joints/q": np.zeros((300, 6))},
+        {"side": (np.array([0.0, 0.5]), [b"\xff\xd8abc", b"\xff\xd8de"])},
+    )
+
+
+def test_round_trip_and_attributes(tmp_path):
+    ds = PushDataset.open(tmp_path / "d.h5", create=ATTRS)
+    ds.write_trial(_record(0))
+    ds.write_trial(_record(2))
+    again = PushDataset.open(tmp_path / "d.h5")
+    assert again.indices() == [0, 2]
+    assert again.attrs["object"] == "brick" and again.attrs["seed"] == 3
+    assert again.attrs["lfd_version"] and again.attrs["schema_version"] == 1
+    t = again.read_trial(2)
+    assert t["attrs"]["index"] == 2 and json.loads(t["attrs"]["skipped_attempts"]) == ["push_line"]
+    np.testing.assert_array_equal(t["joints/q"], np.zeros((300, 6)))
+    assert t["images/side/jpeg"] == [b"\xff\xd8abc", b"\xff\xd8de"]
+    with pytest.raises(DataFileError, match="already recorded"):
+        ds.write_trial(_record(2))
+
+
+def test_partial_group_from_a_kill_is_removed_on_open(tmp_path):
+    path = tmp_path / "d.h5"
+    PushDataset.open(path, create=ATTRS).write_trial(_record(0))
+    with h5py.File(path, "a") as f:  # what a SIGKILL in the middle of a write leaves behind
+        f.create_group("_partial_" + trial_name(1)).create_dataset("time", data=[0.0])
+    ds = PushDataset.open(path, create=ATTRS)
+    with h5py.File(path, "r") as f:
+        assert sorted(f) == ["trial_00000"]
+    assert ds.indices() == [0]
+
+
+def test_corrupt_and_foreign_files_are_reported(tmp_path):
+    bad = tmp_path / "bad.h5"
+    bad.write_bytes(b"not an hdf5 file at all" * 10)
+    with pytest.raises(DataFileError, match="corrupt or truncated"):
+        PushDataset.open(bad, create=ATTRS)
+    other = tmp_path / "other.h5"
+    PushDataset.open(other, create=ATTRS)
+    with pytest.raises(DataFileError, match="object='brick'"):
+        PushDataset.open(other, create={**ATTRS, "object": "ball"})
+    with pytest.raises(DataFileError, match="not found"):
+        PushDataset.open(tmp_path / "missing.h5")
+
+
+def test_cli_reports_a_corrupt_file_with_exit_2(tmp_path):
+    from lfd.cli import app
+
+    bad = tmp_path / "bad.h5"
+    bad.write_bytes(b"\x00garbage" * 100)
+    res = CliRunner().invoke(app, ["collect", "pushes", "--object", "ball", "--surface", "wood", "--n", "1",
+                                   "--out", str(bad)])
+    assert res.exit_code == 2
+    assert "corrupt or truncated" in res.output
+    res = CliRunner().invoke(app, ["collect", "pushes", "--object", "cat", "--surface", "wood"])
+    assert res.exit_code == 2 and "Available objects" in res.output
+
+
+def test_pending_tasks_resume_episodes_from_the_stored_end_pose():
+    done = {0: {"end_pose": "[1, 2, 0, 1, 0, 0, 0]"}, 1: {"end_pose": "[3, 4, 0, 1, 0, 0, 0]"},
+            5: {"end_pose": "[5, 6, 0, 1, 0, 0, 0]"}}
+    tasks = pending_tasks(7, 3, done)
+    assert [(t.episode, t.indices, t.start) for t in tasks] == [
+        (0, (2,), [3, 4, 0, 1, 0, 0, 0]),
+        (1, (3, 4), None),
+        (2, (6,), None),
+    ]
+    assert pending_tasks(2, 3, done) == []
+
+
+def test_trial_seeds_are_independent_of_order():
+    a = trial_rng(7, 3).uniform(size=3)
+    trial_rng(7, 2).uniform(size=100)
+    np.testing.assert_array_equal(a, trial_rng(7, 3).uniform(size=3))
+    assert not np.allclose(a, trial_rng(7, 4).uniform(size=3))
+
+
+def test_direction_choices():
+    rng = np.random.default_rng(0)
+    ths = [choose_direction(rng, "32", np.zeros(3), False, lambda xy: True) for _ in range(200)]
+    steps = (np.array(ths) + np.pi) / (2 * np.pi / 32)
+    np.testing.assert_allclose(steps, np.round(steps), atol=1e-9)
+    assert len(set(np.round(steps))) > 20
+
+    def inside(xy):
+        return bool(np.hypot(*xy) <= 0.6)
+
+    pos = np.array([0.55, 0.0, 0.03])
+    for _ in range(50):
+        th = choose_direction(rng, "uniform", pos, True, inside)
+        assert inside(pos[:2] + 0.15 * np.array([np.cos(th), np.sin(th)]))
+
+
+def test_config_validation_lists_choices():
+    from lfd.errors import InvalidInputError
+
+    with pytest.raises(InvalidInputError, match="Available surfaces"):
+        CollectionConfig("ball", "ice", 1, "x.h5").validate()
+    with pytest.raises(InvalidInputError, match="Available modes"):
+        CollectionConfig("ball", "wood", 1, "x.h5", directions="8").validate()
