@@ -1,5 +1,7 @@
-"""lfd.learn: the learning core (numpy/scipy only, no MuJoCo): PCA recogniser, GMM, GMR, SEDS, metrics."""
+"""lfd.learn: the learning core (numpy/scipy only, no MuJoCo): PCA recogniser, GMM, GMR, SEDS, metrics,
+camera-to-robot calibration."""
 
+from lfd.learn.calibration import Calibration, fit_calibration, fit_ransac, fit_soft_l1, fit_two_stage, fit_umeyama
 from lfd.learn.gmm import GaussianMixture, SelectKResult, select_k
 from lfd.learn.gmr import GMR, gmr_predict
 from lfd.learn.metrics import (
@@ -16,6 +18,7 @@ from lfd.learn.seds import Rollout, SEDSModel, TrainResult, choose_k, fit_seds, 
 
 __all__ = [
     "GMR",
+    "Calibration",
     "UNKNOWN",
     "DSEvaluation",
     "GaussianMixture",
@@ -30,8 +33,13 @@ __all__ = [
     "dtw_distance",
     "edot",
     "evaluate_ds",
+    "fit_calibration",
+    "fit_ransac",
     "fit_seds",
     "fit_seds_trials",
+    "fit_soft_l1",
+    "fit_two_stage",
+    "fit_umeyama",
     "gmr_predict",
     "random_starts",
     "select_k",
