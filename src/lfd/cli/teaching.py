@@ -121,6 +121,7 @@ def run_ds_cmd(
         run_ds,
         save_run_h5,
         simulate_ds,
+        table_floor,
         tracking_deviation,
     )
     from lfd.tasks.teaching import katana_setup, park_objects, read_demo_file, to_base
@@ -172,11 +173,12 @@ def run_ds_cmd(
     rec = VideoRecorder(cell, "front") if video else None
     if rec is not None:
         rec.snapshot()
+    floor = table_floor(cell, KATANA)  # the DS reference stays 2 cm above the table top
     with console.status(f"running the {task} DS"):
         run = run_ds(cell, KATANA, model, tgt, ik=ik, yaw=yaw_run, move_target_at=move_target_at,
-                     new_target=new_tgt, max_time=max_time, check_reach=False, observer=rec)
+                     new_target=new_tgt, max_time=max_time, check_reach=False, observer=rec, floor_z=floor)
     sim = simulate_ds(model, run.pos[0], run.target_t[0], max_time=max_time, move_target_at=move_target_at,
-                      new_target=new_tgt)
+                      new_target=new_tgt, floor_z=floor)
     demos_file = demos_path or data / "demos" / f"{task}.h5"
     demos_rel = []
     if demos_file.is_file():

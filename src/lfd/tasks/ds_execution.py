@@ -127,9 +127,11 @@ def ds_velocity(model: SEDSModel, x: np.ndarray, target: np.ndarray) -> np.ndarr
 
 def simulate_ds(model: SEDSModel, x0: npt.ArrayLike, target: npt.ArrayLike, *, dt: float = 0.01,
                 max_time: float = 20.0, stop_tol: float = 0.001, max_speed: float = 0.3,
-                move_target_at: float | None = None, new_target: npt.ArrayLike | None = None) -> np.ndarray:
-    """The model's own reproduction (forward Euler, same clipping and stop rule as :func:`run_ds`):
-    positions (T, 3) [m] from ``x0`` to ``target`` (the "simulation" of the practical's exercise 3)."""
+                move_target_at: float | None = None, new_target: npt.ArrayLike | None = None,
+                floor_z: float | None = None) -> np.ndarray:
+    """The model's own reproduction (forward Euler, same clipping, floor and stop rule as
+    :func:`run_ds`): positions (T, 3) [m] from ``x0`` to ``target`` (the "simulation" of the
+    practical's exercise 3)."""
     x = check_array(x0, "x0", (3,)).copy()
     tgt = check_array(target, "target", (3,)).copy()
     out = [x.copy()]
@@ -140,11 +142,24 @@ def simulate_ds(model: SEDSModel, x0: npt.ArrayLike, target: npt.ArrayLike, *, d
         s = float(np.linalg.norm(v))
         if s > max_speed:
             v *= max_speed / s
-        x = x + dt * v
+        x = _floor(x + dt * v, floor_z, tgt)
         out.append(x.copy())
         if np.linalg.norm(x - tgt) < stop_tol and (move_target_at is None or k * dt >= move_target_at):
             break
     return np.asarray(out)
+
+
+def _floor(x: np.ndarray, floor_z: float | None, target: np.ndarray) -> np.ndarray:
+    """Project the reference onto the half-space above ``min(floor_z, target z)``. The half-space is
+    convex and contains the target, so the projection never increases the distance to the target:
+    SEDS's Lyapunov function |x - target|^2 still decreases and the DS still converges."""
+    if floor_z is None:
+        return x
+    z_min = min(float(floor_z), float(target[2]))
+    if x[2] < z_min:
+        x = x.copy()
+        x[2] = z_min
+    return x
 
 
 # ------------------------------------------------------------------ execution
@@ -183,6 +198,7 @@ def run_ds(
     settle_s: float = 0.3,
     max_speed: float = 0.3,
     resync_m: float = 0.03,
+    floor_z: float | None = None,
     check_reach: bool = True,
     observer: Observer | None = None,
 ) -> DSRun:
@@ -194,6 +210,8 @@ def run_ds(
         stop_tol: convergence is declared once the reference is within ``stop_tol`` [m] of the target
             and the tool slower than ``rest_speed`` [m/s]; the DS and the servos then run ``settle_s``
             [s] more before the final error is measured.
+        floor_z: lowest reference height [m, base frame] (e.g. 2 cm above the table top, so the fingers
+            stay clear of it); a target below it lowers the floor to the target. None = no floor.
         check_reach: refuse (``UnreachableError``) targets with no top-down IK solution, before moving.
 
     Raises:
@@ -261,7 +279,7 @@ def run_ds(
         s = float(np.linalg.norm(v))
         if s > max_speed:
             v *= max_speed / s
-        x_ref = x_ref + control_dt * v
+        x_ref = _floor(x_ref + control_dt * v, floor_z, tgt)
         res, fb = _ik_step(ik, x_ref @ b_rot.T + b_pos, rot, q_cmd)
         fallbacks += fb
         if res is None:
@@ -288,10 +306,20 @@ def run_ds(
                  converged=converged, final_error_m=final_error, duration_s=duration,
                  joint_limit_violations=int(violations), max_limit_excess_rad=max_excess,
                  contact_steps=int(contacts), ik_fallbacks=fallbacks, ik_failures=failures, resyncs=resyncs,
-                 reason=reason, extra={"yaw": yaw})
+                 reason=reason, extra={"yaw": yaw, "floor_z": floor_z})
 
 
 # ------------------------------------------------------------------ initial postures
+def table_floor(cell: Cell, spec: ArmSpec, clearance: float = 0.02, table_z_world: float = 0.0) -> float:
+    """Base-frame height ``clearance`` [m] above a table top at world height ``table_z_world``."""
+    return float(to_base_z(cell, spec, table_z_world) + clearance)
+
+
+def to_base_z(cell: Cell, spec: ArmSpec, z_world: float) -> float:
+    b_pos, b_rot = base2world(cell, spec)
+    return float(((np.array([b_pos[0], b_pos[1], z_world]) - b_pos) @ b_rot)[2])
+
+
 def initial_posture(cell: Cell, spec: ArmSpec, ik: IKSolver, setup: TeachingSetup, target_base: npt.ArrayLike,
                     rng: np.random.Generator, tries: int = 40) -> np.ndarray:
     """A random initial posture for a motion to ``target_base`` drawn as in the demonstrations
@@ -401,5 +429,6 @@ __all__ = [
     "run_ds",
     "save_run_h5",
     "simulate_ds",
+    "table_floor",
     "tracking_deviation",
 ]
