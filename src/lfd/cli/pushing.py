@@ -31,6 +31,7 @@ def collect_pushes_cmd(
     depth_noise_mm: float = typer.Option(2.0, "--depth-noise-mm", min=0.0, help="Depth noise std [mm]."),
     drift_mm: float = typer.Option(0.0, "--drift-mm", min=0.0, help="Camera extrinsics drift [mm]."),
     drift_deg: float = typer.Option(0.0, "--drift-deg", min=0.0, help="Camera extrinsics drift [deg]."),
+    push_speed: float = typer.Option(0.25, "--push-speed", min=0.01, help="Peak tool speed of the push [m/s]."),
     episode_len: int = typer.Option(10, "--episode-len", min=1,
                                     help="Trials per episode (each episode starts from a fresh placement)."),
 ) -> None:
@@ -53,7 +54,8 @@ def collect_pushes_cmd(
     path = out or default_data_dir() / "pushes" / f"{object_name}_{surface}" / "pushes.h5"
     config = CollectionConfig(
         object=object_name, surface=surface, n=n, out=str(path), seed=seed, directions=directions,
-        keep_reachable=keep_reachable, workers=workers, episode_len=episode_len, vision_hz=vision_hz,
+        keep_reachable=keep_reachable, workers=workers, episode_len=episode_len, push_speed=push_speed,
+        vision_hz=vision_hz,
         image_hz=image_hz, depth_noise_m=depth_noise_mm / 1000.0, drift_mm=drift_mm, drift_deg=drift_deg,
     ).validate()
     console = Console()

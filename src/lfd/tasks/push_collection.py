@@ -57,6 +57,7 @@ class CollectionConfig:
     workers: int = 1
     episode_len: int = 10
     push_distance: float = 0.10
+    push_speed: float = 0.25
     vision_hz: float = 5.0
     image_hz: float = 2.0
     image_width: int = 160
@@ -331,7 +332,7 @@ def run_trial(ctx: TrialContext, index: int, start: list[float] | None) -> Trial
         target = np.array([det.position[0], det.position[1], ctx.catalogue.push_z])
         for _ in range(c.max_attempts):
             theta = choose_direction(rng, c.directions, det.position, c.keep_reachable, in_region)
-            cmd = PushCommand(target, theta, c.push_distance)
+            cmd = PushCommand(target, theta, c.push_distance, speed=c.push_speed)
             plan = plan_push(ctx.arm, ctx.ik, cmd, q_start=ctx.home, seeds=ctx.push_seeds(cmd.start))
             if plan.success:
                 break
@@ -400,7 +401,7 @@ def run_trial(ctx: TrialContext, index: int, start: list[float] | None) -> Trial
 
     attrs: dict[str, Any] = {
         "seed_entropy": int(c.seed), "object": c.object, "surface": c.surface,
-        "theta": theta, "distance": c.push_distance,
+        "theta": theta, "distance": c.push_distance, "push_speed": c.push_speed,
         "push_x": float(det.position[0]) if det.found else float("nan"),
         "push_y": float(det.position[1]) if det.found else float("nan"),
         "push_z": float(ctx.catalogue.push_z),
