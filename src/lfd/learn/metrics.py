@@ -107,7 +107,7 @@ def evaluate_ds(
         per.append((velocity_rmse(v, vel), edot(v, vel), dtw_distance(pos, path)))
     arr = np.array(per)
     return DSEvaluation(rmse=float(arr[:, 0].mean()), edot=float(np.nanmean(arr[:, 1])),
-                        dtwd=float(arr[:, 2].mean()), per_demo=tuple(tuple(map(float, r)) for r in per))
+                        dtwd=float(arr[:, 2].mean()), per_demo=tuple((float(a), float(b), float(c)) for a, b, c in per))
 
 
 def random_starts(points: np.ndarray, n: int, rng: np.random.Generator, enlarge: float = 0.2) -> np.ndarray:
