@@ -21,12 +21,18 @@ import sys
 import time
 from pathlib import Path
 
-import numpy as np
+# One fit is many small (K, N, d) products: multithreaded BLAS only adds synchronisation, and on the shared
+# 2-core machine it doubled the training time (GShape K=5: 1.2 s vs 0.6 s). Pin it to one thread unless the
+# caller sets these variables; must happen before numpy is imported.
+for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_var, "1")
 
-from lfd.io.demos import load_lasa, stack_demos
-from lfd.io.metrics import write_metrics
-from lfd.learn.metrics import converged_fraction, evaluate_ds, random_starts
-from lfd.learn.seds import choose_k, fit_seds_trials
+import numpy as np  # noqa: E402
+
+from lfd.io.demos import load_lasa, stack_demos  # noqa: E402
+from lfd.io.metrics import write_metrics  # noqa: E402
+from lfd.learn.metrics import converged_fraction, evaluate_ds, random_starts  # noqa: E402
+from lfd.learn.seds import choose_k, fit_seds_trials  # noqa: E402
 
 # Published SEDS baseline (PROTOCOL.md): K, RMSE test, e_dot test, DTWD test.
 BASELINE = {
@@ -47,7 +53,8 @@ def run_shape(path: Path, args: argparse.Namespace) -> dict:
     X, Xd, att = stack_demos(train)
     K = args.K or choose_k(X, Xd, k_max=15, seed=args.seed, subsample=args.bic_subsample)
     best, runs = fit_seds_trials(X, Xd, K, trials=args.trials, seed=args.seed, objective=args.objective,
-                                 max_iter=args.max_iter, attractor=att, margin=args.margin)
+                                 max_iter=args.max_iter, attractor=att, margin=args.margin, init=args.init,
+                                 gating_iter=args.gating_iter)
     model = best.model
     ev_train = evaluate_ds(model, [(d.pos, d.vel) for d in train])
     ev_test = evaluate_ds(model, [(d.pos, d.vel) for d in test])
@@ -72,7 +79,11 @@ def main() -> int:
     ap.add_argument("--objective", default="mse", choices=["mse", "likelihood"])
     ap.add_argument("--max-iter", type=int, default=300)
     ap.add_argument("--trials", type=int, default=1)
-    ap.add_argument("--margin", type=float, default=0.01, help="SEDS contraction margin (relative)")
+    ap.add_argument("--margin", type=float, default=0.05, help="SEDS contraction margin (relative)")
+    ap.add_argument("--init", default="ls", choices=["ls", "em"],
+                    help="A_k initialisation: least squares under the EM gating (ls) or EM's own (em)")
+    ap.add_argument("--gating-iter", type=int, default=None,
+                    help="first iterations with the EM gating fixed (default max_iter // 3; 0: none)")
     ap.add_argument("--bic-subsample", type=int, default=20, help="BIC on every n-th training sample")
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--shapes", nargs="*", default=None, help="subset of shape names")
@@ -112,7 +123,8 @@ def main() -> int:
         "baseline_mean_dtwd_test": float(np.mean([b[3] for b in based])) if based else None,
         "wall_s": time.perf_counter() - t0,
         "settings": {"objective": args.objective, "max_iter": args.max_iter, "trials": args.trials,
-                     "seed": args.seed, "K": args.K or "bic", "margin": args.margin,
+                     "seed": args.seed, "K": args.K or "bic", "margin": args.margin, "init": args.init,
+                     "gating_iter": args.gating_iter if args.gating_iter is not None else args.max_iter // 3,
                      "bic_subsample": args.bic_subsample},
     }
     lines.append(f"| **mean** | | | {summary['mean_rmse_test']:.2f} | {summary['mean_edot_test']:.3f} | "

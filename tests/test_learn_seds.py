@@ -64,6 +64,60 @@ def test_stability_holds_for_arbitrary_demonstrations(seed, d, K, objective):
     assert ro.converged.all()
 
 
+def test_least_squares_init_is_exact_for_a_linear_system_and_projected_when_unstable():
+    A = np.array([[-1.0, 2.0], [-2.5, -1.5]])
+    X, Xd = _linear_demos(A, [np.array([3.0, 1.0]), np.array([-2.0, 2.5])])
+    # no iterations at all: the initialisation alone (K = 1: gating 1, plain least squares) is A
+    res = fit_seds(X, Xd, K=1, seed=0, max_iter=0)
+    assert res.iterations == 0 and res.final_error == res.initial_error
+    np.testing.assert_allclose(res.model.A[0], A, atol=1e-8)
+    # the EM initialisation of the same data is no better
+    assert fit_seds(X, Xd, K=1, seed=0, max_iter=0, init="em").initial_error >= res.initial_error - 1e-12
+    # an unstable least-squares solution is projected onto the stable set (margin held)
+    B = np.array([[0.3, 1.0], [-1.0, -0.5]])  # B + B^T has a positive eigenvalue
+    ts = np.linspace(0, 2, 100)
+    Xb = np.vstack([np.stack([expm(-B * t) @ x0 for t in ts]) for x0 in ([1.0, 0.5], [-0.5, 1.0])])
+    rb = fit_seds(Xb, Xb @ B.T, K=2, seed=0, max_iter=0, margin=0.05)
+    eps = 0.05 * rb.model.metadata["scale_v"] / rb.model.metadata["scale_x"]
+    assert rb.max_eig <= -2 * eps * (1 - 1e-9)
+
+
+def test_gating_stage_keeps_the_em_marginal_and_counts_in_max_iter():
+    rng = np.random.default_rng(3)
+    A1, A2 = np.array([[-1.0, 1.5], [-1.5, -1.0]]), np.array([[-2.0, 0.0], [0.5, -0.5]])
+    X = rng.uniform(-3, 3, (300, 2))
+    Xd = np.where(X[:, :1] > 0, X @ A1.T, X @ A2.T)
+    d = 2
+    for how in ("em", "ls"):
+        init = fit_seds(X, Xd, K=3, seed=2, max_iter=0, init=how)
+        fixed = fit_seds(X, Xd, K=3, seed=2, max_iter=40, gating_iter=40, init=how)
+        np.testing.assert_allclose(fixed.model.priors, init.model.priors, rtol=1e-12)
+        np.testing.assert_allclose(fixed.model.means[:, :d], init.model.means[:, :d], rtol=1e-12, atol=1e-12)
+        np.testing.assert_allclose(fixed.model.covariances[:, :d, :d], init.model.covariances[:, :d, :d],
+                                   rtol=1e-12, atol=1e-12)
+        assert fixed.final_error <= init.initial_error
+        if how == "em":  # EM's A_k are not the mixture's least-squares optimum: the fixed-gating stage improves
+            assert fixed.final_error < init.initial_error - 1e-6
+        else:  # (unconstrained) least squares under a fixed gating already is that optimum
+            assert fixed.final_error <= fit_seds(X, Xd, K=3, seed=2, max_iter=40, gating_iter=40,
+                                                 init="em").final_error + 1e-9
+    both = fit_seds(X, Xd, K=3, seed=2, max_iter=60, gating_iter=20)
+    assert both.iterations <= 60 and both.final_error <= fixed.final_error + 1e-9
+    assert both.model.metadata["gating_iter"] == 20 and both.model.metadata["init"] == "ls"
+    assert fit_seds(X, Xd, K=3, seed=2, max_iter=60).model.metadata["gating_iter"] == 20
+    with pytest.raises(InvalidInputError, match="init"):
+        fit_seds(X, Xd, 2, init="kmeans")
+
+
+def test_default_margin_bounds_the_contraction_rate():
+    A = np.array([[-0.02, 1.0], [-1.0, -0.02]])  # barely contracting rotation: the margin must bite
+    X, Xd = _linear_demos(A, [np.array([2.0, 0.0])], T=6.0, n=150)
+    res = fit_seds(X, Xd, K=1, seed=0, max_iter=50)
+    eps = 0.05 * res.model.metadata["scale_v"] / res.model.metadata["scale_x"]
+    assert res.model.metadata["margin"] == 0.05
+    assert res.max_eig <= -2 * eps * (1 - 1e-9)
+
+
 def test_save_load_identical_and_file_layout(tmp_path):
     A = np.array([[-1.0, 1.0], [-1.0, -2.0]])
     X, Xd = _linear_demos(A, [np.array([2.0, 1.0]), np.array([-1.0, 2.0])], n=80)

@@ -15,6 +15,10 @@ for any parameter vector: the optimiser (scipy L-BFGS-B with analytic gradients)
 stable set. ``eps`` is a margin relative to the data's own rate ``rms|xdot| / rms|x|`` so that far from
 the data the field still contracts at a useful rate: ``|x(t)| <= |x(0)| exp(-eps t)``.
 
+Initialisation: EM over ``[x; xdot]`` gives the gating (priors, ``mu_x``, ``Sigma_x``); the A_k are the
+least-squares fit of the whole mixture under that gating, projected onto the stable set. L-BFGS first
+optimises only the A_k with the gating fixed (a convex problem for ``mse``), then everything.
+
 Training works in normalised units (positions / rms|x|, velocities / rms|xdot|; isotropic, so the
 constraint survives the scaling) and the model is stored in the data's own units.
 """
@@ -37,6 +41,7 @@ from lfd.validation import check_array, check_positive
 
 _LOG_2PI = float(np.log(2.0 * np.pi))
 OBJECTIVES = ("mse", "likelihood")
+INITS = ("ls", "em")
 SCHEMA = "lfd.seds/1"
 
 
@@ -225,9 +230,10 @@ class TrainResult:
         K: number of components.
         seed: seed of the initialisation.
         final_error: objective value at the end (normalised units): the "final error" of the practical.
-        initial_error: objective value of the EM initialisation after projection onto the stable set.
+        initial_error: objective value of the initialisation (see ``init`` of :func:`fit_seds`), after
+            projection onto the stable set.
         rmse: training velocity RMSE (PROTOCOL.md definition) in data units per second.
-        iterations: L-BFGS iterations.
+        iterations: L-BFGS iterations (both stages).
         n_evals: objective/gradient evaluations.
         time_s: wall time of EM initialisation + optimisation in [s].
         max_eig: max eigenvalue of ``A_k + A_k^T`` over k (data units, < 0).
@@ -424,6 +430,51 @@ def _init_theta(gmm: GaussianMixture, lay: _Layout, eps: float) -> tuple[np.ndar
     return theta, Qm @ np.transpose(Qm, (0, 2, 1))
 
 
+def _gating(theta: np.ndarray, lay: _Layout, X: np.ndarray, eps: float) -> np.ndarray:
+    """Responsibilities ``h_k(x_n)`` of the x-marginal encoded in ``theta``, shape (K, N)."""
+    p = _unpack(lay, theta, eps)
+    Linv = np.linalg.inv(p["L"])
+    z = (X[None] - p["mu"][:, None, :]) @ np.transpose(Linv, (0, 2, 1))
+    logdet = np.log(np.diagonal(p["L"], axis1=1, axis2=2)).sum(axis=1)
+    lg = (np.log(p["pi"]) - logdet)[:, None] - 0.5 * (z * z).sum(axis=2)
+    h = np.exp(lg - lg.max(axis=0, keepdims=True))
+    return h / h.sum(axis=0, keepdims=True)
+
+
+def _ls_dynamics(
+    theta: np.ndarray, lay: _Layout, X: np.ndarray, Xd: np.ndarray, eps: float, floor: float = 1e-3
+) -> tuple[np.ndarray, np.ndarray]:
+    """Replace the A_k in ``theta`` by the least-squares fit of the whole mixture, projected onto the
+    stable set.
+
+    With the gating ``h_k(x)`` of the EM x-marginal held fixed, ``f(x) = sum_k h_k(x) A_k x`` is linear in
+    the A_k, so the mse-optimal A_k (without the constraint) solve one linear least-squares problem over
+    the features ``h_k(x_n) x_n``. EM's own ``Sigma^{xdot x} (Sigma^x)^-1`` instead fits each component to
+    its own responsibility-weighted data, and projecting it onto the stable set ignores how the components
+    blend, which left the optimiser in poor local optima. Projection: the symmetric part's eigenvalues
+    are clipped to ``<= -(eps + floor)`` (nearest stable matrix in the Frobenius norm, up to ``floor``),
+    the antisymmetric part is kept.
+
+    Returns:
+        theta with P and C replaced, and the per-component residuals (K, N, d) ``xdot_n - A_k x_n``.
+    """
+    K, d = lay.K, lay.d
+    N = len(X)
+    h = _gating(theta, lay, X, eps)
+    Phi = (h.T[:, :, None] * X[:, None, :]).reshape(N, K * d)
+    G = Phi.T @ Phi
+    G[np.diag_indices_from(G)] += 1e-8 * np.trace(G) / (K * d) + 1e-12
+    W = np.linalg.solve(G, Phi.T @ Xd)  # xdot ~ Phi W, A_k^T = W[k d:(k+1) d]
+    A = np.transpose(W.reshape(K, d, d), (0, 2, 1))
+    sym = 0.5 * (A + np.transpose(A, (0, 2, 1)))
+    anti = 0.5 * (A - np.transpose(A, (0, 2, 1)))
+    out = theta.copy()
+    out[lay.slices["P"]] = _chol_params(-sym - eps * np.eye(d), lay, floor).ravel()
+    out[lay.slices["C"]] = anti[:, lay.sr, lay.sc].ravel()
+    A_st = _unpack(lay, out, eps)["A"]
+    return out, Xd[None] - X[None] @ np.transpose(A_st, (0, 2, 1))
+
+
 def _scales(X: np.ndarray, Xd: np.ndarray) -> tuple[float, float]:
     sx = float(np.sqrt((X * X).sum(axis=1).mean()))
     sv = float(np.sqrt((Xd * Xd).sum(axis=1).mean()))
@@ -467,9 +518,11 @@ def fit_seds(
     objective: str = "mse",
     max_iter: int = 300,
     seed: int = 0,
-    margin: float = 0.01,
+    margin: float = 0.05,
     attractor: npt.ArrayLike | None = None,
     tol: float = 1e-9,
+    init: str = "ls",
+    gating_iter: int | None = None,
 ) -> TrainResult:
     """Train SEDS on positions relative to the target and their velocities.
 
@@ -481,9 +534,19 @@ def fit_seds(
         max_iter: L-BFGS iterations at most.
         seed: seeds the EM initialisation.
         margin: contraction margin ``eps`` relative to ``rms|xdot| / rms|x|``: every ``A_k + A_k^T``
-            has eigenvalues <= ``-2 eps``.
+            has eigenvalues <= ``-2 eps``, so ``|x(t)| <= |x(0)| exp(-eps t)``. The default 0.05 makes the
+            slowest possible time constant 20 ``rms|x| / rms|xdot|``; with 0.01 components fitted to the
+            demonstrations' resting starts (velocity ~ 0) contract so slowly that rollouts entering their
+            region did not arrive within 20,000 steps of 0.01 s (a LASA Saeghe fit, seed 1).
         attractor: target in the data frame, shape (d,) (stored in the model; default origin).
         tol: relative tolerance on the objective (L-BFGS ``ftol``).
+        init: "ls" (default): EM over ``[x; xdot]`` gives priors, ``mu_x`` and ``Sigma_x``; the A_k are the
+            least-squares fit of the whole mixture under that gating, projected onto the stable set.
+            "em": EM's ``Sigma^{xdot x} (Sigma^x)^-1`` projected onto the stable set (the original's).
+        gating_iter: of the ``max_iter`` iterations, at most this many are spent first with the gating
+            (priors, ``mu_x``, ``Sigma_x``) held at its initial value, where the mse objective is a convex
+            problem in the A_k (quadratic objective, convex constraint set); the rest optimise all
+            parameters. Default ``max_iter // 3``; 0 optimises everything from the start.
 
     Returns:
         a :class:`TrainResult` whose model has passed :meth:`SEDSModel.check_stability`.
@@ -492,6 +555,8 @@ def fit_seds(
 
     if objective not in OBJECTIVES:
         raise InvalidInputError(f"objective: expected one of {list(OBJECTIVES)}, got {objective!r}")
+    if init not in INITS:
+        raise InvalidInputError(f"init: expected one of {list(INITS)}, got {init!r}")
     X, Xd = _check_data(X, Xd)
     N, d = X.shape
     K = int(K)
@@ -504,13 +569,37 @@ def fit_seds(
     gmm = GaussianMixture().fit(np.hstack([Xn, Xdn]), K, seed=seed, reg_covar=1e-4)
     lay = _Layout(K, d, with_q=objective == "likelihood")
     theta0, Q_fixed = _init_theta(gmm, lay, eps)
+    if init == "ls":
+        theta0, resid = _ls_dynamics(theta0, lay, Xn, Xdn, eps)
+        # Q_k: responsibility-weighted covariance of the residuals of the new A_k (EM responsibilities).
+        R = gmm.predict_proba(np.hstack([Xn, Xdn])).T  # (K, N)
+        Qe = np.einsum("kn,kni,knj->kij", R, resid, resid) / (R.sum(axis=1)[:, None, None] + 1e-12)
+        qp = _chol_params(Qe + 1e-4 * np.eye(d), lay, 1e-4)
+        if lay.with_q:
+            theta0[lay.slices["Q"]] = qp.ravel()
+        Qm = lay.tri(qp)
+        Q_fixed = Qm @ np.transpose(Qm, (0, 2, 1))
     J0, _ = _objective(theta0, lay, Xn, Xdn, eps, objective)
-    res = minimize(
-        _objective, theta0, args=(lay, Xn, Xdn, eps, objective), jac=True, method="L-BFGS-B",
-        bounds=lay.bounds(), options={"maxiter": int(max_iter), "ftol": tol, "gtol": 1e-7, "maxcor": 20},
-    )
-    theta = res.x if np.isfinite(res.fun) and res.fun <= J0 else theta0
-    J = float(min(res.fun, J0)) if np.isfinite(res.fun) else float(J0)
+    max_iter = int(max_iter)
+    n_fixed = max_iter // 3 if gating_iter is None else min(max(int(gating_iter), 0), max_iter)
+    bounds = lay.bounds()
+    opts = {"ftol": tol, "gtol": 1e-7, "maxcor": 20}
+    theta, J, nit, nfev, message = theta0, float(J0), 0, 0, "initialisation kept"
+    stages = []
+    if n_fixed > 0:
+        fixed = list(bounds)
+        for name in ("w", "mu", "L"):
+            for i in range(lay.slices[name].start, lay.slices[name].stop):
+                fixed[i] = (float(theta0[i]), float(theta0[i]))
+        stages.append((fixed, n_fixed))
+    if max_iter - n_fixed > 0:
+        stages.append((bounds, max_iter - n_fixed))
+    for stage_bounds, n in stages:
+        res = minimize(_objective, theta, args=(lay, Xn, Xdn, eps, objective), jac=True, method="L-BFGS-B",
+                       bounds=stage_bounds, options={"maxiter": n, **opts})
+        nit, nfev = nit + int(res.nit), nfev + int(res.nfev)
+        if np.isfinite(res.fun) and res.fun <= J:
+            theta, J, message = res.x, float(res.fun), str(res.message)
     p = _unpack(lay, theta, eps)
     A, L = p["A"], p["L"]
     S = L @ np.transpose(L, (0, 2, 1))
@@ -528,16 +617,17 @@ def fit_seds(
     cov = 0.5 * (cov + np.transpose(cov, (0, 2, 1)))
     elapsed = time.perf_counter() - t0
     att = np.zeros(d) if attractor is None else check_array(attractor, "attractor", (d,))
-    meta = {"objective": objective, "seed": int(seed), "final_error": J, "iterations": int(res.nit),
-            "time_s": elapsed, "margin": eps, "scale_x": sx, "scale_v": sv}
+    meta = {"objective": objective, "seed": int(seed), "final_error": J, "iterations": nit,
+            "time_s": elapsed, "margin": eps, "scale_x": sx, "scale_v": sv, "init": init,
+            "gating_iter": n_fixed}
     model = SEDSModel(p["pi"], means, cov, att, meta)
     max_eig = model.check_stability()
     v = model.velocity(X + att)
     rmse = float(np.sqrt(((v - Xd) ** 2).mean(axis=1)).mean())
     model.metadata["rmse_train"] = rmse
     return TrainResult(model=model, objective=objective, K=K, seed=int(seed), final_error=J,
-                       initial_error=float(J0), rmse=rmse, iterations=int(res.nit), n_evals=int(res.nfev),
-                       time_s=elapsed, max_eig=max_eig, message=str(res.message))
+                       initial_error=float(J0), rmse=rmse, iterations=nit, n_evals=nfev,
+                       time_s=elapsed, max_eig=max_eig, message=message)
 
 
 def fit_seds_trials(
