@@ -119,7 +119,8 @@ def main() -> None:
             path = args.out / f"{o}_{s}" / "pushes.h5"
             t0 = time.perf_counter()
             summ = collect_pushes(CollectionConfig(o, s, args.n, str(path), seed=args.seed, workers=args.workers))
-            write_metrics(path.parent / "metrics.json", summ.metrics())
+            if summ.new_trials:
+                write_metrics(path.parent / "metrics.json", summ.metrics())
             r = analyse(path)
             r["yaw_abs"] = [abs(float(a["yaw_change_deg"])) for a in PushDataset.open(path).trial_attrs().values()
                             if a["executed"]]

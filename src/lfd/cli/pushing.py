@@ -73,7 +73,15 @@ def collect_pushes_cmd(
     metrics.update({"object": object_name, "surface": surface, "seed": seed, "workers": workers,
                     "directions": directions, "keep_reachable": keep_reachable, "wall_s": wall,
                     "trials_per_min": summary.new_trials / (wall / 60.0) if summary.new_trials else 0.0})
-    mpath = write_metrics(metrics_path or path.parent / "metrics.json", metrics)
+    mfile = metrics_path or path.parent / "metrics.json"
+    if summary.new_trials == 0 and mfile.exists():  # nothing to do: keep the throughput of the run that worked
+        from lfd.io.metrics import read_metrics
+
+        old = read_metrics(mfile)
+        for key in ("trials_per_min", "wall_s", "workers"):
+            if key in old:
+                metrics[key] = old[key]
+    mpath = write_metrics(mfile, metrics)
     skipped = ", ".join(f"{k} {v}" for k, v in sorted(summary.skipped.items())) or "none"
     console.print(f"[green]{summary.trials} trials[/] in {path} ({summary.new_trials} new, "
                   f"{summary.executed} pushed); skipped directions by reason: {skipped}; "
