@@ -262,3 +262,19 @@ def move_straight(
     wait(arm, settle_time, control_dt=control_dt, observer=observer)
     err = float(np.linalg.norm(arm.tool_pose()[0] - target))
     return MotionResult(True, arm.cell.time - t0, err, 0, "")
+
+
+__all__ = [
+    "CartesianPlan",
+    "MIN_JERK_PEAK",
+    "MotionResult",
+    "Observer",
+    "actuate_gripper",
+    "follow_joint_path",
+    "min_jerk",
+    "move_straight",
+    "move_to_joints",
+    "plan_straight",
+    "slerp_matrices",
+    "wait",
+]

@@ -44,3 +44,9 @@ def read_metrics(path: str | Path) -> dict[str, Any]:
         path = path / "metrics.json"
     data: dict[str, Any] = json.loads(path.read_text())
     return data
+
+
+__all__ = [
+    "read_metrics",
+    "write_metrics",
+]

@@ -91,3 +91,8 @@ class Arm:
     def arm_contacts(self) -> list[tuple[int, int, float]]:
         """Current contacts between the arm and its obstacle bodies (table, frame...)."""
         return self.cell.contacts_between(self.arm_geoms, self.obstacle_geoms)
+
+
+__all__ = [
+    "Arm",
+]

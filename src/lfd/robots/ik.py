@@ -227,3 +227,11 @@ class IKSolver:
             if np.linalg.norm(vel) < 1e-9:
                 break
         return self.configuration.q[self.qpos_idx].copy(), it
+
+
+__all__ = [
+    "IKResult",
+    "IKSolver",
+    "kinematic_model",
+    "top_down_rotation",
+]

@@ -37,3 +37,8 @@ class ArmSpec:
     def dof(self) -> int:
         """Number of arm joints (gripper excluded)."""
         return len(self.joints)
+
+
+__all__ = [
+    "ArmSpec",
+]

@@ -51,3 +51,9 @@ class CameraIntrinsics:
         v = np.arange(h, dtype=np.float64)[:, None]
         z = depth.astype(np.float64)
         return np.stack([(u - self.cx) * z / self.fx, (v - self.cy) * z / self.fy, z], axis=-1)
+
+
+__all__ = [
+    "MUJOCO_TO_OPENCV",
+    "CameraIntrinsics",
+]

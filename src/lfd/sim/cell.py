@@ -276,3 +276,10 @@ class Cell:
 
     def __exit__(self, *exc: object) -> None:
         self.close()
+
+
+__all__ = [
+    "CELL_FILES",
+    "BodyPose",
+    "Cell",
+]

@@ -47,3 +47,9 @@ def random_layout(cell: Cell, rng: np.random.Generator) -> dict[str, tuple[float
             placed[name] = (float(pos[0]), float(pos[1]), yaw)
         return placed
     return scatter_objects(cell, rng)
+
+
+__all__ = [
+    "random_layout",
+    "scatter_objects",
+]

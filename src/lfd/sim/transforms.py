@@ -107,3 +107,20 @@ def transform_points(t: npt.ArrayLike, points: npt.ArrayLike) -> np.ndarray:
     t = np.asarray(t, dtype=float)
     p = np.asarray(points, dtype=float)
     return p @ t[:3, :3].T + t[:3, 3]
+
+
+__all__ = [
+    "invert_transform",
+    "make_transform",
+    "matrix_to_quat",
+    "matrix_to_rpy",
+    "quat_to_matrix",
+    "quat_to_yaw",
+    "rot_x",
+    "rot_y",
+    "rot_z",
+    "rotation_angle",
+    "rpy_to_matrix",
+    "transform_points",
+    "yaw_to_quat",
+]

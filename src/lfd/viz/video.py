@@ -68,3 +68,10 @@ def save_png(path: str | Path, image: np.ndarray) -> Path:
     if not cv2.imwrite(str(path), img):
         raise DataFileError(f"cannot write image {path}")
     return path
+
+
+__all__ = [
+    "VideoRecorder",
+    "save_png",
+    "write_mp4",
+]
