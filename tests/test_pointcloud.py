@@ -130,3 +130,14 @@ def test_thresholds_are_the_studys():
         threshold_for("cat")
     with pytest.raises(InvalidInputError, match="position method"):
         estimate_position(np.zeros((3, 3)), table_z=0.0, method="median")
+
+
+
+def test_depth_of_the_image_centre_is_the_distance_to_the_target(cell):
+    # Independent truth: c1 aims at the table centre, sqrt(2 * 0.95^2 + 1.03^2) m away.
+    from lfd.perception.pointcloud import FastRenderer
+
+    r = FastRenderer(cell, 160, 120)
+    d = r.depth("c1")
+    r.close()
+    assert float(d[59:61, 79:81].mean()) == pytest.approx(np.sqrt(2 * 0.95**2 + 1.03**2), abs=1e-3)

@@ -120,31 +120,6 @@ class FastRenderer:
         self._renderer.disable_depth_rendering()
         return out
 
-    def rgbd(self, camera: str) -> tuple[np.ndarray, np.ndarray]:
-        """RGB (H, W, 3) uint8 and depth (H, W) float64 [m] from a single render pass.
-
-        Reads the colour and depth buffers of one ``mjr_render`` (half the cost of two renders),
-        converting the reversed-Z buffer to metric depth exactly as ``mujoco.Renderer`` does.
-        """
-        self.cell.camera_id(camera)
-        r = self._renderer
-        self._update(camera)
-        if r._gl_context:
-            r._gl_context.make_current()
-        rgb = np.empty((self.height, self.width, 3), dtype=np.uint8)
-        zbuf = np.empty((self.height, self.width), dtype=np.float32)
-        mujoco.mjr_render(r._rect, r._scene, r._mjr_context)
-        mujoco.mjr_readPixels(rgb, zbuf, r._rect, r._mjr_context)
-        m = self.cell.model
-        znear = np.float32(m.vis.map.znear * m.stat.extent)
-        zfar = np.float32(m.vis.map.zfar * m.stat.extent)
-        c_coef = -(zfar + znear) / (zfar - znear)
-        d_coef = -(np.float32(2) * zfar * znear) / (zfar - znear)
-        c_coef = np.float32(-0.5) * c_coef - np.float32(0.5)
-        d_coef = np.float32(-0.5) * d_coef
-        depth = (d_coef / (zbuf.astype(np.float64) + c_coef)).astype(np.float32).astype(np.float64)
-        return np.flipud(rgb).copy(), np.flipud(depth).copy()
-
     def close(self) -> None:
         self._renderer.close()
 
@@ -167,7 +142,7 @@ def render_cloud(cell: Cell, camera: str, width: int = 320, height: int = 240, *
             (a colour filter run on the image, so only the object's pixels become points).
     """
     if renderer is not None:
-        rgb, depth = renderer.rgbd(camera)
+        rgb, depth = renderer.rgb(camera), renderer.depth(camera).astype(np.float64)
     else:
         rgb = cell.render_rgb(camera, width, height)
         depth = cell.render_depth(camera, width, height).astype(np.float64)

@@ -177,6 +177,18 @@ class TrialContext:
             seeds.append(q)
         return seeds
 
+    def camera_info(self) -> dict[str, dict[str, Any]]:
+        """Per depth camera: the believed and the true ``cam2world`` (4, 4) and the intrinsics of the
+        start/end clouds (the study recorded the Kinect transforms with every trial)."""
+        out = {}
+        for cam in DEPTH_CAMERAS:
+            true = self.cell.camera_pose(cam)
+            k = self.cell.camera_intrinsics(cam, self.config.depth_width, self.config.depth_height)
+            out[cam] = {"cam2world_believed": self.vision.cam2world.get(cam, true).tolist(),
+                        "cam2world_true": true.tolist(),
+                        "intrinsics": [k.width, k.height, k.fx, k.fy, k.cx, k.cy]}
+        return out
+
     def close(self) -> None:
         self.vision.close()
         self.tracker.close()
@@ -416,6 +428,7 @@ def run_trial(ctx: TrialContext, index: int, start: list[float] | None) -> Trial
         "vision_err_median_mm": float(np.median(errs) * 1000) if errs.size else float("nan"),
         "start_pose": _pose_json(*start_body), "end_pose": _pose_json(*end_body),
         "wall_s": time.perf_counter() - wall0, "episode": index // c.episode_len,
+        "cameras": ctx.camera_info(),
     }
     arrays: dict[str, np.ndarray] = {
         "time": np.asarray(rec.samples["time"], dtype=np.float64),
