@@ -59,3 +59,24 @@ def test_missing_and_corrupt_files_exit_2(tmp_path):
     assert "HDF5" in res.output
     res = runner.invoke(app, ["train-seds", "--demos", str(tmp_path), "--objective", "foo"])
     assert res.exit_code == 2 and "objective" in res.output
+
+
+def test_two_models_in_one_folder_keep_their_own_metrics(tmp_path):
+    """Training pick then place into one folder (as the README does): neither overwrites the other's metrics."""
+    demos = _write_csv_demos(tmp_path / "demos", 2)
+    models = tmp_path / "models"
+    args = ["--demos", str(demos), "--K", "1", "--max-iter", "5"]
+    assert runner.invoke(app, ["train-seds", *args, "--out", str(models / "a.h5")]).exit_code == 0
+    assert json.loads((models / "metrics.json").read_text())["model"].endswith("a.h5")  # alone: metrics.json
+    res = runner.invoke(app, ["train-seds", *args, "--seed", "3", "--out", str(models / "b.h5")])
+    assert res.exit_code == 0, res.output
+    assert not (models / "metrics.json").exists()  # a's was renamed, not overwritten
+    a, b = (json.loads((models / f"{n}_metrics.json").read_text()) for n in ("a", "b"))
+    assert a["model"].endswith("a.h5") and a["seed"] == 0
+    assert b["model"].endswith("b.h5") and b["seed"] == 3
+    assert (models / "a.png").exists() and (models / "b.png").exists()
+    # retraining a now writes a_metrics.json and leaves b's alone
+    assert runner.invoke(app, ["train-seds", *args, "--seed", "5", "--out", str(models / "a.h5")]).exit_code == 0
+    assert json.loads((models / "a_metrics.json").read_text())["seed"] == 5
+    assert json.loads((models / "b_metrics.json").read_text())["seed"] == 3
+    assert sorted(p.name for p in models.glob("*.json")) == ["a_metrics.json", "b_metrics.json"]

@@ -23,10 +23,17 @@ def train_seds(
     seed: Annotated[int, typer.Option(help="random seed")] = 0,
     step: Annotated[int, typer.Option(help="use every step-th sample")] = 1,
     margin: Annotated[float, typer.Option(help="contraction margin relative to the data's rate")] = 0.01,
-    out: Annotated[Path, typer.Option(help="model file (HDF5); metrics.json and a PNG go next to it")] = Path(
+    out: Annotated[Path, typer.Option(help="model file (HDF5); <stem>.png and the metrics (metrics.json, or "
+                                      "<stem>_metrics.json if the folder holds other models) go next to it")] = Path(
         "seds_model.h5"),
 ) -> None:
-    """Train SEDS (hard stability constraint) and write the model, metrics.json and a plot."""
+    """Train SEDS (hard stability constraint) and write the model, its metrics and a plot.
+
+    The metrics go to ``metrics.json`` next to the model when it is the only SEDS model of its folder,
+    else to ``<stem>_metrics.json`` (e.g. ``seds_pick_metrics.json`` and ``seds_place_metrics.json``
+    in ``data/models/``); a ``metrics.json`` left there by another model is renamed to that model's
+    ``<stem>_metrics.json``, so training one model never overwrites another's figures.
+    """
     from rich.progress import Progress
 
     from lfd.io.demos import load_demos, stack_demos
@@ -60,14 +67,68 @@ def train_seds(
     model.metadata["trials"] = trials
     out.parent.mkdir(parents=True, exist_ok=True)
     model.save(out)
-    png = plot_seds(model, loaded, out.with_suffix(".png"))
+    units, frame = _units_and_frame(demos)
+    png = plot_seds(model, loaded, out.with_suffix(".png"), units=units, frame=frame)
     metrics = {"K": K, "objective": objective, "seed": best.seed, "final_error": best.final_error,
                "rmse_train": best.rmse, "iterations": best.iterations, "time_s": best.time_s,
                "max_eig": best.max_eig, "trial_errors": [r.final_error for r in runs],
                "n_demos": len(loaded), "n_samples": len(X), "model": out, "plot": png}
-    mpath = write_metrics(out.parent / "metrics.json", metrics)
+    mpath = write_metrics(metrics_path(out), metrics)
     typer.echo(f"best trial seed {best.seed}: final error {best.final_error:.6g}, max eig {best.max_eig:.4g}")
     typer.echo(f"wrote {out}, {png}, {mpath}")
+
+
+def _units_and_frame(paths: list[Path]) -> tuple[str, str]:
+    """``units`` and ``frame`` attrs of the first HDF5 demonstration file among ``paths`` ("" if none)."""
+    import h5py
+
+    files = [f for p in paths for f in ([p] if p.is_file() else sorted(p.glob("*.h5")) if p.is_dir() else [])]
+    for f in files:
+        if f.suffix != ".h5":
+            continue
+        try:
+            with h5py.File(f, "r") as h:
+                vals = [h.attrs.get(k, "") for k in ("units", "frame")]
+        except OSError:
+            continue
+        units, frame = (v.decode() if isinstance(v, bytes) else str(v) for v in vals)
+        return units, frame
+    return "", ""
+
+
+def _is_seds_model(path: Path) -> bool:
+    import h5py
+
+    from lfd.learn.seds import SCHEMA
+
+    try:
+        with h5py.File(path, "r") as f:
+            schema = f.attrs.get("model", "")  # SEDSModel.save's schema tag
+    except OSError:
+        return False
+    return (schema.decode() if isinstance(schema, bytes) else str(schema)) == SCHEMA
+
+
+def metrics_path(model_file: Path) -> Path:
+    """Where ``lfd train-seds`` writes the metrics of ``model_file``: ``metrics.json`` in its folder if no
+    other SEDS model is there, else ``<stem>_metrics.json``. In the second case a ``metrics.json`` of
+    another model of the folder (its ``model`` entry) is renamed to that model's ``<stem>_metrics.json``,
+    and one of this model's is removed (superseded)."""
+    folder = model_file.parent
+    others = [p for p in folder.glob("*.h5") if p.name != model_file.name and _is_seds_model(p)]
+    if not others:
+        return folder / "metrics.json"
+    shared = folder / "metrics.json"
+    if shared.is_file():
+        try:
+            owner = Path(str(json.loads(shared.read_text()).get("model", ""))).name
+        except (OSError, ValueError, AttributeError):
+            owner = ""
+        if owner == model_file.name:
+            shared.unlink()
+        elif owner and (folder / owner).is_file():
+            shared.replace(folder / f"{Path(owner).stem}_metrics.json")
+    return folder / f"{model_file.stem}_metrics.json"
 
 
 @app.command("eval-seds")
