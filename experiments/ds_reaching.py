@@ -6,9 +6,11 @@ demonstrations of ``data/demos/<task>.h5`` (``lfd collect demos``):
 1. **Grid**: 10 random initial postures x 10 random reachable targets on the table (every pair, 100
    runs). Initial postures: gripper down, pick 10-16 cm above the table, place at grasp height (2-3 cm);
    targets: pick at grasp height, place 2.5-9 cm above the table, radius 0.18-0.27 m from the base
-   axis, within +-0.5 rad of straight ahead (same region for the postures), each checked top-down reachable. A run succeeds when the
-   tool ends within 5 mm of the target, with no joint-limit violation and no arm/table (or pedestal)
-   contact.
+   axis, within +-0.5 rad of straight ahead (same region for the postures), each checked top-down
+   reachable. As in ``lfd run-ds``, the DS reference is kept 2 cm above the table and out of the
+   region where the gripper cannot point down or would touch the pedestal (``katana_keep_out``; a
+   convex projection, so the DS still converges). A run succeeds when the tool ends within 5 mm of
+   the target, with no joint-limit violation and no arm/table (or pedestal) contact.
 2. **Moved target**: for the first 10 pairs, the target jumps 5 cm (random horizontal direction,
    still reachable) at half the unperturbed run's duration; success = within 5 mm of the new target.
 3. **Learned vs demonstrated**: for each demonstration, the DS's own simulated reproduction from the
@@ -18,7 +20,8 @@ demonstrations of ``data/demos/<task>.h5`` (``lfd collect demos``):
    the largest distance between the executed tool path and the DS's simulated reproduction.
 
 Writes ``data/experiments/ds_reaching/{table.md, metrics.json, runs.csv, errors.png}`` and prints
-the table. Run: ``python experiments/ds_reaching.py [--n-postures 10] [--n-targets 10] [--seed 0]``.
+the table. Run: ``python experiments/ds_reaching.py [--n-postures 10] [--n-targets 10] [--seed 0]
+[--no-keep-out] [--no-floor]`` (the last two measure without those execution safeguards).
 """
 
 from __future__ import annotations
@@ -32,6 +35,9 @@ import numpy as np
 TOL_M = 0.005
 #: Keep the DS reference 2 cm above the table (as ``lfd run-ds`` does); ``--no-floor`` measures without.
 FLOOR = True
+#: Keep the DS reference out of the region where the gripper cannot point down or would touch the
+#: pedestal (``katana_keep_out``, as ``lfd run-ds`` does); ``--no-keep-out`` measures without.
+KEEP_OUT = True
 #: Sampling region (base frame): radius [m] and azimuth [rad] of targets and initial postures. The
 #: gripper can point down only for radius >= ~0.16 m; a chord between two points at +-AZ_MAX passes at
 #: R_MIN cos(AZ_MAX) from the base axis, so a wider azimuth range sends straight DS paths through the
@@ -72,16 +78,25 @@ def draw_postures(cell, spec, ik, task, n, rng):
 
 def run_one(cell, spec, ik, model, q0, target, park, **kwargs):
     from lfd.robots.arm import Arm
-    from lfd.tasks.ds_execution import run_ds, simulate_ds, table_floor, tracking_deviation
+    from lfd.tasks.ds_execution import (
+        current_yaw,
+        katana_keep_out,
+        run_ds,
+        simulate_ds,
+        table_floor,
+        tracking_deviation,
+    )
     from lfd.tasks.teaching import park_objects
 
     cell.reset()
     park_objects(cell, park)
-    Arm(cell, spec).teleport(q0)  # scene set-up: the arm waits at its initial posture
+    arm = Arm(cell, spec)
+    arm.teleport(q0)  # scene set-up: the arm waits at its initial posture
     floor = table_floor(cell, spec) if FLOOR else None
-    run = run_ds(cell, spec, model, target, ik=ik, check_reach=False, floor_z=floor, **kwargs)
+    keep_out = katana_keep_out(cell, spec, current_yaw(arm)) if KEEP_OUT else None
+    run = run_ds(cell, spec, model, target, ik=ik, check_reach=False, floor_z=floor, keep_out=keep_out, **kwargs)
     sim = simulate_ds(model, run.pos[0], run.target_t[0], move_target_at=kwargs.get("move_target_at"),
-                      new_target=kwargs.get("new_target"), floor_z=floor)
+                      new_target=kwargs.get("new_target"), floor_z=floor, keep_out=keep_out)
     return run, sim, tracking_deviation(run.pos, sim)
 
 
@@ -100,9 +115,12 @@ def main() -> None:
     parser.add_argument("--tasks", nargs="+", default=["pick", "place"])
     parser.add_argument("--out", type=Path, default=Path("data/experiments/ds_reaching"))
     parser.add_argument("--no-floor", action="store_true", help="no table floor for the DS reference")
+    parser.add_argument("--no-keep-out", action="store_true",
+                        help="no keep-out region (reach hole, pedestal) for the DS reference")
     args = parser.parse_args()
-    global FLOOR
+    global FLOOR, KEEP_OUT
     FLOOR = not args.no_floor
+    KEEP_OUT = not args.no_keep_out
 
     from lfd.io.metrics import write_metrics
     from lfd.learn.seds import SEDSModel
@@ -226,7 +244,7 @@ def main() -> None:
                          f"{p['executed_duration_s']:.2f} |")
     (args.out / "table.md").write_text("\n".join(lines) + "\n")
     write_metrics(args.out / "metrics.json", {"summary": summary, "tolerance_mm": TOL_M * 1000, "seed": args.seed,
-                                              "table_floor": FLOOR,
+                                              "table_floor": FLOOR, "keep_out": KEEP_OUT,
                                               "n_postures": args.n_postures, "n_targets": args.n_targets})
     _plot(rows, args.out / "errors.png")
     print("\n".join(lines))

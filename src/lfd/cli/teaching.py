@@ -116,6 +116,7 @@ def run_ds_cmd(
     from lfd.tasks.ds_execution import (
         current_yaw,
         initial_posture,
+        katana_keep_out,
         plot_run,
         reach_check,
         run_ds,
@@ -174,11 +175,14 @@ def run_ds_cmd(
     if rec is not None:
         rec.snapshot()
     floor = table_floor(cell, KATANA)  # the DS reference stays 2 cm above the table top
+    # ... and out of the reach hole and the pedestal's surroundings (convex projection: still converges)
+    keep_out = katana_keep_out(cell, KATANA, yaw_run)
     with console.status(f"running the {task} DS"):
         run = run_ds(cell, KATANA, model, tgt, ik=ik, yaw=yaw_run, move_target_at=move_target_at,
-                     new_target=new_tgt, max_time=max_time, check_reach=False, observer=rec, floor_z=floor)
+                     new_target=new_tgt, max_time=max_time, check_reach=False, observer=rec, floor_z=floor,
+                     keep_out=keep_out)
     sim = simulate_ds(model, run.pos[0], run.target_t[0], max_time=max_time, move_target_at=move_target_at,
-                      new_target=new_tgt, floor_z=floor)
+                      new_target=new_tgt, floor_z=floor, keep_out=keep_out)
     demos_file = demos_path or data / "demos" / f"{task}.h5"
     demos_rel = []
     if demos_file.is_file():
