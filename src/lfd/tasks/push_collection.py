@@ -401,7 +401,9 @@ def run_trial(ctx: TrialContext, index: int, start: list[float] | None) -> Trial
     yaw = (yaw + 180.0) % 360.0 - 180.0
     toppled = executed and c.object != "ball" and tilt > 45.0
     stuck = executed and (result is not None and (result.reason == "push_collision" or travelled < 0.01))
-    slipped = executed and not toppled and not stuck and lateral > 0.03
+    # slid off the push line: more than 2 cm sideways and more than 15 deg off the push direction
+    slipped = executed and not toppled and not stuck and lateral > 0.02 and \
+        np.degrees(np.arctan2(lateral, along)) > 15.0
     success = executed and not (toppled or stuck or slipped) and along > 0.03
     skipped = not executed
     vis = np.asarray(rec.samples["vision_pos"], dtype=float).reshape(-1, 3)
