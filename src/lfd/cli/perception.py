@@ -39,7 +39,8 @@ def _names(text: str) -> list[str]:
 # ---------------------------------------------------------------- collect images
 @collect_app.command("images")
 def collect_images_cmd(
-    output: Annotated[Path | None, typer.Option("--out", "--output", help="HDF5 image set (default data/images/image_set.h5)")] = None,
+    output: Annotated[Path | None, typer.Option(
+        "--out", "--output", help="HDF5 image set (default data/images/image_set.h5)")] = None,
     objects: Annotated[str, typer.Option(help="comma-separated blocks to photograph")] = _BLOCKS,
     images_per_object: Annotated[int, typer.Option(help="training images per object")] = 10,
     test_per_object: Annotated[int, typer.Option(help="test images per object")] = 5,
@@ -87,7 +88,8 @@ def collect_images_cmd(
 @app.command("train-pca")
 def train_pca_cmd(
     images: Annotated[Path | None, typer.Option(help="HDF5 image set (default data/images/image_set.h5)")] = None,
-    output: Annotated[Path | None, typer.Option("--out", "--output", help="output folder (default data/pca)")] = None,
+    output: Annotated[Path | None, typer.Option(
+        "--out", "--output", help="output folder (default data/pca)")] = None,
     objects: Annotated[str | None, typer.Option(
         help="comma-separated objects to train (default: the set's objects)")] = None,
     energy: Annotated[float, typer.Option(help="PCA energy threshold")] = 0.85,
@@ -209,7 +211,8 @@ def _plot_pca(rec, folder: Path) -> None:  # noqa: ANN001
 # ---------------------------------------------------------------- calibration
 @collect_app.command("calibration")
 def collect_calibration_cmd(
-    output: Annotated[Path | None, typer.Option("--out", "--output", help="points JSON (default data/calibration/points.json)")] = None,
+    output: Annotated[Path | None, typer.Option(
+        "--out", "--output", help="points JSON (default data/calibration/points.json)")] = None,
     points: Annotated[int, typer.Option(help="points used for fitting")] = 8,
     validate: Annotated[int, typer.Option(help="new points for validation")] = 10,
     block: Annotated[str, typer.Option(help="block placed on each point")] = "block_cube",
@@ -239,7 +242,8 @@ def collect_calibration_cmd(
 @app.command("calibrate")
 def calibrate_cmd(
     points: Annotated[Path | None, typer.Option(help="points JSON (default data/calibration/points.json)")] = None,
-    output: Annotated[Path | None, typer.Option("--out", "--output", help="calibration file (default data/calibration/calibration.json)")]
+    output: Annotated[Path | None, typer.Option(
+        "--out", "--output", help="calibration file (default data/calibration/calibration.json)")]
     = None,
     method: Annotated[str, typer.Option(help="two-stage, umeyama, ransac or soft-l1")] = "two-stage",
     threshold_mm: Annotated[float, typer.Option(help="inlier threshold of ransac / soft-l1 scale [mm]")] = 5.0,
@@ -282,7 +286,8 @@ def calibrate_cmd(
 @app.command("localize")
 def localize_cmd(
     calibration: Annotated[Path | None, typer.Option(help="calibration file")] = None,
-    output: Annotated[Path | None, typer.Option("--out", "--output", help="output folder (default data/localize)")] = None,
+    output: Annotated[Path | None, typer.Option(
+        "--out", "--output", help="output folder (default data/localize)")] = None,
     blocks: Annotated[str, typer.Option(help="blocks scattered at random")] = _BLOCKS,
     max_obj: Annotated[int, typer.Option(help="MAX_OBJ")] = 10,
     threshold: Annotated[float, typer.Option(help="LOCALIZATION_THRESHOLD")] = 20.0,

@@ -1,4 +1,4 @@
-"""``lfd scene``: render a snapshot of a cell; ``lfd demo``: the main job on built-in defaults."""
+"""``lfd scene``: render a snapshot of a cell."""
 
 from __future__ import annotations
 
@@ -46,25 +46,3 @@ def scene(
     info = render_snapshot(cell, out, camera, seed, width, height)
     write_metrics(out.with_name(out.stem + "_metrics.json"), info)
     typer.echo(f"{cell}: camera '{info['camera']}' -> {out} ({width}x{height})")
-
-
-@app.command("demo")
-def demo(
-    out: Path = typer.Option(Path("data/demo"), "--out", help="Output folder."),
-    seed: int = typer.Option(0, "--seed"),
-) -> None:
-    """The main job on built-in defaults: snapshots of both cells from every camera."""
-    from rich.progress import track
-
-    from lfd.io.metrics import write_metrics
-    from lfd.sim.cell import CELL_FILES, Cell
-
-    jobs = []
-    for name in CELL_FILES:
-        with Cell.load(name) as cell:
-            jobs += [(name, cam) for cam in cell.camera_names]
-    results = []
-    for name, cam in track(jobs, description="rendering cells"):
-        results.append(render_snapshot(name, out / f"{name}_{cam}.png", cam, seed, 640, 480))
-    write_metrics(out, {"snapshots": results, "seed": seed})
-    typer.echo(f"wrote {len(results)} snapshots to {out}/")
