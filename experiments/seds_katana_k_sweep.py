@@ -3,7 +3,9 @@
 For the pick and the place demonstrations (``data/demos/<task>.h5``, recorded with
 ``lfd collect demos``; recorded here with the default seed if missing), for K = 1..6 and both
 objectives (``mse``, ``likelihood``), SEDS is trained 3 times from random initialisations on all
-demonstrations but the held-out ones (default: the last 2). Reported per (task, objective, K):
+demonstrations but the held-out ones (default: the last 2), with the training settings of the README's
+``lfd train-seds`` commands (every 2nd sample, minimum contraction rate ``--min-rate`` 0.5 /s, library
+default margin). Reported per (task, objective, K):
 
 - the final estimation error of the best of the 3 trials (the practical's "final error"; the value of
   the objective in normalised units, so mse and likelihood values are not comparable with each other)
@@ -16,7 +18,8 @@ demonstrations but the held-out ones (default: the last 2). Reported per (task, 
   K = 1..6 and the K it picks.
 
 Writes ``data/experiments/seds_katana_k_sweep/{table.md, metrics.json, k_sweep.png}`` and prints the
-table. Run: ``python experiments/seds_katana_k_sweep.py [--trials 3] [--k-max 6] [--holdout 2]``.
+table. Run: ``python experiments/seds_katana_k_sweep.py [--trials 3] [--k-max 6] [--holdout 2]
+[--min-rate 0.5] [--margin 0.05]`` (``--min-rate 0`` trains with the relative margin alone).
 """
 
 from __future__ import annotations
@@ -59,6 +62,9 @@ def main() -> None:
     parser.add_argument("--holdout", type=int, default=2, help="last N demonstrations are held out")
     parser.add_argument("--max-iter", type=int, default=300)
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--min-rate", type=float, default=0.5,
+                        help="minimum contraction rate [1/s] (as lfd train-seds --min-rate); 0: none")
+    parser.add_argument("--margin", type=float, default=0.05, help="relative contraction margin")
     parser.add_argument("--tasks", nargs="+", default=["pick", "place"])
     parser.add_argument("--out", type=Path, default=Path("data/experiments/seds_katana_k_sweep"))
     args = parser.parse_args()
@@ -89,7 +95,7 @@ def main() -> None:
                 for trial in range(args.trials):
                     t0 = time.perf_counter()
                     r = fit_seds(X, Xd, K, objective=objective, max_iter=args.max_iter, seed=args.seed + trial,
-                                 attractor=att)
+                                 attractor=att, margin=args.margin, min_rate=args.min_rate or None)
                     runs.append((r, time.perf_counter() - t0))
                 best, _ = min(runs, key=lambda rt: rt[0].final_error)
                 row = {
@@ -126,7 +132,8 @@ def main() -> None:
     (args.out / "table.md").write_text("\n".join(lines) + "\n")
     write_metrics(args.out / "metrics.json", {"rows": rows, "bic_k": picked, "best_heldout_k": best_heldout,
                                               "trials": args.trials, "holdout": args.holdout,
-                                              "max_iter": args.max_iter, "seed": args.seed})
+                                              "max_iter": args.max_iter, "seed": args.seed,
+                                              "min_rate": args.min_rate, "margin": args.margin})
     _plot(rows, args.tasks, args.out / "k_sweep.png")
     print("\n".join(lines))
     print(f"wrote {args.out}/table.md, metrics.json, k_sweep.png")

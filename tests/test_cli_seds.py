@@ -38,6 +38,30 @@ def test_train_then_eval(tmp_path):
     assert data["max_eig"] < 0 and data["converged_fraction"] == 1.0
 
 
+def test_margin_default_follows_the_library_and_min_rate_trim_rest(tmp_path):
+    import inspect
+
+    from lfd.cli.seds import train_seds
+    from lfd.learn.seds import DEFAULT_MARGIN, SEDSModel
+
+    assert inspect.signature(train_seds).parameters["margin"].default == DEFAULT_MARGIN
+    demos = _write_csv_demos(tmp_path / "demos")
+    out = tmp_path / "m.h5"
+    res = runner.invoke(app, ["train-seds", "--demos", str(demos), "--K", "2", "--max-iter", "20", "--out", str(out)])
+    assert res.exit_code == 0, res.output
+    assert SEDSModel.load(out).metadata["margin"] == DEFAULT_MARGIN
+    res = runner.invoke(app, ["train-seds", "--demos", str(demos), "--K", "2", "--max-iter", "20", "--min-rate", "2",
+                              "--trim-rest", "0.05", "--out", str(out)])
+    assert res.exit_code == 0, res.output
+    assert "guaranteed contraction rate 2 /s" in res.output
+    m = json.loads((tmp_path / "metrics.json").read_text())
+    assert m["min_rate"] == 2.0 and m["trim_rest"] == 0.05 and abs(m["contraction_rate_per_s"] - 2.0) < 1e-9
+    assert m["max_eig"] <= -4.0 * (1 - 1e-9)
+    assert SEDSModel.load(out).metadata["min_rate"] == 2.0
+    res = runner.invoke(app, ["train-seds", "--demos", str(demos), "--K", "2", "--min-rate", "-1", "--out", str(out)])
+    assert res.exit_code == 2 and "min_rate" in res.output
+
+
 def test_select_k_bic(tmp_path):
     demos = _write_csv_demos(tmp_path / "demos", 2)
     out = tmp_path / "m.h5"

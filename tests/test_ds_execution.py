@@ -80,14 +80,16 @@ def test_unreachable_target_is_refused_before_moving(katana):
 
 
 def test_collect_train_run_cli_converges(tmp_path, monkeypatch):
-    """Reduced configuration: 3 demonstrations, K = 2, 60 iterations, no video."""
+    """Reduced configuration: 3 demonstrations, K = 2, 60 iterations, no video; trained with the README's
+    minimum contraction rate (0.5 /s). With the relative margin alone this model crawled: 19.3 s to converge
+    with margin 0.01 and not within the 20 s limit with 0.05 (2.6 mm left)."""
     monkeypatch.setenv("LFD_DATA", str(tmp_path))
     runner = CliRunner()
     res = runner.invoke(app, ["collect", "demos", "--task", "pick", "--n", "3", "--no-plot"])
     assert res.exit_code == 0, res.output
     model = tmp_path / "models" / "seds_pick.h5"
     res = runner.invoke(app, ["train-seds", "--demos", str(tmp_path / "demos" / "pick.h5"), "--K", "2",
-                              "--max-iter", "60", "--step", "3", "--out", str(model)])
+                              "--max-iter", "60", "--step", "3", "--min-rate", "0.5", "--out", str(model)])
     assert res.exit_code == 0, res.output
     out = tmp_path / "run"
     res = runner.invoke(app, ["run-ds", "--task", "pick", "--target", "0.2", "-0.04", "-0.095", "--seed", "2",

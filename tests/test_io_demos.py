@@ -100,3 +100,29 @@ def test_real_lasa_file():
     demos = load_demos(LASA / "Angle.mat")
     assert len(demos) == 7 and demos[0].pos.shape == (1000, 2)
     np.testing.assert_allclose(demos[0].target, 0.0, atol=1e-9)
+
+
+def test_trim_rest_drops_resting_start_and_end_keeps_final_sample():
+    t = np.arange(100) * 0.01
+    s = np.clip((t - 0.2) / 0.6, 0.0, 1.0)  # at rest 0-0.2 s and 0.8-1.0 s
+    pos = np.stack([0.1 * (1 - (3 * s**2 - 2 * s**3)), 0.05 * (1 - s)], axis=1)
+    d = make_demo(t, pos, target=[0.0, 0.0], joints=np.zeros((100, 2)))
+    speed = np.linalg.norm(d.vel, axis=1)
+    tr = d.trim_rest(0.05)
+    moving = np.flatnonzero(speed > 0.05 * speed.max())
+    np.testing.assert_array_equal(tr.t, np.append(t[moving[0]:moving[-1] + 1], t[-1]))
+    np.testing.assert_array_equal(tr.pos[-1], pos[-1])
+    assert tr.joints is not None and tr.joints.shape == (len(tr.t), 2)
+    assert tr.t[0] > 0.15 and np.linalg.norm(tr.vel[0]) > 0.05 * speed.max()
+    assert d.trim_rest(0.0) is d
+    X, Xd, att = stack_demos([d], trim_rest=0.05)
+    np.testing.assert_array_equal(X, tr.rel)
+    np.testing.assert_array_equal(Xd, tr.vel)
+    X1, _, _ = stack_demos([d])  # default: every sample, as before
+    assert len(X1) == 100
+    X2, _, _ = stack_demos([d], step=2, trim_rest=0.05)
+    np.testing.assert_array_equal(X2, tr.rel[::2])
+    with pytest.raises(ValueError, match="trim_rest"):
+        stack_demos([d], trim_rest=1.0)
+    with pytest.raises(ValueError, match="fraction"):
+        d.trim_rest(-0.1)

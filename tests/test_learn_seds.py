@@ -118,6 +118,34 @@ def test_default_margin_bounds_the_contraction_rate():
     assert res.max_eig <= -2 * eps * (1 - 1e-9)
 
 
+def test_min_rate_is_a_physical_rate_and_bounds_the_arrival_time():
+    # Demonstrations that start at rest (velocity ~ 0 for a while) at a metre-ish scale: with the relative
+    # margin alone the guaranteed rate depends on the data; min_rate states it in 1/s.
+    A = np.array([[-2.0, 0.5], [-0.5, -2.0]])
+    X, Xd = _linear_demos(A, [np.array([0.12, 0.05]), np.array([-0.08, 0.1])], T=3.0, n=150)
+    X = np.vstack([np.repeat(X[:1], 40, axis=0), X])  # resting start
+    Xd = np.vstack([np.zeros((40, 2)), Xd])
+    rel = fit_seds(X, Xd, K=2, seed=0, max_iter=40)
+    fast = fit_seds(X, Xd, K=2, seed=0, max_iter=40, min_rate=1.5)
+    sx, sv = fast.model.metadata["scale_x"], fast.model.metadata["scale_v"]
+    assert rel.contraction_rate == pytest.approx(0.05 * sv / sx) and "min_rate" not in rel.model.metadata
+    assert fast.contraction_rate == pytest.approx(1.5) and fast.model.metadata["min_rate"] == 1.5
+    assert fast.model.metadata["contraction_rate"] == pytest.approx(1.5)
+    assert fast.model.metadata["margin"] == pytest.approx(1.5 * sx / sv)
+    assert fast.max_eig <= -2 * 1.5 * (1 - 1e-9)  # every A_k + A_k^T <= -2 min_rate I (data units)
+    # a rate below what the relative margin already guarantees changes nothing
+    slow = fit_seds(X, Xd, K=2, seed=0, max_iter=40, min_rate=1e-6)
+    np.testing.assert_array_equal(slow.model.means, rel.model.means)
+    # arrival bound |x(t)| <= |x0| exp(-rate t) from far outside the data (forward Euler, small dt)
+    starts = np.random.default_rng(0).uniform(-1.0, 1.0, (30, 2))
+    dt, tol = 0.002, 1e-3
+    ro = fast.model.rollout(starts, dt=dt, max_steps=20_000, tol=tol, keep_paths=False)
+    bound = np.log(np.linalg.norm(starts, axis=1) / tol) / 1.5
+    assert ro.converged.all() and np.all(ro.steps * dt <= bound * 1.02 + dt)
+    with pytest.raises(InvalidInputError, match="min_rate"):
+        fit_seds(X, Xd, 2, min_rate=0.0)
+
+
 def test_save_load_identical_and_file_layout(tmp_path):
     A = np.array([[-1.0, 1.0], [-1.0, -2.0]])
     X, Xd = _linear_demos(A, [np.array([2.0, 1.0]), np.array([-1.0, 2.0])], n=80)

@@ -11,6 +11,9 @@ import typer
 from lfd.cli.app import app
 from lfd.errors import InvalidInputError
 
+#: ``lfd.learn.seds.DEFAULT_MARGIN`` (not imported here: ``lfd --help`` must not load scipy; a test checks).
+DEFAULT_MARGIN = 0.05
+
 
 @app.command("train-seds")
 def train_seds(
@@ -22,7 +25,14 @@ def train_seds(
     trials: Annotated[int, typer.Option(help="random initialisations; the best is kept")] = 1,
     seed: Annotated[int, typer.Option(help="random seed")] = 0,
     step: Annotated[int, typer.Option(help="use every step-th sample")] = 1,
-    margin: Annotated[float, typer.Option(help="contraction margin relative to the data's rate")] = 0.01,
+    margin: Annotated[float, typer.Option(help="contraction margin relative to the data's rate "
+                                          "rms|xdot| / rms|x| (the library default)")] = DEFAULT_MARGIN,
+    min_rate: Annotated[float | None, typer.Option(
+        "--min-rate", help="minimum contraction rate [1/s] in physical units: |x(t)| <= |x(0)| exp(-rate t), so "
+        "the DS arrives within ln(|x0|/tol)/rate seconds (default: the relative margin alone)")] = None,
+    trim_rest: Annotated[float | None, typer.Option(
+        "--trim-rest", help="drop each demo's resting start/end: samples before its speed first exceeds, "
+        "and after it last exceeds, this fraction of its peak speed (the final sample is kept)")] = None,
     out: Annotated[Path, typer.Option(help="model file (HDF5); <stem>.png and the metrics (metrics.json, or "
                                       "<stem>_metrics.json if the folder holds other models) go next to it")] = Path(
         "seds_model.h5"),
@@ -48,7 +58,7 @@ def train_seds(
     if trials < 1:
         raise InvalidInputError(f"--trials: expected >= 1, got {trials}")
     loaded = load_demos(demos)
-    X, Xd, att = stack_demos(loaded, step=step)
+    X, Xd, att = stack_demos(loaded, step=step, trim_rest=trim_rest)
     if K is None:
         K = choose_k(X, Xd, k_max=15, criterion=select_k, seed=seed)
         typer.echo(f"K = {K} (GMM-{select_k.upper()})")
@@ -57,7 +67,7 @@ def train_seds(
         task = progress.add_task(f"SEDS K={K} {objective}", total=trials)
         for i in range(trials):
             r = fit_seds(X, Xd, K, objective=objective, max_iter=max_iter, seed=seed + i, margin=margin,
-                         attractor=att)
+                         attractor=att, min_rate=min_rate)
             runs.append(r)
             progress.console.print(f"trial {i + 1}/{trials} (seed {seed + i}): final error {r.final_error:.6g} "
                                    f"rmse {r.rmse:.4g} iterations {r.iterations} time {r.time_s:.2f}s")
@@ -65,16 +75,21 @@ def train_seds(
     best = min(runs, key=lambda r: r.final_error)
     model = best.model
     model.metadata["trials"] = trials
+    if trim_rest is not None:
+        model.metadata["trim_rest"] = float(trim_rest)
     out.parent.mkdir(parents=True, exist_ok=True)
     model.save(out)
     units, frame = _units_and_frame(demos)
     png = plot_seds(model, loaded, out.with_suffix(".png"), units=units, frame=frame)
     metrics = {"K": K, "objective": objective, "seed": best.seed, "final_error": best.final_error,
                "rmse_train": best.rmse, "iterations": best.iterations, "time_s": best.time_s,
-               "max_eig": best.max_eig, "trial_errors": [r.final_error for r in runs],
+               "max_eig": best.max_eig, "margin": margin, "min_rate": min_rate,
+               "contraction_rate_per_s": best.contraction_rate, "trim_rest": trim_rest,
+               "trial_errors": [r.final_error for r in runs],
                "n_demos": len(loaded), "n_samples": len(X), "model": out, "plot": png}
     mpath = write_metrics(metrics_path(out), metrics)
-    typer.echo(f"best trial seed {best.seed}: final error {best.final_error:.6g}, max eig {best.max_eig:.4g}")
+    typer.echo(f"best trial seed {best.seed}: final error {best.final_error:.6g}, max eig {best.max_eig:.4g}, "
+               f"guaranteed contraction rate {best.contraction_rate:.4g} /s")
     typer.echo(f"wrote {out}, {png}, {mpath}")
 
 

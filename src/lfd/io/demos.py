@@ -20,7 +20,7 @@ from pathlib import Path
 import numpy as np
 import numpy.typing as npt
 
-from lfd.errors import DataFileError
+from lfd.errors import DataFileError, InvalidInputError
 
 SCHEMA = "lfd.demos/1"
 SUFFIXES = (".mat", ".h5", ".hdf5", ".csv")
@@ -58,6 +58,31 @@ class Demo:
     def rel(self) -> np.ndarray:
         """Positions relative to the target (target at the origin), shape (T, d)."""
         return self.pos - self.target
+
+    def trim_rest(self, fraction: float) -> Demo:
+        """Without its resting start and end: the samples before the speed ``|vel|`` first exceeds
+        ``fraction`` x the demo's peak speed and after it last does, except the final sample (the point
+        closest to where the demonstration ended, usually at the target), which is kept.
+
+        Such samples (the hand has not started yet / has stopped) have velocity ~ 0 at a distance from
+        the target; a DS fitted to them learns a field that barely moves there.
+
+        Args:
+            fraction: in [0, 1); 0 keeps everything.
+        """
+        fraction = float(fraction)
+        if not 0.0 <= fraction < 1.0:
+            raise InvalidInputError(f"fraction: expected 0 <= fraction < 1, got {fraction}")
+        speed = np.linalg.norm(self.vel, axis=1)
+        moving = np.flatnonzero(speed > fraction * speed.max())
+        if fraction == 0.0 or moving.size == 0:
+            return self
+        keep = np.arange(moving[0], moving[-1] + 1)
+        if keep[-1] != len(speed) - 1:
+            keep = np.append(keep, len(speed) - 1)
+        return Demo(self.t[keep], self.pos[keep], self.vel[keep], self.target, self.name,
+                    None if self.joints is None else self.joints[keep],
+                    None if self.quat is None else self.quat[keep])
 
     def subsample(self, step: int) -> Demo:
         """Every ``step``-th sample (times, positions, velocities, joints, quats)."""
@@ -283,14 +308,26 @@ def make_demo(
     return _make_demo(name, t_a, pos_a, arr(vel), arr(target), arr(joints), arr(quat))
 
 
-def stack_demos(demos: Sequence[Demo], step: int = 1) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def stack_demos(
+    demos: Sequence[Demo], step: int = 1, *, trim_rest: float | None = None
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Training arrays from demos: positions relative to each target, velocities, and the mean target.
+
+    Args:
+        demos: the demonstrations.
+        step: every ``step``-th sample (after trimming).
+        trim_rest: if given, each demo's resting start and end are dropped first
+            (:meth:`Demo.trim_rest` with this fraction of its peak speed, e.g. 0.05); None keeps all.
 
     Returns:
         X (N, d) relative positions, Xd (N, d) velocities, attractor (d,).
     """
     if not demos:
         raise DataFileError("no demonstrations given")
+    if trim_rest is not None:
+        if not 0.0 <= float(trim_rest) < 1.0:
+            raise InvalidInputError(f"trim_rest: expected 0 <= trim_rest < 1, got {trim_rest}")
+        demos = [d.trim_rest(trim_rest) for d in demos]
     subs = [d.subsample(step) for d in demos]
     X = np.vstack([d.rel for d in subs])
     Xd = np.vstack([d.vel for d in subs])

@@ -13,7 +13,9 @@ Here the constraint is *hard*, held by construction: every component is parametr
 (P, L, Q lower triangular with log-parametrised diagonals, C strictly lower), so ``A_k + A_k^T <= -2 eps I``
 for any parameter vector: the optimiser (scipy L-BFGS-B with analytic gradients) never leaves the
 stable set. ``eps`` is a margin relative to the data's own rate ``rms|xdot| / rms|x|`` so that far from
-the data the field still contracts at a useful rate: ``|x(t)| <= |x(0)| exp(-eps t)``.
+the data the field still contracts at a useful rate: ``|x(t)| <= |x(0)| exp(-eps t)``. A robot DS can
+instead (or in addition) be given a minimum rate in physical units (``min_rate`` [1/s]): then the arrival
+time from any start is bounded, ``t <= ln(|x(0)| / tol) / min_rate``, whatever the data look like.
 
 Initialisation: EM over ``[x; xdot]`` gives the gating (priors, ``mu_x``, ``Sigma_x``); the A_k are the
 least-squares fit of the whole mixture under that gating, projected onto the stable set. L-BFGS first
@@ -42,6 +44,8 @@ from lfd.validation import check_array, check_positive
 _LOG_2PI = float(np.log(2.0 * np.pi))
 OBJECTIVES = ("mse", "likelihood")
 INITS = ("ls", "em")
+#: Default contraction margin of :func:`fit_seds` (relative to ``rms|xdot| / rms|x|``); the CLI uses it too.
+DEFAULT_MARGIN = 0.05
 SCHEMA = "lfd.seds/1"
 
 
@@ -238,6 +242,8 @@ class TrainResult:
         time_s: wall time of EM initialisation + optimisation in [s].
         max_eig: max eigenvalue of ``A_k + A_k^T`` over k (data units, < 0).
         message: optimiser status.
+        contraction_rate: the guaranteed rate ``eps`` in [1/s] (data units): every ``A_k + A_k^T``
+            has eigenvalues <= ``-2 contraction_rate``, so ``|x(t)| <= |x(0)| exp(-contraction_rate t)``.
     """
 
     model: SEDSModel
@@ -252,6 +258,7 @@ class TrainResult:
     time_s: float
     max_eig: float
     message: str = field(default="")
+    contraction_rate: float = field(default=0.0)
 
 
 def _tri_idx(d: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -518,11 +525,12 @@ def fit_seds(
     objective: str = "mse",
     max_iter: int = 300,
     seed: int = 0,
-    margin: float = 0.05,
+    margin: float = DEFAULT_MARGIN,
     attractor: npt.ArrayLike | None = None,
     tol: float = 1e-9,
     init: str = "ls",
     gating_iter: int | None = None,
+    min_rate: float | None = None,
 ) -> TrainResult:
     """Train SEDS on positions relative to the target and their velocities.
 
@@ -547,6 +555,15 @@ def fit_seds(
             (priors, ``mu_x``, ``Sigma_x``) held at its initial value, where the mse objective is a convex
             problem in the A_k (quadratic objective, convex constraint set); the rest optimise all
             parameters. Default ``max_iter // 3``; 0 optimises everything from the start.
+        min_rate: minimum contraction rate in [1/s] (physical, independent of the data's scale): the
+            margin becomes ``max(margin, min_rate * rms|x| / rms|xdot|)``, so every ``A_k + A_k^T`` has
+            eigenvalues <= ``-2 min_rate`` and a rollout from ``x0`` is within ``tol`` of the target after
+            at most ``ln(|x0| / tol) / min_rate`` seconds (e.g. 0.5 /s: 11 s from 25 cm to 1 mm). The
+            relative margin alone can be tiny: demonstrations that start (or end) at rest give components
+            whose data velocity is ~0, which are then held only at ``margin`` times the data's rate (a
+            Katana pick model with margin 0.03: 0.024 /s, 22-55 s to arrive from starts beside the demos).
+            None (default): ``margin`` alone. It costs accuracy where the demonstrations move slower
+            than ``min_rate |x|`` (e.g. their resting starts).
 
     Returns:
         a :class:`TrainResult` whose model has passed :meth:`SEDSModel.check_stability`.
@@ -565,6 +582,8 @@ def fit_seds(
     eps = check_positive(margin, "margin")
     t0 = time.perf_counter()
     sx, sv = _scales(X, Xd)
+    if min_rate is not None:
+        eps = max(eps, check_positive(min_rate, "min_rate") * sx / sv)
     Xn, Xdn = X / sx, Xd / sv
     gmm = GaussianMixture().fit(np.hstack([Xn, Xdn]), K, seed=seed, reg_covar=1e-4)
     lay = _Layout(K, d, with_q=objective == "likelihood")
@@ -619,7 +638,9 @@ def fit_seds(
     att = np.zeros(d) if attractor is None else check_array(attractor, "attractor", (d,))
     meta = {"objective": objective, "seed": int(seed), "final_error": J, "iterations": nit,
             "time_s": elapsed, "margin": eps, "scale_x": sx, "scale_v": sv, "init": init,
-            "gating_iter": n_fixed}
+            "gating_iter": n_fixed, "contraction_rate": eps * sv / sx}
+    if min_rate is not None:
+        meta["min_rate"] = float(min_rate)
     model = SEDSModel(p["pi"], means, cov, att, meta)
     max_eig = model.check_stability()
     v = model.velocity(X + att)
@@ -627,7 +648,7 @@ def fit_seds(
     model.metadata["rmse_train"] = rmse
     return TrainResult(model=model, objective=objective, K=K, seed=int(seed), final_error=J,
                        initial_error=float(J0), rmse=rmse, iterations=nit, n_evals=nfev,
-                       time_s=elapsed, max_eig=max_eig, message=message)
+                       time_s=elapsed, max_eig=max_eig, message=message, contraction_rate=eps * sv / sx)
 
 
 def fit_seds_trials(
@@ -658,6 +679,7 @@ def fit_seds_trials(
 
 
 __all__ = [
+    "DEFAULT_MARGIN",
     "OBJECTIVES",
     "Rollout",
     "SEDSModel",
