@@ -37,6 +37,7 @@ def demo_steps(out: Path, seed: int) -> list[tuple[str, list[str]]]:
         ("kinesthetic pick demonstrations",
          ["collect", "demos", "--task", "pick", "--out", str(out / "demos" / "pick.h5"), "--seed", s]),
         ("SEDS pick model", ["train-seds", "--demos", str(out / "demos" / "pick.h5"), "--K", "4", "--step", "2",
+                             "--min-rate", "0.5",
                              "--out", str(out / "models" / "seds_pick.h5"), "--seed", s]),
         ("DS pick through IK (video)",
          ["run-ds", "--task", "pick", "--target", "0.22", "0.05", "-0.095",

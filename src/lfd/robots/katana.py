@@ -216,7 +216,15 @@ def solve_top_down(
         yaw_world = yaw_base + base_yaw
     cands = top_down_candidates(pos_base, yaw_base, symmetric=symmetric)
     ref = np.asarray(KATANA.ik_seed if q0 is None else check_array(q0, "q0", (5,)))
-    cands.sort(key=lambda c: float(np.sum(np.abs(c - ref) / np.asarray(KATANA.max_velocity))))
+    bearing = float(np.arctan2(pos_base[1], pos_base[0]))
+
+    def preference(c: np.ndarray) -> tuple[bool, float]:
+        # Reaching forward (pan toward the target) before over the top backwards: from the backward
+        # branch a vertical line down soon runs into the J2/J4 limits. Then the cheapest move from ref.
+        backward = bool(np.cos(c[0] - bearing) < 0.0) and np.hypot(pos_base[0], pos_base[1]) > 1e-6
+        return backward, float(np.sum(np.abs(c - ref) / np.asarray(KATANA.max_velocity)))
+
+    cands.sort(key=preference)
     first: IKResult | None = None
     for cand in cands:
         cyaw = yaw_world + _wrap(tool_yaw(fk_base(cand)[:3, :3]) - yaw_base)  # yaw or yaw + pi
