@@ -614,16 +614,13 @@ def plot_run(run: DSRun, demos_rel: list[np.ndarray], simulated: np.ndarray, pat
              title: str = "") -> Path:
     """PNG comparing the executed trajectory with the demonstrations (shifted to this run's target)
     and the model's own simulated reproduction: 3-D and per axis against time."""
-    import matplotlib
-
-    matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+
+    from lfd.viz.trajectory import trajectory_figure
 
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    fig = plt.figure(figsize=(13, 5.5))
-    ax3 = fig.add_subplot(1, 2, 1, projection="3d")
-    axes = [fig.add_subplot(3, 2, 2 * i + 2) for i in range(3)]
+    fig, ax3, axes = trajectory_figure()
     tgt0 = run.target_t[0]
     for i, rel in enumerate(demos_rel):
         p = rel + tgt0

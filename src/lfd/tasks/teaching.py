@@ -362,16 +362,13 @@ def collect_demos(cell: Cell, spec: ArmSpec, setup: TeachingSetup, n: int, path:
 def plot_demos(demos: list[Demonstration], path: str | Path, title: str = "") -> Path:
     """PNG: the demonstrations in 3-D (tool position, base frame) and per axis against time, with
     the hand's intended paths dashed and the targets marked."""
-    import matplotlib
-
-    matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+
+    from lfd.viz.trajectory import trajectory_figure
 
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    fig = plt.figure(figsize=(13, 5.5))
-    ax3 = fig.add_subplot(1, 2, 1, projection="3d")
-    axes = [fig.add_subplot(3, 2, 2 * i + 2) for i in range(3)]
+    fig, ax3, axes = trajectory_figure()
     colors = plt.cm.viridis(np.linspace(0, 0.9, max(len(demos), 1)))
     for i, (demo, c) in enumerate(zip(demos, colors, strict=False)):
         ax3.plot(*demo.pos.T, color=c, label=f"demo {i}")
