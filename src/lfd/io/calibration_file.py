@@ -27,6 +27,7 @@ from typing import Any
 import numpy as np
 
 from lfd.errors import DataFileError
+from lfd.io.json_document import load_json_document
 from lfd.learn.calibration import Calibration
 
 FORMAT = "lfd-calibration"
@@ -98,14 +99,7 @@ def save_calibration(path: str | Path, cal: Calibration | CalibrationFile, **con
 def load_calibration(path: str | Path) -> CalibrationFile:
     """Read a calibration file; raises :class:`DataFileError` if missing, not JSON or incomplete."""
     path = Path(path)
-    if not path.is_file():
-        raise DataFileError(f"calibration file not found: {path} (run `lfd calibrate` first)")
-    try:
-        doc = json.loads(path.read_text())
-    except (json.JSONDecodeError, UnicodeDecodeError) as exc:
-        raise DataFileError(f"calibration file {path} is not valid JSON: {exc}") from exc
-    if not isinstance(doc, dict) or doc.get("format") != FORMAT:
-        raise DataFileError(f"{path} is not an lfd calibration file (expected \"format\": \"{FORMAT}\")")
+    doc = load_json_document(path, FORMAT, "calibration file", "lfd calibrate")
     missing = [k for k in _REQUIRED if k not in doc]
     if missing:
         raise DataFileError(f"calibration file {path} lacks keys {missing}")

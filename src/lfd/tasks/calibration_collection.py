@@ -25,6 +25,7 @@ from typing import Any
 import numpy as np
 
 from lfd.errors import DataFileError, InvalidInputError
+from lfd.io.json_document import load_json_document
 from lfd.perception.localization import LOCALIZATION_THRESHOLD, localize_blobs
 
 OVERHEAD_CAMERA = "overhead"
@@ -85,14 +86,7 @@ def save_points(path: str | Path, pts: CalibrationPoints) -> Path:
 def load_points(path: str | Path) -> CalibrationPoints:
     """Read a points file; :class:`DataFileError` if missing, not JSON or malformed."""
     path = Path(path)
-    if not path.is_file():
-        raise DataFileError(f"calibration points not found: {path} (run `lfd collect calibration` first)")
-    try:
-        doc = json.loads(path.read_text())
-    except (json.JSONDecodeError, UnicodeDecodeError) as exc:
-        raise DataFileError(f"{path} is not valid JSON: {exc}") from exc
-    if not isinstance(doc, dict) or doc.get("format") != FORMAT:
-        raise DataFileError(f"{path} is not an lfd calibration-points file (format != '{FORMAT}')")
+    doc = load_json_document(path, FORMAT, "calibration-points file", "lfd collect calibration")
     try:
         robot = np.asarray(doc["robot_xy"], dtype=float).reshape(-1, 2)
         pix = np.asarray(doc["pixel_uv"], dtype=float).reshape(-1, 2)
