@@ -170,6 +170,7 @@ def run_ds_cmd(
         from lfd.errors import MotionError
 
         raise MotionError(f"could not reach the initial posture: {res.reason}")
+    _warn_if_rate_too_slow(model, cell, arm.tool_pose()[0], tgt, max_time)
     out_dir = out or data / "runs" / f"ds_{task}_seed{seed}"
     rec = VideoRecorder(cell, "front") if video else None
     if rec is not None:
@@ -203,3 +204,21 @@ def run_ds_cmd(
                   f"joint-limit violations {run.joint_limit_violations}, arm/table contact steps "
                   f"{run.contact_steps}, IK fallbacks {run.ik_fallbacks}")
     console.print(f"wrote {traj}, {png}" + (f", {mp4}" if mp4 else "") + f", {mpath}")
+
+
+def _warn_if_rate_too_slow(model, cell, tool_world, target_base, max_time: float,  # noqa: ANN001
+                           tol: float = 0.001) -> None:
+    """Warn when the model's guaranteed contraction cannot bring the tool within ``tol`` [m] of the target
+    in ``max_time`` [s]: ``|x(t)| <= |x0| exp(-r t)`` with ``r = -max eig(A_k + A_k^T) / 2``."""
+    import numpy as np
+
+    from lfd.robots.katana import world_to_base
+
+    rate = -model.check_stability() / 2.0
+    dist = float(np.linalg.norm(world_to_base(cell, np.asarray(tool_world)[None])[0] - target_base))
+    bound = np.log(max(dist, tol) / tol) / rate
+    if bound > max_time:
+        typer.secho(f"warning: this model only guarantees arriving within {bound:.0f} s from "
+                    f"{dist * 1000:.0f} mm (contraction rate {rate:.3f} /s) but --max-time is {max_time:.0f} s; "
+                    "it may stop short. Train with `lfd train-seds --min-rate 0.5` for a bounded arrival time.",
+                    fg=typer.colors.YELLOW, err=True)
