@@ -30,12 +30,18 @@ class MotionError(LfdError):
     """A motion was refused or failed: collision, joint limit, timeout, object off the table."""
 
 
+class GroundTruthAccessError(LfdError):
+    """A decision read an object's true pose while the ground-truth fence was up (see
+    :meth:`lfd.sim.cell.Cell.ground_truth_fence`): decisions must come from the robot's sensing."""
+
+
 class TrainingError(LfdError):
     """A learner could not produce a valid model (e.g. too few samples, stability check failed)."""
 
 
 __all__ = [
     "DataFileError",
+    "GroundTruthAccessError",
     "InvalidInputError",
     "LfdError",
     "MotionError",

@@ -6,6 +6,8 @@ matrices, angles in radians. The cell does not know about arms: see :mod:`lfd.ro
 
 from __future__ import annotations
 
+from collections.abc import Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -14,7 +16,7 @@ import numpy as np
 import numpy.typing as npt
 
 import lfd._gl  # noqa: F401  (MUJOCO_GL default is set by the package import)
-from lfd.errors import SceneError
+from lfd.errors import GroundTruthAccessError, SceneError
 from lfd.paths import assets_dir
 from lfd.sim.camera import MUJOCO_TO_OPENCV, CameraIntrinsics
 from lfd.sim.transforms import make_transform, quat_to_yaw, yaw_to_quat
@@ -52,6 +54,8 @@ class Cell:
         self.path = path
         self.name = name
         self._renderers: dict[tuple[int, int], mujoco.Renderer] = {}
+        self._fence_depth = 0
+        self._scoring_depth = 0
         self.reset()
 
     # ---------------------------------------------------------------- construction
@@ -169,9 +173,41 @@ class Cell:
         return int(self.model.jnt_qposadr[jnt]), int(self.model.jnt_dofadr[jnt])
 
     def body_pose(self, name: str) -> BodyPose:
-        """Current world pose of a body (after the last step/forward)."""
+        """Current world pose of a body (after the last step/forward).
+
+        Raises :class:`GroundTruthAccessError` for a free object while :meth:`ground_truth_fence` is up,
+        unless the read is wrapped in :meth:`scoring`."""
         b = self.body_id(name)
+        if self._fence_depth and not self._scoring_depth and self.model.body_jntadr[b] >= 0 \
+                and self.model.jnt_type[self.model.body_jntadr[b]] == mujoco.mjtJoint.mjJNT_FREE:
+            raise GroundTruthAccessError(
+                f"the true pose of '{name}' was read for a decision while the ground-truth fence is up; "
+                "decisions must use the robot's sensing (wrap scoring reads in `with cell.scoring():`)")
         return BodyPose(self.data.xpos[b].copy(), self.data.xquat[b].copy())
+
+    @contextmanager
+    def ground_truth_fence(self) -> Iterator[Cell]:
+        """While active, reading a free object's true pose (:meth:`body_pose`) raises, except inside
+        :meth:`scoring`. Pipelines put their decision loop under it; tests check that it holds."""
+        self._fence_depth += 1
+        try:
+            yield self
+        finally:
+            self._fence_depth -= 1
+
+    @contextmanager
+    def scoring(self) -> Iterator[Cell]:
+        """Allow true-pose reads inside a :meth:`ground_truth_fence`: for evaluation and logging only."""
+        self._scoring_depth += 1
+        try:
+            yield self
+        finally:
+            self._scoring_depth -= 1
+
+    @property
+    def fenced(self) -> bool:
+        """True while a :meth:`ground_truth_fence` is up and no :meth:`scoring` block is open."""
+        return bool(self._fence_depth) and not self._scoring_depth
 
     def set_object_pose(self, name: str, position: npt.ArrayLike, yaw: float = 0.0,
                         quat: npt.ArrayLike | None = None) -> None:
