@@ -144,6 +144,12 @@ class Calibration:
 
 
 # -------------------------------------------------------------------- helpers
+#: Smallest extent of the calibration points, in the image [px] and on the table [m], below which the
+#: fit is degenerate (two coincident pixels give any scale).
+MIN_PIXEL_SPREAD_PX = 2.0
+MIN_ROBOT_SPREAD_M = 0.005
+
+
 def _check_pairs(uv: npt.ArrayLike, xy_robot: npt.ArrayLike, minimum: int = 2) -> tuple[np.ndarray, np.ndarray]:
     uv_a = check_array(uv, "uv", (None, 2))
     xy_a = check_array(xy_robot, "xy_robot", (None, 2))
@@ -153,6 +159,13 @@ def _check_pairs(uv: npt.ArrayLike, xy_robot: npt.ArrayLike, minimum: int = 2) -
         raise InvalidInputError(
             f"calibration needs at least {minimum} point pairs (4 unknowns, 2 equations per point); "
             f"got {uv_a.shape[0]}")
+    uv_spread = float(np.ptp(uv_a, axis=0).max())
+    xy_spread = float(np.ptp(xy_a, axis=0).max())
+    if uv_spread < MIN_PIXEL_SPREAD_PX or xy_spread < MIN_ROBOT_SPREAD_M:
+        raise InvalidInputError(
+            f"calibration points are degenerate: they span {uv_spread:.2f} px in the image and "
+            f"{xy_spread * 1000:.2f} mm on the table (need >= {MIN_PIXEL_SPREAD_PX:g} px and "
+            f">= {MIN_ROBOT_SPREAD_M * 1000:g} mm); use distinct, spread-out points")
     return uv_a, xy_a
 
 

@@ -26,6 +26,7 @@ from __future__ import annotations
 import numpy as np
 import numpy.typing as npt
 
+from lfd.errors import InvalidInputError
 from lfd.robots.ik import IKResult, IKSolver, top_down_rotation
 from lfd.robots.spec import ArmSpec
 from lfd.sim.cell import Cell
@@ -194,7 +195,7 @@ def solve_top_down(
         forward kinematics; if no candidate exists, the generic solver's unreachable result.
     """
     if frame not in ("world", "base"):
-        raise ValueError(f"frame must be 'world' or 'base', got '{frame}'")
+        raise InvalidInputError(f"frame must be 'world' or 'base', got '{frame}'")
     pos = check_array(position, "position", (3,))
     if cell is not None:
         b2w = base_pose(cell)

@@ -27,6 +27,7 @@ import numpy as np
 import numpy.typing as npt
 
 from lfd.control.motion import min_jerk
+from lfd.errors import InvalidInputError
 from lfd.robots.arm import Arm
 from lfd.validation import check_array
 
@@ -84,7 +85,7 @@ def make_hand_path(start: npt.ArrayLike, target: npt.ArrayLike, task: str, rng: 
         p1 = p0 + up_v * lift + d * rng.uniform(0.0, 0.2) + rng.normal(0.0, 0.005, 3)
         p2 = pg + up_v * rng.uniform(0.05, 0.09) - d * rng.uniform(0.0, 0.2) + rng.normal(0.0, 0.005, 3)
     else:
-        raise ValueError(f"unknown task '{task}'. Available tasks: ['pick', 'place']")
+        raise InvalidInputError(f"unknown task '{task}'. Available tasks: ['pick', 'place']")
     ctrl = np.stack([p0, p1, p2, pg])
     # Bezier length (dense polyline) and a human mean speed give the duration.
     probe = HandPath(ctrl, 1.0).sample(np.linspace(0.0, 1.0, 101))
