@@ -34,6 +34,9 @@ def collect_pushes_cmd(
     push_speed: float = typer.Option(0.25, "--push-speed", min=0.01, help="Peak tool speed of the push [m/s]."),
     episode_len: int = typer.Option(10, "--episode-len", min=1,
                                     help="Trials per episode (each episode starts from a fresh placement)."),
+    distance_range: tuple[float, float] | None = typer.Option(
+        None, "--distance-range", help="MIN MAX push length [m], drawn uniformly per trial (default: the "
+        "study's fixed 0.10); stored in each trial's 'distance'. A file must be resumed with the same setting."),
 ) -> None:
     """Push one object in random directions and record every trial (resumable, crash-safe).
 
@@ -55,6 +58,7 @@ def collect_pushes_cmd(
     config = CollectionConfig(
         object=object_name, surface=surface, n=n, out=str(path), seed=seed, directions=directions,
         keep_reachable=keep_reachable, workers=workers, episode_len=episode_len, push_speed=push_speed,
+        distance_range=tuple(distance_range) if distance_range else None,  # type: ignore[arg-type]
         vision_hz=vision_hz,
         image_hz=image_hz, depth_noise_m=depth_noise_mm / 1000.0, drift_mm=drift_mm, drift_deg=drift_deg,
     ).validate()
@@ -72,6 +76,7 @@ def collect_pushes_cmd(
     metrics = summary.metrics()
     metrics.update({"object": object_name, "surface": surface, "seed": seed, "workers": workers,
                     "directions": directions, "keep_reachable": keep_reachable, "wall_s": wall,
+                    "distance_range": list(distance_range) if distance_range else None,
                     "trials_per_min": summary.new_trials / (wall / 60.0) if summary.new_trials else 0.0})
     mfile = metrics_path or path.parent / "metrics.json"
     if summary.new_trials == 0 and mfile.exists():  # nothing to do: keep the throughput of the run that worked

@@ -32,7 +32,7 @@ from typing import Any
 import cv2
 import numpy as np
 
-from lfd.errors import InvalidInputError
+from lfd.errors import DataFileError, InvalidInputError
 from lfd.io.push_dataset import PushDataset, TrialRecord
 
 OBJECT_NAMES = ("ball", "duck", "brick")
@@ -41,6 +41,8 @@ DIRECTION_MODES = ("uniform", "32")
 DEPTH_CAMERAS = ("depth_cam_1", "depth_cam_2", "depth_cam_3", "depth_cam_4")
 IMAGE_CAMERAS = ("ur10_wrist", "side")
 CONTROL_DT = 0.01
+#: Longest push length accepted [m] (the tool must stay on the table and in the arm's reach).
+MAX_PUSH_DISTANCE = 0.20
 
 
 @dataclass(frozen=True)
@@ -57,6 +59,7 @@ class CollectionConfig:
     workers: int = 1
     episode_len: int = 10
     push_distance: float = 0.10
+    distance_range: tuple[float, float] | None = None
     push_speed: float = 0.25
     vision_hz: float = 5.0
     image_hz: float = 2.0
@@ -85,7 +88,21 @@ class CollectionConfig:
             raise InvalidInputError("n, workers and episode_len must be >= 1")
         if self.vision_hz <= 0 or self.image_hz < 0:
             raise InvalidInputError("vision_hz must be > 0 and image_hz >= 0")
+        if self.distance_range is not None:
+            lo, hi = (float(v) for v in self.distance_range)
+            if not 0.0 < lo <= hi <= MAX_PUSH_DISTANCE:
+                raise InvalidInputError(f"distance range {lo} .. {hi} m: expected 0 < min <= max <= "
+                                        f"{MAX_PUSH_DISTANCE} m")
         return self
+
+    def trial_distance(self, index: int) -> float:
+        """Push length [m] of trial ``index``: ``push_distance``, or uniform over ``distance_range``
+        from a generator of its own (the trial's other draws stay as without a range)."""
+        if self.distance_range is None:
+            return float(self.push_distance)
+        lo, hi = (float(v) for v in self.distance_range)
+        rng = np.random.default_rng(np.random.SeedSequence(int(self.seed), spawn_key=(int(index), 1)))
+        return float(rng.uniform(lo, hi))
 
     def file_attrs(self) -> dict[str, Any]:
         a = asdict(self)
@@ -340,11 +357,13 @@ def run_trial(ctx: TrialContext, index: int, start: list[float] | None) -> Trial
     attempts: list[str] = []
     plan = None
     theta = float("nan")
+    distance = c.trial_distance(index)
     if det.found:
         target = np.array([det.position[0], det.position[1], ctx.catalogue.push_z])
         for _ in range(c.max_attempts):
-            theta = choose_direction(rng, c.directions, det.position, c.keep_reachable, in_region)
-            cmd = PushCommand(target, theta, c.push_distance, speed=c.push_speed)
+            theta = choose_direction(rng, c.directions, det.position, c.keep_reachable, in_region,
+                                     travel=distance + 0.05)
+            cmd = PushCommand(target, theta, distance, speed=c.push_speed)
             plan = plan_push(ctx.arm, ctx.ik, cmd, q_start=ctx.home, seeds=ctx.push_seeds(cmd.start))
             if plan.success:
                 break
@@ -415,7 +434,7 @@ def run_trial(ctx: TrialContext, index: int, start: list[float] | None) -> Trial
 
     attrs: dict[str, Any] = {
         "seed_entropy": int(c.seed), "object": c.object, "surface": c.surface,
-        "theta": theta, "distance": c.push_distance, "push_speed": c.push_speed,
+        "theta": theta, "distance": distance, "push_speed": c.push_speed,
         "push_x": float(det.position[0]) if det.found else float("nan"),
         "push_y": float(det.position[1]) if det.found else float("nan"),
         "push_z": float(ctx.catalogue.push_z),
@@ -562,6 +581,21 @@ def summarize(dataset: PushDataset, new_trials: int, wall_s: float) -> Collectio
                              float(np.median(errs0)) if errs0 else float("nan"), dict(outcomes))
 
 
+def check_resume_options(ds: PushDataset, config: CollectionConfig) -> None:
+    """Refuse to resume a file collected with another push-length setting (``distance_range``,
+    ``push_distance``): its trials would mix two designs."""
+    raw = ds.attrs.get("collection", "{}")
+    stored = json.loads(raw) if isinstance(raw, str) and raw else {}
+    mine = config.file_attrs()
+    for key, default in (("distance_range", None), ("push_distance", 0.10)):
+        old, new = stored.get(key, default), mine.get(key)
+        old = None if old is None else np.atleast_1d(np.asarray(old, dtype=float)).tolist()
+        new = None if new is None else np.atleast_1d(np.asarray(new, dtype=float)).tolist()
+        if old != new:
+            raise DataFileError(f"{ds.path} was collected with {key}={old}, not {new}; "
+                                "resume it with the same setting or choose another --out")
+
+
 def collect_pushes(config: CollectionConfig, *, progress: Callable[[int, int], None] | None = None
                    ) -> CollectionSummary:
     """Collect ``config.n`` trials into ``config.out`` (resuming what is there); see the module doc.
@@ -572,6 +606,7 @@ def collect_pushes(config: CollectionConfig, *, progress: Callable[[int, int], N
     wall0 = time.perf_counter()
     ds = PushDataset.open(config.out, create={"object": config.object, "surface": config.surface,
                                                "seed": config.seed, "collection": config.file_attrs()})
+    check_resume_options(ds, config)
     done = ds.trial_attrs()
     tasks = pending_tasks(config.n, config.episode_len, done)
     total = config.n
@@ -650,6 +685,8 @@ __all__ = [
     "CollectionSummary",
     "EpisodeTask",
     "TrialContext",
+    "MAX_PUSH_DISTANCE",
+    "check_resume_options",
     "choose_direction",
     "collect_pushes",
     "pending_tasks",
