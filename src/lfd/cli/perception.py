@@ -301,19 +301,15 @@ def localize_cmd(
     from lfd.io.calibration_file import load_calibration
     from lfd.io.metrics import write_metrics
     from lfd.perception.localization import draw_overlay, localize_blobs, match_to_truth
-    from lfd.robots.arm import Arm
-    from lfd.robots.katana import KATANA, world_to_base
+    from lfd.robots.katana import world_to_base
     from lfd.sim.katana_scene import apply_layout, random_block_layout
-    from lfd.tasks.calibration_collection import OVERHEAD_CAMERA
-    from lfd.tasks.image_collection import load_katana_cell, park_blocks, scene_blocks, set_home
+    from lfd.tasks.katana_setup import OVERHEAD_CAMERA, katana_cell
 
     calibration = calibration or _data("calibration", "calibration.json")
     output = output or _data("localize")
     cf = load_calibration(calibration)
     names = _names(blocks)
-    cell = load_katana_cell(with_unknown_block=False)
-    set_home(cell, Arm(cell, KATANA))
-    park_blocks(cell, scene_blocks(cell))
+    cell = katana_cell(with_unknown_block=False).cell
     w, h = cf.image_size
     with _progress("localising", 2) as cb:
         background = cell.render_rgb(OVERHEAD_CAMERA, w, h)

@@ -27,8 +27,8 @@ import numpy as np
 from lfd.errors import DataFileError, InvalidInputError
 from lfd.io.json_document import load_json_document
 from lfd.perception.localization import LOCALIZATION_THRESHOLD, localize_blobs
+from lfd.tasks.katana_setup import OVERHEAD_CAMERA, block_rest_z, load_katana_cell, park_blocks, setup_for
 
-OVERHEAD_CAMERA = "overhead"
 FORMAT = "lfd-calibration-points"
 #: Tool height above the table when pointing at a calibration point [m] (finger tips just clear it).
 POINT_TOOL_HEIGHT = 0.03
@@ -128,21 +128,16 @@ def collect_calibration_points(
     import cv2
 
     from lfd.control.motion import move_to_joints
-    from lfd.robots.arm import Arm
-    from lfd.robots.ik import IKSolver
     from lfd.robots.katana import KATANA, base_to_world, solve_top_down, world_to_base
-    from lfd.tasks.image_collection import block_rest_z, load_katana_cell, park_blocks, scene_blocks, set_home
 
     if n_points < 2:
         raise InvalidInputError(f"n_points: the model has 4 unknowns, 2 per point: need >= 2, got {n_points}")
     rng = np.random.default_rng(seed)
     cell = cell or load_katana_cell(with_unknown_block=False)
-    if block not in scene_blocks(cell):
-        raise InvalidInputError(f"block '{block}' is not in the cell. Available blocks: {scene_blocks(cell)}")
-    arm = Arm(cell, KATANA)
-    ik = IKSolver(cell, KATANA)
-    set_home(cell, arm)
-    park_blocks(cell, scene_blocks(cell))
+    setup = setup_for(cell)
+    if block not in setup.blocks:
+        raise InvalidInputError(f"block '{block}' is not in the cell. Available blocks: {list(setup.blocks)}")
+    arm, ik = setup.arm, setup.ik
     q_home = np.asarray(KATANA.home, dtype=float)
     table_z_base = float(world_to_base(cell, np.zeros(3))[2])
     pts_base = choose_points(rng, n_points + n_validate, table_z_base=table_z_base)

@@ -30,89 +30,21 @@ import numpy as np
 
 from lfd.errors import InvalidInputError, MotionError, SceneError
 from lfd.io.image_sets import EMPTY_LABEL, ImageRecord, ImageSetWriter
-
-#: The five blocks of the Katana cell (agreed names; see :mod:`lfd.sim.katana_scene`).
-KATANA_BLOCKS = ("block_cube", "block_cylinder", "block_prism", "block_brick", "block_small_cube")
-#: Name of the extra block added for rejection tests (never in the default training objects).
-UNKNOWN_BLOCK = "block_unknown"
-#: Wrist camera name.
-WRIST_CAMERA = "katana_wrist"
-#: Default tool height above the cross for image capture [m] (the wrist camera is then ~0.2 m up).
-CAPTURE_HEIGHT = 0.12
+from lfd.tasks.katana_setup import (  # noqa: F401  (re-exported: the long-standing import path)
+    CAPTURE_HEIGHT,
+    KATANA_BLOCKS,
+    UNKNOWN_BLOCK,
+    WRIST_CAMERA,
+    block_rest_z,
+    load_katana_cell,
+    park_blocks,
+    park_position,
+    scene_blocks,
+    set_home,
+    setup_for,
+)
 
 Progress = Callable[[int, int], None]
-
-
-# ---------------------------------------------------------------- scene adapter
-def load_katana_cell(with_unknown_block: bool = True):  # -> Cell
-    """The Katana cell, optionally with :data:`UNKNOWN_BLOCK` added (an orange hexagonal prism,
-    0.05 m across, 0.025 m high), parked off the table."""
-    import mujoco
-
-    from lfd.sim.cell import Cell
-
-    cell = Cell.load("katana")
-    if not with_unknown_block:
-        return cell
-    spec = cell.spec()
-    body = spec.worldbody.add_body(name=UNKNOWN_BLOCK, pos=[2.0, 0.0, -0.7])
-    body.add_freejoint(name=f"{UNKNOWN_BLOCK}_free")
-    ang = np.arange(6) * np.pi / 3
-    r, h = 0.025, 0.0125
-    verts = np.concatenate([np.stack([r * np.cos(ang), r * np.sin(ang), np.full(6, z)], axis=1)
-                            for z in (-h, h)])
-    spec.add_mesh(name="unknown_hex_mesh", uservert=verts.ravel().tolist())
-    body.add_geom(name=f"{UNKNOWN_BLOCK}_geom", type=mujoco.mjtGeom.mjGEOM_MESH, meshname="unknown_hex_mesh",
-                  rgba=[0.95, 0.5, 0.1, 1.0], density=600)
-    for key in list(spec.keys):  # a keyframe's qpos would no longer match
-        spec.delete(key)
-    try:
-        model = spec.compile()
-    except ValueError as exc:
-        raise SceneError(f"cannot add {UNKNOWN_BLOCK} to the katana cell: {exc}") from exc
-    out = Cell(model, None, "katana", xml=spec.to_xml())
-    out.path = cell.path  # keeps Cell.spec() usable for IK (from the original file; fine, objects only)
-    return out
-
-
-def block_rest_z(cell, name: str) -> float:  # noqa: ANN001
-    """Body-origin height [m] of a block resting upright on the table (from its geom's AABB)."""
-    try:
-        from lfd.sim.katana_scene import block_info
-
-        return float(block_info(name).rest_z)
-    except (ImportError, SceneError):
-        pass
-    b = cell.body_id(name)
-    g = int(cell.model.body_geomadr[b])
-    return float(cell.model.geom_aabb[g][5])  # half-height of the local AABB
-
-
-def park_position(k: int) -> np.ndarray:
-    """Where block ``k`` waits while not in use: off the table, outside every camera's view [m, world]."""
-    return np.array([2.5 + 0.2 * k, 2.5, -0.7])
-
-
-def park_blocks(cell, names) -> None:  # noqa: ANN001
-    """Move the blocks ``names`` to their own waiting spots off the table."""
-    order = scene_blocks(cell)
-    for n in names:
-        cell.set_object_pose(n, park_position(order.index(n) if n in order else len(order)), 0.0)
-
-
-def scene_blocks(cell) -> list[str]:  # noqa: ANN001
-    """The block bodies present in the cell (free objects named ``block_*``)."""
-    return [n for n in cell.object_names if n.startswith("block_")]
-
-
-def set_home(cell, arm) -> None:  # noqa: ANN001
-    """Put the arm at its home posture (scene set-up) when the cell has no ``home`` keyframe."""
-    import mujoco
-
-    if mujoco.mj_name2id(cell.model, mujoco.mjtObj.mjOBJ_KEY, "home") < 0:
-        arm.teleport(arm.spec.home)
-    if arm.gripper_id is not None:
-        arm.set_gripper(arm.spec.gripper_open)
 
 
 # ---------------------------------------------------------------- lighting
@@ -286,21 +218,16 @@ def collect_images(
     progress: Progress | None = None,
 ) -> CollectionResult:
     """Execute ``plan`` in the Katana cell and write the HDF5 image set ``output``."""
-    from lfd.robots.arm import Arm
-    from lfd.robots.ik import IKSolver
-    from lfd.robots.katana import KATANA
     from lfd.sim.katana_scene import capture_cross_position
 
     needs_unknown = any(s.label == UNKNOWN_BLOCK for s in plan.shots)
     cell = cell or load_katana_cell(with_unknown_block=needs_unknown)
-    blocks = scene_blocks(cell)
+    setup = setup_for(cell)
+    blocks = list(setup.blocks)
     missing = sorted({s.label for s in plan.shots} - set(blocks) - {EMPTY_LABEL})
     if missing:
         raise SceneError(f"objects {missing} are not in the cell. Available objects: {blocks}")
-    arm = Arm(cell, KATANA)
-    ik = IKSolver(cell, KATANA)
-    set_home(cell, arm)
-    park_blocks(cell, blocks)
+    arm, ik = setup.arm, setup.ik
     q = move_to_capture_pose(cell, arm, ik, plan.capture_height)
     cross = capture_cross_position(cell)
     nominal = nominal_lighting(cell.model)
