@@ -37,6 +37,7 @@ import numpy as np
 import numpy.typing as npt
 
 from lfd.errors import InvalidInputError, TrainingError
+from lfd.learn.dynamical_system import Rollout, euler_rollout
 from lfd.learn.gmm import GaussianMixture, select_k
 from lfd.learn.gmr import GMR
 from lfd.validation import check_array, check_positive
@@ -54,28 +55,10 @@ SCHEMA = "lfd.seds/1"
 # ----------------------------------------------------------------------------------------------------
 
 
-@dataclass(frozen=True)
-class Rollout:
-    """Forward-Euler simulations of a DS from several starts.
-
-    Attributes:
-        paths: one array per start, shape (T_i + 1, d), start included, in data units; empty tuple
-            when paths were not kept.
-        converged: shape (M,), True where the state came within ``tol`` of the attractor.
-        steps: shape (M,), Euler steps taken (until convergence or ``max_steps``).
-        final: shape (M, d), last states.
-        final_distance: shape (M,), distances of the last states to the attractor.
-    """
-
-    paths: tuple[np.ndarray, ...]
-    converged: np.ndarray
-    steps: np.ndarray
-    final: np.ndarray
-    final_distance: np.ndarray
-
-
 class SEDSModel:
     """A SEDS dynamical system ``xdot = f(x)``, stored as a GMM over ``[x - attractor; xdot]``.
+
+    Satisfies :class:`lfd.learn.dynamical_system.DynamicalSystem`.
 
     Args:
         priors: shape (K,).
@@ -154,34 +137,7 @@ class SEDSModel:
             tol: a trajectory stops once within ``tol`` (data units) of the attractor.
             keep_paths: return the visited states (memory ~ steps * M * d floats).
         """
-        dt = check_positive(dt, "dt")
-        X = check_array(x0, "x0").reshape(-1, self.d).copy()
-        M = len(X)
-        steps = np.zeros(M, dtype=int)
-        rel = X - self.attractor
-        done = np.einsum("ij,ij->i", rel, rel) <= tol * tol
-        hist = [rel.copy()] if keep_paths else []
-        active = np.flatnonzero(~done)
-        for step in range(1, int(max_steps) + 1):
-            if active.size == 0:
-                break
-            xa = rel[active]
-            xa += dt * self._gmr._mean(xa)
-            rel[active] = xa
-            steps[active] = step
-            arrived = np.einsum("ij,ij->i", xa, xa) <= tol * tol
-            if keep_paths:
-                hist.append(rel.copy())
-            if arrived.any():
-                done[active[arrived]] = True
-                active = active[~arrived]
-        paths: tuple[np.ndarray, ...] = ()
-        if keep_paths:
-            H = np.stack(hist)  # (steps + 1, M, d)
-            paths = tuple(H[: steps[i] + 1, i] + self.attractor for i in range(M))
-        dist = np.linalg.norm(rel, axis=1)
-        return Rollout(paths=paths, converged=done, steps=steps, final=rel + self.attractor,
-                       final_distance=dist)
+        return euler_rollout(self._gmr._mean, self.attractor, x0, dt, max_steps, tol, keep_paths)
 
     def save(self, path: str | Path) -> Path:
         """Write the model (HDF5; layout in the README). Refuses an unstable model."""
