@@ -1,0 +1,309 @@
+"""Fewest-push plans with a push-effect model: A* backwards over the inversion graph, or forwards (pure numpy).
+
+Both searches cost 1 per push and use the admissible heuristic ``max(0, gap - tolerance) / longest push``
+(a push cannot move the object farther than the longest push the model predicts), so the plans have
+the fewest pushes the (discretised) model allows.
+
+- :func:`plan_inverse` (the study's): A* from the goal over :class:`~lfd.plan.push_graph.PushGraph`
+  (the model inverted for every node and direction) until a node lies within ``match`` of the object.
+- :func:`plan_forward` (beyond the study): A* from the object with the forward model directly (any
+  model, no inversion); states closer than ``merge`` are merged.
+
+Either can exclude first pushes (``exclude_first``: the closed loop's "the best plan that starts
+differently" when the first push cannot be executed) and can *aim* the first push: from the object's
+actual position, choose the direction and length (fine grids around the planned ones) whose predicted
+end is nearest the plan's next node (:func:`aim_push`). Feasibility is injected
+(:data:`~lfd.plan.push_graph.Feasibility`); nothing here knows about MuJoCo.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable
+from dataclasses import dataclass, field
+
+import numpy as np
+import numpy.typing as npt
+
+from lfd.learn.push_effect import DEFAULT_PUSH_DISTANCE, PushEffectModel
+from lfd.plan.astar import astar
+from lfd.plan.push_graph import (
+    BackwardGraph,
+    Feasibility,
+    PushEdge,
+    PushGraph,
+    always_feasible,
+    longest_push,
+    push_directions,
+)
+
+PLANNERS = ("inverse", "forward")
+
+
+@dataclass(frozen=True)
+class PlannedPush:
+    """One push of a plan: from ``start`` (2,) [m, world] along ``theta`` [rad] with length ``distance`` [m];
+    the model predicts the object at ``end`` (2,) [m, world]."""
+
+    theta: float
+    distance: float
+    start: np.ndarray
+    end: np.ndarray
+    planned_theta: float = float("nan")
+    planned_distance: float = float("nan")
+
+    @property
+    def key(self) -> tuple[float, float]:
+        """The push as the search chose it, before aiming: what ``exclude_first`` takes."""
+        th = self.theta if np.isnan(self.planned_theta) else self.planned_theta
+        d = self.distance if np.isnan(self.planned_distance) else self.planned_distance
+        return float(th), float(d)
+
+
+@dataclass(frozen=True)
+class PushPlanResult:
+    """A plan from the object to the goal.
+
+    Attributes:
+        success: a plan was found (``pushes`` may be empty when the object is already at the goal).
+        pushes: the pushes in execution order.
+        path: (n + 1, 2) [m, world]: the object, then the planned position after each push (the
+            graph's nodes; the first push's own predicted end, from the object's actual position, is
+            ``pushes[0].end``).
+        planner: ``"inverse"`` or ``"forward"``.
+        expanded: A* node expansions.
+        reason: why there is no plan.
+        longest_push: the heuristic's denominator [m].
+    """
+
+    success: bool
+    pushes: tuple[PlannedPush, ...]
+    path: np.ndarray
+    planner: str
+    expanded: int = 0
+    reason: str = ""
+    longest_push: float = float("nan")
+    graph_nodes: int = 0
+
+    @property
+    def n_pushes(self) -> int:
+        return len(self.pushes)
+
+    @property
+    def first(self) -> PlannedPush | None:
+        return self.pushes[0] if self.pushes else None
+
+
+@dataclass(frozen=True)
+class PlannerConfig:
+    """Search settings shared by both planners. Lengths [m], angles [rad].
+
+    Attributes:
+        thetas: the push directions (default the study's 32).
+        distances: push lengths tried (default the study's 0.10 only; more if the model uses it).
+        tolerance: the goal counts as reached within this distance of it.
+        match: backward search: a node within this of the object is where the plan starts.
+        merge: nodes/states closer than this are merged.
+        max_expansions: A* gives up after this many.
+        aim: re-aim the first push from the object's actual position (fine direction/length grid).
+        aim_span: the re-aimed direction stays within this of the planned one [rad].
+        distance_bounds: the aimed length stays inside these [m] (the data's range).
+        region_points: (P, 2) points [m, world] over which the longest push is measured.
+    """
+
+    thetas: np.ndarray = field(default_factory=push_directions)
+    distances: tuple[float, ...] = (DEFAULT_PUSH_DISTANCE,)
+    tolerance: float = 0.03
+    match: float = 0.02
+    merge: float = 0.01
+    max_expansions: int = 20_000
+    aim: bool = True
+    aim_span: float = np.deg2rad(12.0)
+    distance_bounds: tuple[float, float] = (DEFAULT_PUSH_DISTANCE, DEFAULT_PUSH_DISTANCE)
+    region_points: np.ndarray | None = None
+
+
+def _heuristic_scale(model: PushEffectModel, cfg: PlannerConfig, extra: np.ndarray) -> float:
+    pts = extra if cfg.region_points is None else np.vstack([cfg.region_points, extra])
+    th = np.repeat(cfg.thetas, len(cfg.distances))
+    d = np.tile(np.asarray(cfg.distances, dtype=float), len(cfg.thetas))
+    return max(longest_push(model, pts, th, d), 1e-6)
+
+
+def _predict1(model: PushEffectModel, xy: np.ndarray, theta: np.ndarray, d: np.ndarray) -> np.ndarray:
+    out = model.predict(np.tile(xy, (len(theta), 1)), theta, d if model.uses_distance else None)
+    return np.asarray(out, dtype=float).reshape(-1, 2)
+
+
+def aim_push(model: PushEffectModel, start_xy: npt.ArrayLike, target_xy: npt.ArrayLike, theta: float,
+             distance: float, *, span: float, distance_bounds: tuple[float, float],
+             feasible: Feasibility = always_feasible, n_theta: int = 49, n_distance: int = 17
+             ) -> tuple[float, float, float]:
+    """The push (theta [rad], distance [m]) from ``start_xy`` whose predicted end is nearest
+    ``target_xy``, searched on a grid of directions within ``span`` of ``theta`` (and of lengths in
+    ``distance_bounds`` if the model uses the length). Returns (theta, distance, miss [m]); the
+    planned push itself is among the candidates, so the miss never grows."""
+    s = np.asarray(start_xy, dtype=float).reshape(2)
+    t = np.asarray(target_xy, dtype=float).reshape(2)
+    ths = theta + np.linspace(-span, span, n_theta)
+    if model.uses_distance and distance_bounds[1] > distance_bounds[0]:
+        ds = np.unique(np.append(np.linspace(*distance_bounds, n_distance), distance))
+    else:
+        ds = np.array([distance])
+    th = np.append(np.repeat(ths, len(ds)), theta)
+    d = np.append(np.tile(ds, len(ths)), distance)
+    miss = np.linalg.norm(_predict1(model, s, th, d) - t, axis=1)
+    ok = np.asarray(feasible(np.tile(s, (len(th), 1)), th, d), dtype=bool)
+    ok[-1] = True  # the planned push was already judged feasible by the search
+    miss = np.where(ok, miss, np.inf)
+    k = int(np.argmin(miss))
+    return float(th[k] % (2 * np.pi)), float(d[k]), float(miss[k])
+
+
+def _finish(model: PushEffectModel, object_xy: np.ndarray, edges: list[tuple[float, float, np.ndarray]],
+            cfg: PlannerConfig, feasible: Feasibility) -> tuple[tuple[PlannedPush, ...], np.ndarray]:
+    """Pushes in execution order from (theta, d, planned end) triples; the first re-aimed from the object."""
+    pushes = []
+    pos = object_xy
+    for i, (th, d, end) in enumerate(edges):
+        th0, d0 = th, d
+        if i == 0 and cfg.aim:
+            th, d, _ = aim_push(model, pos, end, th, d, span=cfg.aim_span, distance_bounds=cfg.distance_bounds,
+                                feasible=feasible)
+        pred = _predict1(model, pos, np.array([th]), np.array([d]))[0] if i == 0 else end
+        pushes.append(PlannedPush(float(th), float(d), pos.copy(), pred.copy(), float(th0), float(d0)))
+        pos = pred
+    path = np.vstack([object_xy] + [e for _, _, e in edges])
+    return tuple(pushes), path
+
+
+def _key(theta: float, distance: float) -> tuple[float, float]:
+    return round(float(theta) % (2 * np.pi), 6), round(float(distance), 6)
+
+
+def plan_inverse(model: PushEffectModel, object_xy: npt.ArrayLike, goal_xy: npt.ArrayLike, *,
+                 config: PlannerConfig | None = None, feasible: Feasibility | None = None,
+                 graph: BackwardGraph | None = None,
+                 exclude_first: Iterable[tuple[float, float]] = ()) -> PushPlanResult:
+    """The study's planner: A* backwards from the goal over the inversion graph (see the module doc).
+
+    ``graph``: a prebuilt graph to search (default: a :class:`PushGraph` of ``model`` to the goal with
+    ``feasible``); ``exclude_first``: (theta, distance) pairs not allowed as the first push.
+    """
+    cfg = config or PlannerConfig()
+    feas = feasible or always_feasible
+    obj = np.asarray(object_xy, dtype=float).reshape(2)
+    goal = np.asarray(goal_xy, dtype=float).reshape(2)
+    if np.linalg.norm(obj - goal) <= cfg.tolerance:
+        return PushPlanResult(True, (), obj[None].copy(), "inverse")
+    g: BackwardGraph = graph if graph is not None else PushGraph(
+        model, goal, thetas=cfg.thetas, distances=cfg.distances, feasible=feas, merge=cfg.merge)
+    longest = _heuristic_scale(model, cfg, np.vstack([obj, goal]))
+    excluded = {_key(*k) for k in exclude_first}
+
+    def neighbours(node: int) -> Iterable[tuple[int, PushEdge, float]]:
+        for e in g.predecessors(node):
+            if excluded and _key(e.theta, e.distance) in excluded and \
+                    np.linalg.norm(g.position(e.source) - obj) <= cfg.match:
+                continue  # this edge would be the first push: excluded
+            yield e.source, e, 1.0
+
+    def h(node: int) -> float:
+        return max(0.0, float(np.linalg.norm(g.position(node) - obj)) - cfg.match) / longest
+
+    res = astar(0, lambda n: bool(np.linalg.norm(g.position(n) - obj) <= cfg.match), neighbours, h,
+                max_expansions=cfg.max_expansions)
+    size = len(g) if isinstance(g, PushGraph) else 0
+    if not res.success:
+        return PushPlanResult(False, (), obj[None].copy(), "inverse", res.expanded,
+                              f"no plan from ({obj[0]:.3f}, {obj[1]:.3f}) to ({goal[0]:.3f}, {goal[1]:.3f}): "
+                              f"{res.reason}", longest, size)
+    # the search ran goal -> object; the actions reversed are the pushes object -> goal
+    edges = [(e.theta, e.distance, g.position(e.target)) for e in reversed(res.actions)]
+    pushes, path = _finish(model, obj, edges, cfg, feas)
+    return PushPlanResult(True, pushes, path, "inverse", res.expanded, "", longest, size)
+
+
+def plan_forward(model: PushEffectModel, object_xy: npt.ArrayLike, goal_xy: npt.ArrayLike, *,
+                 config: PlannerConfig | None = None, feasible: Feasibility | None = None,
+                 exclude_first: Iterable[tuple[float, float]] = ()) -> PushPlanResult:
+    """A* forwards from the object with the forward model (see the module doc). Every push's predicted
+    end must pass ``feasible`` as a start too (the next push has to be executable from there) except
+    the last, which only has to be within ``tolerance`` of the goal."""
+    cfg = config or PlannerConfig()
+    feas = feasible or always_feasible
+    obj = np.asarray(object_xy, dtype=float).reshape(2)
+    goal = np.asarray(goal_xy, dtype=float).reshape(2)
+    if np.linalg.norm(obj - goal) <= cfg.tolerance:
+        return PushPlanResult(True, (), obj[None].copy(), "forward")
+    longest = _heuristic_scale(model, cfg, np.vstack([obj, goal]))
+    th = np.repeat(cfg.thetas, len(cfg.distances))
+    d = np.tile(np.asarray(cfg.distances, dtype=float), len(cfg.thetas))
+    excluded = {_key(*k) for k in exclude_first}
+    pos: list[np.ndarray] = [obj]
+    cells: dict[tuple[int, int], int] = {}
+
+    def cell(xy: np.ndarray) -> tuple[int, int]:
+        return int(np.floor(xy[0] / cfg.merge)), int(np.floor(xy[1] / cfg.merge))
+
+    def is_goal(n: int) -> bool:
+        return bool(np.linalg.norm(pos[n] - goal) <= cfg.tolerance)
+
+    def neighbours(n: int) -> Iterable[tuple[int, tuple[float, float], float]]:
+        here = pos[n]
+        ok = np.asarray(feas(np.tile(here, (len(th), 1)), th, d), dtype=bool)
+        if n == 0 and excluded:
+            ok &= np.array([_key(a, b) not in excluded for a, b in zip(th, d, strict=True)])
+        if not ok.any():
+            return
+        ends = _predict1(model, here, th[ok], d[ok])
+        at_goal = np.linalg.norm(ends - goal, axis=1) <= cfg.tolerance
+        # an end that is not the goal must be a start from which some push is feasible
+        cont = np.asarray(feas(ends, th[ok], d[ok]), dtype=bool) | at_goal
+        for a, b, e, c in zip(th[ok], d[ok], ends, cont, strict=True):
+            if not c:
+                continue
+            key = cell(e)
+            m = cells.get(key)
+            if m is None:
+                m = len(pos)
+                pos.append(e)
+                cells[key] = m
+            yield m, (float(a), float(b)), 1.0
+
+    def h(n: int) -> float:
+        return max(0.0, float(np.linalg.norm(pos[n] - goal)) - cfg.tolerance) / longest
+
+    res = astar(0, is_goal, neighbours, h, max_expansions=cfg.max_expansions)
+    if not res.success:
+        return PushPlanResult(False, (), obj[None].copy(), "forward", res.expanded,
+                              f"no plan from ({obj[0]:.3f}, {obj[1]:.3f}) to ({goal[0]:.3f}, {goal[1]:.3f}): "
+                              f"{res.reason}", longest, len(pos))
+    states = list(res.states)
+    # the first push is aimed at the next state, or at the goal itself when it is the only push
+    edges = [(a, b, pos[s] if i < len(states) - 2 else goal)
+             for i, ((a, b), s) in enumerate(zip(res.actions, states[1:], strict=True))]
+    pushes, path = _finish(model, obj, edges, cfg, feas)
+    return PushPlanResult(True, pushes, path, "forward", res.expanded, "", longest, len(pos))
+
+
+def plan_pushes(planner: str, model: PushEffectModel, object_xy: npt.ArrayLike, goal_xy: npt.ArrayLike, *,
+                config: PlannerConfig | None = None, feasible: Feasibility | None = None,
+                exclude_first: Iterable[tuple[float, float]] = ()) -> PushPlanResult:
+    """Dispatch to :func:`plan_inverse` or :func:`plan_forward` by name."""
+    if planner == "inverse":
+        return plan_inverse(model, object_xy, goal_xy, config=config, feasible=feasible, exclude_first=exclude_first)
+    if planner == "forward":
+        return plan_forward(model, object_xy, goal_xy, config=config, feasible=feasible, exclude_first=exclude_first)
+    raise ValueError(f"unknown planner '{planner}'. Available planners: {list(PLANNERS)}")
+
+
+__all__ = [
+    "PLANNERS",
+    "PlannedPush",
+    "PlannerConfig",
+    "PushPlanResult",
+    "aim_push",
+    "plan_forward",
+    "plan_inverse",
+    "plan_pushes",
+]
