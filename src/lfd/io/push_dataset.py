@@ -228,3 +228,118 @@ class PushDataset:
 
 
 __all__ = ["SCHEMA_VERSION", "PushDataset", "TrialRecord", "trial_name"]
+
+
+# ---------------------------------------------------------------------------------------------- training arrays
+@dataclass(frozen=True)
+class PushArrays:
+    """Training arrays of one push dataset (or several, concatenated): one row per usable push.
+
+    Inputs and targets are the robot's **vision** estimates; the ground truth rides along for scoring.
+
+    Attributes:
+        start_xy: (N, 2) vision position before the push [m, world] (X0, Y0).
+        theta: (N,) push direction [rad, world] (0 = +x).
+        distance: (N,) commanded push length [m].
+        end_xy: (N, 2) vision position after the push (and the roll-out) [m, world] (Xf, Yf).
+        start_true, end_true: (N, 2) ground-truth centre before/after [m, world] (scoring only).
+        index: (N,) trial index in its file.
+        object, surface: (N,) object and surface name of each row.
+        counts: trials in the file(s) and why the others were left out: ``trials``, ``used``,
+            ``skipped`` (no plannable push), ``toppled``, ``stuck``, ``no_vision`` (start or end not seen).
+    """
+
+    start_xy: np.ndarray
+    theta: np.ndarray
+    distance: np.ndarray
+    end_xy: np.ndarray
+    start_true: np.ndarray
+    end_true: np.ndarray
+    index: np.ndarray
+    object: np.ndarray
+    surface: np.ndarray
+    counts: dict[str, int]
+
+    def __len__(self) -> int:
+        return len(self.theta)
+
+    def subset(self, rows: Any) -> PushArrays:
+        """The rows ``rows`` (indices or mask); ``counts`` are kept (they describe the source)."""
+        return PushArrays(self.start_xy[rows], self.theta[rows], self.distance[rows], self.end_xy[rows],
+                          self.start_true[rows], self.end_true[rows], self.index[rows], self.object[rows],
+                          self.surface[rows], dict(self.counts))
+
+    @staticmethod
+    def concat(parts: list[PushArrays]) -> PushArrays:
+        """Rows of several datasets, one after another (counts summed)."""
+        if not parts:
+            raise DataFileError("no push datasets given")
+        counts: dict[str, int] = {}
+        for p in parts:
+            for k, v in p.counts.items():
+                counts[k] = counts.get(k, 0) + v
+        cat = np.concatenate
+        return PushArrays(cat([p.start_xy for p in parts]), cat([p.theta for p in parts]),
+                          cat([p.distance for p in parts]), cat([p.end_xy for p in parts]),
+                          cat([p.start_true for p in parts]), cat([p.end_true for p in parts]),
+                          cat([p.index for p in parts]), cat([p.object for p in parts]),
+                          cat([p.surface for p in parts]), counts)
+
+
+def _xy(value: Any) -> np.ndarray:
+    v = json.loads(value) if isinstance(value, str) else value
+    a = np.asarray(v if v not in (None, "") else [np.nan, np.nan], dtype=float).ravel()
+    return a[:2] if a.size >= 2 else np.full(2, np.nan)
+
+
+def stack_pushes(dataset: PushDataset | str | Path, *, min_trials: int = 1) -> PushArrays:
+    """Training arrays from a push dataset's executed trials (like ``stack_demos`` for demos).
+
+    Left out, and counted in ``counts``: skipped trials (no push was executed), toppled and stuck
+    pushes, and pushes whose start or end the vision did not see. Slipped pushes are kept: they are
+    what the object does.
+
+    Raises:
+        DataFileError: the file is missing/not a push dataset, or fewer than ``min_trials`` pushes are usable.
+    """
+    ds = dataset if isinstance(dataset, PushDataset) else PushDataset.open(dataset)
+    attrs = ds.trial_attrs()
+    counts = {"trials": len(attrs), "used": 0, "skipped": 0, "toppled": 0, "stuck": 0, "no_vision": 0}
+    rows: list[tuple[Any, ...]] = []
+    for idx, a in attrs.items():
+        if not bool(a.get("executed", False)) or bool(a.get("skipped", False)):
+            counts["skipped"] += 1
+            continue
+        if bool(a.get("toppled", False)):
+            counts["toppled"] += 1
+            continue
+        if bool(a.get("stuck", False)):
+            counts["stuck"] += 1
+            continue
+        try:
+            s, e = _xy(a["start_pos_vision"]), _xy(a["end_pos_vision"])
+            st, et = _xy(a["start_pos_true"]), _xy(a["end_pos_true"])
+            theta, dist = float(a["theta"]), float(a["distance"])
+        except (KeyError, TypeError, ValueError) as exc:
+            raise DataFileError(f"{ds.path}: trial {idx} lacks the push fields ({exc}); "
+                                "is this a push dataset of schema_version 1?") from None
+        if not (np.all(np.isfinite(s)) and np.all(np.isfinite(e)) and np.isfinite(theta) and np.isfinite(dist)):
+            counts["no_vision"] += 1
+            continue
+        rows.append((s, theta, dist, e, st, et, idx))
+    counts["used"] = len(rows)
+    if len(rows) < max(1, min_trials):
+        raise DataFileError(f"{ds.path}: {len(rows)} usable pushes (need {max(1, min_trials)}); of "
+                            f"{counts['trials']} trials {counts['skipped']} skipped, {counts['toppled']} toppled, "
+                            f"{counts['stuck']} stuck, {counts['no_vision']} not seen by the vision")
+    obj, surf = str(ds.attrs.get("object", "")), str(ds.attrs.get("surface", ""))
+    n = len(rows)
+    return PushArrays(
+        start_xy=np.array([r[0] for r in rows]), theta=np.array([r[1] for r in rows]),
+        distance=np.array([r[2] for r in rows]), end_xy=np.array([r[3] for r in rows]),
+        start_true=np.array([r[4] for r in rows]), end_true=np.array([r[5] for r in rows]),
+        index=np.array([r[6] for r in rows], dtype=int), object=np.array([obj] * n), surface=np.array([surf] * n),
+        counts=counts)
+
+
+__all__ += ["PushArrays", "stack_pushes"]

@@ -1,0 +1,132 @@
+"""Non-linear push-effect regressors from scikit-learn: k-nearest neighbours, gradient boosting and a
+Gaussian process with a predictive standard deviation.
+
+Inputs are the columns of a feature set of :mod:`lfd.learn.push_regression` (without its constant
+column), plus the one-hot object/surface columns for a universal model; targets are the world end point
+(phi0..phi3) or the push-frame displacement (``push-frame``), one estimator per target coordinate.
+Settings are fixed once (no tuning on test data):
+
+* ``knn``: standardised inputs, 5 neighbours, uniform weights.
+* ``gbr``: 200 trees of depth 2, learning rate 0.05, subsample 0.8 (seeded).
+* ``gp``: standardised inputs and targets, kernel ``C * RBF(ARD) + White``, 3 optimiser restarts (seeded).
+
+Positions [m, world], theta [rad].
+"""
+
+from __future__ import annotations
+
+import warnings
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+import numpy.typing as npt
+
+from lfd.errors import InvalidInputError, TrainingError
+from lfd.learn.push_effect import DEFAULT_PUSH_DISTANCE
+from lfd.learn.push_regression import (
+    Categories,
+    PushRegressorBase,
+    check_inputs,
+    feature_names,
+    targets,
+    to_push_frame,
+)
+
+SKLEARN_KINDS = ("knn", "gbr", "gp")
+MODEL_KINDS = ("linear", *SKLEARN_KINDS)
+
+
+def make_estimator(kind: str, n_inputs: int, seed: int = 0) -> Any:
+    """A fresh, unfitted scikit-learn estimator of ``kind`` (one target coordinate)."""
+    from sklearn.pipeline import make_pipeline
+    from sklearn.preprocessing import StandardScaler
+
+    if kind == "knn":
+        from sklearn.neighbors import KNeighborsRegressor
+
+        return make_pipeline(StandardScaler(), KNeighborsRegressor(n_neighbors=5))
+    if kind == "gbr":
+        from sklearn.ensemble import GradientBoostingRegressor
+
+        return GradientBoostingRegressor(n_estimators=200, max_depth=2, learning_rate=0.05, subsample=0.8,
+                                         random_state=seed)
+    if kind == "gp":
+        from sklearn.gaussian_process import GaussianProcessRegressor
+        from sklearn.gaussian_process.kernels import RBF, ConstantKernel, WhiteKernel
+
+        kernel = (ConstantKernel(1.0, (1e-3, 1e3)) * RBF(np.ones(n_inputs), (1e-2, 1e3))
+                  + WhiteKernel(0.1, (1e-6, 1e1)))
+        return make_pipeline(StandardScaler(), GaussianProcessRegressor(
+            kernel, normalize_y=True, n_restarts_optimizer=3, random_state=seed))
+    raise InvalidInputError(f"model: unknown kind {kind!r}; choose one of {', '.join(MODEL_KINDS)}")
+
+
+@dataclass
+class SklearnPushModel(PushRegressorBase):
+    """A scikit-learn push-effect model (``kind`` in :data:`SKLEARN_KINDS`), one estimator per target.
+
+    Attributes:
+        kind: ``knn``, ``gbr`` or ``gp``.
+        features: the input feature set (and the target: world end point or push-frame displacement).
+        estimators: two fitted estimators (Xf, Yf) or (along, side).
+        uses_distance, mean_travel, categories, context, extra: as :class:`~lfd.learn.push_regression.LinearPushModel`.
+    """
+
+    kind: str
+    features: str
+    estimators: list[Any]
+    uses_distance: bool = False
+    mean_travel: float = DEFAULT_PUSH_DISTANCE
+    categories: Categories | None = None
+    context: tuple[str, str] | None = None
+    seed: int = 0
+    extra: dict[str, object] = field(default_factory=dict)
+    name: str = ""
+    _drop_constant: bool = True
+
+    def __post_init__(self) -> None:
+        self.name = self.name or f"{self.kind}-{self.features}" + ("-universal" if self.categories else "")
+
+    @classmethod
+    def fit(cls, kind: str, features: str, start_xy: npt.ArrayLike, theta: npt.ArrayLike, end_xy: npt.ArrayLike,
+            distance: npt.ArrayLike | None = None, uses_distance: bool = False, seed: int = 0,
+            objects: npt.ArrayLike | None = None, surfaces: npt.ArrayLike | None = None) -> SklearnPushModel:
+        """Fit on training pushes (see :meth:`LinearPushModel.fit <lfd.learn.push_regression.LinearPushModel.fit>`)."""
+        if kind not in SKLEARN_KINDS:
+            raise InvalidInputError(f"model: unknown kind {kind!r}; choose one of {', '.join(SKLEARN_KINDS)}")
+        feature_names(features)
+        s, t, d, _ = check_inputs(start_xy, theta, distance)
+        e = np.atleast_2d(np.asarray(end_xy, dtype=float))[:, :2]
+        if len(e) != len(s):
+            raise InvalidInputError(f"end_xy: expected {len(s)} end points, got {len(e)}")
+        min_n = 6 if kind == "knn" else 3
+        if len(s) < min_n:
+            raise TrainingError(f"{kind} push model: {len(s)} training pushes, need at least {min_n}")
+        cats = None if objects is None or surfaces is None else Categories.from_rows(objects, surfaces)
+        model = cls(kind, features, [], uses_distance, categories=cats, seed=seed)
+        o = None if objects is None else np.asarray(objects, dtype=str)
+        f = None if surfaces is None else np.asarray(surfaces, dtype=str)
+        x = model.design(s, t, d, o, f)
+        y = targets(features, s, e, t)
+        if not (np.all(np.isfinite(x)) and np.all(np.isfinite(y))):
+            raise TrainingError(f"{kind} push model: NaN or inf in the training data")
+        with warnings.catch_warnings():
+            from sklearn.exceptions import ConvergenceWarning
+
+            warnings.simplefilter("ignore", ConvergenceWarning)
+            model.estimators = [make_estimator(kind, x.shape[1], seed).fit(x, y[:, k]) for k in range(2)]
+        model.mean_travel = float(np.mean(to_push_frame(s, e, t)[:, 0]))
+        return model
+
+    def _raw(self, x: np.ndarray) -> np.ndarray:
+        return np.stack([np.asarray(est.predict(x), dtype=float) for est in self.estimators], axis=1)
+
+    def _raw_std(self, x: np.ndarray) -> np.ndarray | None:
+        if self.kind != "gp":
+            return None
+        return np.stack([np.asarray(est.predict(x, return_std=True)[1], dtype=float) for est in self.estimators],
+                        axis=1)
+
+
+__all__ = ["MODEL_KINDS", "SKLEARN_KINDS", "SklearnPushModel", "make_estimator"]
