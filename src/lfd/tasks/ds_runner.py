@@ -1,0 +1,211 @@
+"""The DS-run set-up shared by ``lfd run-ds`` and ``lfd build-tower``: one learned motion to one target,
+run as the practical's DSTest runs it.
+
+:func:`run_ds_to` takes a world-frame target and a tool yaw, converts the target to the Katana base
+frame (the frame of the demonstrations and the model), builds the reference's constraints — a floor
+(default: 2 cm above the table top; a target below it lowers it) and the keep-out region of
+:func:`~lfd.tasks.ds_execution.katana_keep_out` at that yaw — and calls
+:func:`~lfd.tasks.ds_execution.run_ds` (DS reference through IK to the servos; the reach is checked
+before anything moves). :func:`run_ds_session` is the whole ``lfd run-ds`` job: cell set-up, random
+initial posture, the run, the model's own simulation, files and metrics.
+
+Frames: ``_world`` names are in the world frame, the rest in the Katana base frame [m]; yaws [rad, world].
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import numpy.typing as npt
+
+from lfd.control.motion import Observer
+from lfd.errors import DataFileError, InvalidInputError, MotionError
+from lfd.tasks.ds_execution import DSRun, katana_keep_out, reach_check, run_ds, table_floor
+from lfd.validation import check_array
+
+
+def run_ds_to(cell, ik, model, target_world: npt.ArrayLike, yaw: float, *,  # noqa: ANN001
+              floor_world: float | None = None, keep_out: bool = True, max_time: float = 20.0,
+              observer: Observer | None = None, check_reach: bool = True, **kwargs: Any) -> DSRun:
+    """Drive the Katana's tool to ``target_world`` (3,) [m, world] with the DS ``model`` at tool ``yaw``.
+
+    Args:
+        floor_world: lowest reference height [m, world] (None: 2 cm above the table top).
+        keep_out: keep the reference out of the reach hole and the pedestal's surroundings.
+        kwargs: passed to :func:`~lfd.tasks.ds_execution.run_ds` (``stop_tol``, ``max_speed``...).
+
+    Raises:
+        UnreachableError: the target has no top-down IK solution (nothing moved).
+    """
+    from lfd.robots.katana import KATANA
+    from lfd.tasks.teaching import to_base
+
+    tgt = to_base(cell, KATANA, check_array(target_world, "target_world", (3,)))
+    if floor_world is None:
+        floor = table_floor(cell, KATANA)
+    else:
+        floor = float(to_base(cell, KATANA, np.array([0.0, 0.0, floor_world]))[2])
+    ko = katana_keep_out(cell, KATANA, yaw) if keep_out else None
+    return run_ds(cell, KATANA, model, tgt, ik=ik, yaw=yaw, floor_z=floor, keep_out=ko, max_time=max_time,
+                  check_reach=check_reach, observer=observer, **kwargs)
+
+
+# ------------------------------------------------------------------ the run-ds job
+@dataclass(frozen=True)
+class DSRunConfig:
+    """``lfd run-ds`` settings (validated by :meth:`validate` before any work).
+
+    Targets are in ``frame`` (``base`` = katana_base, or ``world``) [m]; ``yaw`` [rad, world] None keeps
+    the initial posture's.
+    """
+
+    task: str
+    target: tuple[float, float, float]
+    frame: str = "base"
+    seed: int = 0
+    yaw: float | None = None
+    move_target_at: float | None = None
+    new_target: tuple[float, float, float] | None = None
+    model_path: Path | None = None
+    demos_path: Path | None = None
+    out: Path | None = None
+    video: bool = True
+    max_time: float = 20.0
+
+    def validate(self) -> DSRunConfig:
+        from lfd.tasks.teaching import TASKS
+
+        if self.task not in TASKS:
+            raise InvalidInputError(f"unknown task '{self.task}'. Available tasks: {list(TASKS)}")
+        if self.frame not in ("base", "world"):
+            raise InvalidInputError(f"--frame must be one of ['base', 'world'], got '{self.frame}'")
+        if (self.move_target_at is None) != (self.new_target is None):
+            raise InvalidInputError("--move-target-at and --new-target go together")
+        if self.max_time <= 0:
+            raise InvalidInputError(f"--max-time must be > 0, got {self.max_time}")
+        return self
+
+    def model_file(self, data: Path) -> Path:
+        return self.model_path or data / "models" / f"seds_{self.task}.h5"
+
+    def out_dir(self, data: Path) -> Path:
+        return self.out or data / "runs" / f"ds_{self.task}_seed{self.seed}"
+
+
+@dataclass(frozen=True)
+class DSSession:
+    """Outcome of :func:`run_ds_session`: the run, its metrics and the files written."""
+
+    run: DSRun
+    metrics: dict[str, Any]
+    files: dict[str, Path | None] = field(default_factory=dict)
+    warning: str = ""
+
+
+def rate_warning(model, start_base: np.ndarray, target_base: np.ndarray, max_time: float,  # noqa: ANN001
+                 tol: float = 0.001) -> str:
+    """A warning when the model's guaranteed contraction cannot bring the tool within ``tol`` [m] of the
+    target in ``max_time`` [s]: ``|x(t)| <= |x0| exp(-r t)`` with ``r = -max eig(A_k + A_k^T) / 2``."""
+    rate = -model.check_stability() / 2.0
+    dist = float(np.linalg.norm(start_base - target_base))
+    bound = np.log(max(dist, tol) / tol) / rate
+    if bound <= max_time:
+        return ""
+    return (f"warning: this model only guarantees arriving within {bound:.0f} s from {dist * 1000:.0f} mm "
+            f"(contraction rate {rate:.3f} /s) but --max-time is {max_time:.0f} s; it may stop short. "
+            "Train with `lfd train-seds --min-rate 0.5` for a bounded arrival time.")
+
+
+def run_ds_session(config: DSRunConfig, *, data: Path, status: Any = None) -> DSSession:
+    """The whole ``lfd run-ds`` job: load the model, park the blocks, refuse unreachable targets, go to
+    a seeded random initial posture, run the DS (floor and keep-out), simulate the DS alone, write
+    ``trajectory.h5``, ``ds_run.png``, ``video.mp4`` and ``metrics.json`` into the output folder.
+
+    ``status(text)`` (optional) is a context manager factory shown while the DS runs.
+    """
+    from contextlib import nullcontext
+
+    from lfd.control.motion import move_to_joints
+    from lfd.io.metrics import write_metrics
+    from lfd.learn.seds import SEDSModel
+    from lfd.robots.arm import Arm
+    from lfd.robots.ik import IKSolver
+    from lfd.robots.katana import KATANA, world_to_base
+    from lfd.sim.cell import Cell
+    from lfd.tasks.ds_execution import (
+        current_yaw,
+        initial_posture,
+        plot_run,
+        save_run_h5,
+        simulate_ds,
+        tracking_deviation,
+    )
+    from lfd.tasks.teaching import katana_setup, park_objects, read_demo_file, to_base
+    from lfd.viz.video import VideoRecorder
+
+    cfg = config.validate()
+    model_file = cfg.model_file(data)
+    if not model_file.is_file():
+        raise DataFileError(f"{model_file}: no SEDS model; train one with `lfd train-seds --demos "
+                            f"{data / 'demos' / (cfg.task + '.h5')} --out {model_file}` or pass --model")
+    model = SEDSModel.load(model_file)
+    cell = Cell.load("katana")
+    setup = katana_setup(cfg.task)
+    park_objects(cell, setup.park_xy)
+    tgt = np.asarray(cfg.target, dtype=float)
+    new_tgt = None if cfg.new_target is None else np.asarray(cfg.new_target, dtype=float)
+    if cfg.frame == "world":
+        tgt = to_base(cell, KATANA, tgt)
+        new_tgt = None if new_tgt is None else to_base(cell, KATANA, new_tgt)
+    ik = IKSolver(cell, KATANA)
+    arm = Arm(cell, KATANA)
+    # refuse unreachable targets before anything moves (checked again with the run's yaw below)
+    reach_check(cell, KATANA, ik, tgt, 0.0 if cfg.yaw is None else cfg.yaw)
+    if new_tgt is not None:
+        reach_check(cell, KATANA, ik, new_tgt, 0.0 if cfg.yaw is None else cfg.yaw)
+    rng = np.random.default_rng(cfg.seed)
+    q0 = initial_posture(cell, KATANA, ik, setup, tgt, rng)
+    yaw_run = cfg.yaw
+    if yaw_run is None:
+        arm.teleport(q0)  # probe only: read the initial posture's yaw, then back home
+        yaw_run = current_yaw(arm)
+        cell.reset()
+        park_objects(cell, setup.park_xy)
+        reach_check(cell, KATANA, ik, tgt, yaw_run)
+        if new_tgt is not None:
+            reach_check(cell, KATANA, ik, new_tgt, yaw_run)
+    res = move_to_joints(arm, q0, speed_scale=0.5)
+    if not res.success:
+        raise MotionError(f"could not reach the initial posture: {res.reason}")
+    warning = rate_warning(model, world_to_base(cell, arm.tool_pose()[0][None])[0], tgt, cfg.max_time)
+    out_dir = cfg.out_dir(data)
+    rec = VideoRecorder(cell, "front") if cfg.video else None
+    if rec is not None:
+        rec.snapshot()
+    floor = table_floor(cell, KATANA)  # the DS reference stays 2 cm above the table top
+    keep_out = katana_keep_out(cell, KATANA, yaw_run)
+    with (status(f"running the {cfg.task} DS") if status is not None else nullcontext()):
+        run = run_ds(cell, KATANA, model, tgt, ik=ik, yaw=yaw_run, move_target_at=cfg.move_target_at,
+                     new_target=new_tgt, max_time=cfg.max_time, check_reach=False, observer=rec, floor_z=floor,
+                     keep_out=keep_out)
+    sim = simulate_ds(model, run.pos[0], run.target_t[0], max_time=cfg.max_time, move_target_at=cfg.move_target_at,
+                      new_target=new_tgt, floor_z=floor, keep_out=keep_out)
+    demos_file = cfg.demos_path or data / "demos" / f"{cfg.task}.h5"
+    demos_rel = [d.pos - d.target for d in read_demo_file(demos_file)[0]] if demos_file.is_file() else []
+    out_dir.mkdir(parents=True, exist_ok=True)
+    traj = save_run_h5(run, out_dir / "trajectory.h5", cfg.task)
+    png = plot_run(run, demos_rel, sim, out_dir / "ds_run.png", title=f"{cfg.task}: executed vs DS simulation")
+    mp4 = rec.save(out_dir / "video.mp4") if rec is not None else None
+    cell.close()
+    metrics = {"task": cfg.task, "seed": cfg.seed, "model": model_file, **run.metrics(),
+               "sim_vs_executed": tracking_deviation(run.pos, sim),
+               "moved_target": None if new_tgt is None else {"at_s": cfg.move_target_at, "new_target": new_tgt},
+               "files": {"trajectory": traj, "plot": png, "video": mp4}}
+    mpath = write_metrics(out_dir / "metrics.json", metrics)
+    return DSSession(run, metrics, {"trajectory": traj, "plot": png, "video": mp4, "metrics": mpath}, warning)
+
+
+__all__ = ["DSRunConfig", "DSSession", "rate_warning", "run_ds_session", "run_ds_to"]
