@@ -1,15 +1,19 @@
-"""LASA handwriting benchmark of SEDS, following ``../shared/lasa/PROTOCOL.md``.
+"""LASA handwriting benchmark of SEDS and LPV-DS, following ``../shared/lasa/PROTOCOL.md``.
 
 For every ``*.mat`` shape in the folder given by ``--lasa`` (or env ``LFD_LASA``): demos 1-4 train,
-5-7 test, every 2nd sample; K by GMM-BIC (up to 15); SEDS with the ``mse`` objective; RMSE, e_dot and
-DTWD on train and test demos; training time of one fit at the chosen K; and the stable fraction: rollouts
-from the test demos' starts and from 100 random starts in the 20%-enlarged bounding box that end within
-1.0 of the target within 20,000 forward-Euler steps of 0.01 s.
+5-7 test, every 2nd sample. ``--method seds``: K by GMM-BIC (up to 15), SEDS with the ``mse`` objective;
+``--method lpvds``: LPV-DS with a learned P (``lfd.learn.lpvds.fit_lpvds``, its K by BIC inside);
+``--method both`` (default): both on the same split. Per learner: RMSE, e_dot and DTWD on train and test
+demos; training time of one fit (for SEDS at the chosen K; for LPV-DS including the K selection); the stable
+fraction: rollouts from the test demos' starts and from 100 random starts in the 20%-enlarged bounding box
+that end within 1.0 of the target within 20,000 forward-Euler steps of 0.01 s; and the speed multiple: the
+largest speed of the field over a 101 x 101 grid of that box divided by the fastest training speed.
 
-Prints a table next to the published baseline and writes ``lasa_benchmark.md`` and ``metrics.json``
-under ``--out`` (default ``data/benchmarks/lasa``).
+Prints a table next to the published SEDS baseline and writes ``lasa_benchmark.md`` and ``metrics.json``
+under ``--out`` (default ``data/benchmarks/lasa``; ``data/benchmarks/lasa_<method>`` for a single method
+other than seds).
 
-    python benchmarks/lasa_benchmark.py --lasa ../shared/lasa
+    python benchmarks/lasa_benchmark.py --lasa ../shared/lasa --method both
 """
 
 from __future__ import annotations
@@ -31,8 +35,16 @@ import numpy as np  # noqa: E402
 
 from lfd.io.demos import load_lasa, stack_demos  # noqa: E402
 from lfd.io.metrics import write_metrics  # noqa: E402
+from lfd.learn.dynamical_system import speed_ratio  # noqa: E402
+from lfd.learn.lpvds import DEFAULT_DIRECTION_WEIGHT, DEFAULT_MAX_RATE, DEFAULT_SPEED_FACTOR, fit_lpvds  # noqa: E402
 from lfd.learn.metrics import converged_fraction, evaluate_ds, random_starts  # noqa: E402
 from lfd.learn.seds import choose_k, fit_seds_trials  # noqa: E402
+
+METHODS = ("seds", "lpvds")
+#: Published P-QLF LPV-DS (Figueroa & Billard 2018) on 26 shapes, same protocol: RMSE, e_dot, DTWD (test).
+PUBLISHED_LPVDS = (5.19, 0.062, 1749)
+#: Published SEDS on the same 26 shapes.
+PUBLISHED_SEDS_26 = (6.34, 0.099, 3954)
 
 # Published SEDS baseline (PROTOCOL.md): K, RMSE test, e_dot test, DTWD test.
 BASELINE = {
@@ -47,39 +59,74 @@ BASELINE = {
 }
 
 
-def run_shape(path: Path, args: argparse.Namespace) -> dict:
+def _fit(method: str, X: np.ndarray, Xd: np.ndarray, att: np.ndarray, args: argparse.Namespace):
+    """One fit: (model, K, train time [s], extra row entries)."""
+    if method == "seds":
+        K = args.K or choose_k(X, Xd, k_max=15, seed=args.seed, subsample=args.bic_subsample)
+        best, runs = fit_seds_trials(X, Xd, K, trials=args.trials, seed=args.seed, objective=args.objective,
+                                     max_iter=args.max_iter, attractor=att, margin=args.margin, init=args.init,
+                                     gating_iter=args.gating_iter)
+        return best.model, K, statistics.median(r.time_s for r in runs), {
+            "max_eig": best.max_eig, "final_error": best.final_error, "iterations": best.iterations}
+    r = fit_lpvds(X, Xd, args.K, gating=args.gating, seed=args.seed, margin=args.margin,
+                  max_rate=args.max_rate, speed_factor=args.speed_factor, direction_weight=args.direction_weight,
+                  bic_subsample=args.lpv_bic_subsample, attractor=att)
+    return r.model, r.K, r.time_s, {"max_eig": r.max_eig, "p_violation": r.p_violation,
+                                    "stiffness_bound": r.stiffness_bound, "iterations": r.iterations}
+
+
+def run_shape(path: Path, method: str, args: argparse.Namespace) -> dict:
     demos = [d.subsample(2) for d in load_lasa(path)]
     train, test = demos[:4], demos[4:7]
     X, Xd, att = stack_demos(train)
-    K = args.K or choose_k(X, Xd, k_max=15, seed=args.seed, subsample=args.bic_subsample)
-    best, runs = fit_seds_trials(X, Xd, K, trials=args.trials, seed=args.seed, objective=args.objective,
-                                 max_iter=args.max_iter, attractor=att, margin=args.margin, init=args.init,
-                                 gating_iter=args.gating_iter)
-    model = best.model
+    model, K, train_s, extra = _fit(method, X, Xd, att, args)
     ev_train = evaluate_ds(model, [(d.pos, d.vel) for d in train])
     ev_test = evaluate_ds(model, [(d.pos, d.vel) for d in test])
     rng = np.random.default_rng(args.seed)
-    starts = np.vstack([np.array([d.pos[0] for d in test]),
-                        random_starts(np.vstack([d.pos for d in demos]), 100, rng, enlarge=0.2)])
+    pts = np.vstack([d.pos for d in demos])
+    starts = np.vstack([np.array([d.pos[0] for d in test]), random_starts(pts, 100, rng, enlarge=0.2)])
     stable = converged_fraction(model, starts, dt=0.01, max_steps=20_000, tol=1.0)
     return {
-        "shape": path.stem, "K": K, "rmse_train": ev_train.rmse, "rmse_test": ev_test.rmse,
+        "shape": path.stem, "method": method, "K": K, "rmse_train": ev_train.rmse, "rmse_test": ev_test.rmse,
         "edot_train": ev_train.edot, "edot_test": ev_test.edot, "dtwd_train": ev_train.dtwd,
-        "dtwd_test": ev_test.dtwd, "train_s": statistics.median(r.time_s for r in runs),
-        "stable_fraction": stable, "max_eig": best.max_eig, "final_error": best.final_error,
-        "iterations": best.iterations,
+        "dtwd_test": ev_test.dtwd, "train_s": train_s, "stable_fraction": stable,
+        "speed_multiple": speed_ratio(model, pts, np.linalg.norm(Xd, axis=1), enlarge=0.2), **extra,
+    }
+
+
+def _summary(rows: list[dict]) -> dict:
+    return {
+        "n_shapes": len(rows),
+        "mean_rmse_test": float(np.mean([r["rmse_test"] for r in rows])),
+        "mean_edot_test": float(np.mean([r["edot_test"] for r in rows])),
+        "mean_dtwd_test": float(np.mean([r["dtwd_test"] for r in rows])),
+        "median_dtwd_test": float(np.median([r["dtwd_test"] for r in rows])),
+        "median_train_s": float(np.median([r["train_s"] for r in rows])),
+        "stable_models": int(sum(r["max_eig"] < 0 for r in rows)),
+        "min_stable_fraction": float(min(r["stable_fraction"] for r in rows)),
+        "max_speed_multiple": float(max(r["speed_multiple"] for r in rows)),
+        "median_speed_multiple": float(np.median([r["speed_multiple"] for r in rows])),
     }
 
 
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--lasa", default=os.environ.get("LFD_LASA"), help="folder of LASA .mat files")
-    ap.add_argument("--out", default="data/benchmarks/lasa")
+    ap.add_argument("--out", default=None, help="results folder (default data/benchmarks/lasa; "
+                    "data/benchmarks/lasa_lpvds for --method lpvds)")
+    ap.add_argument("--method", default="both", choices=[*METHODS, "both"])
     ap.add_argument("--K", type=int, default=None, help="fixed K (default: GMM-BIC up to 15)")
     ap.add_argument("--objective", default="mse", choices=["mse", "likelihood"])
     ap.add_argument("--max-iter", type=int, default=300)
     ap.add_argument("--trials", type=int, default=1)
-    ap.add_argument("--margin", type=float, default=0.05, help="SEDS contraction margin (relative)")
+    ap.add_argument("--margin", type=float, default=0.05, help="contraction margin of both learners (relative)")
+    ap.add_argument("--gating", default="pc", choices=["pc", "em"], help="LPV-DS gating GMM")
+    ap.add_argument("--direction-weight", type=float, default=DEFAULT_DIRECTION_WEIGHT,
+                    help="LPV-DS heading weight (pc gating)")
+    ap.add_argument("--max-rate", type=float, default=DEFAULT_MAX_RATE, help="LPV-DS stiffness bound (relative)")
+    ap.add_argument("--speed-factor", type=float, default=DEFAULT_SPEED_FACTOR,
+                    help="LPV-DS speed cap, multiple of the fastest training speed")
+    ap.add_argument("--lpv-bic-subsample", type=int, default=20, help="LPV-DS: BIC on every n-th sample")
     ap.add_argument("--init", default="ls", choices=["ls", "em"],
                     help="A_k initialisation: least squares under the EM gating (ls) or EM's own (em)")
     ap.add_argument("--gating-iter", type=int, default=None,
@@ -94,46 +141,65 @@ def main() -> int:
     files = sorted(Path(args.lasa).glob("*.mat"), key=lambda p: p.stem.lower())
     if args.shapes:
         files = [f for f in files if f.stem in args.shapes]
-    rows = []
+    methods = list(METHODS) if args.method == "both" else [args.method]
+    rows: dict[str, list[dict]] = {m: [] for m in methods}
     t0 = time.perf_counter()
     for f in files:
-        row = run_shape(f, args)
-        rows.append(row)
-        print(f"{row['shape']:>17s} K={row['K']:2d} rmse {row['rmse_train']:.2f}/{row['rmse_test']:.2f} "
-              f"edot {row['edot_test']:.3f} dtwd {row['dtwd_test']:.0f} train {row['train_s']:.2f}s "
-              f"stable {row['stable_fraction']:.2f}", flush=True)
-    head = ("| shape | K | RMSE train | RMSE test | e_dot test | DTWD test | train s | stable | "
-            "base K | base RMSE test | base e_dot test | base DTWD test |")
-    lines = [head, "|" + "---|" * 12]
-    for r in rows:
-        b = BASELINE.get(r["shape"], (float("nan"),) * 4)
-        lines.append(f"| {r['shape']} | {r['K']} | {r['rmse_train']:.2f} | {r['rmse_test']:.2f} | "
-                     f"{r['edot_test']:.3f} | {r['dtwd_test']:.0f} | {r['train_s']:.2f} | "
-                     f"{r['stable_fraction']:.2f} | {b[0]} | {b[1]:.2f} | {b[2]:.3f} | {b[3]:.0f} |")
-    based = [BASELINE[r["shape"]] for r in rows if r["shape"] in BASELINE]
-    summary = {
-        "n_shapes": len(rows),
-        "mean_rmse_test": float(np.mean([r["rmse_test"] for r in rows])),
-        "mean_edot_test": float(np.mean([r["edot_test"] for r in rows])),
-        "mean_dtwd_test": float(np.mean([r["dtwd_test"] for r in rows])),
-        "median_train_s": float(np.median([r["train_s"] for r in rows])),
-        "stable_models": int(sum(r["max_eig"] < 0 for r in rows)),
-        "min_stable_fraction": float(min(r["stable_fraction"] for r in rows)),
+        for m in methods:
+            row = run_shape(f, m, args)
+            rows[m].append(row)
+            print(f"{row['shape']:>17s} {m:>5s} K={row['K']:2d} rmse {row['rmse_train']:.2f}/{row['rmse_test']:.2f} "
+                  f"edot {row['edot_test']:.3f} dtwd {row['dtwd_test']:.0f} train {row['train_s']:.2f}s "
+                  f"stable {row['stable_fraction']:.2f} speed x{row['speed_multiple']:.2f}", flush=True)
+    cols = "K | RMSE test | e_dot test | DTWD test | train s | stable | speed x"
+    head = "| shape | base K | base RMSE test | base e_dot test | base DTWD test | " + " | ".join(
+        f"{m} {c}" for m in methods for c in cols.split(" | ")) + " |"
+    n_cols = 5 + 7 * len(methods)
+    lines = [head, "|" + "---|" * n_cols]
+    for i, f in enumerate(files):
+        b = BASELINE.get(f.stem, (float("nan"),) * 4)
+        cells = [f.stem, f"{b[0]}", f"{b[1]:.2f}", f"{b[2]:.3f}", f"{b[3]:.0f}"]
+        for m in methods:
+            r = rows[m][i]
+            cells += [f"{r['K']}", f"{r['rmse_test']:.2f}", f"{r['edot_test']:.3f}", f"{r['dtwd_test']:.0f}",
+                      f"{r['train_s']:.2f}", f"{r['stable_fraction']:.2f}", f"{r['speed_multiple']:.2f}"]
+        lines.append("| " + " | ".join(cells) + " |")
+    based = [BASELINE[f.stem] for f in files if f.stem in BASELINE]
+    summary: dict = {m: _summary(rows[m]) for m in methods}
+    summary.update({
+        "n_shapes": len(files),
         "baseline_mean_rmse_test": float(np.mean([b[1] for b in based])) if based else None,
+        "baseline_mean_edot_test": float(np.mean([b[2] for b in based])) if based else None,
         "baseline_mean_dtwd_test": float(np.mean([b[3] for b in based])) if based else None,
+        "published_lpvds_26_shapes": dict(zip(("rmse_test", "edot_test", "dtwd_test"), PUBLISHED_LPVDS, strict=True)),
+        "published_seds_26_shapes": dict(zip(("rmse_test", "edot_test", "dtwd_test"), PUBLISHED_SEDS_26,
+                                             strict=True)),
         "wall_s": time.perf_counter() - t0,
-        "settings": {"objective": args.objective, "max_iter": args.max_iter, "trials": args.trials,
-                     "seed": args.seed, "K": args.K or "bic", "margin": args.margin, "init": args.init,
-                     "gating_iter": args.gating_iter if args.gating_iter is not None else args.max_iter // 3,
-                     "bic_subsample": args.bic_subsample},
-    }
-    lines.append(f"| **mean** | | | {summary['mean_rmse_test']:.2f} | {summary['mean_edot_test']:.3f} | "
-                 f"{summary['mean_dtwd_test']:.0f} | {summary['median_train_s']:.2f} (median) | "
-                 f"{summary['min_stable_fraction']:.2f} (min) | | {summary['baseline_mean_rmse_test'] or 0:.2f} | | "
-                 f"{summary['baseline_mean_dtwd_test'] or 0:.0f} |")
+        "settings": {"methods": methods, "seed": args.seed, "K": args.K or "bic",
+                     "seds": {"objective": args.objective, "max_iter": args.max_iter, "trials": args.trials,
+                              "margin": args.margin, "init": args.init,
+                              "gating_iter": args.gating_iter if args.gating_iter is not None else args.max_iter // 3,
+                              "bic_subsample": args.bic_subsample},
+                     "lpvds": {"gating": args.gating, "margin": args.margin, "max_rate": args.max_rate,
+                               "speed_factor": args.speed_factor, "direction_weight": args.direction_weight,
+                               "bic_subsample": args.lpv_bic_subsample}},
+    })
+    cells = ["**mean**", "", f"{summary['baseline_mean_rmse_test'] or 0:.2f}",
+             f"{summary['baseline_mean_edot_test'] or 0:.3f}", f"{summary['baseline_mean_dtwd_test'] or 0:.0f}"]
+    for m in methods:
+        sm = summary[m]
+        cells += ["", f"{sm['mean_rmse_test']:.2f}", f"{sm['mean_edot_test']:.3f}", f"{sm['mean_dtwd_test']:.0f}",
+                  f"{sm['median_train_s']:.2f} (median)", f"{sm['min_stable_fraction']:.2f} (min)",
+                  f"{sm['max_speed_multiple']:.2f} (max)"]
+    lines.append("| " + " | ".join(cells) + " |")
+    lines.append("")
+    lines.append(f"Published (26 shapes, same protocol): P-QLF LPV-DS RMSE {PUBLISHED_LPVDS[0]} / e_dot "
+                 f"{PUBLISHED_LPVDS[1]} / DTWD {PUBLISHED_LPVDS[2]}; SEDS {PUBLISHED_SEDS_26[0]} / "
+                 f"{PUBLISHED_SEDS_26[1]} / {PUBLISHED_SEDS_26[2]}.")
     table = "\n".join(lines)
     print(table)
-    out = Path(args.out)
+    out = Path(args.out or ("data/benchmarks/lasa" if args.method in ("seds", "both")
+                            else f"data/benchmarks/lasa_{args.method}"))
     out.mkdir(parents=True, exist_ok=True)
     (out / "lasa_benchmark.md").write_text(table + "\n")
     write_metrics(out / "metrics.json", {"summary": summary, "shapes": rows})

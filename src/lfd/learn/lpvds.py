@@ -9,8 +9,10 @@ Three steps, each a small problem of its own:
    in different directions fall into different components, so the components lie along the
    trajectories instead of being placed by density alone. ``gating="em"``: EM + BIC on positions only.
 2. **P** (symmetric positive definite, ``det P = 1``): the metric in which the demonstrations move towards
-   the target, ``min_P mean_n max(0, cos_P(x_n, xdot_n))^2 + reg |log eig P|^2`` with ``cos_P`` the cosine
-   of ``x`` and ``xdot`` in the inner product of P (L-BFGS over the Cholesky factor).
+   the target. Any admissible field has ``x^T P f(x) < 0``, so at a sample ``(x_n, xdot_n)`` it errs by at
+   least the distance from ``xdot_n`` to that half-space; P minimises the mean of these squared forced
+   errors (:func:`p_objective`) plus a small ``|log eig P|^2`` regulariser (multi-start L-BFGS over the
+   Cholesky factor).
 3. **A_k** given the gating and P: with ``y = P^(1/2) x`` (so ``V = |y|^2``), ``A'_k = P^(1/2) A_k P^(-1/2)``
    and ``A_k^T P + P A_k = P^(1/2) (A'_k + A'_k^T) P^(1/2)``. The condition is held by constraining
 
@@ -61,6 +63,8 @@ DEFAULT_MARGIN = 0.05
 DEFAULT_MAX_RATE = 10.0
 #: Default speed cap: this multiple of the fastest demonstrated speed.
 DEFAULT_SPEED_FACTOR = 1.5
+#: Default weight of the heading in the ``pc`` gating features (positions normalised to rms 1).
+DEFAULT_DIRECTION_WEIGHT = 0.5
 
 
 # ----------------------------------------------------------------------------------------------------
@@ -296,7 +300,7 @@ def fit_gating(
     gating: str = "pc",
     k_max: int = 15,
     seed: int = 0,
-    direction_weight: float = 1.0,
+    direction_weight: float = DEFAULT_DIRECTION_WEIGHT,
     bic_subsample: int = 20,
 ) -> GaussianMixture:
     """The position GMM of the gating (normalised units): EM on :func:`gating_features`, K by BIC on every
@@ -327,12 +331,23 @@ def _p_from_params(theta: np.ndarray, d: int) -> np.ndarray:
     return L @ L.T
 
 
-def fit_p(Xn: np.ndarray, Vn: np.ndarray, reg: float = 0.01) -> np.ndarray:
-    """Lyapunov matrix P (``det P = 1``) in which the demonstrations move towards the origin.
+def p_objective(P: np.ndarray, Xn: np.ndarray, Vn: np.ndarray) -> float:
+    """The squared velocity error the Lyapunov condition alone forces on the data, for a given P:
+    ``mean_n max(0, x_n^T P xdot_n)^2 / |P x_n|^2`` (each term is the squared Euclidean distance from
+    ``xdot_n`` to the half-space ``{f : x_n^T P f <= 0}`` that every admissible field lies in), divided by
+    ``mean_n |xdot_n|^2``. Independent of P's scale."""
+    PX = Xn @ P
+    r = np.maximum((PX * Vn).sum(axis=1), 0.0)
+    return float((r * r / np.maximum((PX * PX).sum(axis=1), 1e-300)).mean() / max((Vn * Vn).sum(axis=1).mean(),
+                                                                                    1e-300))
 
-    Minimises ``mean_n max(0, cos_P(x_n, xdot_n))^2 + reg mean(log eig(P))^2`` with
-    ``cos_P(x, v) = x^T P v / (|x|_P |v|_P)`` over samples away from the origin and not at rest; the
-    regulariser keeps P well conditioned where the demonstrations do not constrain it.
+
+def fit_p(Xn: np.ndarray, Vn: np.ndarray, reg: float = 1e-3, n_starts: int = 24, seed: int = 0) -> np.ndarray:
+    """Lyapunov matrix P (``det P = 1``) that forces the least velocity error on the demonstrations.
+
+    Minimises :func:`p_objective` ``+ reg mean(log eig(P))^2`` over the Cholesky factor of P (log
+    diagonal in [-3, 3]) with L-BFGS from the identity and ``n_starts`` random factors (seeded), keeping
+    the best; the small regulariser keeps P well conditioned where the demonstrations do not constrain it.
     """
     from scipy.optimize import minimize
 
@@ -344,23 +359,16 @@ def fit_p(Xn: np.ndarray, Vn: np.ndarray, reg: float = 0.01) -> np.ndarray:
 
     def J(theta: np.ndarray) -> float:
         P = _p_from_params(theta, d)
-        XP, VP = Xk @ P, Vk @ P
-        c = (XP * Vk).sum(axis=1) / np.sqrt((XP * Xk).sum(axis=1) * (VP * Vk).sum(axis=1))
         lam = np.linalg.eigvalsh(P)
-        return float((np.maximum(c, 0.0) ** 2).mean() + reg * (np.log(lam) ** 2).mean())
+        return p_objective(P, Xk, Vk) + reg * float((np.log(lam) ** 2).mean())
 
     n = d * (d + 1) // 2
-    best = np.zeros(n)
-    best_J = J(best)
-    rows, cols = np.tril_indices(d)
-    starts = [np.zeros(n)]
-    # A few starts stretched along each coordinate axis (both ways) besides the identity.
-    for i in range(d):
-        for sgn in (-1.0, 1.0):
-            t = np.zeros(n)
-            t[(rows == i) & (cols == i)] = sgn
-            starts.append(t)
-    for t0 in starts:
+    rng = np.random.default_rng(seed)
+    starts = [np.zeros(n)] + [rng.uniform(-1.5, 1.5, n) for _ in range(int(n_starts))]
+    # Screen every start, refine the best few.
+    scored = sorted(starts, key=J)[:4]
+    best, best_J = np.zeros(n), J(np.zeros(n))
+    for t0 in scored:
         res = minimize(J, t0, method="L-BFGS-B", bounds=[(-3.0, 3.0)] * n, options={"maxiter": 200})
         if np.isfinite(res.fun) and res.fun < best_J - 1e-12:
             best, best_J = res.x, float(res.fun)
@@ -393,7 +401,7 @@ def solve_dynamics(
     *,
     ridge: float = 1e-4,
     max_iter: int = 3000,
-    tol: float = 1e-8,
+    tol: float = 1e-6,
 ) -> tuple[np.ndarray, int]:
     """The A_k (normalised units) minimising ``1/(2N) sum_n |sum_k h_nk A_k x_n - xdot_n|^2 +
     ridge/2 sum_k |A'_k + I|^2`` subject to the constraints of the module docstring, by FISTA with restarts.
@@ -469,7 +477,7 @@ def fit_lpvds(
     max_rate: float | None = DEFAULT_MAX_RATE,
     speed_factor: float | None = DEFAULT_SPEED_FACTOR,
     learn_p: bool = True,
-    direction_weight: float = 1.0,
+    direction_weight: float = DEFAULT_DIRECTION_WEIGHT,
     bic_subsample: int = 20,
     attractor: npt.ArrayLike | None = None,
     max_iter: int = 3000,
@@ -549,6 +557,7 @@ def fit_lpvds(
 
 
 __all__ = [
+    "DEFAULT_DIRECTION_WEIGHT",
     "DEFAULT_MARGIN",
     "DEFAULT_MAX_RATE",
     "DEFAULT_SPEED_FACTOR",
@@ -559,5 +568,6 @@ __all__ = [
     "fit_gating",
     "fit_lpvds",
     "fit_p",
+    "p_objective",
     "solve_dynamics",
 ]
