@@ -1,23 +1,36 @@
-"""``lfd train-seds`` and ``lfd eval-seds``: learn a stable DS from demonstrations and evaluate it."""
+"""``lfd train-seds`` and ``lfd eval-seds``: learn a stable DS (SEDS or LPV-DS) from demonstrations and
+evaluate it."""
 
 from __future__ import annotations
 
 import json
 from pathlib import Path
-from typing import Annotated
+from typing import TYPE_CHECKING, Annotated
 
 import typer
 
 from lfd.cli.app import app
 from lfd.errors import InvalidInputError
 
+if TYPE_CHECKING:
+    import numpy as np
+
+    from lfd.io.demos import Demo
+
 #: ``lfd.learn.seds.DEFAULT_MARGIN`` (not imported here: ``lfd --help`` must not load scipy; a test checks).
 DEFAULT_MARGIN = 0.05
+#: ``lfd.learn.lpvds`` defaults (same reason): stiffness bound, speed cap, heading weight.
+DEFAULT_MAX_RATE, DEFAULT_SPEED_FACTOR, DEFAULT_DIRECTION_WEIGHT = 10.0, 1.5, 0.5
+METHODS = ("seds", "lpvds")
+#: Schema tags of the DS model files (``lfd.learn.seds.SCHEMA``, ``lfd.learn.lpvds.SCHEMA``).
+DS_SCHEMAS = ("lfd.seds/1", "lfd.lpvds/1")
 
 
 @app.command("train-seds")
 def train_seds(
     demos: Annotated[list[Path], typer.Option("--demos", help="demonstration files or folders (.mat/.h5/.csv)")],
+    method: Annotated[str, typer.Option(help="seds (GMM over [x; xdot], A_k + A_k^T < 0) | lpvds (LPV-DS with a "
+                                        "learned Lyapunov matrix P, A_k^T P + P A_k < 0)")] = "seds",
     K: Annotated[int | None, typer.Option("--K", help="number of Gaussians (default: --select-k bic)")] = None,
     select_k: Annotated[str, typer.Option("--select-k", help="criterion when --K is not given: bic|aic")] = "bic",
     objective: Annotated[str, typer.Option(help="mse|likelihood")] = "mse",
@@ -33,11 +46,21 @@ def train_seds(
     trim_rest: Annotated[float | None, typer.Option(
         "--trim-rest", help="drop each demo's resting start/end: samples before its speed first exceeds, "
         "and after it last exceeds, this fraction of its peak speed (the final sample is kept)")] = None,
+    gating: Annotated[str, typer.Option(help="lpvds: gating GMM on positions + heading (pc) or positions (em)")] = "pc",
+    max_rate: Annotated[float, typer.Option("--max-rate", help="lpvds: stiffness bound relative to the data's rate "
+                                            "rms|xdot| / rms|x|")] = DEFAULT_MAX_RATE,
+    speed_factor: Annotated[float, typer.Option("--speed-factor", help="lpvds: speed cap as a multiple of the "
+                                                "fastest demonstrated speed (0: no cap)")] = DEFAULT_SPEED_FACTOR,
+    direction_weight: Annotated[float, typer.Option("--direction-weight", help="lpvds: heading weight of the pc "
+                                                    "gating")] = DEFAULT_DIRECTION_WEIGHT,
     out: Annotated[Path, typer.Option(help="model file (HDF5); <stem>.png and the metrics (metrics.json, or "
                                       "<stem>_metrics.json if the folder holds other models) go next to it")] = Path(
         "seds_model.h5"),
 ) -> None:
-    """Train SEDS (hard stability constraint) and write the model, its metrics and a plot.
+    """Train SEDS or LPV-DS (stability by construction) and write the model, its metrics and a plot.
+
+    ``--method lpvds`` picks K by BIC inside the learner when ``--K`` is not given (``--select-k bic`` only);
+    ``--objective``, ``--max-iter`` and ``--trials`` are SEDS options (LPV-DS's fit is a convex solve: one trial).
 
     The metrics go to ``metrics.json`` next to the model when it is the only SEDS model of its folder,
     else to ``<stem>_metrics.json`` (e.g. ``seds_pick_metrics.json`` and ``seds_place_metrics.json``
@@ -51,6 +74,18 @@ def train_seds(
     from lfd.learn.seds import OBJECTIVES, choose_k, fit_seds
     from lfd.viz.learn_plots import plot_seds
 
+    if method not in METHODS:
+        raise InvalidInputError(f"--method: expected one of {list(METHODS)}, got {method!r}")
+    if method == "lpvds":
+        if select_k != "bic":
+            raise InvalidInputError(f"--select-k: --method lpvds chooses K by bic only, got {select_k!r}")
+        if gating not in ("pc", "em"):
+            raise InvalidInputError(f"--gating: expected one of ['em', 'pc'], got {gating!r}")
+        for name, val in (("--max-rate", max_rate), ("--direction-weight", direction_weight)):
+            if not val > 0:
+                raise InvalidInputError(f"{name}: expected a positive number, got {val}")
+        if not speed_factor >= 0:
+            raise InvalidInputError(f"--speed-factor: expected >= 0 (0: no cap), got {speed_factor}")
     if objective not in OBJECTIVES:
         raise InvalidInputError(f"--objective: expected one of {list(OBJECTIVES)}, got {objective!r}")
     if select_k not in ("bic", "aic"):
@@ -59,6 +94,12 @@ def train_seds(
         raise InvalidInputError(f"--trials: expected >= 1, got {trials}")
     loaded = load_demos(demos)
     X, Xd, att = stack_demos(loaded, step=step, trim_rest=trim_rest)
+    units, frame = _units_and_frame(demos)
+    if method == "lpvds":
+        _train_lpvds(X, Xd, att, loaded, K=K, seed=seed, margin=margin, min_rate=min_rate, gating=gating,
+                     max_rate=max_rate, speed_factor=speed_factor, direction_weight=direction_weight,
+                     trim_rest=trim_rest, out=out, units=units, frame=frame)
+        return
     if K is None:
         K = choose_k(X, Xd, k_max=15, criterion=select_k, seed=seed)
         typer.echo(f"K = {K} (GMM-{select_k.upper()})")
@@ -79,9 +120,8 @@ def train_seds(
         model.metadata["trim_rest"] = float(trim_rest)
     out.parent.mkdir(parents=True, exist_ok=True)
     model.save(out)
-    units, frame = _units_and_frame(demos)
     png = plot_seds(model, loaded, out.with_suffix(".png"), units=units, frame=frame)
-    metrics = {"K": K, "objective": objective, "seed": best.seed, "final_error": best.final_error,
+    metrics = {"method": "seds", "K": K, "objective": objective, "seed": best.seed, "final_error": best.final_error,
                "rmse_train": best.rmse, "iterations": best.iterations, "time_s": best.time_s,
                "max_eig": best.max_eig, "margin": margin, "min_rate": min_rate,
                "contraction_rate_per_s": best.contraction_rate, "trim_rest": trim_rest,
@@ -90,6 +130,39 @@ def train_seds(
     mpath = write_metrics(metrics_path(out), metrics)
     typer.echo(f"best trial seed {best.seed}: final error {best.final_error:.6g}, max eig {best.max_eig:.4g}, "
                f"guaranteed contraction rate {best.contraction_rate:.4g} /s")
+    typer.echo(f"wrote {out}, {png}, {mpath}")
+
+
+def _train_lpvds(X: np.ndarray, Xd: np.ndarray, att: np.ndarray, loaded: list[Demo], *, K: int | None, seed: int,
+                 margin: float, min_rate: float | None, gating: str, max_rate: float, speed_factor: float,
+                 direction_weight: float, trim_rest: float | None, out: Path, units: str, frame: str) -> None:
+    """``train-seds --method lpvds``: one LPV-DS fit, its model file, plot and metrics."""
+    from rich.progress import Progress
+
+    from lfd.io.metrics import write_metrics
+    from lfd.learn.lpvds import fit_lpvds
+    from lfd.viz.learn_plots import plot_seds
+
+    with Progress(transient=True) as progress:
+        progress.add_task(f"LPV-DS K={'bic' if K is None else K} {gating}", total=None)
+        r = fit_lpvds(X, Xd, K, gating=gating, seed=seed, margin=margin, min_rate=min_rate, max_rate=max_rate,
+                      speed_factor=speed_factor or None, direction_weight=direction_weight, attractor=att)
+    model = r.model
+    if trim_rest is not None:
+        model.metadata["trim_rest"] = float(trim_rest)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    model.save(out)
+    png = plot_seds(model, loaded, out.with_suffix(".png"), units=units, frame=frame)
+    metrics = {"method": "lpvds", "K": r.K, "gating": gating, "seed": seed, "rmse_train": r.rmse,
+               "time_s": r.time_s, "max_eig": r.max_eig, "margin": margin, "min_rate": min_rate,
+               "contraction_rate_per_s": r.contraction_rate, "max_rate": max_rate,
+               "stiffness_bound_per_s": r.stiffness_bound, "speed_factor": speed_factor,
+               "max_speed": model.max_speed, "p_violation": r.p_violation, "P": model.P.tolist(),
+               "direction_weight": direction_weight, "trim_rest": trim_rest, "n_demos": len(loaded),
+               "n_samples": len(X), "model": out, "plot": png}
+    mpath = write_metrics(metrics_path(out), metrics)
+    typer.echo(f"LPV-DS K = {r.K}: rmse {r.rmse:.4g}, max eig {r.max_eig:.4g}, guaranteed contraction rate "
+               f"{r.contraction_rate:.4g} /s, |f(x)| <= {r.stiffness_bound:.4g} /s * |x - x*|, time {r.time_s:.2f}s")
     typer.echo(f"wrote {out}, {png}, {mpath}")
 
 
@@ -112,21 +185,20 @@ def _units_and_frame(paths: list[Path]) -> tuple[str, str]:
 
 
 def _is_seds_model(path: Path) -> bool:
+    """Whether ``path`` is a DS model file (SEDS or LPV-DS) by its ``model`` schema tag."""
     import h5py
-
-    from lfd.learn.seds import SCHEMA
 
     try:
         with h5py.File(path, "r") as f:
-            schema = f.attrs.get("model", "")  # SEDSModel.save's schema tag
+            schema = f.attrs.get("model", "")  # the model's save() schema tag
     except OSError:
         return False
-    return (schema.decode() if isinstance(schema, bytes) else str(schema)) == SCHEMA
+    return (schema.decode() if isinstance(schema, bytes) else str(schema)) in DS_SCHEMAS
 
 
 def metrics_path(model_file: Path) -> Path:
     """Where ``lfd train-seds`` writes the metrics of ``model_file``: ``metrics.json`` in its folder if no
-    other SEDS model is there, else ``<stem>_metrics.json``. In the second case a ``metrics.json`` of
+    other DS model (SEDS or LPV-DS) is there, else ``<stem>_metrics.json``. In the second case a ``metrics.json`` of
     another model of the folder (its ``model`` entry) is renamed to that model's ``<stem>_metrics.json``,
     and one of this model's is removed (superseded)."""
     folder = model_file.parent
@@ -148,21 +220,22 @@ def metrics_path(model_file: Path) -> Path:
 
 @app.command("eval-seds")
 def eval_seds(
-    model_path: Annotated[Path, typer.Argument(help="SEDS model file (HDF5)")],
+    model_path: Annotated[Path, typer.Argument(help="SEDS or LPV-DS model file (HDF5)")],
     demos: Annotated[list[Path], typer.Option("--demos", help="demonstration files or folders")],
     as_json: Annotated[bool, typer.Option("--json", help="print JSON only")] = False,
     step: Annotated[int, typer.Option(help="use every step-th sample")] = 1,
     n_random: Annotated[int, typer.Option("--n-random", help="random starts for converged_fraction")] = 100,
     seed: Annotated[int, typer.Option(help="random seed of the random starts")] = 0,
 ) -> None:
-    """RMSE, e_dot, DTWD (PROTOCOL.md), max eigenvalue and converged fraction of a model on demos."""
+    """RMSE, e_dot, DTWD (PROTOCOL.md), max eigenvalue, converged fraction and speed multiple (largest speed
+    over the 20%-enlarged box / fastest demonstrated speed) of a SEDS or LPV-DS model on demos."""
     import numpy as np
 
     from lfd.io.demos import load_demos
+    from lfd.learn.dynamical_system import load_ds, model_kind, speed_ratio
     from lfd.learn.metrics import converged_fraction, evaluate_ds, random_starts
-    from lfd.learn.seds import SEDSModel
 
-    model = SEDSModel.load(model_path)
+    model = load_ds(model_path)
     loaded = [d.subsample(step) for d in load_demos(demos)]
     if loaded[0].dim != model.d:
         raise InvalidInputError(f"demos are {loaded[0].dim}-D but the model is {model.d}-D")
@@ -171,10 +244,13 @@ def eval_seds(
     pts = np.vstack([d.pos for d in loaded])
     starts = np.vstack([np.array([d.pos[0] for d in loaded]), random_starts(pts, n_random, rng)])
     frac = converged_fraction(model, starts)
+    pts_rel = np.vstack([d.pos - d.target for d in loaded]) + model.attractor
+    speeds = np.concatenate([np.linalg.norm(d.vel, axis=1) for d in loaded])
     result = {"rmse": ev.rmse, "edot": ev.edot, "dtwd": ev.dtwd, "max_eig": model.check_stability(False),
-              "converged_fraction": frac}
+              "converged_fraction": frac, "speed_multiple": speed_ratio(model, pts_rel, speeds)}
     if as_json:
-        typer.echo(json.dumps(result))
+        typer.echo(json.dumps({"model": model_kind(model_path), **result}))
     else:
+        typer.echo(f"{'model':>20s}: {model_kind(model_path)}")
         for k, v in result.items():
             typer.echo(f"{k:>20s}: {v:.6g}")
