@@ -27,13 +27,13 @@ def image_set(tmp_path_factory):
     out = tmp_path_factory.mktemp("img") / "set.h5"
     _ok(["collect", "images", "--output", str(out), "--objects", "block_cube,block_cylinder,block_brick",
          "--images-per-object", "3", "--test-per-object", "2", "--unknown-images", "2", "--empty-images", "2",
-         "--width", "160", "--height", "120", "--png", "--seed", "1"])
+         "--table-images-per-object", "2", "--width", "160", "--height", "120", "--png", "--seed", "1"])
     return out
 
 
 def test_image_set_schema(image_set):
     s = load_image_set(image_set, require_complete=True)
-    assert len(s) == 3 * 5 + 4 and s.images.shape[1:] == (120, 160, 3)
+    assert len(s) == 3 * (3 + 2 + 2) + 4 and s.images.shape[1:] == (120, 160, 3)
     assert s.background is not None and s.background.shape == (120, 160, 3)
     assert set(s.split) == {"train", "test"} and "empty" in set(s.labels)
     assert s.light_pos.shape == (len(s), 3, 3) and s.camera_pose.shape == (len(s), 4, 4)
@@ -41,12 +41,34 @@ def test_image_set_schema(image_set):
     assert np.ptp(s.light_pos[s.split == "test"][:, 0, 0]) > 0
     assert (image_set.parent / "training" / "bknd.png").is_file()
     assert len(list((image_set.parent / "testing").glob("*.png"))) == 3 * 2 + 4
+    # 3 cross + 2 table training shots per object; every test shot on the table (the default)
+    tr = s.split == "train"
+    assert (s.placement[tr] == "cross").sum() == 9 and (s.placement[tr] == "table").sum() == 6
+    assert set(s.placement[~tr]) == {"table"}
+
+
+def test_view_pixel_lies_on_the_object(image_set):
+    """The recorded view pixel (where the point the camera was sent above appears) is where the
+    object's true centre projects, within the view noise and the block's height: independent truth
+    from the stored camera pose and the pinhole model."""
+    from lfd.sim.camera import CameraIntrinsics
+    from lfd.sim.cell import Cell
+    from lfd.sim.transforms import invert_transform, transform_points
+
+    s = load_image_set(image_set)
+    fovy = float(Cell.load("katana").model.cam_fovy[Cell.load("katana").camera_id("katana_wrist")])
+    k = CameraIntrinsics.from_fovy(fovy, 160, 120)
+    on = np.isfinite(s.object_position[:, 0])
+    for i in np.flatnonzero(on):
+        p = transform_points(invert_transform(s.camera_pose[i]), s.object_position[i][None])
+        uv = k.project(p)[0]
+        assert np.hypot(*(uv - s.view_uv[i])) < 12.0, (i, uv, s.view_uv[i])
 
 
 def test_collect_resumes(image_set, tmp_path):
     out = _ok(["collect", "images", "--output", str(image_set), "--objects", "block_cube,block_cylinder,block_brick",
                "--images-per-object", "3", "--test-per-object", "2", "--unknown-images", "2", "--empty-images", "2",
-               "--width", "160", "--height", "120", "--seed", "1"])
+               "--table-images-per-object", "2", "--width", "160", "--height", "120", "--seed", "1"])
     assert "0 new" in out
 
 

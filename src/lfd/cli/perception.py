@@ -49,20 +49,32 @@ def collect_images_cmd(
     unknown_objects: Annotated[str, typer.Option(help="untrained blocks, test set only ('' for none)")] = \
         "block_unknown",
     unknown_images: Annotated[int, typer.Option(help="test images per untrained block")] = 5,
-    empty_images: Annotated[int, typer.Option(help="test images of the empty cross")] = 5,
+    empty_images: Annotated[int, typer.Option(help="test images of an empty spot (cross or table)")] = 5,
     jitter_test: Annotated[bool, typer.Option(help="lighting jitter on the test images")] = True,
     jitter_train: Annotated[bool, typer.Option(help="lighting jitter on the training images")] = True,
+    table_images_per_object: Annotated[int, typer.Option(
+        help="extra training images per object at random table spots among the other blocks, arm above")] = 20,
+    test_placement: Annotated[str, typer.Option(
+        help="where test images are taken: table (random spots among the other blocks) or cross")] = "table",
+    view_noise: Annotated[float, typer.Option(
+        help="std of the error of the point the camera is sent above, table shots [m]")] = 0.002,
+    distractors: Annotated[bool, typer.Option(help="other blocks on the table around a table shot")] = True,
     width: Annotated[int, typer.Option(help="image width [px]")] = 640,
     height: Annotated[int, typer.Option(help="image height [px]")] = 480,
     png: Annotated[bool, typer.Option(help="also write training/ and testing/ PNG folders")] = False,
     resume: Annotated[bool, typer.Option(help="continue an interrupted collection with the same plan")] = True,
-    seed: Annotated[int, typer.Option(help="seed of yaw, offset and lighting draws")] = 0,
+    seed: Annotated[int, typer.Option(help="seed of yaw, offset, table spots and lighting draws")] = 0,
 ) -> None:
-    """Photograph each block on the capture cross with the wrist camera (the practical's pca/grab)."""
-    from lfd.io.image_sets import export_pngs, load_image_set
+    """Photograph each block with the wrist camera: on the capture cross (the practical's pca/grab) and at
+    random table spots, the arm above them as when it recognises a block on the table."""
+    from lfd.io.image_sets import PLACEMENTS, export_pngs, load_image_set
     from lfd.io.metrics import write_metrics
     from lfd.tasks.image_collection import collect_images, load_katana_cell, plan_image_collection
 
+    if test_placement not in PLACEMENTS:
+        raise InvalidInputError(f"--test-placement: unknown '{test_placement}'. Available: {list(PLACEMENTS)}")
+    if view_noise < 0:
+        raise InvalidInputError(f"--view-noise: expected >= 0, got {view_noise}")
     output = output or _data("images", "image_set.h5")
     unknown = _names(unknown_objects)
     cell = load_katana_cell(with_unknown_block="block_unknown" in unknown)
@@ -70,7 +82,9 @@ def collect_images_cmd(
                                  test_per_object=test_per_object, test_fraction=test_fraction,
                                  unknown_objects=unknown, unknown_images=unknown_images, empty_images=empty_images,
                                  seed=seed, jitter_train=jitter_train, jitter_test=jitter_test, width=width,
-                                 height=height)
+                                 height=height, table_images_per_object=table_images_per_object,
+                                 test_placement=test_placement, view_noise_m=view_noise, distractors=distractors,
+                                 cell=cell)
     with _progress("grabbing wrist images", len(plan.shots)) as cb:
         res = collect_images(plan, output, cell=cell, resume=resume, progress=cb)
     if png:
@@ -79,7 +93,7 @@ def collect_images_cmd(
     n_test = sum(res.counts.get("test", {}).values())
     write_metrics(Path(output).parent, {"command": "collect images", "n_images": res.n_images, "n_train": n_train,
                                         "n_test": n_test, "counts": res.counts, "seed": seed,
-                                        "resumed": res.resumed})
+                                        "resumed": res.resumed, "options": plan.options})
     typer.echo(f"{res.n_images} images ({n_train} train, {n_test} test; {res.n_new} new"
                f"{', resumed' if res.resumed else ''}) of {width}x{height} -> {output}")
 
@@ -98,59 +112,56 @@ def train_pca_cmd(
     height: Annotated[int, typer.Option(help="resized height [px]")] = 96,
     subtract_background: Annotated[bool, typer.Option(help="subtract the empty-cross image")] = True,
     align: Annotated[bool, typer.Option(help="segment the object and turn it to its principal axis")] = True,
-    normalize: Annotated[str, typer.Option(help="none, unit or table")] = "table",
-    reject_factor: Annotated[float, typer.Option(help="rejection distance / largest training distance")] = 1.0,
+    normalize: Annotated[str, typer.Option(help="grey channel: none, unit or table")] = "table",
+    channels: Annotated[str, typer.Option(
+        help="chroma (silhouette + chromaticity: shadow-invariant) or grey (the practical's grey image)")] = "chroma",
+    reject_factor: Annotated[float, typer.Option(help="rejection distance / largest training distance")] = 2.0,
+    per_class: Annotated[bool, typer.Option(
+        "--per-class/--global-threshold", help="one rejection threshold per object, or one for all")] = True,
     seed: Annotated[int, typer.Option(help="unused by the deterministic PCA; recorded")] = 0,
 ) -> None:
     """Train the PCA recogniser on the training split; evaluate accuracy and rejection on the test split."""
-    import numpy as np
-
     from lfd.io.image_sets import load_image_set
     from lfd.io.metrics import write_metrics
-    from lfd.perception.recognition import Preprocessing, Recognition, confusion_matrix
+    from lfd.perception.recognition import Preprocessing
+    from lfd.tasks.pca_training import TrainSettings, evaluate_on_image_set, train_on_image_set
 
+    if reject_factor <= 0:
+        raise InvalidInputError(f"--reject-factor: expected > 0, got {reject_factor}")
+    prep = Preprocessing(width, height, subtract_background, normalize, align, channels=channels if align else "grey")
     images = images or _data("images", "image_set.h5")
     output = output or _data("pca")
     s = load_image_set(images)
     trained = _names(objects) if objects else s.object_names
-    tr = s.mask("train", trained)
-    if tr.sum() < 2:
-        raise InvalidInputError(f"{images}: fewer than 2 training images of {trained}")
-    prep = Preprocessing(width, height, subtract_background, normalize, align)
+    settings = TrainSettings(prep, energy, n_components, reject_factor, per_class)
     with _progress("training PCA", 1) as cb:
-        rec = Recognition.train(s.images[tr], s.labels[tr], s.background, prep=prep, energy=energy,
-                                n_components=n_components, reject_factor=reject_factor)
+        rec = train_on_image_set(s, trained, settings)
         cb(1, 1)
     rec.save(output)
-    te = s.mask("test", trained)
-    neg = s.mask("test", exclude=trained)
     classes = rec.label_names
+    n_train = int(s.mask("train", trained).sum())
     metrics: dict = {"command": "train-pca", "images": str(images), "objects": classes, "energy": energy,
-                     "n_components": rec.recognizer.n_components, "n_train": int(tr.sum()),
+                     "n_components": rec.recognizer.n_components, "n_train": n_train,
                      "preprocessing": prep.__dict__, "reject_threshold": rec.recognizer.reject_threshold,
-                     "seed": seed}
-    acc = float("nan")
-    if te.any():
-        p = rec.predict(s.images[te])
-        acc = float(np.mean(np.array(p.names) == s.labels[te]))
-        cm = confusion_matrix(list(s.labels[te]), p.names, classes)
-        metrics.update({"accuracy": acc, "n_test": int(te.sum()), "false_reject_rate": float(p.rejected.mean()),
-                        "confusion_matrix": cm.tolist(), "confusion_columns": [*classes, "unknown"]})
-        _plot_confusion(cm, classes, Path(output) / "confusion_matrix.png")
-    rej = float("nan")
-    if neg.any():
-        q = rec.predict(s.images[neg])
-        rej = float(q.rejected.mean())
-        per = {lab: float(q.rejected[s.labels[neg] == lab].mean()) for lab in sorted(set(s.labels[neg]))}
-        metrics.update({"reject_rate": rej, "n_reject_test": int(neg.sum()), "reject_rate_by_label": per})
+                     "reject_factor": reject_factor, "per_class": per_class,
+                     "class_thresholds": rec.recognizer.class_thresholds_.tolist(), "seed": seed}
+    sc = evaluate_on_image_set(rec, s, trained)
+    acc, rej = sc.accuracy, sc.reject_rate
+    if sc.n_test:
+        metrics.update({k: v for k, v in sc.as_dict().items() if k not in ("reject_rate", "n_reject_test",
+                                                                            "reject_rate_by_label")})
+        _plot_confusion(sc.confusion, classes, Path(output) / "confusion_matrix.png")
+    if sc.n_reject_test:
+        metrics.update({"reject_rate": rej, "n_reject_test": sc.n_reject_test,
+                        "reject_rate_by_label": sc.reject_rate_by_label})
     saving = rec.recognizer.storage_saving()
     metrics["storage"] = {"before": saving.before, "after": saving.after, "saving": saving.saving,
                           "bytes_before_int32": 4 * saving.before, "bytes_after_int32": 4 * saving.after}
     _plot_pca(rec, Path(output))
     write_metrics(output, metrics)
-    typer.echo(f"PCA: {rec.recognizer.n_components} eigen-images for {energy:.0%} energy, {int(tr.sum())} training "
-               f"images; accuracy {acc:.1%} on {int(te.sum())} test images; rejected {rej:.1%} of "
-               f"{int(neg.sum())} untrained/empty; memory saved {saving.saving:.0%} -> {output}")
+    typer.echo(f"PCA: {rec.recognizer.n_components} eigen-images for {energy:.0%} energy, {n_train} training "
+               f"images; accuracy {acc:.1%} on {sc.n_test} test images; rejected {rej:.1%} of "
+               f"{sc.n_reject_test} untrained/empty; memory saved {saving.saving:.0%} -> {output}")
 
 
 def _plot_confusion(cm, classes: list[str], path: Path) -> None:  # noqa: ANN001

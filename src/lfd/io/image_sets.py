@@ -15,6 +15,10 @@ interrupted collection keeps what it has and can be resumed. Layout (N images of
     /light_pos              (N, L, 3) float64    position of each of the scene's L lights [m]
     /light_diffuse          (N, L, 3) float64    diffuse colour/intensity of each light
     /camera_pose            (N, 4, 4) float64    cam2world of the wrist camera (OpenCV convention)
+    /view_uv                (N, 2) float64       pixel (u, v) where the viewed table point appears: the
+                                                 point the camera was sent above (optional; NaN unknown)
+    /placement              (N,) str             "cross" (capture cross) or "table" (a random table spot
+                                                 among the other blocks, arm above it; optional)
     /background             (H, W, 3) uint8      the empty cross under nominal lighting ("bknd")
     /background_camera_pose (4, 4) float64
 
@@ -41,6 +45,9 @@ SPLITS = ("train", "test")
 
 _PER_IMAGE = ("labels", "split", "yaw", "offset", "object_position", "light_pos", "light_diffuse",
               "camera_pose")
+#: Per-image datasets added later: absent from older files (read as NaN / "cross").
+_OPTIONAL = ("view_uv", "placement")
+PLACEMENTS = ("cross", "table")
 
 
 @dataclass(frozen=True)
@@ -56,6 +63,8 @@ class ImageRecord:
     light_pos: np.ndarray
     light_diffuse: np.ndarray
     camera_pose: np.ndarray
+    view_uv: np.ndarray | None = None
+    placement: str = "cross"
 
 
 @dataclass(frozen=True)
@@ -73,6 +82,8 @@ class ImageSet:
     camera_pose: np.ndarray
     background: np.ndarray | None
     attrs: dict[str, Any] = field(default_factory=dict)
+    view_uv: np.ndarray | None = None
+    placement: np.ndarray | None = None
 
     def __len__(self) -> int:
         return int(self.images.shape[0])
@@ -135,7 +146,7 @@ class ImageSetWriter:
             self._create(f, plan_hash, n_planned, attrs or {})
         self._f = f
         # A crash between writing the images row and the last per-image dataset leaves them uneven.
-        self.count = min(int(f[k].shape[0]) for k in ("images", *_PER_IMAGE))
+        self.count = min(int(f[k].shape[0]) for k in ("images", *_PER_IMAGE, *[k for k in _OPTIONAL if k in f]))
 
     def _create(self, f: Any, plan_hash: str, n_planned: int, attrs: dict[str, Any]) -> None:
         import h5py
@@ -164,6 +175,8 @@ class ImageSetWriter:
                          chunks=(64, n_l, 3))
         f.create_dataset("camera_pose", shape=(0, 4, 4), maxshape=(None, 4, 4), dtype=np.float64,
                          chunks=(64, 4, 4))
+        f.create_dataset("view_uv", shape=(0, 2), maxshape=(None, 2), dtype=np.float64, chunks=(256, 2))
+        f.create_dataset("placement", shape=(0,), maxshape=(None,), dtype=sdt, chunks=(256,))
         f.flush()
 
     @property
@@ -196,7 +209,12 @@ class ImageSetWriter:
             "light_diffuse": np.asarray(rec.light_diffuse, dtype=float).reshape(self.n_lights, 3),
             "camera_pose": np.asarray(rec.camera_pose, dtype=float).reshape(4, 4),
         }
-        for name in ("images", *_PER_IMAGE):
+        if "view_uv" in self._f:
+            values["view_uv"] = np.full(2, np.nan) if rec.view_uv is None else \
+                np.asarray(rec.view_uv, dtype=float).reshape(2)
+        if "placement" in self._f:
+            values["placement"] = str(rec.placement)
+        for name in ("images", *_PER_IMAGE, *[k for k in _OPTIONAL if k in self._f]):
             ds = self._f[name]
             ds.resize(i + 1, axis=0)
         self._f["images"][i] = img
@@ -244,6 +262,9 @@ def load_image_set(path: str | Path, *, require_complete: bool = False) -> Image
                 raise DataFileError(f"image set {path} is incomplete (collection interrupted); rerun the "
                                     "same `lfd collect images` command to resume it")
             n = min(int(f[k].shape[0]) for k in ("images", *_PER_IMAGE))
+            view_uv = f["view_uv"][:n] if "view_uv" in f and f["view_uv"].shape[0] >= n else np.full((n, 2), np.nan)
+            placement = _decode(f["placement"][:n]) if "placement" in f and f["placement"].shape[0] >= n \
+                else np.array(["cross"] * n, dtype=object)
             return ImageSet(
                 images=f["images"][:n],
                 labels=_decode(f["labels"][:n]),
@@ -256,6 +277,8 @@ def load_image_set(path: str | Path, *, require_complete: bool = False) -> Image
                 camera_pose=f["camera_pose"][:n],
                 background=f["background"][()] if "background" in f else None,
                 attrs=attrs,
+                view_uv=view_uv,
+                placement=placement,
             )
     except OSError as exc:
         raise DataFileError(f"cannot read image set {path}: {exc}") from exc
@@ -287,6 +310,7 @@ def export_pngs(image_set: ImageSet, folder: str | Path) -> int:
 
 __all__ = [
     "EMPTY_LABEL",
+    "PLACEMENTS",
     "SPLITS",
     "ImageRecord",
     "ImageSet",

@@ -51,6 +51,10 @@ class PCARecognizer:
         reject_factor: the fitted rejection threshold is ``reject_factor`` times the largest distance of
             a training image to its own cluster centre.
         reject_threshold: fixed rejection distance (overrides the fitted one); ``inf`` never rejects.
+        per_class: fit one threshold per object, ``reject_factor`` times the largest distance of that
+            object's own training images to its centre (a compact object then gets a tight threshold,
+            a varied one a wide threshold); an image is rejected when it is farther from its nearest
+            centre than that centre's threshold. Otherwise one threshold for all (the largest of them).
     """
 
     def __init__(
@@ -59,6 +63,7 @@ class PCARecognizer:
         n_components: int | None = None,
         reject_factor: float = 1.5,
         reject_threshold: float | None = None,
+        per_class: bool = False,
     ) -> None:
         if not 0.0 < energy <= 1.0:
             raise InvalidInputError(f"energy: expected a fraction in (0, 1], got {energy}")
@@ -66,6 +71,8 @@ class PCARecognizer:
         self._fixed_k = n_components
         self.reject_factor = float(reject_factor)
         self._fixed_threshold = reject_threshold
+        self.per_class = bool(per_class)
+        self.class_thresholds_: np.ndarray = np.empty(0)  # (n_classes,) rejection distance per centre
         self.mean_: np.ndarray = np.empty(0)
         self.components_: np.ndarray = np.empty((0, 0))  # (k, N)
         self.eigenvalues_: np.ndarray = np.empty(0)  # all M eigenvalues of C, descending
@@ -129,6 +136,12 @@ class PCARecognizer:
             self.reject_threshold = float(self._fixed_threshold)
         else:
             self.reject_threshold = self.reject_factor * float(own.max()) if own.max() > 0 else float("inf")
+        cls_idx = np.searchsorted(self.classes_, y)
+        if self.per_class and self._fixed_threshold is None:
+            per = np.array([own[cls_idx == c].max() for c in range(len(self.classes_))]) * self.reject_factor
+            self.class_thresholds_ = np.where(per > 0, per, np.inf)
+        else:
+            self.class_thresholds_ = np.full(len(self.classes_), self.reject_threshold)
         return self
 
     def _check_fitted(self) -> None:
@@ -154,7 +167,9 @@ class PCARecognizer:
         D = np.linalg.norm(G[:, None, :] - self.centres_[None], axis=2)
         best = D.argmin(axis=1)
         dist = D[np.arange(len(G)), best]
-        labels = np.where(dist > self.reject_threshold, UNKNOWN, self.classes_[best])
+        thr = self.class_thresholds_[best] if self.class_thresholds_.size == len(self.classes_) \
+            else np.full(len(best), self.reject_threshold)
+        labels = np.where(dist > thr, UNKNOWN, self.classes_[best])
         return labels, dist
 
     def predict_names(self, images: npt.ArrayLike) -> list[str | None]:
@@ -190,12 +205,12 @@ class PCARecognizer:
 
         self._check_fitted()
         data = {"mean": self.mean_, "components": self.components_, "eigenvalues": self.eigenvalues_,
-                "centres": self.centres_, "classes": self.classes_}
+                "centres": self.centres_, "classes": self.classes_, "class_thresholds": self.class_thresholds_}
         if self.label_names:
             data["label_names"] = np.array(self.label_names, dtype=object)
         attrs = {"model": "lfd.pca/1", "image_shape": np.array(self.image_shape), "energy": self.energy,
                  "reject_threshold": self.reject_threshold, "reject_factor": self.reject_factor,
-                 "n_train": self.n_train}
+                 "n_train": self.n_train, "per_class": self.per_class}
         return write_model_h5(path, data, attrs)
 
     @classmethod
@@ -204,12 +219,15 @@ class PCARecognizer:
         from lfd.io.models import read_model_h5
 
         data, attrs = read_model_h5(path, ("mean", "components", "eigenvalues", "centres", "classes"))
-        r = cls(energy=float(attrs.get("energy", 0.85)), reject_factor=float(attrs.get("reject_factor", 1.5)))
+        r = cls(energy=float(attrs.get("energy", 0.85)), reject_factor=float(attrs.get("reject_factor", 1.5)),
+                per_class=bool(attrs.get("per_class", False)))
         r.mean_, r.components_, r.eigenvalues_ = data["mean"], data["components"], data["eigenvalues"]
         r.centres_, r.classes_ = data["centres"], data["classes"].astype(int)
         r.label_names = [str(s) for s in data["label_names"]] if "label_names" in data else []
         r.image_shape = tuple(int(s) for s in np.atleast_1d(attrs["image_shape"]))
         r.reject_threshold = float(attrs["reject_threshold"])
+        r.class_thresholds_ = np.asarray(data["class_thresholds"], dtype=float) if "class_thresholds" in data \
+            else np.full(len(r.classes_), r.reject_threshold)
         r.n_train = int(attrs.get("n_train", 0))
         return r
 

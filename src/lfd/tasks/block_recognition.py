@@ -142,8 +142,11 @@ def recognize_at(
         return BlockView(UNKNOWN_NAME, float("nan"), None, pos, yaw, reason)
     bg = recognition.background
     h_px, w_px = (480, 640) if bg is None else bg.shape[:2]
+    from lfd.tasks.image_collection import VIEW_POINT_Z, project_point
+
     image = cell.render_rgb(camera, w_px, h_px)
-    pred = recognition.predict(image[None])
+    uv = project_point(cell, camera, np.array([pos[0], pos[1], VIEW_POINT_Z]), w_px, h_px)
+    pred = recognition.predict(image[None], target_uv=uv)
     return BlockView(pred.names[0], float(pred.distances[0]), image, pos, yaw, "",
                      float(pred.residuals[0]), cell.camera_pose(camera))
 
