@@ -10,9 +10,9 @@ Three steps, each a small problem of its own:
    trajectories instead of being placed by density alone. ``gating="em"``: EM + BIC on positions only.
 2. **P** (symmetric positive definite, ``det P = 1``): the metric in which the demonstrations move towards
    the target. Any admissible field has ``x^T P f(x) < 0``, so at a sample ``(x_n, xdot_n)`` it errs by at
-   least the distance from ``xdot_n`` to that half-space; P minimises the mean of these squared forced
-   errors (:func:`p_objective`) plus a small ``|log eig P|^2`` regulariser (multi-start L-BFGS over the
-   Cholesky factor).
+   least the distance from ``xdot_n`` to that half-space (moved in by the contraction rate ``c``); P minimises
+   the mean of these squared forced errors (:func:`p_objective`) plus a small ``|log eig P|^2`` regulariser
+   (multi-start L-BFGS over the Cholesky factor).
 3. **A_k** given the gating and P: with ``y = P^(1/2) x`` (so ``V = |y|^2``), ``A'_k = P^(1/2) A_k P^(-1/2)``
    and ``A_k^T P + P A_k = P^(1/2) (A'_k + A'_k^T) P^(1/2)``. The condition is held by constraining
 
@@ -331,23 +331,25 @@ def _p_from_params(theta: np.ndarray, d: int) -> np.ndarray:
     return L @ L.T
 
 
-def p_objective(P: np.ndarray, Xn: np.ndarray, Vn: np.ndarray) -> float:
+def p_objective(P: np.ndarray, Xn: np.ndarray, Vn: np.ndarray, rate: float = 0.0) -> float:
     """The squared velocity error the Lyapunov condition alone forces on the data, for a given P:
-    ``mean_n max(0, x_n^T P xdot_n)^2 / |P x_n|^2`` (each term is the squared Euclidean distance from
-    ``xdot_n`` to the half-space ``{f : x_n^T P f <= 0}`` that every admissible field lies in), divided by
-    ``mean_n |xdot_n|^2``. Independent of P's scale."""
+    ``mean_n max(0, x_n^T P xdot_n + rate x_n^T P x_n)^2 / |P x_n|^2`` (each term is the squared Euclidean
+    distance from ``xdot_n`` to the half-space ``{f : x_n^T P f <= -rate x_n^T P x_n}`` that every field with
+    contraction rate ``rate`` lies in), divided by ``mean_n |xdot_n|^2``. Independent of P's scale."""
     PX = Xn @ P
-    r = np.maximum((PX * Vn).sum(axis=1), 0.0)
+    r = np.maximum((PX * Vn).sum(axis=1) + rate * (PX * Xn).sum(axis=1), 0.0)
     return float((r * r / np.maximum((PX * PX).sum(axis=1), 1e-300)).mean() / max((Vn * Vn).sum(axis=1).mean(),
                                                                                     1e-300))
 
 
-def fit_p(Xn: np.ndarray, Vn: np.ndarray, reg: float = 1e-3, n_starts: int = 24, seed: int = 0) -> np.ndarray:
+def fit_p(Xn: np.ndarray, Vn: np.ndarray, rate: float = 0.0, reg: float = 1e-3, n_starts: int = 24,
+          seed: int = 0) -> np.ndarray:
     """Lyapunov matrix P (``det P = 1``) that forces the least velocity error on the demonstrations.
 
-    Minimises :func:`p_objective` ``+ reg mean(log eig(P))^2`` over the Cholesky factor of P (log
-    diagonal in [-3, 3]) with L-BFGS from the identity and ``n_starts`` random factors (seeded), keeping
-    the best; the small regulariser keeps P well conditioned where the demonstrations do not constrain it.
+    Minimises :func:`p_objective` (with the fit's contraction ``rate``, normalised units)
+    ``+ reg mean(log eig(P))^2`` over the Cholesky factor of P (log diagonal in [-3, 3]) with L-BFGS from
+    the identity and ``n_starts`` random factors (seeded), keeping the best; the small regulariser keeps P
+    well conditioned where the demonstrations do not constrain it.
     """
     from scipy.optimize import minimize
 
@@ -360,7 +362,7 @@ def fit_p(Xn: np.ndarray, Vn: np.ndarray, reg: float = 1e-3, n_starts: int = 24,
     def J(theta: np.ndarray) -> float:
         P = _p_from_params(theta, d)
         lam = np.linalg.eigvalsh(P)
-        return p_objective(P, Xk, Vk) + reg * float((np.log(lam) ** 2).mean())
+        return p_objective(P, Xk, Vk, rate) + reg * float((np.log(lam) ** 2).mean())
 
     n = d * (d + 1) // 2
     rng = np.random.default_rng(seed)
@@ -527,7 +529,7 @@ def fit_lpvds(
     gmm = fit_gating(Xn, Vn, K, gating=gating, k_max=k_max, seed=seed, direction_weight=direction_weight,
                      bic_subsample=bic_subsample)
     H = gmm.predict_proba(Xn)
-    P = fit_p(Xn, Vn) if learn_p else np.eye(d)
+    P = fit_p(Xn, Vn, eps) if learn_p else np.eye(d)
     An, iters = solve_dynamics(Xn, Vn, H, P, eps, m, s, max_iter=max_iter)
     A = (sv / sx) * An
     vmax = None
