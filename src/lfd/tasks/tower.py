@@ -326,99 +326,148 @@ class TowerBuilder:
         res = move_straight(self.arm, self.ik, target, rot, speed=speed, settle_time=0.2, observer=self.observer)
         self._fail_motion(res, what)
 
-    def reach(self, model, target: np.ndarray, yaw: float, what: str) -> None:  # noqa: ANN001
-        """Move the tool to ``target`` [m, world], gripper down at ``yaw``: by the DS (floor at the target
-        height) or, without DS, by a joint-space move to the top-down IK solution."""
-        if self.cfg.use_ds and model is not None:
-            from lfd.tasks.ds_runner import run_ds_to
+    def via_points(self, start: np.ndarray, target: np.ndarray, max_turn: float = 0.8) -> list[np.ndarray]:
+        """Intermediate tool positions [m, world] on an arc about the base axis when ``start`` and ``target``
+        lie more than ``max_turn`` [rad] apart in bearing: the straight segment between them would cross
+        the region near the base where the gripper cannot point down (and the pedestal). The arc runs
+        through the front (bearing 0), as the pan joint's range does."""
+        from lfd.robots.katana import base_to_world, world_to_base
 
-            try:
-                run = run_ds_to(self.cell, self.ik, model, target, yaw, floor_world=float(target[2]),
-                                max_time=self.cfg.ds_max_time, observer=self.observer)
-            except UnreachableError as exc:
-                raise BuildFailure(FAIL_REACH, f"{what}: {exc}") from exc
-            self.log.add("ds", self.t, what=what, converged=run.converged, duration_s=run.duration_s,
-                         final_error_mm=run.final_error_m * 1000, contact_steps=run.contact_steps,
-                         ik_failures=run.ik_failures)
-            if run.contact_steps:
-                raise BuildFailure(FAIL_COLLISION, f"{what}: the arm touched an obstacle during the DS run")
-            if not run.converged and run.final_error_m > 0.005:
-                raise BuildFailure(FAIL_REACH, f"{what}: {run.reason}")
-            return
+        a, b = world_to_base(self.cell, start), world_to_base(self.cell, target)
+        th0, th1 = np.arctan2(a[1], a[0]), np.arctan2(b[1], b[0])
+        turn = float(th1 - th0)  # not wrapped: the pan joint cannot turn through the back (+-pi)
+        n = int(np.ceil(abs(turn) / max_turn))
+        if n <= 1:
+            return []
+        r = float(np.clip(max(np.hypot(a[0], a[1]), np.hypot(b[0], b[1])), 0.2, 0.25))
+        z = max(a[2], b[2])
+        out = []
+        for k in range(1, n):
+            th = th0 + turn * k / n
+            out.append(base_to_world(self.cell, np.array([r * np.cos(th), r * np.sin(th), z])))
+        return out
+
+    def reach(self, model, target: np.ndarray, yaw: float, what: str) -> None:  # noqa: ANN001
+        """Move the tool to ``target`` [m, world], gripper down at ``yaw``: by the DS (floor at the lower
+        of the start and target heights; via points on an arc round the base for large turns, passed
+        through without stopping) or, without DS, by joint-space moves to top-down IK solutions."""
         from lfd.control.motion import move_to_joints
         from lfd.robots.katana import solve_top_down
 
-        sol = solve_top_down(self.ik, target, yaw, cell=self.cell, q0=self.arm.q)
-        if not sol.success:
-            raise BuildFailure(FAIL_REACH, f"{what}: {sol.reason}")
-        self._fail_motion(move_to_joints(self.arm, sol.q, speed_scale=0.6, observer=self.observer), what)
+        start = self.arm.tool_pose()[0]
+        legs = [*self.via_points(start, target), np.asarray(target, dtype=float)]
+        floor = float(min(start[2], target[2]))
+        for i, leg in enumerate(legs):
+            last = i == len(legs) - 1
+            if self.cfg.use_ds and model is not None:
+                from lfd.tasks.ds_runner import run_ds_to
+
+                kw = {} if last else {"stop_tol": 0.01, "rest_speed": 10.0, "settle_s": 0.0}
+                try:
+                    run = run_ds_to(self.cell, self.ik, model, leg, yaw, floor_world=floor,
+                                    max_time=self.cfg.ds_max_time, observer=self.observer, **kw)
+                except UnreachableError as exc:
+                    raise BuildFailure(FAIL_REACH, f"{what}: {exc}") from exc
+                self.log.add("ds", self.t, what=what, leg=i, legs=len(legs), target_world=leg,
+                             converged=run.converged, duration_s=run.duration_s,
+                             final_error_mm=run.final_error_m * 1000, contact_steps=run.contact_steps,
+                             ik_failures=run.ik_failures, ik_fallbacks=run.ik_fallbacks)
+                if run.contact_steps:
+                    raise BuildFailure(FAIL_COLLISION, f"{what}: the arm touched an obstacle during the DS run")
+                if not run.converged and run.final_error_m > (0.005 if last else 0.02):
+                    raise BuildFailure(FAIL_REACH, f"{what}: {run.reason}")
+                continue
+            sol = solve_top_down(self.ik, leg, yaw, cell=self.cell, q0=self.arm.q)
+            if not sol.success:
+                raise BuildFailure(FAIL_REACH, f"{what}: {sol.reason}")
+            self._fail_motion(move_to_joints(self.arm, sol.q, speed_scale=0.6, observer=self.observer), what)
+
+    def highest_reachable(self, xy: np.ndarray, z_low: float, z_high: float, yaw: float) -> float:
+        """Highest tool height [m] in [z_low, z_high] (1 cm steps) with a top-down pose above ``xy``."""
+        from lfd.robots.katana import solve_top_down
+
+        for z in np.arange(z_high, z_low - 1e-9, -0.01):
+            if solve_top_down(self.ik, np.array([xy[0], xy[1], z]), yaw, cell=self.cell, q0=self.arm.q).success:
+                return float(z)
+        return float(z_low)
 
     def clear_height(self) -> float:
         """Tool height [m] at which the fingertips clear the believed tower top by 3 cm."""
         return max(TRANSIT_HEIGHT, self.tower_top + TOOL_TO_FINGERTIP + 0.03)
 
     def rise(self) -> None:
-        z = self.clear_height()
-        if self.arm.tool_pose()[0][2] < z - 0.005:
-            self.straight(z, what="lift clear")
+        from lfd.tasks.ds_execution import current_yaw
 
-    def line_yaw(self, xy: np.ndarray, z_high: float, z_low: float, yaws: list[float]) -> float | None:
-        """The first tool yaw of ``yaws`` (or that yaw + pi: the same two-finger grasp) with top-down IK
-        solutions at both ends of the vertical line above ``xy`` [m, world] between ``z_low`` and
-        ``z_high`` on the same wrist branch; the exact yaw [rad, world] or None."""
+        p = self.arm.tool_pose()[0]
+        z = self.clear_height()
+        if p[2] < z - 0.005:
+            z = self.highest_reachable(p[:2], p[2], z, current_yaw(self.arm))
+            if z > p[2] + 0.005:
+                self.straight(z, what="lift clear")
+
+    def line_yaw(self, xy: np.ndarray, z_high: float, z_low: float, yaws: list[float],
+                 z_min_high: float | None = None) -> tuple[float, float] | None:
+        """A tool yaw of ``yaws`` (or that yaw + pi: the same two-finger grasp) with top-down IK solutions at
+        both ends of the vertical line above ``xy`` [m, world] from ``z_low`` up to the highest top in
+        [``z_min_high``, ``z_high``] (1 cm steps), on one wrist branch: (exact yaw [rad, world], top [m])."""
         from lfd.robots.katana import solve_top_down
 
-        for y in yaws:
-            for cand in (y, y + np.pi):
-                hi = solve_top_down(self.ik, np.array([xy[0], xy[1], z_high]), cand, cell=self.cell, q0=self.arm.q,
-                                    symmetric=False)
-                if not hi.success:
-                    continue
-                lo = solve_top_down(self.ik, np.array([xy[0], xy[1], z_low]), cand, cell=self.cell, q0=hi.q,
-                                    symmetric=False)
-                if lo.success:
-                    return float((cand + np.pi) % (2 * np.pi) - np.pi)
+        tops = np.arange(z_high, (z_high if z_min_high is None else z_min_high) - 1e-9, -0.01)
+        for top in tops:
+            for y in yaws:
+                for cand in (y, y + np.pi):
+                    hi = solve_top_down(self.ik, np.array([xy[0], xy[1], top]), cand, cell=self.cell,
+                                        q0=self.arm.q, symmetric=False)
+                    if not hi.success:
+                        continue
+                    lo = solve_top_down(self.ik, np.array([xy[0], xy[1], z_low]), cand, cell=self.cell, q0=hi.q,
+                                        symmetric=False)
+                    if lo.success:
+                        return float((cand + np.pi) % (2 * np.pi) - np.pi), float(top)
         return None
 
-    def grasp_yaw(self, est: Estimate, z_hover: float) -> float:
-        """Tool yaw for a top-down grasp of ``est``: the listed offsets, closest to the place yaw first
-        (least wrist turn during transport), the first reachable along the whole descent."""
+    def grasp_line(self, est: Estimate, z_want: float) -> tuple[float, float]:
+        """Tool yaw and hover height for a top-down grasp of ``est``: the listed offsets, closest to the
+        place yaw first (least wrist turn during transport), on the highest reachable vertical line up to
+        ``z_want`` (at least 6 cm above the grasp)."""
         info = block_info(est.label)
         if info.rotation_symmetric:
             cands = [self.place_yaw + k * np.pi / 4 for k in (0, 1, -1, 2, -2)]
         else:
             cands = sorted((est.yaw + o for o in info.grasp_yaw_offsets),
                            key=lambda y: abs((y - self.place_yaw + np.pi / 2) % np.pi - np.pi / 2))
-        y = self.line_yaw(est.xy, z_hover, info.grasp_height, cands)
-        if y is None:
+        res = self.line_yaw(est.xy, z_want, info.grasp_height, cands, z_min_high=info.grasp_height + 0.06)
+        if res is None:
             raise BuildFailure(FAIL_REACH, f"{est.label} at ({est.xy[0]:.3f}, {est.xy[1]:.3f}): no top-down grasp "
-                                           "reachable along the vertical descent")
-        return y
+                                           "reachable along a vertical descent")
+        return res
 
     # ---------------------------------------------------------------- one block
-    def pick(self, est: Estimate) -> None:
+    def pick(self, est: Estimate) -> float:
+        """Grasp ``est`` and lift it; returns the lift height [m, world]."""
         from lfd.control.motion import actuate_gripper
 
         info = block_info(est.label)
         spec = self.arm.spec
         for attempt in range(1, self.cfg.max_grasp_tries + 1):
             self.grasp_attempts += 1
-            z_carry = max(TRANSIT_HEIGHT, self.tower_top + info.grasp_height + 0.03)
-            yaw = self.grasp_yaw(est, z_carry)
+            z_want = max(self.clear_height(), self.tower_top + info.grasp_height + 0.03)
+            yaw, z_hover = self.grasp_line(est, z_want)
             self.rise()
             self.arm.set_gripper(spec.gripper_open)
-            hover = np.array([est.xy[0], est.xy[1], TRANSIT_HEIGHT])
+            hover = np.array([est.xy[0], est.xy[1], z_hover])
             self.reach(self.pick_model, hover, yaw, f"approach {est.label}")
             self.straight(info.grasp_height, what=f"descend to {est.label}")
             actuate_gripper(self.arm, spec.gripper_closed, 0.8, observer=self.observer)
             gap_closed = self.finger_gap()
-            self.straight(z_carry, what=f"lift {est.label}")
+            self.straight(z_hover, what=f"lift {est.label}")
             gap = self.finger_gap()
             ok = abs(gap - info.grasp_width) < 0.008 and abs(gap - gap_closed) < 0.004
             self.log.add("grasp", self.t, label=est.label, attempt=attempt, yaw=yaw, xy_world=est.xy,
-                         gap_closed_m=gap_closed, gap_lifted_m=gap, expected_gap_m=info.grasp_width, ok=ok)
+                         hover_z=z_hover, gap_closed_m=gap_closed, gap_lifted_m=gap,
+                         expected_gap_m=info.grasp_width, ok=ok)
             if ok:
-                return
+                return z_hover
             # missed or slipped: open, look again from above where it was, retry
             actuate_gripper(self.arm, spec.gripper_open, 0.4, observer=self.observer)
             if attempt == self.cfg.max_grasp_tries:
@@ -432,17 +481,30 @@ class TowerBuilder:
                                        f"{info.grasp_width * 1000:.1f} mm)")
 
     def place(self, name: str, support_z: float) -> None:
+        """Carry the held block over the tower (via a point where the carry height is reachable, if the
+        block was lifted lower), lower it onto ``support_z`` [m] and let go."""
         from lfd.control.motion import actuate_gripper
+        from lfd.robots.katana import solve_top_down
 
         info = block_info(name)
         z_carry = max(TRANSIT_HEIGHT, support_z + info.grasp_height + 0.03)
-        above = np.array([self.spot[0], self.spot[1], z_carry])
         z_low = support_z + info.grasp_height + 0.003
-        yaw = self.line_yaw(self.spot[:2], z_carry, z_low, [self.place_yaw])
-        if yaw is None:
+        line = self.line_yaw(self.spot[:2], z_carry, z_low, [self.place_yaw])
+        if line is None:
             raise BuildFailure(FAIL_REACH, f"{name}: the tower top at {support_z * 1000:.0f} mm cannot be reached "
                                            "top-down")
-        self.reach(self.place_model, above, yaw, f"transport {name}")
+        yaw = line[0]
+        p = self.arm.tool_pose()[0]
+        if p[2] < z_carry - 0.005:  # lifted lower than the carry height: rise on the way, before the tower
+            for f in np.linspace(0.1, 0.6, 6):
+                w = p[:2] + f * (self.spot[:2] - p[:2])
+                if solve_top_down(self.ik, np.array([*w, z_carry]), yaw, cell=self.cell).success:
+                    self.reach(self.place_model, np.array([*w, z_carry]), yaw, f"transport {name} (rise)")
+                    break
+            else:
+                raise BuildFailure(FAIL_REACH, f"{name}: no reachable point to rise to the carry height "
+                                               f"{z_carry * 1000:.0f} mm")
+        self.reach(self.place_model, np.array([self.spot[0], self.spot[1], z_carry]), yaw, f"transport {name}")
         self.straight(z_low, speed=0.05, what=f"lower {name}")
         actuate_gripper(self.arm, self.arm.spec.gripper_open, 0.6, observer=self.observer)
         self.tower.append(name)

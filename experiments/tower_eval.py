@@ -1,0 +1,114 @@
+"""Tower evaluation (issue 9 must-show): ``lfd build-tower`` over seeds 0-19, and a strategy comparison.
+
+For every seed and strategy (default ``height``, ``given`` and ``random``; ``given`` is the catalogue order
+``--objects``) one full build runs, exactly as ``lfd build-tower --seed S --strategy X`` runs it (same
+models, no video). Prints one table per strategy: seed, blocks recognised correctly, stacked, height,
+stood, failure class, simulated time, wall time; then a summary per strategy (full five-block towers
+that stood 5 s, median wall / simulated time, recognition rate, mean height). The machine's load
+average is recorded at the start and the end (2 cores shared with other work).
+
+Writes ``data/experiments/tower_eval/results.json`` (every run's metrics), ``table.md`` (the tables) and
+each run's outputs under ``runs/<strategy>_seed<S>/``. Models: the stages' default files under
+``$LFD_DATA`` or ``./data`` (run ``lfd build-tower`` once to produce missing ones).
+
+    python experiments/tower_eval.py                       # seeds 0-19, three strategies
+    python experiments/tower_eval.py --seeds 0 4 --strategies height
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import statistics
+import time
+from pathlib import Path
+
+from lfd.io.metrics import write_metrics
+from lfd.paths import default_data_dir
+
+OBJECTS = ("block_brick", "block_cube", "block_cylinder", "block_small_cube", "block_prism")
+
+
+def _row(m: dict) -> str:
+    return (f"| {m['seed']} | {m['recognised_correctly']}/{len(m['objects'])} | {m['stacked']}/{m['planned']} | "
+            f"{m['height_m'] * 100:.1f} | {'yes' if m['stood'] else 'no'} | {m['failure'] or '-'} | "
+            f"{m['sim_time_s']:.1f} | {m['wall_time_s']:.1f} |")
+
+
+def summarise(runs: list[dict], n_objects: int) -> dict:
+    full = [r for r in runs if r["full_tower"]]
+    ratios = [r["wall_time_s"] / r["sim_time_s"] for r in runs]
+    return {
+        "runs": len(runs), "full_towers": len(full), "full_rate": len(full) / max(len(runs), 1),
+        "stood": sum(r["stood"] for r in runs),
+        "mean_height_m": statistics.fmean(r["height_m"] for r in runs) if runs else float("nan"),
+        "mean_stacked": statistics.fmean(r["stacked"] for r in runs) if runs else float("nan"),
+        "median_wall_s": statistics.median(r["wall_time_s"] for r in runs) if runs else float("nan"),
+        "median_sim_s": statistics.median(r["sim_time_s"] for r in runs) if runs else float("nan"),
+        "median_wall_over_sim": statistics.median(ratios) if ratios else float("nan"),
+        "recognised_correctly": sum(r["recognised_correctly"] for r in runs),
+        "blocks_seen": n_objects * len(runs),
+        "failures": {c: sum(r["failure"] == c for r in runs)
+                     for c in sorted({r["failure"] for r in runs if r["failure"]})},
+    }
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--seeds", type=int, nargs=2, default=(0, 19), metavar=("FIRST", "LAST"))
+    ap.add_argument("--strategies", nargs="+", default=["height", "given", "random"])
+    ap.add_argument("--out", type=Path, default=None)
+    args = ap.parse_args()
+
+    from lfd.cli.tower import model_paths
+    from lfd.io.calibration_file import load_calibration
+    from lfd.learn.seds import SEDSModel
+    from lfd.tasks.block_recognition import load_recognition
+    from lfd.tasks.tower import TowerConfig, build_tower
+
+    data = default_data_dir()
+    out = args.out or data / "experiments" / "tower_eval"
+    paths = model_paths(data)
+    models = {"calibration": load_calibration(paths["calibration"]), "recognition": load_recognition(paths["pca"]),
+              "pick": SEDSModel.load(paths["pick"]), "place": SEDSModel.load(paths["place"])}
+    load_start = os.getloadavg()
+    results: dict = {"models": {k: str(v) for k, v in paths.items()}, "objects": list(OBJECTS),
+                     "load_avg_start": load_start, "runs": {}, "summary": {}}
+    lines = []
+    t_all = time.perf_counter()
+    for strategy in args.strategies:
+        runs = []
+        lines += [f"\n### strategy `{strategy}`\n",
+                  "| seed | recognised | stacked | height [cm] | stood 5 s | failure | sim [s] | wall [s] |",
+                  "|---|---|---|---|---|---|---|---|"]
+        print(lines[-3].strip(), flush=True)
+        for seed in range(args.seeds[0], args.seeds[1] + 1):
+            cfg = TowerConfig(seed=seed, objects=OBJECTS, strategy=strategy, calibration=paths["calibration"],
+                              pca=paths["pca"], pick_model=paths["pick"], place_model=paths["place"],
+                              out=out / "runs" / f"{strategy}_seed{seed}")
+            m = build_tower(cfg, models=models).metrics()
+            runs.append(m)
+            lines.append(_row(m))
+            print(lines[-1], flush=True)
+        results["runs"][strategy] = runs
+        results["summary"][strategy] = summarise(runs, len(OBJECTS))
+        write_metrics(out / "results.json", results)
+    results["load_avg_end"] = os.getloadavg()
+    results["wall_s"] = time.perf_counter() - t_all
+    lines += ["\n| strategy | full towers stood 5 s | stood | mean stacked | mean height [cm] | recognised | "
+              "median wall / sim [s] | median wall/sim |", "|---|---|---|---|---|---|---|---|"]
+    for strategy, s in results["summary"].items():
+        lines.append(f"| {strategy} | {s['full_towers']}/{s['runs']} | {s['stood']}/{s['runs']} | "
+                     f"{s['mean_stacked']:.2f} | {s['mean_height_m'] * 100:.1f} | "
+                     f"{s['recognised_correctly']}/{s['blocks_seen']} | "
+                     f"{s['median_wall_s']:.1f} / {s['median_sim_s']:.1f} | {s['median_wall_over_sim']:.3f} |")
+    lines.append(f"\nload average (1/5/15 min) at start {tuple(round(x, 2) for x in load_start)}, at end "
+                 f"{tuple(round(x, 2) for x in results['load_avg_end'])}; 2 cores")
+    write_metrics(out / "results.json", results)
+    (out / "table.md").write_text("\n".join(lines) + "\n")
+    print("\n".join(lines[-(len(results['summary']) + 4):]))
+    print(f"-> {out / 'results.json'}, {out / 'table.md'}")
+
+
+if __name__ == "__main__":
+    main()
