@@ -108,27 +108,34 @@ class Inversion:
     method: str
 
 
+def is_affine(form: AffineForm, affine_tol: float = 1e-9) -> bool:
+    """True if the probed form fits the model (deviation within ``affine_tol`` [m], relative to 1 m)."""
+    return form.deviation <= affine_tol * max(1.0, float(np.max(np.abs(form.b))))
+
+
 def invert_push(model: PushEffectModel, goal_xy: npt.ArrayLike, theta: npt.ArrayLike,
                 distance: npt.ArrayLike | None = None, *, tol: float = 1e-4, max_iter: int = 40,
-                affine_tol: float = 1e-9, step: float = 1e-4) -> Inversion:
+                affine_tol: float = 1e-9, step: float = 1e-4, form: AffineForm | None = None) -> Inversion:
     """Solve ``model.predict(start, theta_k, d_k) = goal`` for every direction ``k`` (see the module doc).
 
     ``tol`` [m]: accepted residual of a numeric solve; ``affine_tol`` [m]: the probe deviation under
-    which the model counts as affine; ``step`` [m]: finite-difference step of the Jacobian.
+    which the model counts as affine; ``step`` [m]: finite-difference step of the Jacobian; ``form``:
+    the model's :func:`affine_form` for these directions if already probed (it does not depend on the goal).
     """
     goal = np.asarray(goal_xy, dtype=float).reshape(2)
     th, d = _pair(theta, distance)
     k = len(th)
-    form = affine_form(model, th, d)
-    if form.deviation <= affine_tol * max(1.0, float(np.max(np.abs(form.b)))):
+    form = form if form is not None else affine_form(model, th, d)
+    if is_affine(form, affine_tol):
         det = np.linalg.det(form.A)
         ok = np.abs(det) > 1e-12
         start = np.full((k, 2), np.nan)
         if ok.any():
             start[ok] = np.linalg.solve(form.A[ok], (goal - form.b[ok])[..., None])[..., 0]
+        # residual of the solve itself (the form was verified at the probes)
         res = np.full(k, np.nan)
         if ok.any():
-            res[ok] = np.linalg.norm(_predict(model, start[ok], th[ok], d[ok]) - goal, axis=1)
+            res[ok] = np.linalg.norm(np.einsum("kij,kj->ki", form.A[ok], start[ok]) + form.b[ok] - goal, axis=1)
         solved = ok & (res <= max(tol, 1e-6))
         return Inversion(goal, th, d, np.where(solved[:, None], start, np.nan), np.where(solved, res, np.nan),
                          solved, "affine")
@@ -187,6 +194,11 @@ class PushEdge:
     target: int
     theta: float
     distance: float
+    start: tuple[float, float] | None = None
+
+    def start_xy(self, graph: BackwardGraph) -> np.ndarray:
+        """Where the inversion put the push's start (2,) [m] (the source node is within ``merge`` of it)."""
+        return graph.position(self.source) if self.start is None else np.asarray(self.start)
 
 
 class BackwardGraph(Protocol):
@@ -245,7 +257,10 @@ class PushGraph:
         self._pos: list[np.ndarray] = [self.goal]
         self._cells: dict[tuple[int, int], int] = {self._cell(self.goal): 0}
         self._pred: dict[int, list[PushEdge]] = {}
+        self._arrays: dict[int, tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]] = {}
         self.inversions = 0
+        self._form = affine_form(model, self.thetas, self.distances)
+        self.affine = is_affine(self._form)
 
     def _cell(self, xy: np.ndarray) -> tuple[int, int]:
         return int(np.floor(xy[0] / self.merge)), int(np.floor(xy[1] / self.merge))
@@ -261,30 +276,42 @@ class PushGraph:
     def position(self, node: int) -> np.ndarray:
         return self._pos[node]
 
-    def predecessors(self, node: int) -> Sequence[PushEdge]:
-        """The feasible pushes that end at ``node`` (inverting the model for it on first use)."""
-        if node in self._pred:
-            return self._pred[node]
-        inv = invert_push(self.model, self._pos[node], self.thetas, self.distances)
+    def predecessor_arrays(self, node: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """The feasible pushes that end at ``node`` as arrays: source nodes (E,), theta (E,) [rad],
+        distance (E,) [m] and the inversion's exact starts (E, 2) [m] (inverting on first use)."""
+        if node in self._arrays:
+            return self._arrays[node]
+        inv = invert_push(self.model, self._pos[node], self.thetas, self.distances, form=self._form)
         self.inversions += 1
         ok = inv.solved.copy()
         if ok.any():
             ok[ok] = np.asarray(self.feasible(inv.start[ok], inv.theta[ok], inv.distance[ok]), dtype=bool)
-        edges = []
-        for k in np.flatnonzero(ok):
-            xy = inv.start[k]
-            cell = self._cell(xy)
-            src = self._cells.get(cell)
-            if src is None:
+        idx = np.flatnonzero(ok)
+        starts = inv.start[idx]
+        cells = np.floor(starts / self.merge).astype(np.int64)
+        src = np.empty(len(idx), dtype=np.int64)
+        for n, (cx, cy) in enumerate(cells.tolist()):
+            s = self._cells.get((cx, cy))
+            if s is None:
                 if len(self._pos) >= self.max_nodes:
-                    continue
-                src = len(self._pos)
-                self._pos.append(xy.copy())
-                self._cells[cell] = src
-            if src != node:
-                edges.append(PushEdge(src, node, float(inv.theta[k]), float(inv.distance[k])))
-        self._pred[node] = edges
-        return edges
+                    s = -1
+                else:
+                    s = len(self._pos)
+                    self._pos.append(starts[n].copy())
+                    self._cells[(cx, cy)] = s
+            src[n] = s
+        keep = (src >= 0) & (src != node)
+        out = (src[keep], inv.theta[idx][keep], inv.distance[idx][keep], starts[keep])
+        self._arrays[node] = out
+        return out
+
+    def predecessors(self, node: int) -> Sequence[PushEdge]:
+        """The feasible pushes that end at ``node`` (see :meth:`predecessor_arrays`)."""
+        if node not in self._pred:
+            src, th, d, st = self.predecessor_arrays(node)
+            self._pred[node] = [PushEdge(int(a), node, float(b), float(c), (float(e[0]), float(e[1])))
+                                for a, b, c, e in zip(src, th, d, st, strict=True)]
+        return self._pred[node]
 
     def expand(self, depth: int) -> int:
         """Create every node at most ``depth`` pushes before the goal (breadth first); returns the count."""
@@ -313,6 +340,7 @@ __all__ = [
     "affine_form",
     "always_feasible",
     "invert_push",
+    "is_affine",
     "longest_push",
     "push_directions",
 ]

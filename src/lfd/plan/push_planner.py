@@ -20,6 +20,7 @@ from __future__ import annotations
 
 from collections.abc import Iterable
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 import numpy.typing as npt
@@ -200,25 +201,41 @@ def plan_inverse(model: PushEffectModel, object_xy: npt.ArrayLike, goal_xy: npt.
     longest = _heuristic_scale(model, cfg, np.vstack([obj, goal]))
     excluded = {_key(*k) for k in exclude_first}
 
-    def neighbours(node: int) -> Iterable[tuple[int, PushEdge, float]]:
+    # A push whose exact start (the inversion's, before merging into a node) lies within ``match`` of
+    # the object leads to the virtual node OBJECT: the search's goal.
+    OBJECT = -1
+
+    def neighbours(node: int) -> Iterable[tuple[int, Any, float]]:
+        if isinstance(g, PushGraph):  # fast path: the predecessors as arrays
+            src, th, d, st = g.predecessor_arrays(node)
+            near = np.flatnonzero(np.linalg.norm(st - obj, axis=1) <= cfg.match)
+            for k in near:
+                e = PushEdge(int(src[k]), node, float(th[k]), float(d[k]), (float(st[k, 0]), float(st[k, 1])))
+                if not (excluded and _key(e.theta, e.distance) in excluded):
+                    yield OBJECT, e, 1.0
+            for a, b, c in zip(src.tolist(), th.tolist(), d.tolist(), strict=True):
+                yield a, (a, node, b, c), 1.0
+            return
         for e in g.predecessors(node):
-            if excluded and _key(e.theta, e.distance) in excluded and \
-                    np.linalg.norm(g.position(e.source) - obj) <= cfg.match:
-                continue  # this edge would be the first push: excluded
+            at_object = bool(np.linalg.norm(e.start_xy(g) - obj) <= cfg.match)
+            if at_object and not (excluded and _key(e.theta, e.distance) in excluded):
+                yield OBJECT, e, 1.0
             yield e.source, e, 1.0
 
     def h(node: int) -> float:
+        if node == OBJECT:
+            return 0.0
         return max(0.0, float(np.linalg.norm(g.position(node) - obj)) - cfg.match) / longest
 
-    res = astar(0, lambda n: bool(np.linalg.norm(g.position(n) - obj) <= cfg.match), neighbours, h,
-                max_expansions=cfg.max_expansions)
+    res = astar(0, lambda n: n == OBJECT, neighbours, h, max_expansions=cfg.max_expansions)
     size = len(g) if isinstance(g, PushGraph) else 0
     if not res.success:
         return PushPlanResult(False, (), obj[None].copy(), "inverse", res.expanded,
                               f"no plan from ({obj[0]:.3f}, {obj[1]:.3f}) to ({goal[0]:.3f}, {goal[1]:.3f}): "
                               f"{res.reason}", longest, size)
     # the search ran goal -> object; the actions reversed are the pushes object -> goal
-    edges = [(e.theta, e.distance, g.position(e.target)) for e in reversed(res.actions)]
+    acts = [a if isinstance(a, PushEdge) else PushEdge(*a) for a in res.actions]
+    edges = [(e.theta, e.distance, g.position(e.target)) for e in reversed(acts)]
     pushes, path = _finish(model, obj, edges, cfg, feas)
     return PushPlanResult(True, pushes, path, "inverse", res.expanded, "", longest, size)
 

@@ -162,11 +162,20 @@ class TrialContext:
         self._seed_azimuth = float(np.arctan2(p0[1] - axis[1], p0[0] - axis[0]))
 
     # ---------------------------------------------------------------- state helpers
+    def true_body(self) -> tuple[np.ndarray, np.ndarray]:
+        """Ground-truth body pose of the object: position (3,) [m, world], quaternion (4,). The one
+        place the collection and the push loop read the truth: always inside ``cell.scoring()``, for
+        scoring and recording only (never for a decision)."""
+        with self.cell.scoring():
+            pose = self.cell.body_pose(self.config.object)
+        return pose.position.copy(), pose.quat.copy()
+
     def true_centre(self) -> tuple[np.ndarray, np.ndarray]:
-        """Ground-truth object centre (3,) [m, world] and quaternion (4,)."""
-        d = self.cell.data
-        rot = d.xmat[self.body].reshape(3, 3)
-        return d.xpos[self.body] + rot @ self.centre_local, d.xquat[self.body].copy()
+        """Ground-truth object centre (3,) [m, world] and quaternion (4,) (see :meth:`true_body`)."""
+        from lfd.sim.transforms import quat_to_matrix
+
+        pos, quat = self.true_body()
+        return pos + quat_to_matrix(quat) @ self.centre_local, quat
 
     def place(self, pos: np.ndarray, quat: np.ndarray) -> None:
         """Full reset: arm at home at rest, other objects parked, the object at (pos, quat) at rest."""

@@ -1,0 +1,415 @@
+"""Closed-loop pushing to a goal (study 4.4 / 5.3): observe, plan, push once, observe again, replan.
+
+Every decision uses the cameras (the cell's ground-truth fence is up for the whole loop); the true
+position is read only to score the result, inside ``cell.scoring()``.
+
+Loop, until the object is within ``tolerance`` of the goal by vision or ``max_pushes`` were made:
+
+1. locate the object with the full-resolution point-cloud vision;
+2. plan with the push-effect model (``inverse``: A* backwards over the inverted model, the study's;
+   ``forward``: A* with the forward model); the planners' feasibility test is the pushable region
+   (every push starts inside it) and, when a reachability map of the object exists, that map;
+3. check the first push with the real motion planner (``plan_push``); if it cannot be executed,
+   take the best plan that starts with a different push (up to ``max_first_tries`` times);
+4. execute that one push (:func:`lfd.tasks.push_cycle.run_cycle`: push, wait until still by vision).
+
+An object outside the pushable region (or from where no plan exists) gets a push back: the
+executable push whose predicted end lies inside the region and nearest the goal. The first plan
+must exist, else the goal is refused (:class:`~lfd.errors.UnreachableError`) before anything moves.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from lfd.errors import InvalidInputError, UnreachableError
+from lfd.learn.push_effect import DEFAULT_PUSH_DISTANCE, PushEffectModel
+from lfd.plan.push_graph import Feasibility, push_directions
+from lfd.plan.push_planner import PLANNERS, PlannerConfig, plan_pushes
+from lfd.sim import ur10_scene
+from lfd.tasks.push_collection import OBJECT_NAMES, SURFACE_NAMES
+
+#: Push lengths the planners try when the model takes the length as an input [m].
+PLAN_DISTANCES = (0.04, 0.06, 0.08, 0.10, 0.12)
+
+
+def in_region(xy: np.ndarray, margin: float = 0.0) -> np.ndarray:
+    """(N,) bool: points (N, 2) [m, world] inside the pushable region shrunk by ``margin`` (vectorised
+    :func:`lfd.sim.ur10_scene.in_pushable_region`)."""
+    p = np.atleast_2d(np.asarray(xy, dtype=float))[:, :2]
+    r0 = np.linalg.norm(p - ur10_scene.TABLE_CENTRE, axis=1)
+    r1 = np.linalg.norm(p - ur10_scene.ARM_AXIS_XY, axis=1)
+    return (r0 <= ur10_scene.PUSHABLE_RADIUS - margin) & (r1 >= ur10_scene.MIN_ARM_DISTANCE + margin)
+
+
+def region_grid(step: float = 0.1) -> np.ndarray:
+    """Points (P, 2) [m, world] of a ``step`` grid inside the pushable region (the planners measure the
+    longest push over them)."""
+    g = np.arange(-ur10_scene.PUSHABLE_RADIUS, ur10_scene.PUSHABLE_RADIUS + 1e-9, step)
+    xx, yy = np.meshgrid(g, g)
+    pts = np.stack([xx.ravel(), yy.ravel()], axis=1)
+    return pts[in_region(pts)]
+
+
+def make_feasibility(rmap: Any | None = None) -> Feasibility:
+    """The planners' feasibility: the push starts in the pushable region (and the map allows it)."""
+    def feasible(start_xy: np.ndarray, theta: np.ndarray, distance: np.ndarray) -> np.ndarray:
+        ok = in_region(start_xy)
+        if rmap is not None and ok.any():
+            ok[ok] = rmap.feasible(np.asarray(start_xy)[ok], np.asarray(theta)[ok])
+        return ok
+    return feasible
+
+
+def mean_travel(model: PushEffectModel, start_xy: np.ndarray, n: int = 32) -> float:
+    """Mean predicted displacement [m] of the study's 10 cm push over ``n`` directions from ``start_xy``."""
+    th = push_directions(n)
+    d = np.full(n, DEFAULT_PUSH_DISTANCE)
+    end = np.asarray(model.predict(np.tile(start_xy[:2], (n, 1)), th, d if model.uses_distance else None))
+    return float(np.mean(np.linalg.norm(end.reshape(-1, 2) - start_xy[:2], axis=1)))
+
+
+def direct_line_count(distance_m: float, travel_m: float) -> int:
+    """Pushes along the straight line to the goal: distance over the mean push travel, rounded up."""
+    return int(math.ceil(distance_m / travel_m - 1e-9)) if travel_m > 0 else 0
+
+
+@dataclass(frozen=True)
+class PushToConfig:
+    """Options of one closed-loop run. Lengths [m].
+
+    Attributes:
+        goal: (x, y) [m, world]; start: where the object is placed first (None: a random placement
+            from ``seed``, at least ``min_start_distance`` from the goal).
+        planner: ``inverse`` or ``forward``; distances: push lengths the planner tries (None: the
+            study's 10 cm, or :data:`PLAN_DISTANCES` if the model uses the length).
+    """
+
+    object: str
+    surface: str
+    goal: tuple[float, float]
+    tolerance: float = 0.03
+    max_pushes: int = 10
+    planner: str = "inverse"
+    seed: int = 0
+    start: tuple[float, float] | None = None
+    start_yaw: float | None = None
+    min_start_distance: float = 0.15
+    distances: tuple[float, ...] | None = None
+    max_first_tries: int = 6
+    match: float = 0.02
+    merge: float = 0.01
+    max_expansions: int = 5000
+    depth_noise_m: float = 0.002
+    video: bool = False
+
+    def validate(self) -> PushToConfig:
+        if self.object not in OBJECT_NAMES:
+            raise InvalidInputError(f"unknown object '{self.object}'. Available objects: {list(OBJECT_NAMES)}")
+        if self.surface not in SURFACE_NAMES:
+            raise InvalidInputError(f"unknown surface '{self.surface}'. Available surfaces: {list(SURFACE_NAMES)}")
+        if self.planner not in PLANNERS:
+            raise InvalidInputError(f"unknown planner '{self.planner}'. Available planners: {list(PLANNERS)}")
+        if not 0.0 < self.tolerance <= 0.2:
+            raise InvalidInputError(f"tolerance must be in (0, 0.2] m, got {self.tolerance}")
+        if self.max_pushes < 1 or self.max_first_tries < 1:
+            raise InvalidInputError("max_pushes and max_first_tries must be >= 1")
+        goal = np.asarray(self.goal, dtype=float)
+        if goal.shape != (2,) or not np.all(np.isfinite(goal)):
+            raise InvalidInputError(f"goal: expected two finite numbers X Y [m], got {self.goal}")
+        if not in_region(goal)[0]:
+            raise UnreachableError(
+                f"goal ({goal[0]:.3f}, {goal[1]:.3f}) is outside the pushable region (within "
+                f"{ur10_scene.PUSHABLE_RADIUS} m of the table centre and at least {ur10_scene.MIN_ARM_DISTANCE} m "
+                f"from the arm's axis at {tuple(ur10_scene.ARM_AXIS_XY)}): no push can end there")
+        if self.start is not None and not in_region(np.asarray(self.start, dtype=float))[0]:
+            raise InvalidInputError(f"start {self.start} is outside the pushable region")
+        if self.distances is not None and not all(0.0 < d <= 0.2 for d in self.distances):
+            raise InvalidInputError(f"distances must be in (0, 0.2] m, got {self.distances}")
+        return self
+
+
+@dataclass(frozen=True)
+class PushStepRecord:
+    """One executed push of the loop (positions [m, world] by vision; ``true_end`` for scoring)."""
+
+    index: int
+    theta: float
+    distance: float
+    start: list[float]
+    predicted_end: list[float]
+    end: list[float]
+    true_end: list[float]
+    plan_pushes: int
+    first_tries: int
+    rejected: list[str]
+    push_back: bool
+    outcome: dict[str, Any]
+    still: bool
+    planning_s: float
+
+
+@dataclass
+class PushToResult:
+    """What a closed-loop run did (see the module doc); :meth:`metrics` is its ``metrics.json``."""
+
+    object: str
+    surface: str
+    planner: str
+    model: str
+    goal: list[float]
+    start_vision: list[float]
+    start_true: list[float]
+    tolerance: float
+    pushes: int
+    direct_line: int
+    first_plan_pushes: int
+    mean_travel_m: float
+    final_err_vision_m: float
+    final_err_true_m: float
+    reached_vision: bool
+    reached_true: bool
+    stop_reason: str
+    wall_s: float
+    planning_s: float
+    steps: list[PushStepRecord] = field(default_factory=list)
+    planned_paths: list[list[list[float]]] = field(default_factory=list)
+    track: list[list[float]] = field(default_factory=list)
+    true_path: list[list[float]] = field(default_factory=list)
+
+    def metrics(self) -> dict[str, Any]:
+        d = asdict(self)
+        d["ratio_to_direct"] = self.pushes / self.direct_line if self.direct_line else float("nan")
+        return d
+
+
+def planner_config(config: PushToConfig, model: PushEffectModel) -> PlannerConfig:
+    """The planners' settings for ``config`` and ``model`` (push lengths only if the model takes them)."""
+    if config.distances is not None:
+        dists = tuple(config.distances)
+    else:
+        dists = PLAN_DISTANCES if model.uses_distance else (DEFAULT_PUSH_DISTANCE,)
+    bounds = (min(dists), max(dists)) if model.uses_distance else (DEFAULT_PUSH_DISTANCE, DEFAULT_PUSH_DISTANCE)
+    return PlannerConfig(distances=dists, tolerance=config.tolerance, match=config.match, merge=config.merge,
+                         max_expansions=config.max_expansions, distance_bounds=bounds,
+                         region_points=region_grid())
+
+
+def _push_back(ctx: Any, model: PushEffectModel, det: Any, goal: np.ndarray, cfg: PlannerConfig,
+               settings: Any, tries: int) -> tuple[Any, float, float, list[str]]:
+    """The executable push whose predicted end is inside the region (5 cm margin) and nearest the goal."""
+    from lfd.tasks.push_cycle import plan_cycle_push
+
+    th = np.repeat(cfg.thetas, len(cfg.distances))
+    d = np.tile(np.asarray(cfg.distances, dtype=float), len(cfg.thetas))
+    end = np.asarray(model.predict(np.tile(det.position[:2], (len(th), 1)), th,
+                                   d if model.uses_distance else None)).reshape(-1, 2)
+    cost = np.linalg.norm(end - goal, axis=1) + np.where(in_region(end, 0.05), 0.0, 10.0)
+    rejected: list[str] = []
+    for k in np.argsort(cost)[:tries]:
+        plan = plan_cycle_push(ctx, det.position[:2], th[k], d[k], settings)
+        if plan.success:
+            return plan, float(th[k]), float(d[k]), rejected
+        rejected.append(plan.reason)
+    return None, float("nan"), float("nan"), rejected
+
+
+def run_push_to(ctx: Any, model: PushEffectModel, config: PushToConfig, rng: np.random.Generator, *,
+                feasible: Feasibility | None = None, observer: Callable[[Any], None] | None = None,
+                on_push: Callable[[int, int], None] | None = None) -> PushToResult:
+    """Run the closed loop on a loaded push cell ``ctx`` (:class:`~lfd.tasks.push_collection.TrialContext`)
+    whose object is already placed. ``observer``: called every control step (e.g. a video recorder);
+    ``on_push(done, max)`` after every push."""
+    from lfd.tasks.push_cycle import CycleSettings, plan_cycle_push, run_cycle
+
+    wall0 = time.perf_counter()
+    goal = np.asarray(config.goal, dtype=float)
+    feas = feasible or make_feasibility()
+    pcfg = planner_config(config, model)
+    settings = CycleSettings()
+    cell = ctx.cell
+    steps: list[PushStepRecord] = []
+    planned: list[list[list[float]]] = []
+    track: list[list[float]] = []
+    true_path: list[list[float]] = []
+    planning_s = 0.0
+    stop = ""
+    with cell.ground_truth_fence():
+        det = ctx.vision.locate_now(ctx.threshold, rng)
+        if not det.found:
+            raise UnreachableError(f"the {config.object} is not seen by the cameras: nothing to push")
+        with cell.scoring():
+            true0 = ctx.true_centre()[0]
+        start_vis = det.position.copy()
+        travel = mean_travel(model, start_vis)
+        direct = direct_line_count(float(np.linalg.norm(start_vis[:2] - goal)), travel)
+        t = time.perf_counter()
+        plan = plan_pushes(config.planner, model, start_vis[:2], goal, config=pcfg, feasible=feas)
+        planning_s += time.perf_counter() - t
+        if not plan.success:
+            raise UnreachableError(f"goal ({goal[0]:.3f}, {goal[1]:.3f}) refused before moving: {plan.reason} "
+                                   f"with the {model.name} model and the {config.planner} planner")
+        first_count = plan.n_pushes
+        true_path.append(true0[:2].tolist())
+        track.append([0.0, *start_vis[:2].tolist()])
+        t_offset = 0.0
+        while True:
+            err = float(np.linalg.norm(det.position[:2] - goal))
+            if err <= config.tolerance:
+                stop = "reached"
+                break
+            if len(steps) >= config.max_pushes:
+                stop = "max_pushes"
+                break
+            t = time.perf_counter()
+            rejected: list[str] = []
+            exclude: list[tuple[float, float]] = []
+            push_plan, theta, dist, n_plan, push_back = None, float("nan"), float("nan"), 0, False
+            if steps:  # replan from the new observation
+                plan = plan_pushes(config.planner, model, det.position[:2], goal, config=pcfg, feasible=feas)
+            tries = 0
+            while plan.success and plan.pushes and tries < config.max_first_tries:
+                tries += 1
+                first = plan.pushes[0]
+                cand = plan_cycle_push(ctx, det.position[:2], first.theta, first.distance, settings)
+                if cand.success:
+                    push_plan, theta, dist, n_plan = cand, first.theta, first.distance, plan.n_pushes
+                    planned.append(plan.path.tolist())
+                    break
+                rejected.append(cand.reason)
+                exclude.append(first.key)
+                plan = plan_pushes(config.planner, model, det.position[:2], goal, config=pcfg, feasible=feas,
+                                   exclude_first=exclude)
+            if push_plan is None:  # outside the region, or no executable plan: push back toward the goal
+                push_plan, theta, dist, more = _push_back(ctx, model, det, goal, pcfg, settings, 8)
+                rejected += more
+                push_back = True
+                if push_plan is None:
+                    planning_s += time.perf_counter() - t
+                    stop = "no_executable_push"
+                    break
+            predicted = np.asarray(model.predict(det.position[:2], theta, dist if model.uses_distance else None),
+                                   dtype=float).reshape(2)
+            dt_plan = time.perf_counter() - t
+            planning_s += dt_plan
+            cyc = run_cycle(ctx, det, theta, dist, rng, settings=settings, plan=push_plan, observer=observer)
+            for tt, p in zip(cyc.track_time, cyc.track_pos, strict=True):
+                if np.all(np.isfinite(p)):
+                    track.append([t_offset + float(tt), float(p[0]), float(p[1])])
+            t_offset += float(cyc.track_time[-1]) if len(cyc.track_time) else 0.0
+            with cell.scoring():
+                true_now = ctx.true_centre()[0]
+            true_path.append(true_now[:2].tolist())
+            oc = asdict(cyc.outcome) if cyc.outcome is not None else {}
+            end = cyc.end_detection
+            steps.append(PushStepRecord(len(steps), theta, dist, det.position[:2].tolist(), predicted.tolist(),
+                                        cyc.end[:2].tolist(), true_now[:2].tolist(), n_plan, tries, rejected,
+                                        push_back, oc, cyc.still, dt_plan))
+            if on_push is not None:
+                on_push(len(steps), config.max_pushes)
+            if end is None or not end.found:
+                stop = "object_lost"
+                break
+            det = end
+        with cell.scoring():
+            true1 = ctx.true_centre()[0]
+    err_vis = float(np.linalg.norm(det.position[:2] - goal)) if det.found else float("nan")
+    err_true = float(np.linalg.norm(true1[:2] - goal))
+    return PushToResult(config.object, config.surface, config.planner, model.name, goal.tolist(),
+                        start_vis.tolist(), true0.tolist(), config.tolerance, len(steps), direct, first_count,
+                        travel, err_vis, err_true, bool(err_vis <= config.tolerance),
+                        bool(err_true <= config.tolerance), stop, time.perf_counter() - wall0, planning_s, steps,
+                        planned, track, true_path)
+
+
+def place_start(ctx: Any, config: PushToConfig, rng: np.random.Generator) -> None:
+    """Put the arm at home and the object upright at ``config.start`` (or a random placement at least
+    ``min_start_distance`` from the goal), at rest: the scene set-up, before the loop."""
+    obj = ctx.catalogue
+    if config.start is not None:
+        xy = np.asarray(config.start, dtype=float)
+    else:
+        for _ in range(1000):
+            xy = ur10_scene.random_object_position(rng, config.object)[:2]
+            if np.linalg.norm(xy - np.asarray(config.goal)) >= config.min_start_distance:
+                break
+    yaw = float(rng.uniform(-np.pi, np.pi)) if config.start_yaw is None else float(config.start_yaw)
+    quat = np.array([np.cos(yaw / 2), 0.0, 0.0, np.sin(yaw / 2)])
+    ctx.place(np.array([xy[0], xy[1], obj.rest_z]), quat)
+    ctx.settle(0.3)
+
+
+def make_context(config: PushToConfig) -> Any:
+    """A push cell for ``config`` (the collection's :class:`TrialContext`, without image recording)."""
+    from lfd.tasks.push_collection import CollectionConfig, TrialContext
+
+    return TrialContext(CollectionConfig(config.object, config.surface, 1, "", seed=config.seed, image_hz=0.0,
+                                         depth_noise_m=config.depth_noise_m))
+
+
+def write_outputs(result: PushToResult, out_dir: str | Path, *, video_frames: list[np.ndarray] | None = None,
+                  fps: float = 20.0) -> dict[str, Path]:
+    """``metrics.json``, ``paths.png`` (planned vs executed) and, with frames, ``push_to.mp4`` in ``out_dir``."""
+    from lfd.io.metrics import write_metrics
+    from lfd.viz.push_paths import plot_push_paths
+
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    paths = {"metrics": write_metrics(out / "metrics.json", result.metrics()),
+             "figure": plot_push_paths(result, out / "paths.png")}
+    if video_frames:
+        from lfd.viz.video import write_mp4
+
+        paths["video"] = write_mp4(out / "push_to.mp4", video_frames, fps)
+    return paths
+
+
+def push_to(config: PushToConfig, model: PushEffectModel, out_dir: str | Path, *,
+            reachability: Any | None = None, on_push: Callable[[int, int], None] | None = None
+            ) -> tuple[PushToResult, dict[str, Path]]:
+    """Set up the cell, place the object, run the closed loop, write the outputs (see the module doc)."""
+    config.validate()
+    rng = np.random.default_rng(config.seed)
+    ctx = make_context(config)
+    try:
+        place_start(ctx, config, rng)
+        recorder = None
+        if config.video:
+            from lfd.viz.video import VideoRecorder
+
+            recorder = VideoRecorder(ctx.cell, "side", width=480, height=360, fps=20.0, control_dt=0.01)
+            recorder.snapshot()
+        result = run_push_to(ctx, model, config, rng, feasible=make_feasibility(reachability), observer=recorder,
+                             on_push=on_push)
+        if recorder is not None:
+            recorder.snapshot()
+        files = write_outputs(result, out_dir, video_frames=recorder.frames if recorder is not None else None)
+    finally:
+        ctx.close()
+    return result, files
+
+
+__all__ = [
+    "PLAN_DISTANCES",
+    "PushStepRecord",
+    "PushToConfig",
+    "PushToResult",
+    "direct_line_count",
+    "in_region",
+    "make_context",
+    "make_feasibility",
+    "mean_travel",
+    "place_start",
+    "planner_config",
+    "push_to",
+    "region_grid",
+    "run_push_to",
+    "write_outputs",
+]
