@@ -100,125 +100,37 @@ def run_ds_cmd(
     (positions relative to the target) and every step is turned into joint set-points by mink IK with
     the gripper pointing down. Unreachable targets are refused before anything moves (exit 2).
     """
-    _check_task(task)
-    import numpy as np
     from rich.console import Console
 
-    from lfd.control.motion import move_to_joints
-    from lfd.errors import DataFileError, InvalidInputError
-    from lfd.io.metrics import write_metrics
-    from lfd.learn.seds import SEDSModel
     from lfd.paths import default_data_dir
-    from lfd.robots.arm import Arm
-    from lfd.robots.ik import IKSolver
-    from lfd.robots.katana import KATANA
-    from lfd.sim.cell import Cell
-    from lfd.tasks.ds_execution import (
-        current_yaw,
-        initial_posture,
-        katana_keep_out,
-        plot_run,
-        reach_check,
-        run_ds,
-        save_run_h5,
-        simulate_ds,
-        table_floor,
-        tracking_deviation,
-    )
-    from lfd.tasks.teaching import katana_setup, park_objects, read_demo_file, to_base
-    from lfd.viz.video import VideoRecorder
+    from lfd.tasks.ds_runner import DSRunConfig, run_ds_session
 
-    if frame not in ("base", "world"):
-        raise InvalidInputError(f"--frame must be one of ['base', 'world'], got '{frame}'")
-    if (move_target_at is None) != (new_target is None):
-        raise InvalidInputError("--move-target-at and --new-target go together")
+    cfg = DSRunConfig(task=task, target=target, frame=frame, seed=seed, yaw=yaw, move_target_at=move_target_at,
+                      new_target=new_target, model_path=model_path, demos_path=demos_path, out=out, video=video,
+                      max_time=max_time).validate()
     console = Console()
-    data = default_data_dir()
-    model_file = model_path or data / "models" / f"seds_{task}.h5"
-    if not model_file.is_file():
-        raise DataFileError(f"{model_file}: no SEDS model; train one with `lfd train-seds --demos "
-                            f"{data / 'demos' / (task + '.h5')} --out {model_file}` or pass --model")
-    model = SEDSModel.load(model_file)
-    cell = Cell.load("katana")
-    setup = katana_setup(task)
-    park_objects(cell, setup.park_xy)
-    tgt = np.asarray(target, dtype=float)
-    new_tgt = None if new_target is None else np.asarray(new_target, dtype=float)
-    if frame == "world":
-        tgt = to_base(cell, KATANA, tgt)
-        new_tgt = None if new_tgt is None else to_base(cell, KATANA, new_tgt)
-    ik = IKSolver(cell, KATANA)
-    arm = Arm(cell, KATANA)
-    # refuse unreachable targets before anything moves (top-down reach hardly depends on the yaw
-    # for a two-finger grasp: it is checked again with the run's yaw once the posture is known)
-    reach_check(cell, KATANA, ik, tgt, 0.0 if yaw is None else yaw)
-    if new_tgt is not None:
-        reach_check(cell, KATANA, ik, new_tgt, 0.0 if yaw is None else yaw)
-    rng = np.random.default_rng(seed)
-    q0 = initial_posture(cell, KATANA, ik, setup, tgt, rng)
-    yaw_run = yaw
-    if yaw_run is None:
-        arm.teleport(q0)  # probe only: read the initial posture's yaw, then back home
-        yaw_run = current_yaw(arm)
-        cell.reset()
-        park_objects(cell, setup.park_xy)
-        reach_check(cell, KATANA, ik, tgt, yaw_run)
-        if new_tgt is not None:
-            reach_check(cell, KATANA, ik, new_tgt, yaw_run)
-    res = move_to_joints(arm, q0, speed_scale=0.5)
-    if not res.success:
-        from lfd.errors import MotionError
-
-        raise MotionError(f"could not reach the initial posture: {res.reason}")
-    _warn_if_rate_too_slow(model, cell, arm.tool_pose()[0], tgt, max_time)
-    out_dir = out or data / "runs" / f"ds_{task}_seed{seed}"
-    rec = VideoRecorder(cell, "front") if video else None
-    if rec is not None:
-        rec.snapshot()
-    floor = table_floor(cell, KATANA)  # the DS reference stays 2 cm above the table top
-    # ... and out of the reach hole and the pedestal's surroundings (convex projection: still converges)
-    keep_out = katana_keep_out(cell, KATANA, yaw_run)
-    with console.status(f"running the {task} DS"):
-        run = run_ds(cell, KATANA, model, tgt, ik=ik, yaw=yaw_run, move_target_at=move_target_at,
-                     new_target=new_tgt, max_time=max_time, check_reach=False, observer=rec, floor_z=floor,
-                     keep_out=keep_out)
-    sim = simulate_ds(model, run.pos[0], run.target_t[0], max_time=max_time, move_target_at=move_target_at,
-                      new_target=new_tgt, floor_z=floor, keep_out=keep_out)
-    demos_file = demos_path or data / "demos" / f"{task}.h5"
-    demos_rel = []
-    if demos_file.is_file():
-        demos_rel = [d.pos - d.target for d in read_demo_file(demos_file)[0]]
-    out_dir.mkdir(parents=True, exist_ok=True)
-    traj = save_run_h5(run, out_dir / "trajectory.h5", task)
-    png = plot_run(run, demos_rel, sim, out_dir / "ds_run.png", title=f"{task}: executed vs DS simulation")
-    mp4 = rec.save(out_dir / "video.mp4") if rec is not None else None
-    cell.close()
-    metrics = {"task": task, "seed": seed, "model": model_file, **run.metrics(),
-               "sim_vs_executed": tracking_deviation(run.pos, sim),
-               "moved_target": None if new_tgt is None else {"at_s": move_target_at, "new_target": new_tgt},
-               "files": {"trajectory": traj, "plot": png, "video": mp4}}
-    mpath = write_metrics(out_dir / "metrics.json", metrics)
+    session = run_ds_session(cfg, data=default_data_dir(), status=console.status,
+                             on_warning=lambda text: typer.secho(text, fg=typer.colors.YELLOW, err=True))
+    run, files = session.run, session.files
     colour = "green" if run.converged and run.final_error_m < 0.005 else "red"
     console.print(f"[{colour}]{task}: {'converged' if run.converged else 'NOT converged'}[/] in "
                   f"{run.duration_s:.2f} s, final error {run.final_error_m * 1000:.2f} mm, "
                   f"joint-limit violations {run.joint_limit_violations}, arm/table contact steps "
                   f"{run.contact_steps}, IK fallbacks {run.ik_fallbacks}")
-    console.print(f"wrote {traj}, {png}" + (f", {mp4}" if mp4 else "") + f", {mpath}")
+    written = [files[k] for k in ("trajectory", "plot", "video", "metrics") if files.get(k)]
+    console.print("wrote " + ", ".join(str(f) for f in written))
 
 
 def _warn_if_rate_too_slow(model, cell, tool_world, target_base, max_time: float,  # noqa: ANN001
                            tol: float = 0.001) -> None:
-    """Warn when the model's guaranteed contraction cannot bring the tool within ``tol`` [m] of the target
-    in ``max_time`` [s]: ``|x(t)| <= |x0| exp(-r t)`` with ``r = -max eig(A_k + A_k^T) / 2``."""
+    """Warn (stderr) when the model's guaranteed contraction cannot bring the tool within ``tol`` [m] of
+    the target in ``max_time`` [s] (see :func:`lfd.tasks.ds_runner.rate_warning`)."""
     import numpy as np
 
     from lfd.robots.katana import world_to_base
+    from lfd.tasks.ds_runner import rate_warning
 
-    rate = -model.check_stability() / 2.0
-    dist = float(np.linalg.norm(world_to_base(cell, np.asarray(tool_world)[None])[0] - target_base))
-    bound = np.log(max(dist, tol) / tol) / rate
-    if bound > max_time:
-        typer.secho(f"warning: this model only guarantees arriving within {bound:.0f} s from "
-                    f"{dist * 1000:.0f} mm (contraction rate {rate:.3f} /s) but --max-time is {max_time:.0f} s; "
-                    "it may stop short. Train with `lfd train-seds --min-rate 0.5` for a bounded arrival time.",
-                    fg=typer.colors.YELLOW, err=True)
+    start = world_to_base(cell, np.asarray(tool_world)[None])[0]
+    text = rate_warning(model, start, np.asarray(target_base, dtype=float), max_time, tol)
+    if text:
+        typer.secho(text, fg=typer.colors.YELLOW, err=True)

@@ -119,12 +119,14 @@ def rate_warning(model, start_base: np.ndarray, target_base: np.ndarray, max_tim
             "Train with `lfd train-seds --min-rate 0.5` for a bounded arrival time.")
 
 
-def run_ds_session(config: DSRunConfig, *, data: Path, status: Any = None) -> DSSession:
+def run_ds_session(config: DSRunConfig, *, data: Path, status: Any = None,
+                   on_warning: Any = None) -> DSSession:
     """The whole ``lfd run-ds`` job: load the model, park the blocks, refuse unreachable targets, go to
     a seeded random initial posture, run the DS (floor and keep-out), simulate the DS alone, write
     ``trajectory.h5``, ``ds_run.png``, ``video.mp4`` and ``metrics.json`` into the output folder.
 
-    ``status(text)`` (optional) is a context manager factory shown while the DS runs.
+    ``status(text)`` (optional) is a context manager factory shown while the DS runs; ``on_warning(text)``
+    is called before the run when the model cannot guarantee arriving within ``max_time``.
     """
     from contextlib import nullcontext
 
@@ -181,6 +183,8 @@ def run_ds_session(config: DSRunConfig, *, data: Path, status: Any = None) -> DS
     if not res.success:
         raise MotionError(f"could not reach the initial posture: {res.reason}")
     warning = rate_warning(model, world_to_base(cell, arm.tool_pose()[0][None])[0], tgt, cfg.max_time)
+    if warning and on_warning is not None:
+        on_warning(warning)
     out_dir = cfg.out_dir(data)
     rec = VideoRecorder(cell, "front") if cfg.video else None
     if rec is not None:

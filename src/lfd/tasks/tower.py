@@ -362,7 +362,7 @@ class TowerBuilder:
             if self.cfg.use_ds and model is not None:
                 from lfd.tasks.ds_runner import run_ds_to
 
-                kw = {} if last else {"stop_tol": 0.01, "rest_speed": 10.0, "settle_s": 0.0}
+                kw: dict[str, Any] = {} if last else {"stop_tol": 0.01, "rest_speed": 10.0, "settle_s": 0.0}
                 try:
                     run = run_ds_to(self.cell, self.ik, model, leg, yaw, floor_world=floor,
                                     max_time=self.cfg.ds_max_time, observer=self.observer, **kw)
