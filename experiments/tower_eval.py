@@ -26,18 +26,20 @@ from pathlib import Path
 from lfd.io.metrics import write_metrics
 from lfd.paths import default_data_dir
 
-OBJECTS = ("block_brick", "block_cube", "block_cylinder", "block_small_cube", "block_prism")
+#: Catalogue order: what ``given`` stacks (the prism third: it shows what ignoring the rules costs).
+OBJECTS = ("block_cube", "block_cylinder", "block_prism", "block_brick", "block_small_cube")
 
 
 def _row(m: dict) -> str:
     return (f"| {m['seed']} | {m['recognised_correctly']}/{len(m['objects'])} | {m['stacked']}/{m['planned']} | "
             f"{m['height_m'] * 100:.1f} | {'yes' if m['stood'] else 'no'} | {m['failure'] or '-'} | "
-            f"{m['sim_time_s']:.1f} | {m['wall_time_s']:.1f} |")
+            f"{m['sim_time_s']:.1f} | {m['wall_time_s']:.1f} | {m['cpu_time_s']:.1f} |")
 
 
 def summarise(runs: list[dict], n_objects: int) -> dict:
     full = [r for r in runs if r["full_tower"]]
     ratios = [r["wall_time_s"] / r["sim_time_s"] for r in runs]
+    cpu_ratios = [r["cpu_time_s"] / r["sim_time_s"] for r in runs]
     return {
         "runs": len(runs), "full_towers": len(full), "full_rate": len(full) / max(len(runs), 1),
         "stood": sum(r["stood"] for r in runs),
@@ -46,6 +48,8 @@ def summarise(runs: list[dict], n_objects: int) -> dict:
         "median_wall_s": statistics.median(r["wall_time_s"] for r in runs) if runs else float("nan"),
         "median_sim_s": statistics.median(r["sim_time_s"] for r in runs) if runs else float("nan"),
         "median_wall_over_sim": statistics.median(ratios) if ratios else float("nan"),
+        "median_cpu_s": statistics.median(r["cpu_time_s"] for r in runs) if runs else float("nan"),
+        "median_cpu_over_sim": statistics.median(cpu_ratios) if cpu_ratios else float("nan"),
         "recognised_correctly": sum(r["recognised_correctly"] for r in runs),
         "blocks_seen": n_objects * len(runs),
         "failures": {c: sum(r["failure"] == c for r in runs)
@@ -79,8 +83,8 @@ def main() -> None:
     for strategy in args.strategies:
         runs = []
         lines += [f"\n### strategy `{strategy}`\n",
-                  "| seed | recognised | stacked | height [cm] | stood 5 s | failure | sim [s] | wall [s] |",
-                  "|---|---|---|---|---|---|---|---|"]
+                  "| seed | recognised | stacked | height [cm] | stood 5 s | failure | sim [s] | wall [s] | CPU [s] |",
+                  "|---|---|---|---|---|---|---|---|---|"]
         print(lines[-3].strip(), flush=True)
         for seed in range(args.seeds[0], args.seeds[1] + 1):
             cfg = TowerConfig(seed=seed, objects=OBJECTS, strategy=strategy, calibration=paths["calibration"],
@@ -96,12 +100,13 @@ def main() -> None:
     results["load_avg_end"] = os.getloadavg()
     results["wall_s"] = time.perf_counter() - t_all
     lines += ["\n| strategy | full towers stood 5 s | stood | mean stacked | mean height [cm] | recognised | "
-              "median wall / sim [s] | median wall/sim |", "|---|---|---|---|---|---|---|---|"]
+              "median wall / sim [s] | median wall/sim | median CPU/sim |", "|---|---|---|---|---|---|---|---|---|"]
     for strategy, s in results["summary"].items():
         lines.append(f"| {strategy} | {s['full_towers']}/{s['runs']} | {s['stood']}/{s['runs']} | "
                      f"{s['mean_stacked']:.2f} | {s['mean_height_m'] * 100:.1f} | "
                      f"{s['recognised_correctly']}/{s['blocks_seen']} | "
-                     f"{s['median_wall_s']:.1f} / {s['median_sim_s']:.1f} | {s['median_wall_over_sim']:.3f} |")
+                     f"{s['median_wall_s']:.1f} / {s['median_sim_s']:.1f} | {s['median_wall_over_sim']:.3f} | "
+                     f"{s['median_cpu_over_sim']:.3f} |")
     lines.append(f"\nload average (1/5/15 min) at start {tuple(round(x, 2) for x in load_start)}, at end "
                  f"{tuple(round(x, 2) for x in results['load_avg_end'])}; 2 cores")
     write_metrics(out / "results.json", results)

@@ -29,3 +29,4 @@ def test_demo_runs_end_to_end(tmp_path):
     metrics = json.loads((tmp_path / "metrics.json").read_text())
     assert metrics["ds_pick_final_error_mm"] < 5.0
     assert (tmp_path / "run_pick" / "video.mp4").stat().st_size > 0
+    assert metrics["tower_blocks_stacked"] >= 1 and (tmp_path / "tower" / "tower_front.png").is_file()

@@ -2,8 +2,9 @@
 
 Runs the stages exactly as a user would type them (same commands, same options), into one folder:
 snapshots of both cells; wrist-image collection and PCA recognition; calibration and overhead
-localisation; kinesthetic pick demonstrations, SEDS training and a DS pick executed through IK (MP4);
-a short UR-10 push collection. Ends with a table of the headline figures and a ``metrics.json``.
+localisation; kinesthetic pick demonstrations, SEDS training and a DS pick executed through IK (MP4); place
+demonstrations and SEDS; a five-block tower built by ``lfd build-tower`` with those models; a short UR-10
+push collection. Ends with a table of the headline figures and a ``metrics.json``.
 """
 
 from __future__ import annotations
@@ -43,6 +44,15 @@ def demo_steps(out: Path, seed: int) -> list[tuple[str, list[str]]]:
          ["run-ds", "--task", "pick", "--target", "0.22", "0.05", "-0.095",
           "--model", str(out / "models" / "seds_pick.h5"), "--demos", str(out / "demos" / "pick.h5"),
           "--out", str(out / "run_pick"), "--seed", s]),
+        ("kinesthetic place demonstrations",
+         ["collect", "demos", "--task", "place", "--out", str(out / "demos" / "place.h5"), "--seed", s]),
+        ("SEDS place model", ["train-seds", "--demos", str(out / "demos" / "place.h5"), "--K", "4", "--step", "2",
+                              "--min-rate", "0.5",
+                              "--out", str(out / "models" / "seds_place.h5"), "--seed", s]),
+        ("the tower: localise, recognise, plan, stack with the SEDS models",
+         ["build-tower", "--seed", s, "--calibration", str(out / "calibration" / "calibration.json"),
+          "--pca", str(out / "pca"), "--pick-model", str(out / "models" / "seds_pick.h5"),
+          "--place-model", str(out / "models" / "seds_place.h5"), "--out", str(out / "tower")]),
         ("UR-10 random pushes (point-cloud vision, HDF5 trials)",
          ["collect", "pushes", "--object", "brick", "--surface", "wood", "--n", "10",
           "--out", str(out / "pushes" / "brick_wood.h5"), "--seed", s]),
@@ -64,12 +74,16 @@ def headline(out: Path) -> dict[str, object]:
     seds = _read(out / "models" / "metrics.json")
     run = _read(out / "run_pick" / "metrics.json")
     push = _read(out / "pushes" / "metrics.json")
+    tower = _read(out / "tower" / "metrics.json")
     figures = {
         "pca_accuracy": pca.get("accuracy"), "pca_reject_rate": pca.get("reject_rate"),
         "calibration_validation_rms_mm": cal.get("validation_rms_mm"),
         "localization_max_error_mm": loc.get("max_error_mm"),
         "seds_final_error": seds.get("final_error"),
         "ds_pick_final_error_mm": run.get("final_error_mm"), "ds_pick_duration_s": run.get("duration_s"),
+        "tower_blocks_stacked": tower.get("stacked"), "tower_height_cm": None if tower.get("height_m") is None
+        else 100 * tower["height_m"], "tower_stood_5s": tower.get("stood"),
+        "tower_sim_s": tower.get("sim_time_s"), "tower_wall_s": tower.get("wall_time_s"),
         "push_trials": push.get("trials"), "push_vision_median_err_mm": push.get("vision_median_err_mm"),
     }
     return {k: v for k, v in figures.items() if v is not None}
@@ -95,7 +109,7 @@ def demo(
         code = command.main(argv, prog_name="lfd", standalone_mode=False)
         if code not in (None, 0):
             raise LfdError(f"demo step {i} ({title}) failed with exit code {code}; see its message above")
-        timings[argv[0] if argv[0] != "collect" else f"collect {argv[1]}"] = round(time.perf_counter() - t0, 2)
+        timings[title] = round(time.perf_counter() - t0, 2)
     figures = headline(out)
     write_metrics(out, {"seed": seed, "wall_s": round(time.perf_counter() - t_all, 1), "step_wall_s": timings,
                         **figures})

@@ -15,7 +15,7 @@ import typer
 
 from lfd.cli.app import app
 
-_DEFAULT_OBJECTS = "block_brick,block_cube,block_cylinder,block_small_cube,block_prism"
+_DEFAULT_OBJECTS = "block_cube,block_cylinder,block_prism,block_brick,block_small_cube"  # catalogue order
 
 
 def model_paths(data: Path) -> dict[str, Path]:
@@ -115,7 +115,7 @@ def build_tower_cmd(
                   f"(largest move {res.max_moved_m * 1000:.1f} mm)[/]")
     console.print(f"recognised correctly {res.recognised_correctly} of {len(res.objects)}; simulated "
                   f"{res.sim_time_s:.1f} s, wall {res.wall_time_s:.1f} s "
-                  f"({res.wall_time_s / max(res.sim_time_s, 1e-9):.2f} of simulated)"
+                  f"({res.wall_time_s / max(res.sim_time_s, 1e-9):.2f} of simulated; CPU {res.cpu_time_s:.1f} s)"
                   + (f"; failure: {res.failure} ({res.failure_reason})" if res.failure else ""))
     console.print(f"wrote {cfg.out}/ (metrics.json, plan.json, log.json, tower_front.png, overhead_before/after.png"
                   + (", video.mp4)" if video else ")"))

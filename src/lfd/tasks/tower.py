@@ -168,6 +168,7 @@ class TowerResult:
     max_moved_m: float
     sim_time_s: float
     wall_time_s: float
+    cpu_time_s: float
     failure: str
     failure_reason: str
     recognised: dict[str, str]
@@ -200,10 +201,11 @@ class BuildFailure(Exception):
 
 # ------------------------------------------------------------------ scatter (the only truth write)
 def scatter(cell, names: tuple[str, ...], seed: int) -> dict[str, tuple[np.ndarray, float]]:  # noqa: ANN001
-    """Seeded random resting poses for ``names`` (world [m], yaw [rad]); written into the cell."""
+    """Seeded random resting poses for ``names`` (world [m], yaw [rad]); written into the cell. Drawn in
+    catalogue order whatever the order of ``names``, so a seed gives the same layout to every strategy."""
     from lfd.sim.katana_scene import apply_layout
 
-    trained = [n for n in names if n in BLOCKS]
+    trained = [n for n in BLOCKS if n in names]
     layout = random_block_layout(np.random.default_rng(seed), cell, trained)
     if UNKNOWN_BLOCK in names:  # not in the catalogue: a reachable free spot by the same sampler's rules
         extra = random_block_layout(np.random.default_rng([seed, 1]), cell, [*trained, "block_cube"])
@@ -654,7 +656,7 @@ def build_tower(config: TowerConfig, *, progress: Progress | None = None, models
     rec = models.get("recognition") or load_recognition(cfg.pca)
     pick = models.get("pick") if "pick" in models else (SEDSModel.load(cfg.pick_model) if cfg.use_ds else None)
     place = models.get("place") if "place" in models else (SEDSModel.load(cfg.place_model) if cfg.use_ds else None)
-    wall0 = time.perf_counter()
+    wall0, cpu0 = time.perf_counter(), time.process_time()
     setup = katana_cell(with_unknown_block=UNKNOWN_BLOCK in cfg.objects)
     cell = setup.cell
     out = Path(cfg.out)
@@ -701,7 +703,7 @@ def build_tower(config: TowerConfig, *, progress: Progress | None = None, models
     recognised, correct = _match_recognition(layout, builder.first_estimates)
     if not failure and correct < len(layout):
         failure, reason = FAIL_RECOGNITION, f"recognised {recognised}"
-    wall = time.perf_counter() - wall0
+    wall, cpu = time.perf_counter() - wall0, time.process_time() - cpu0
     files: dict[str, str] = {}
     if cfg.write_files:
         from lfd.viz.video import save_png
@@ -719,7 +721,7 @@ def build_tower(config: TowerConfig, *, progress: Progress | None = None, models
             files["video"] = str(rec_video.save(out / "video.mp4"))
     cell.close()
     res = TowerResult(cfg.seed, cfg.strategy, tuple(cfg.objects), plan_dict, stacked, planned, score["height_m"],
-                      score["stood"], score["max_moved_m"], sim_build + cfg.wait_s, wall, failure, reason,
+                      score["stood"], score["max_moved_m"], sim_build + cfg.wait_s, wall, cpu, failure, reason,
                       recognised, correct, len([e for e in builder.log.events if e["kind"] == "detection"]),
                       builder.grasp_attempts, builder.replans, files)
     if cfg.write_files:
