@@ -8,7 +8,7 @@ Settings are fixed once (no tuning on test data):
 
 * ``knn``: standardised inputs, 5 neighbours, uniform weights.
 * ``gbr``: 200 trees of depth 2, learning rate 0.05, subsample 0.8 (seeded).
-* ``gp``: standardised inputs and targets, kernel ``C * RBF(ARD) + White``, 3 optimiser restarts (seeded).
+* ``gp``: standardised inputs and targets, kernel ``C * RBF(ARD) + White``, 2 optimiser restarts (seeded).
 
 Positions [m, world], theta [rad].
 """
@@ -58,7 +58,7 @@ def make_estimator(kind: str, n_inputs: int, seed: int = 0) -> Any:
         kernel = (ConstantKernel(1.0, (1e-3, 1e3)) * RBF(np.ones(n_inputs), (1e-2, 1e3))
                   + WhiteKernel(0.1, (1e-6, 1e1)))
         return make_pipeline(StandardScaler(), GaussianProcessRegressor(
-            kernel, normalize_y=True, n_restarts_optimizer=3, random_state=seed))
+            kernel, normalize_y=True, n_restarts_optimizer=2, random_state=seed))
     raise InvalidInputError(f"model: unknown kind {kind!r}; choose one of {', '.join(MODEL_KINDS)}")
 
 
@@ -111,22 +111,30 @@ class SklearnPushModel(PushRegressorBase):
         y = targets(features, s, e, t)
         if not (np.all(np.isfinite(x)) and np.all(np.isfinite(y))):
             raise TrainingError(f"{kind} push model: NaN or inf in the training data")
-        with warnings.catch_warnings():
-            from sklearn.exceptions import ConvergenceWarning
+        from sklearn.exceptions import ConvergenceWarning
+        from threadpoolctl import threadpool_limits
 
+        # tens to hundreds of rows: BLAS threads only cost (10x slower on a loaded 2-core machine)
+        with warnings.catch_warnings(), threadpool_limits(limits=1):
             warnings.simplefilter("ignore", ConvergenceWarning)
             model.estimators = [make_estimator(kind, x.shape[1], seed).fit(x, y[:, k]) for k in range(2)]
         model.mean_travel = float(np.mean(to_push_frame(s, e, t)[:, 0]))
         return model
 
     def _raw(self, x: np.ndarray) -> np.ndarray:
-        return np.stack([np.asarray(est.predict(x), dtype=float) for est in self.estimators], axis=1)
+        from threadpoolctl import threadpool_limits
+
+        with threadpool_limits(limits=1):
+            return np.stack([np.asarray(est.predict(x), dtype=float) for est in self.estimators], axis=1)
 
     def _raw_std(self, x: np.ndarray) -> np.ndarray | None:
         if self.kind != "gp":
             return None
-        return np.stack([np.asarray(est.predict(x, return_std=True)[1], dtype=float) for est in self.estimators],
-                        axis=1)
+        from threadpoolctl import threadpool_limits
+
+        with threadpool_limits(limits=1):
+            return np.stack([np.asarray(est.predict(x, return_std=True)[1], dtype=float)
+                             for est in self.estimators], axis=1)
 
 
 __all__ = ["MODEL_KINDS", "SKLEARN_KINDS", "SklearnPushModel", "make_estimator"]
