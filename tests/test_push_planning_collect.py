@@ -51,3 +51,22 @@ def test_cli_records_the_drawn_distance_and_refuses_a_changed_range(tmp_path):
     assert json.loads(PushDataset.open(path).attrs["collection"])["distance_range"] == [0.04, 0.12]
     res = CliRunner().invoke(app, [*ARGS, "--n", "2", "--out", str(path)])
     assert res.exit_code == 2 and "distance_range" in res.output
+
+
+def test_collection_decisions_are_fenced_from_ground_truth(monkeypatch):
+    from lfd.errors import GroundTruthAccessError
+    from lfd.tasks.push_collection import TrialContext, run_trial
+
+    ctx = TrialContext(CollectionConfig("brick", "wood", 1, "", image_hz=0.0, depth_width=64, depth_height=48))
+    try:
+        def cheat(threshold, rng=None):  # "vision" that looks up the true pose
+            ctx.cell.body_pose("brick")
+
+        monkeypatch.setattr(ctx.vision, "locate_now", cheat)
+        with pytest.raises(GroundTruthAccessError):
+            run_trial(ctx, 0, None)
+        assert not ctx.cell.fenced  # the fence is down again after the trial
+        with ctx.cell.scoring():
+            ctx.true_body()  # scoring reads are allowed
+    finally:
+        ctx.close()

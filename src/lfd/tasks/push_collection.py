@@ -4,9 +4,12 @@ One trial: the arm starts at home; the vision system finds the object (resetting
 when it is off the table, tipped over or outside the pushable region); a direction is drawn
 (uniform, the study's 32 discrete ones, or ``keep_reachable``: only directions whose expected end
 point stays inside the region); the push is planned (unplannable directions are redrawn, each
-counted by its skip reason); the push runs while the object is tracked by vision (and ground
-truth, for scoring) at ``vision_hz``, joints at every 10 ms control step, wrist and side images at
-``image_hz``; after the retreat the object is given time to stop rolling.
+counted by its skip reason); the push runs as one :mod:`lfd.tasks.push_cycle` (shared with
+``push-to``): tracked by vision (and ground truth, for scoring) at ``vision_hz``, joints at every
+10 ms control step, wrist and side images at ``image_hz``; after the retreat the cameras watch the
+object until it is still. Every decision (pushable, tipped over, still, the outcome labels) comes
+from vision under the cell's ground-truth fence; an approach that collided and knocked the object
+is recorded as what happened (the next trial starts there), not undone.
 
 Determinism and resuming: trial ``i`` draws everything from ``SeedSequence(seed, spawn_key=(i,))``.
 Trials come in *episodes* of ``episode_len`` consecutive trials; within an episode each trial
@@ -241,12 +244,12 @@ def _local_centre(cell: Any, body: int) -> np.ndarray:
 
 # ---------------------------------------------------------------------------------------------- recording
 class _Recorder:
-    """Motion observer: joints every control step; vision, truth and images from the push on."""
+    """Motion observer: joints every control step; images from the push on; at each vision tracking
+    sample of the push cycle (:meth:`on_track`) the vision position and, for scoring, the true pose."""
 
     def __init__(self, ctx: TrialContext, rng: np.random.Generator) -> None:
         self.ctx, self.rng = ctx, rng
         c = ctx.config
-        self.vision_every = max(1, int(round(1.0 / (c.vision_hz * CONTROL_DT))))
         self.image_every = max(1, int(round(1.0 / (c.image_hz * CONTROL_DT)))) if c.image_hz > 0 else 0
         self.t0 = ctx.cell.time
         self.active = False
@@ -256,17 +259,13 @@ class _Recorder:
         self.frames: dict[str, tuple[list[float], list[bytes]]] = {cam: ([], []) for cam in IMAGE_CAMERAS}
         self.push_t0 = float("nan")
 
-    def phase(self, name: str) -> None:
-        if name == "push":
+    def on_track(self, t: float, det: Any) -> None:
+        """A tracking sample ``t`` [s since the push started]: store vision, and truth for scoring."""
+        if not self.active:  # the first sample is at the start of the push
             self.active = True
             self.count = 0
-            self.push_t0 = self.ctx.cell.time
-
-    def sample(self) -> None:
-        ctx = self.ctx
-        t = ctx.cell.time - self.push_t0
-        det = ctx.tracker.locate_now(ctx.threshold, self.rng)
-        pos, quat = ctx.true_centre()
+            self.push_t0 = self.ctx.cell.time - t
+        pos, quat = self.ctx.true_centre()
         self.samples["time"].append(t)
         self.samples["vision_pos"].append(det.position)
         self.samples["true_pos"].append(pos)
@@ -289,8 +288,6 @@ class _Recorder:
         self.joints["tcp"].append(arm.tool_pose()[0])
         if not self.active:
             return
-        if self.count % self.vision_every == 0:
-            self.sample()
         if self.image_every and self.count % self.image_every == 0:
             self.images()
         self.count += 1
@@ -323,16 +320,47 @@ def _cloud_arrays(prefix: str, cloud: Any) -> dict[str, np.ndarray]:
     return {f"{prefix}/points": cloud.points.astype(np.float32), f"{prefix}/colors": cloud.colors.astype(np.uint8)}
 
 
+def _true_labels(true0: np.ndarray, quat0: np.ndarray, true1: np.ndarray, quat1: np.ndarray, theta: float,
+                 executed: bool, collided: bool, rolls: bool) -> dict[str, Any]:
+    """The outcome measured on ground truth (for scoring the vision labels; never for a decision)."""
+    from lfd.sim.transforms import quat_to_matrix
+
+    d = (true1 - true0)[:2]
+    u = np.array([np.cos(theta), np.sin(theta)]) if np.isfinite(theta) else np.zeros(2)
+    along = float(d @ u)
+    lateral = float(abs(d[0] * u[1] - d[1] * u[0]))
+    travelled = float(np.linalg.norm(d))
+    r0, r1 = quat_to_matrix(quat0), quat_to_matrix(quat1)
+    tilt = float(np.degrees(np.arccos(np.clip(r0[:, 2] @ r1[:, 2], -1, 1))))
+    yaw = float(np.degrees(np.arctan2(r1[1, 0], r1[0, 0]) - np.arctan2(r0[1, 0], r0[0, 0])))
+    yaw = (yaw + 180.0) % 360.0 - 180.0
+    toppled = executed and not rolls and tilt > 45.0
+    stuck = executed and (collided or travelled < 0.01)
+    slipped = executed and not toppled and not stuck and lateral > 0.02 and \
+        np.degrees(np.arctan2(lateral, along)) > 15.0
+    success = executed and not (toppled or stuck or slipped) and along > 0.03
+    return {"success_true": bool(success), "slipped_true": bool(slipped), "toppled_true": bool(toppled),
+            "stuck_true": bool(stuck), "travelled_m": travelled, "along_m": along, "lateral_m": lateral,
+            "yaw_change_deg": yaw, "tilt_change_deg": tilt}
+
+
 def run_trial(ctx: TrialContext, index: int, start: list[float] | None) -> TrialRecord:
     """Run trial ``index`` starting from the object pose ``start`` (7,: body pos + quat, or None
-    for a fresh random placement). Returns the complete record; its ``end_pose`` attribute is the
-    next trial's start."""
+    for a fresh random placement). Returns the complete record; its ``next_pose`` attribute is the
+    next trial's start (``end_pose``, or a fresh placement when no push could be planned here).
+
+    Every decision (is the object pushable, which push, when it is still, what happened) is taken
+    from vision under the cell's ground-truth fence (:mod:`lfd.tasks.push_cycle`); the true pose is
+    read only through :meth:`TrialContext.true_body`, for the record and the ``*_true`` labels.
+    """
     from lfd.perception.pointcloud import voxel_downsample
-    from lfd.sim.transforms import quat_to_matrix
-    from lfd.tasks.push_primitive import SKIP_NOT_FOUND, PushCommand, execute_push, plan_push
+    from lfd.tasks.push_cycle import CycleSettings, plan_cycle_push, run_cycle, toppled_by_vision
+    from lfd.tasks.push_primitive import SKIP_NOT_FOUND
 
     c = ctx.config
     scene = ctx.scene
+    obj = ctx.catalogue
+    rolls = c.object == "ball"
     rng = trial_rng(c.seed, index)
     wall0 = time.perf_counter()
     resets = 0
@@ -344,95 +372,75 @@ def run_trial(ctx: TrialContext, index: int, start: list[float] | None) -> Trial
         pos, quat = np.asarray(start[:3]), np.asarray(start[3:7])
     ctx.place(pos, quat)
     ctx.settle(0.3)
+    settings = CycleSettings(push_speed=c.push_speed, vision_hz=c.vision_hz, settle_max_s=c.settle_max_s)
 
     def in_region(xy: np.ndarray) -> bool:
         return scene.in_pushable_region(xy, margin=0.0)
 
-    # find the object; reset it automatically while it is not pushable
-    det = ctx.vision.locate_now(ctx.threshold, rng)
-    for _ in range(5):
-        upright = c.object == "ball" or scene.object_tilt(ctx.cell, c.object) < np.deg2rad(30)
-        if det.found and in_region(det.position) and upright:
-            break
-        scene.reset_object(ctx.cell, c.object, rng)
-        resets += 1
+    def reset() -> None:
+        """The study's human intervention, done automatically: the object to a random pushable place."""
+        with ctx.cell.scoring():  # the reset itself avoids the parked objects' true positions
+            scene.reset_object(ctx.cell, c.object, rng)
         ctx.settle(0.3)
+
+    with ctx.cell.ground_truth_fence():
+        # find the object; reset it automatically while vision says it is not pushable
         det = ctx.vision.locate_now(ctx.threshold, rng)
-    start_body = (ctx.cell.body_pose(c.object).position.copy(), ctx.cell.body_pose(c.object).quat.copy())
-    true0, quat0 = ctx.true_centre()
-    cloud0 = ctx.vision.capture(rng)
-    obj0 = ctx.vision.locate(cloud0, ctx.threshold)
-
-    attempts: list[str] = []
-    plan = None
-    theta = float("nan")
-    distance = c.trial_distance(index)
-    if det.found:
-        target = np.array([det.position[0], det.position[1], ctx.catalogue.push_z])
-        for _ in range(c.max_attempts):
-            theta = choose_direction(rng, c.directions, det.position, c.keep_reachable, in_region,
-                                     travel=distance + 0.05)
-            cmd = PushCommand(target, theta, distance, speed=c.push_speed)
-            plan = plan_push(ctx.arm, ctx.ik, cmd, q_start=ctx.home, seeds=ctx.push_seeds(cmd.start))
-            if plan.success:
+        for _ in range(5):
+            upright = not toppled_by_vision(det, obj.height, rolls=rolls)
+            if det.found and in_region(det.position) and upright:
                 break
-            attempts.append(plan.reason)
-    else:
-        attempts.append(SKIP_NOT_FOUND)
+            reset()
+            resets += 1
+            det = ctx.vision.locate_now(ctx.threshold, rng)
+        start_body = ctx.true_body()
+        true0, quat0 = ctx.true_centre()
+        cloud0 = ctx.vision.capture(rng)
+        obj0 = ctx.vision.locate(cloud0, ctx.threshold)
 
-    rec = _Recorder(ctx, rng)
-    result = None
-    if plan is not None and plan.success:
-        result = execute_push(ctx.arm, plan, control_dt=CONTROL_DT, observer=rec, on_phase=rec.phase)
-        if result.skipped:
-            attempts.append(result.reason)
-    executed = bool(result is not None and result.executed)
-    if executed:
-        # let the object come to rest (the ball rolls), still recording
-        t_end = ctx.cell.time + c.settle_max_s
-        still = 0
-        while ctx.cell.time < t_end:
-            before = ctx.true_centre()[0]
-            for _ in range(10):
-                ctx.cell.step(max(1, int(round(CONTROL_DT / ctx.cell.timestep))))
-                rec(ctx.cell)
-            speed = np.linalg.norm(ctx.true_centre()[0] - before) / (10 * CONTROL_DT)
-            still = still + 1 if speed < 0.003 else 0
-            if still >= 3:
-                break
-        rec.sample()
-    else:
-        ctx.place(*start_body)  # nothing was pushed: undo any disturbance of a collided approach
-        ctx.settle(0.1)
-    true1, quat1 = ctx.true_centre()
-    end_body = (ctx.cell.body_pose(c.object).position.copy(), ctx.cell.body_pose(c.object).quat.copy())
-    if not executed:
-        # no push could be planned from here: move the object somewhere new for the next trial
-        # (the study's human intervention, done automatically)
-        ctx.scene.reset_object(ctx.cell, c.object, rng)
-        ctx.settle(0.3)
-        end_body = (ctx.cell.body_pose(c.object).position.copy(), ctx.cell.body_pose(c.object).quat.copy())
-        ctx.place(*start_body)
-        resets += 1
-    cloud1 = ctx.vision.capture(rng)
-    obj1 = ctx.vision.locate(cloud1, ctx.threshold)
+        attempts: list[str] = []
+        plan = None
+        theta = float("nan")
+        distance = c.trial_distance(index)
+        if det.found:
+            for _ in range(c.max_attempts):
+                theta = choose_direction(rng, c.directions, det.position, c.keep_reachable, in_region,
+                                         travel=distance + 0.05)
+                plan = plan_cycle_push(ctx, det.position[:2], theta, distance, settings)
+                if plan.success:
+                    break
+                attempts.append(plan.reason)
+        else:
+            attempts.append(SKIP_NOT_FOUND)
 
-    # outcome (from ground truth: labels for scoring and for the push models)
-    d = (true1 - true0)[:2]
-    u = np.array([np.cos(theta), np.sin(theta)]) if np.isfinite(theta) else np.zeros(2)
-    along = float(d @ u)
-    lateral = float(abs(d[0] * u[1] - d[1] * u[0]))
-    travelled = float(np.linalg.norm(d))
-    r0, r1 = quat_to_matrix(quat0), quat_to_matrix(quat1)
-    tilt = float(np.degrees(np.arccos(np.clip(r0[:, 2] @ r1[:, 2], -1, 1))))
-    yaw = float(np.degrees(np.arctan2(r1[1, 0], r1[0, 0]) - np.arctan2(r0[1, 0], r0[0, 0])))
-    yaw = (yaw + 180.0) % 360.0 - 180.0
-    toppled = executed and c.object != "ball" and tilt > 45.0
-    stuck = executed and (result is not None and (result.reason == "push_collision" or travelled < 0.01))
-    # slid off the push line: more than 2 cm sideways and more than 15 deg off the push direction
-    slipped = executed and not toppled and not stuck and lateral > 0.02 and \
-        np.degrees(np.arctan2(lateral, along)) > 15.0
-    success = executed and not (toppled or stuck or slipped) and along > 0.03
+        rec = _Recorder(ctx, rng)
+        cycle = None
+        if plan is not None and plan.success:
+            cycle = run_cycle(ctx, det, theta, distance, rng, settings=settings, plan=plan, observer=rec,
+                              on_track=rec.on_track)
+            if cycle.skipped:
+                attempts.append(cycle.reason)  # a collided approach: whatever it knocked is recorded as is
+        executed = bool(cycle is not None and cycle.executed)
+        true1, quat1 = ctx.true_centre()
+        end_body = ctx.true_body()
+        next_body = end_body
+        if cycle is None:
+            # no push could be planned from here: the next trial starts from a fresh placement
+            reset()
+            next_body = ctx.true_body()
+            ctx.place(*end_body)
+            resets += 1
+        cloud1 = ctx.vision.capture(rng)
+        obj1 = ctx.vision.locate(cloud1, ctx.threshold)
+
+    # labels from vision (the cycle's), and the same measured on ground truth for scoring
+    oc = cycle.outcome if cycle is not None else None
+    collided = bool(cycle is not None and cycle.reason == "push_collision")
+    truth = _true_labels(true0, quat0, true1, quat1, theta, executed, collided, rolls)
+    success = bool(executed and oc is not None and oc.success)
+    slipped = bool(executed and oc is not None and oc.slipped)
+    toppled = bool(executed and oc is not None and oc.toppled)
+    stuck = bool(executed and (oc is None or oc.stuck))
     skipped = not executed
     vis = np.asarray(rec.samples["vision_pos"], dtype=float).reshape(-1, 3)
     tru = np.asarray(rec.samples["true_pos"], dtype=float).reshape(-1, 3)
@@ -446,17 +454,23 @@ def run_trial(ctx: TrialContext, index: int, start: list[float] | None) -> Trial
         "theta": theta, "distance": distance, "push_speed": c.push_speed,
         "push_x": float(det.position[0]) if det.found else float("nan"),
         "push_y": float(det.position[1]) if det.found else float("nan"),
-        "push_z": float(ctx.catalogue.push_z),
+        "push_z": float(obj.push_z),
         "executed": executed, "success": success, "slipped": slipped, "toppled": toppled, "stuck": stuck,
+        "labels_from": "vision",
+        "knocked": bool(cycle is not None and cycle.skipped),
+        "still": bool(cycle.still) if cycle is not None else True,
+        "settle_s": float(cycle.settle_s) if cycle is not None else 0.0,
+        "visible_top_m": float(oc.visible_top_m) if oc is not None else float("nan"),
         "skipped": skipped, "skip_reason": (attempts[-1] if attempts else "") if skipped else "",
-        "skipped_attempts": attempts, "push_reason": result.reason if result is not None else "",
+        "skipped_attempts": attempts, "push_reason": cycle.reason if cycle is not None else "",
         "resets": resets,
         "start_pos_true": true0.tolist(), "end_pos_true": true1.tolist(),
         "start_pos_vision": obj0.position.tolist(), "end_pos_vision": obj1.position.tolist(),
-        "travelled_m": travelled, "along_m": along, "lateral_m": lateral, "yaw_change_deg": yaw,
-        "tilt_change_deg": tilt, "vision_err_start_mm": err_start * 1000, "vision_err_end_mm": err_end * 1000,
+        **truth,
+        "vision_err_start_mm": err_start * 1000, "vision_err_end_mm": err_end * 1000,
         "vision_err_median_mm": float(np.median(errs) * 1000) if errs.size else float("nan"),
         "start_pose": _pose_json(*start_body), "end_pose": _pose_json(*end_body),
+        "next_pose": _pose_json(*next_body),
         "wall_s": time.perf_counter() - wall0, "episode": index // c.episode_len,
         "cameras": ctx.camera_info(),
     }
@@ -476,6 +490,11 @@ def run_trial(ctx: TrialContext, index: int, start: list[float] | None) -> Trial
     images = {cam: (np.asarray(t), frames) for cam, (t, frames) in rec.frames.items()}
     return TrialRecord(index, attrs, arrays, images)
 
+
+def _next_start(attrs: dict[str, Any]) -> list[float]:
+    """Where the trial after one with ``attrs`` starts (``next_pose``; older files: ``end_pose``)."""
+    v = attrs.get("next_pose", attrs["end_pose"])
+    return json.loads(v) if isinstance(v, str) else list(v)
 
 # ---------------------------------------------------------------------------------------------- scheduling
 @dataclass(frozen=True)
@@ -499,8 +518,7 @@ def pending_tasks(n: int, episode_len: int, done: dict[int, dict[str, Any]]) -> 
         prev = first - 1
         start = None
         if first > idx[0] and prev in done:
-            start = json.loads(done[prev]["end_pose"]) if isinstance(done[prev]["end_pose"], str) \
-                else list(done[prev]["end_pose"])
+            start = _next_start(done[prev])
         tasks.append(EpisodeTask(e, tuple(missing), start))
     return tasks
 
@@ -514,8 +532,7 @@ def run_episode(ctx: TrialContext, task: EpisodeTask, emit: Callable[[TrialRecor
             start = None  # a gap (should not happen): start afresh
         rec = run_trial(ctx, i, start)
         emit(rec)
-        start = json.loads(rec.attrs["end_pose"]) if isinstance(rec.attrs["end_pose"], str) \
-            else rec.attrs["end_pose"]
+        start = _next_start(rec.attrs)
         prev = i
 
 

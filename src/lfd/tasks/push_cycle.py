@@ -170,12 +170,12 @@ def wait_until_still(ctx: Any, tracking: _Tracking, settings: CycleSettings) -> 
         tracking.phase("push")
     recent: list[np.ndarray] = []
     while ctx.cell.time - t0 < settings.settle_max_s:
-        for _ in range(tracking.every):
+        n = len(tracking.pos)
+        while len(tracking.pos) == n:  # control steps until the tracker's next sample (its own cadence)
             ctx.cell.step(sub)
-            if tracking.observer is not None:
-                tracking.observer(ctx.cell)
-        det = tracking.sample()
-        recent = ([*recent, det.position[:2]] if det.found else [])[-settings.still_samples:]
+            tracking(ctx.cell)
+        p = tracking.pos[-1]
+        recent = ([*recent, p[:2]] if np.all(np.isfinite(p)) else [])[-settings.still_samples:]
         if len(recent) == settings.still_samples:
             r = np.asarray(recent)
             if np.max(np.linalg.norm(r - r.mean(axis=0), axis=1)) <= settings.still_tol_m:

@@ -37,7 +37,7 @@ from lfd.sim import ur10_scene
 from lfd.tasks.push_collection import OBJECT_NAMES, SURFACE_NAMES
 
 #: Push lengths the planners try when the model takes the length as an input [m].
-PLAN_DISTANCES = (0.04, 0.06, 0.08, 0.10, 0.12)
+PLAN_DISTANCES = (0.02, 0.04, 0.06, 0.08, 0.10, 0.12)
 
 
 def in_region(xy: np.ndarray, margin: float = 0.0) -> np.ndarray:
