@@ -36,7 +36,14 @@ import numpy as np  # noqa: E402
 from lfd.io.demos import load_lasa, stack_demos  # noqa: E402
 from lfd.io.metrics import write_metrics  # noqa: E402
 from lfd.learn.dynamical_system import speed_ratio  # noqa: E402
-from lfd.learn.lpvds import DEFAULT_DIRECTION_WEIGHT, DEFAULT_MAX_RATE, DEFAULT_SPEED_FACTOR, fit_lpvds  # noqa: E402
+from lfd.learn.lpvds import (  # noqa: E402
+    DEFAULT_BIC_SUBSAMPLE,
+    DEFAULT_DIRECTION_WEIGHT,
+    DEFAULT_MAX_RATE,
+    DEFAULT_SPEED_FACTOR,
+    DEFAULT_TUBE,
+    fit_lpvds,
+)
 from lfd.learn.metrics import converged_fraction, evaluate_ds, random_starts  # noqa: E402
 from lfd.learn.seds import choose_k, fit_seds_trials  # noqa: E402
 
@@ -70,7 +77,7 @@ def _fit(method: str, X: np.ndarray, Xd: np.ndarray, att: np.ndarray, args: argp
             "max_eig": best.max_eig, "final_error": best.final_error, "iterations": best.iterations}
     r = fit_lpvds(X, Xd, args.K, gating=args.gating, seed=args.seed, margin=args.margin,
                   max_rate=args.max_rate, speed_factor=args.speed_factor, direction_weight=args.direction_weight,
-                  bic_subsample=args.lpv_bic_subsample, attractor=att)
+                  bic_subsample=args.lpv_bic_subsample, tube=args.tube, attractor=att)
     return r.model, r.K, r.time_s, {"max_eig": r.max_eig, "p_violation": r.p_violation,
                                     "stiffness_bound": r.stiffness_bound, "iterations": r.iterations}
 
@@ -126,7 +133,10 @@ def main() -> int:
     ap.add_argument("--max-rate", type=float, default=DEFAULT_MAX_RATE, help="LPV-DS stiffness bound (relative)")
     ap.add_argument("--speed-factor", type=float, default=DEFAULT_SPEED_FACTOR,
                     help="LPV-DS speed cap, multiple of the fastest training speed")
-    ap.add_argument("--lpv-bic-subsample", type=int, default=20, help="LPV-DS: BIC on every n-th sample")
+    ap.add_argument("--lpv-bic-subsample", type=int, default=DEFAULT_BIC_SUBSAMPLE,
+                    help="LPV-DS: gating EM and BIC on every n-th sample")
+    ap.add_argument("--tube", type=float, default=DEFAULT_TUBE,
+                    help="LPV-DS: width of the tube of virtual samples (relative to rms|x|; 0: none)")
     ap.add_argument("--init", default="ls", choices=["ls", "em"],
                     help="A_k initialisation: least squares under the EM gating (ls) or EM's own (em)")
     ap.add_argument("--gating-iter", type=int, default=None,
@@ -182,7 +192,7 @@ def main() -> int:
                               "bic_subsample": args.bic_subsample},
                      "lpvds": {"gating": args.gating, "margin": args.margin, "max_rate": args.max_rate,
                                "speed_factor": args.speed_factor, "direction_weight": args.direction_weight,
-                               "bic_subsample": args.lpv_bic_subsample}},
+                               "bic_subsample": args.lpv_bic_subsample, "tube": args.tube}},
     })
     cells = ["**mean**", "", f"{summary['baseline_mean_rmse_test'] or 0:.2f}",
              f"{summary['baseline_mean_edot_test'] or 0:.3f}", f"{summary['baseline_mean_dtwd_test'] or 0:.0f}"]

@@ -54,7 +54,7 @@ def test_recovers_known_linear_system_1d():
     a = -0.7
     t = np.linspace(0, 5, 300)
     X = np.concatenate([3.0 * np.exp(a * t), -2.0 * np.exp(a * t)])[:, None]
-    res = fit_lpvds(X, a * X, K=1, speed_factor=None)
+    res = fit_lpvds(X, a * X, K=1, speed_factor=None, tube=0.0)
     np.testing.assert_allclose(res.model.A[0], [[a]], atol=1e-4)
     np.testing.assert_allclose(res.model.P, [[1.0]])
     assert res.rmse < 1e-3
@@ -63,9 +63,12 @@ def test_recovers_known_linear_system_1d():
 def test_recovers_known_linear_system_2d_seds_stable():
     A = np.array([[-1.0, 2.0], [-2.5, -1.5]])
     X, Xd = _linear_demos(A, [np.array([3.0, 1.0]), np.array([-2.0, 2.5]), np.array([0.5, -3.0])])
-    res = fit_lpvds(X, Xd, K=1, speed_factor=None)
+    res = fit_lpvds(X, Xd, K=1, speed_factor=None, tube=0.0)
     np.testing.assert_allclose(res.model.A[0], A, atol=2e-3)
     assert res.rmse < 1e-2 and res.max_eig < 0 and res.p_violation == 0.0
+    # the default tube of virtual samples (width 0.05 rms|x|) biases a linear fit by O(tube^2) only
+    tubed = fit_lpvds(X, Xd, K=1, speed_factor=None)
+    np.testing.assert_allclose(tubed.model.A[0], A, atol=2e-2)
 
 
 def test_learned_p_recovers_a_system_that_needs_it():
@@ -74,12 +77,12 @@ def test_learned_p_recovers_a_system_that_needs_it():
     assert np.linalg.eigvalsh(A + A.T).max() > 0
     starts = [np.array([np.cos(a), np.sin(a)]) * 3 for a in np.linspace(0, 2 * np.pi, 6, endpoint=False)]
     X, Xd = _linear_demos(A, starts, T=5.0)
-    res = fit_lpvds(X, Xd, K=1, speed_factor=None, max_rate=100.0, margin=0.01)
+    res = fit_lpvds(X, Xd, K=1, speed_factor=None, max_rate=100.0, margin=0.01, tube=0.0)
     P = res.model.P
     assert np.linalg.eigvalsh(A.T @ P + P @ A).max() < 0  # the true system is stable under the learned V
     assert p_objective(P, X, Xd) < 1e-8
     np.testing.assert_allclose(res.model.A[0], A, atol=2e-2)
-    identity = fit_lpvds(X, Xd, K=1, speed_factor=None, max_rate=100.0, margin=0.01, learn_p=False)
+    identity = fit_lpvds(X, Xd, K=1, speed_factor=None, max_rate=100.0, margin=0.01, learn_p=False, tube=0.0)
     assert identity.rmse > 10 * res.rmse
 
 

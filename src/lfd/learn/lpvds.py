@@ -21,7 +21,9 @@ Three steps, each a small problem of its own:
    i.e. ``A_k = P^-1 (S_k - M_k)`` with ``M_k = P^(1/2) M'_k P^(1/2)``, ``c P <= M_k <= m P``, ``S_k`` skew. The
    velocity least-squares problem over the A'_k is convex (quadratic objective, convex set whose Euclidean
    projection is an eigenvalue clip of the symmetric part and a norm clip of the skew part), solved by
-   accelerated projected gradient (FISTA) to its global optimum.
+   accelerated projected gradient (FISTA) to its global optimum. The fit also sees virtual samples in a
+   thin tube around the demonstrations whose velocity points back to them (``tube``), so that the field
+   beside the data follows the demonstrations instead of extrapolating one component.
 
 Guarantees of every fitted model (checked by :meth:`LPVDSModel.check_stability`):
 
@@ -65,6 +67,10 @@ DEFAULT_MAX_RATE = 10.0
 DEFAULT_SPEED_FACTOR = 1.5
 #: Default weight of the heading in the ``pc`` gating features (positions normalised to rms 1).
 DEFAULT_DIRECTION_WEIGHT = 0.5
+#: Default subsampling of the gating EM and its BIC (every n-th sample).
+DEFAULT_BIC_SUBSAMPLE = 10
+#: Default width of the tube of virtual samples around the demonstrations (relative to rms|x|).
+DEFAULT_TUBE = 0.05
 
 
 # ----------------------------------------------------------------------------------------------------
@@ -301,22 +307,29 @@ def fit_gating(
     k_max: int = 15,
     seed: int = 0,
     direction_weight: float = DEFAULT_DIRECTION_WEIGHT,
-    bic_subsample: int = 20,
+    bic_subsample: int = DEFAULT_BIC_SUBSAMPLE,
 ) -> GaussianMixture:
-    """The position GMM of the gating (normalised units): EM on :func:`gating_features`, K by BIC on every
-    ``bic_subsample``-th sample (consecutive samples are correlated) unless given, then the position marginal."""
+    """The position GMM of the gating (normalised units), then its position marginal.
+
+    EM on :func:`gating_features` of every n-th sample, ``n = min(bic_subsample, max(1, N // 200))``
+    (consecutive samples of a trajectory are nearly identical: the subsample keeps the shape and makes BIC
+    count roughly independent samples); K by BIC over 1..``k_max`` unless given, the mixture of the chosen K
+    is the gating.
+    """
     if gating not in GATINGS:
         raise InvalidInputError(f"gating: expected one of {list(GATINGS)}, got {gating!r}")
     Z = gating_features(Xn, Vn, gating, direction_weight)
     d = Xn.shape[1]
+    step = min(max(int(bic_subsample), 1), max(1, len(Xn) // 200))
+    Zs = Z[::step]
+    n_max = len(Zs) // 2
     if K is None:
-        Zs = Z[:: max(int(bic_subsample), 1)]
-        K = select_k(Zs, range(1, max(1, min(int(k_max), len(Zs) // 4)) + 1), "bic", seed=seed,
-                     reg_covar=1e-4).k
-    n_comp, n_max = int(K), len(Xn) // 2
-    if not 1 <= n_comp <= n_max:
-        raise InvalidInputError(f"K: expected 1..{n_max}, got {K}")
-    gmm = GaussianMixture().fit(Z, n_comp, seed=seed, reg_covar=1e-4)
+        gmm = select_k(Zs, range(1, max(1, min(int(k_max), len(Zs) // 4)) + 1), "bic", seed=seed,
+                       reg_covar=1e-4).model
+    else:
+        if not 1 <= int(K) <= n_max:
+            raise InvalidInputError(f"K: expected 1..{n_max}, got {K}")
+        gmm = GaussianMixture().fit(Zs, int(K), seed=seed, reg_covar=1e-4)
     cov = gmm.covariances[:, :d, :d] + 1e-6 * np.eye(d)
     return GaussianMixture(gmm.priors, gmm.means[:, :d], cov)
 
@@ -480,9 +493,12 @@ def fit_lpvds(
     speed_factor: float | None = DEFAULT_SPEED_FACTOR,
     learn_p: bool = True,
     direction_weight: float = DEFAULT_DIRECTION_WEIGHT,
-    bic_subsample: int = 20,
+    bic_subsample: int = DEFAULT_BIC_SUBSAMPLE,
     attractor: npt.ArrayLike | None = None,
     max_iter: int = 3000,
+    tube: float = DEFAULT_TUBE,
+    tube_gain: float = 1.0,
+    n_tube: int = 2,
 ) -> LPVDSResult:
     """Fit an LPV-DS with a learned quadratic Lyapunov function.
 
@@ -499,9 +515,15 @@ def fit_lpvds(
         speed_factor: speed cap as a multiple of the fastest training speed (None: no cap).
         learn_p: learn P (else ``P = I``: the SEDS condition ``A_k + A_k^T < 0``).
         direction_weight: weight ``w`` of the heading in the ``pc`` gating features (positions have rms 1).
-        bic_subsample: BIC on every n-th sample.
+        bic_subsample: gating EM and BIC on every n-th sample (see :func:`fit_gating`).
         attractor: target in the data frame, shape (d,) (stored in the model; default origin).
         max_iter: FISTA iterations at most.
+        tube: the A_k are fitted to the samples and to ``n_tube`` copies displaced by Gaussian noise ``e`` of
+            standard deviation ``tube`` (relative to rms|x|) whose velocity is ``xdot_n - tube_gain r e`` (``r``
+            the data's rate ``rms|xdot| / rms|x|``): beside the demonstrations the field then moves along them
+            and back towards them at ``tube_gain`` times the data's rate, instead of whatever the nearest
+            component extrapolates. 0: the samples alone. Costs a bias of order ``tube^2`` on exactly linear
+            data. The noise is seeded by ``seed``.
 
     Returns:
         an :class:`LPVDSResult` whose model has passed :meth:`LPVDSModel.check_stability`.
@@ -528,9 +550,17 @@ def fit_lpvds(
     Xn, Vn = X / sx, Xd / sv
     gmm = fit_gating(Xn, Vn, K, gating=gating, k_max=k_max, seed=seed, direction_weight=direction_weight,
                      bic_subsample=bic_subsample)
-    H = gmm.predict_proba(Xn)
     P = fit_p(Xn, Vn, eps) if learn_p else np.eye(d)
-    An, iters = solve_dynamics(Xn, Vn, H, P, eps, m, s, max_iter=max_iter)
+    Xs, Vs = Xn, Vn
+    if tube < 0:
+        raise InvalidInputError(f"tube: expected >= 0, got {tube}")
+    if tube > 0:
+        rng = np.random.default_rng(seed)
+        E = rng.standard_normal((int(n_tube), n_samples, d)) * tube
+        Xs = np.vstack([Xn, *(Xn + e for e in E)])
+        Vs = np.vstack([Vn, *(Vn - tube_gain * e for e in E)])
+    H = gmm.predict_proba(Xs)
+    An, iters = solve_dynamics(Xs, Vs, H, P, eps, m, s, max_iter=max_iter)
     A = (sv / sx) * An
     vmax = None
     if speed_factor is not None:
@@ -559,10 +589,12 @@ def fit_lpvds(
 
 
 __all__ = [
+    "DEFAULT_BIC_SUBSAMPLE",
     "DEFAULT_DIRECTION_WEIGHT",
     "DEFAULT_MARGIN",
     "DEFAULT_MAX_RATE",
     "DEFAULT_SPEED_FACTOR",
+    "DEFAULT_TUBE",
     "GATINGS",
     "SCHEMA",
     "LPVDSModel",
