@@ -18,7 +18,7 @@ end is nearest the plan's next node (:func:`aim_push`). Feasibility is injected
 
 from __future__ import annotations
 
-from collections.abc import Iterable
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -109,6 +109,8 @@ class PlannerConfig:
         aim_span: the re-aimed direction stays within this of the planned one [rad].
         distance_bounds: the aimed length stays inside these [m] (the data's range).
         region_points: (P, 2) points [m, world] over which the longest push is measured.
+        length_preference: extra cost per push per 10 cm away from the 10 cm push (tie-break; the
+            cost stays >= 1 per push, so the heuristic stays admissible).
     """
 
     thetas: np.ndarray = field(default_factory=push_directions)
@@ -121,6 +123,7 @@ class PlannerConfig:
     aim_span: float = np.deg2rad(12.0)
     distance_bounds: tuple[float, float] = (DEFAULT_PUSH_DISTANCE, DEFAULT_PUSH_DISTANCE)
     region_points: np.ndarray | None = None
+    length_preference: float = 0.02
 
 
 def _heuristic_scale(model: PushEffectModel, cfg: PlannerConfig, extra: np.ndarray) -> float:
@@ -177,6 +180,14 @@ def _finish(model: PushEffectModel, object_xy: np.ndarray, edges: list[tuple[flo
     return tuple(pushes), path
 
 
+def _push_cost(cfg: PlannerConfig) -> Callable[[float], float]:
+    """Cost of one push of length ``d`` [m]: 1, plus ``length_preference`` per 10 cm away from the
+    study's 10 cm (a tie-break among plans with equally few pushes: the data is densest there)."""
+    def cost(d: float) -> float:
+        return 1.0 + cfg.length_preference * abs(d - DEFAULT_PUSH_DISTANCE) / 0.1
+    return cost
+
+
 def _key(theta: float, distance: float) -> tuple[float, float]:
     return round(float(theta) % (2 * np.pi), 6), round(float(distance), 6)
 
@@ -200,6 +211,7 @@ def plan_inverse(model: PushEffectModel, object_xy: npt.ArrayLike, goal_xy: npt.
         model, goal, thetas=cfg.thetas, distances=cfg.distances, feasible=feas, merge=cfg.merge)
     longest = _heuristic_scale(model, cfg, np.vstack([obj, goal]))
     excluded = {_key(*k) for k in exclude_first}
+    cost = _push_cost(cfg)
 
     # A push whose exact start (the inversion's, before merging into a node) lies within ``match`` of
     # the object leads to the virtual node OBJECT: the search's goal.
@@ -212,15 +224,15 @@ def plan_inverse(model: PushEffectModel, object_xy: npt.ArrayLike, goal_xy: npt.
             for k in near:
                 e = PushEdge(int(src[k]), node, float(th[k]), float(d[k]), (float(st[k, 0]), float(st[k, 1])))
                 if not (excluded and _key(e.theta, e.distance) in excluded):
-                    yield OBJECT, e, 1.0
+                    yield OBJECT, e, cost(e.distance)
             for a, b, c in zip(src.tolist(), th.tolist(), d.tolist(), strict=True):
-                yield a, (a, node, b, c), 1.0
+                yield a, (a, node, b, c), cost(c)
             return
         for e in g.predecessors(node):
             at_object = bool(np.linalg.norm(e.start_xy(g) - obj) <= cfg.match)
             if at_object and not (excluded and _key(e.theta, e.distance) in excluded):
-                yield OBJECT, e, 1.0
-            yield e.source, e, 1.0
+                yield OBJECT, e, cost(e.distance)
+            yield e.source, e, cost(e.distance)
 
     def h(node: int) -> float:
         if node == OBJECT:
@@ -256,6 +268,7 @@ def plan_forward(model: PushEffectModel, object_xy: npt.ArrayLike, goal_xy: npt.
     th = np.repeat(cfg.thetas, len(cfg.distances))
     d = np.tile(np.asarray(cfg.distances, dtype=float), len(cfg.thetas))
     excluded = {_key(*k) for k in exclude_first}
+    cost = _push_cost(cfg)
     pos: list[np.ndarray] = [obj]
     cells: dict[tuple[int, int], int] = {}
 
@@ -285,7 +298,7 @@ def plan_forward(model: PushEffectModel, object_xy: npt.ArrayLike, goal_xy: npt.
                 m = len(pos)
                 pos.append(e)
                 cells[key] = m
-            yield m, (float(a), float(b)), 1.0
+            yield m, (float(a), float(b)), cost(b)
 
     def h(n: int) -> float:
         return max(0.0, float(np.linalg.norm(pos[n] - goal)) - cfg.tolerance) / longest

@@ -9,9 +9,11 @@ Loop, until the object is within ``tolerance`` of the goal by vision or ``max_pu
 2. plan with the push-effect model (``inverse``: A* backwards over the inverted model, the study's;
    ``forward``: A* with the forward model); the planners' feasibility test is the pushable region
    (every push starts inside it) and, when a reachability map of the object exists, that map;
-3. check the first push with the real motion planner (``plan_push``); if it cannot be executed,
-   take the best plan that starts with a different push (up to ``max_first_tries`` times);
-4. execute that one push (:func:`lfd.tasks.push_cycle.run_cycle`: push, wait until still by vision).
+3. check the first push with the real motion planner (``plan_push``) and execute that one push
+   (:func:`lfd.tasks.push_cycle.run_cycle`: push, wait until still by vision); if it cannot be
+   planned, or its approach collides (nothing pushed; a knocked object is observed where it is),
+   take the best plan that starts with a different push (up to ``max_first_tries`` times).
+   Only executed pushes count.
 
 An object outside the pushable region (or from where no plan exists) gets a push back: the
 executable push whose predicted end lies inside the region and nearest the goal. The first plan
@@ -22,7 +24,7 @@ from __future__ import annotations
 
 import math
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
@@ -202,9 +204,10 @@ def planner_config(config: PushToConfig, model: PushEffectModel) -> PlannerConfi
                          region_points=region_grid())
 
 
-def _push_back(ctx: Any, model: PushEffectModel, det: Any, goal: np.ndarray, cfg: PlannerConfig,
-               settings: Any, tries: int) -> tuple[Any, float, float, list[str]]:
-    """The executable push whose predicted end is inside the region (5 cm margin) and nearest the goal."""
+def _push_back_candidates(ctx: Any, model: PushEffectModel, det: Any, goal: np.ndarray, cfg: PlannerConfig,
+                          settings: Any, tries: int, rejected: list[str]) -> Iterator[tuple[Any, float, float]]:
+    """Executable pushes (plan, theta, distance), best first: predicted end inside the region (5 cm
+    margin) and nearest the goal; the reasons of unplannable ones go to ``rejected``."""
     from lfd.tasks.push_cycle import plan_cycle_push
 
     th = np.repeat(cfg.thetas, len(cfg.distances))
@@ -212,13 +215,12 @@ def _push_back(ctx: Any, model: PushEffectModel, det: Any, goal: np.ndarray, cfg
     end = np.asarray(model.predict(np.tile(det.position[:2], (len(th), 1)), th,
                                    d if model.uses_distance else None)).reshape(-1, 2)
     cost = np.linalg.norm(end - goal, axis=1) + np.where(in_region(end, 0.05), 0.0, 10.0)
-    rejected: list[str] = []
     for k in np.argsort(cost)[:tries]:
         plan = plan_cycle_push(ctx, det.position[:2], th[k], d[k], settings)
         if plan.success:
-            return plan, float(th[k]), float(d[k]), rejected
-        rejected.append(plan.reason)
-    return None, float("nan"), float("nan"), rejected
+            yield plan, float(th[k]), float(d[k])
+        else:
+            rejected.append(plan.reason)
 
 
 def run_push_to(ctx: Any, model: PushEffectModel, config: PushToConfig, rng: np.random.Generator, *,
@@ -271,35 +273,52 @@ def run_push_to(ctx: Any, model: PushEffectModel, config: PushToConfig, rng: np.
             t = time.perf_counter()
             rejected: list[str] = []
             exclude: list[tuple[float, float]] = []
-            push_plan, theta, dist, n_plan, push_back = None, float("nan"), float("nan"), 0, False
+            cyc, theta, dist, n_plan, push_back, tries = None, float("nan"), float("nan"), 0, False, 0
+            start_det = det
             if steps:  # replan from the new observation
                 plan = plan_pushes(config.planner, model, det.position[:2], goal, config=pcfg, feasible=feas)
-            tries = 0
             while plan.success and plan.pushes and tries < config.max_first_tries:
                 tries += 1
                 first = plan.pushes[0]
                 cand = plan_cycle_push(ctx, det.position[:2], first.theta, first.distance, settings)
                 if cand.success:
-                    push_plan, theta, dist, n_plan = cand, first.theta, first.distance, plan.n_pushes
-                    planned.append(plan.path.tolist())
-                    break
-                rejected.append(cand.reason)
+                    start_det = det
+                    c = run_cycle(ctx, det, first.theta, first.distance, rng, settings=settings, plan=cand,
+                                  observer=observer)
+                    if c.executed:
+                        cyc, theta, dist, n_plan = c, first.theta, first.distance, plan.n_pushes
+                        planned.append(plan.path.tolist())
+                        break
+                    # the approach collided: nothing pushed; whatever it knocked is observed, not undone
+                    rejected.append(c.reason)
+                    if c.end_detection is not None and c.end_detection.found:
+                        if np.linalg.norm(c.end_detection.position[:2] - det.position[:2]) > 0.01:
+                            exclude = []  # knocked somewhere else: a new situation
+                        det = c.end_detection
+                else:
+                    rejected.append(cand.reason)
                 exclude.append(first.key)
                 plan = plan_pushes(config.planner, model, det.position[:2], goal, config=pcfg, feasible=feas,
                                    exclude_first=exclude)
-            if push_plan is None:  # outside the region, or no executable plan: push back toward the goal
-                push_plan, theta, dist, more = _push_back(ctx, model, det, goal, pcfg, settings, 8)
-                rejected += more
+            if cyc is None:  # outside the region, or no executable plan: push back toward the goal
                 push_back = True
-                if push_plan is None:
+                for cand, th_b, d_b in _push_back_candidates(ctx, model, det, goal, pcfg, settings, 8, rejected):
+                    start_det = det
+                    c = run_cycle(ctx, det, th_b, d_b, rng, settings=settings, plan=cand, observer=observer)
+                    if c.executed:
+                        cyc, theta, dist = c, th_b, d_b
+                        break
+                    rejected.append(c.reason)
+                    if c.end_detection is not None and c.end_detection.found:
+                        det = c.end_detection
+                if cyc is None:
                     planning_s += time.perf_counter() - t
                     stop = "no_executable_push"
                     break
-            predicted = np.asarray(model.predict(det.position[:2], theta, dist if model.uses_distance else None),
-                                   dtype=float).reshape(2)
+            predicted = np.asarray(model.predict(start_det.position[:2], theta,
+                                                 dist if model.uses_distance else None), dtype=float).reshape(2)
             dt_plan = time.perf_counter() - t
             planning_s += dt_plan
-            cyc = run_cycle(ctx, det, theta, dist, rng, settings=settings, plan=push_plan, observer=observer)
             for tt, p in zip(cyc.track_time, cyc.track_pos, strict=True):
                 if np.all(np.isfinite(p)):
                     track.append([t_offset + float(tt), float(p[0]), float(p[1])])
@@ -309,7 +328,7 @@ def run_push_to(ctx: Any, model: PushEffectModel, config: PushToConfig, rng: np.
             true_path.append(true_now[:2].tolist())
             oc = asdict(cyc.outcome) if cyc.outcome is not None else {}
             end = cyc.end_detection
-            steps.append(PushStepRecord(len(steps), theta, dist, det.position[:2].tolist(), predicted.tolist(),
+            steps.append(PushStepRecord(len(steps), theta, dist, start_det.position[:2].tolist(), predicted.tolist(),
                                         cyc.end[:2].tolist(), true_now[:2].tolist(), n_plan, tries, rejected,
                                         push_back, oc, cyc.still, dt_plan))
             if on_push is not None:

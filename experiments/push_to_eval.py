@@ -1,0 +1,187 @@
+"""Closed-loop push-to evaluation (issue 11): 20 seeded start/goal pairs per object on its surface.
+
+Brick on wood, duck on rubber, ball on rubber; goals at least 15 cm from the start, both inside the
+pushable region (start 10 cm inside its edge, goal 5 cm inside). Each pair runs with each planner
+(``inverse``: the study's A* over the inverted model; ``forward``: A* with the forward model) from the
+same placement (position and yaw), with at most ``--max-pushes`` pushes and the 3 cm tolerance.
+
+Prints and writes (``--out``, default ``data/experiments/push_to_eval/``): ``results_<object>.json``
+(every run, resumable: rerunning skips the runs already there), ``summary.md`` and ``summary.json``:
+per object and planner the runs, the share within 3 cm of the goal by ground truth (and by vision),
+mean pushes, mean direct-line count and their ratio, the first plan's mean count, median / p90 final
+error, and the stop reasons.
+
+    python experiments/push_to_eval.py                        # all three objects, both planners
+    python experiments/push_to_eval.py --objects brick:wood   # one (run objects in parallel processes)
+    python experiments/push_to_eval.py --report               # only rebuild the summary from the results
+
+Models: ``--model-dir DIR`` holds ``<object>_<surface>/model.h5`` (``lfd train-push ... --out DIR``);
+the default is ``data/push_planning/models/push-frame_linear``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+EVAL_OBJECTS = ("brick:wood", "duck:rubber", "ball:rubber")
+
+
+def pairs(object_name: str, n: int, seed: int, min_distance: float = 0.15) -> list[dict]:
+    """``n`` seeded (start, goal, yaw) triples for ``object_name`` (see the module doc)."""
+    from lfd.sim import ur10_scene
+
+    rng = np.random.default_rng(np.random.SeedSequence(seed, spawn_key=(sum(map(ord, object_name)),)))
+    out = []
+    while len(out) < n:
+        start = ur10_scene.random_object_position(rng, object_name, margin=0.10)[:2]
+        goal = ur10_scene.random_object_position(rng, object_name, margin=0.05)[:2]
+        if np.linalg.norm(goal - start) < min_distance:
+            continue
+        out.append({"pair": len(out), "start": start.tolist(), "goal": goal.tolist(),
+                    "yaw": float(rng.uniform(-np.pi, np.pi))})
+    return out
+
+
+def run_object(spec: str, args: argparse.Namespace) -> list[dict]:
+    """Every pair x planner of one ``object:surface``, appended to its results file as it goes."""
+    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
+
+    from lfd.errors import LfdError
+    from lfd.io.push_models import load_push_model
+    from lfd.tasks.push_to import PushToConfig, make_context, place_start, run_push_to
+
+    obj, surf = spec.split(":")
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    rfile = out / f"results_{obj}.json"
+    done = json.loads(rfile.read_text()) if rfile.exists() else []
+    have = {(r["planner"], r["pair"]) for r in done}
+    mpath = Path(args.model_dir) / f"{obj}_{surf}" / "model.h5"
+    model = load_push_model(mpath)
+    todo = [(p, pl) for p in pairs(obj, args.pairs, args.seed) for pl in args.planners if (pl, p["pair"]) not in have]
+    ctx = make_context(PushToConfig(obj, surf, (0.3, 0.3), seed=args.seed))
+    try:
+        with Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TimeRemainingColumn(),
+                      transient=False) as progress:
+            bar = progress.add_task(f"{obj} on {surf}", total=len(todo))
+            for p, planner in todo:
+                cfg = PushToConfig(obj, surf, tuple(p["goal"]), start=tuple(p["start"]), start_yaw=p["yaw"],
+                                   planner=planner, max_pushes=args.max_pushes, seed=args.seed * 1000 + p["pair"])
+                rng = np.random.default_rng(cfg.seed)
+                place_start(ctx, cfg, rng)
+                t0 = time.perf_counter()
+                row = {"object": obj, "surface": surf, "planner": planner, "pair": p["pair"], "start": p["start"],
+                       "goal": p["goal"], "model": str(mpath)}
+                try:
+                    res = run_push_to(ctx, model, cfg, rng)
+                    m = res.metrics()
+                    row.update({k: m[k] for k in ("pushes", "direct_line", "first_plan_pushes", "final_err_true_m",
+                                                  "final_err_vision_m", "reached_true", "reached_vision",
+                                                  "stop_reason", "planning_s", "mean_travel_m")})
+                    row["model_name"] = res.model
+                    row["steps"] = [{"theta": s.theta, "distance": s.distance, "start": s.start,
+                                     "predicted_end": s.predicted_end, "end": s.end, "true_end": s.true_end,
+                                     "push_back": s.push_back, "rejected": s.rejected, "outcome": s.outcome}
+                                    for s in res.steps]
+                except LfdError as exc:  # refused before moving
+                    row.update({"pushes": 0, "reached_true": False, "reached_vision": False, "stop_reason": "refused",
+                                "error": str(exc)})
+                row["wall_s"] = time.perf_counter() - t0
+                done.append(row)
+                rfile.write_text(json.dumps(done, indent=1))
+                progress.update(bar, advance=1, description=f"{obj} on {surf} ({planner} pair {p['pair']}: "
+                                f"{row['stop_reason']}, {row.get('pushes')} pushes)")
+    finally:
+        ctx.close()
+    return done
+
+
+def summarize(out: Path, tolerance: float = 0.03) -> dict:
+    """Per object and planner: the headline numbers (see the module doc)."""
+    rows = []
+    for f in sorted(out.glob("results_*.json")):
+        rows += json.loads(f.read_text())
+    table: dict = {}
+    for (obj, surf, planner) in sorted({(r["object"], r["surface"], r["planner"]) for r in rows}):
+        rs = [r for r in rows if (r["object"], r["surface"], r["planner"]) == (obj, surf, planner)]
+        ran = [r for r in rs if r["stop_reason"] != "refused"]
+        err = np.array([r["final_err_true_m"] for r in ran]) if ran else np.zeros(0)
+        pushes = np.array([r["pushes"] for r in ran], dtype=float)
+        direct = np.array([r["direct_line"] for r in ran], dtype=float)
+        reasons: dict[str, int] = {}
+        for r in rs:
+            reasons[r["stop_reason"]] = reasons.get(r["stop_reason"], 0) + 1
+        model_names = sorted({r.get("model_name", "") for r in ran})
+        table[f"{obj}_{surf}_{planner}"] = {
+            "object": obj, "surface": surf, "planner": planner, "runs": len(rs), "refused": len(rs) - len(ran),
+            "model": ", ".join(model_names),
+            "reached_true": int(sum(r["reached_true"] for r in rs)),
+            "reached_true_share": float(np.mean([r["reached_true"] for r in rs])) if rs else float("nan"),
+            "reached_vision": int(sum(r["reached_vision"] for r in rs)),
+            "mean_pushes": float(pushes.mean()) if len(pushes) else float("nan"),
+            "mean_direct_line": float(direct.mean()) if len(direct) else float("nan"),
+            "ratio_mean_pushes_to_direct": float(pushes.mean() / direct.mean()) if len(direct) else float("nan"),
+            "mean_first_plan": float(np.mean([r["first_plan_pushes"] for r in ran])) if ran else float("nan"),
+            "median_err_true_cm": float(np.median(err) * 100) if len(err) else float("nan"),
+            "p90_err_true_cm": float(np.percentile(err, 90) * 100) if len(err) else float("nan"),
+            "stop_reasons": reasons,
+            "mean_wall_s": float(np.mean([r["wall_s"] for r in rs])) if rs else float("nan"),
+        }
+    allr = [r for r in rows]
+    overall = {"runs": len(allr), "reached_true": int(sum(r["reached_true"] for r in allr))}
+    if allr:
+        ran = [r for r in allr if r["stop_reason"] != "refused"]
+        overall["reached_true_share"] = overall["reached_true"] / len(allr)
+        overall["ratio_mean_pushes_to_direct"] = (float(np.mean([r["pushes"] for r in ran]) /
+                                                  np.mean([r["direct_line"] for r in ran])) if ran else float("nan"))
+    summary = {"tolerance_m": tolerance, "per_object_planner": table, "overall": overall}
+    (out / "summary.json").write_text(json.dumps(summary, indent=1))
+    lines = ["| object | surface | planner | model | runs | within 3 cm (true) | within 3 cm (vision) | mean pushes | "
+             "mean direct line | ratio | first plan mean | median / p90 error [cm] | stops |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+    for t in table.values():
+        stops = ", ".join(f"{k} {v}" for k, v in sorted(t["stop_reasons"].items()))
+        lines.append(f"| {t['object']} | {t['surface']} | {t['planner']} | {t['model']} | {t['runs']} | "
+                     f"{t['reached_true']} ({t['reached_true_share'] * 100:.0f} %) | {t['reached_vision']} | "
+                     f"{t['mean_pushes']:.2f} | {t['mean_direct_line']:.2f} | {t['ratio_mean_pushes_to_direct']:.2f} | "
+                     f"{t['mean_first_plan']:.2f} | {t['median_err_true_cm']:.1f} / {t['p90_err_true_cm']:.1f} | "
+                     f"{stops} |")
+    if allr:
+        lines.append("")
+        lines.append(f"Overall: {overall['reached_true']} / {overall['runs']} within 3 cm by ground truth "
+                     f"({overall['reached_true_share'] * 100:.1f} %); mean pushes / mean direct line "
+                     f"{overall['ratio_mean_pushes_to_direct']:.2f}.")
+    (out / "summary.md").write_text("\n".join(lines) + "\n")
+    return summary
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--objects", default=",".join(EVAL_OBJECTS), help="object:surface list")
+    ap.add_argument("--planners", default="inverse,forward")
+    ap.add_argument("--pairs", type=int, default=20)
+    ap.add_argument("--max-pushes", type=int, default=10)
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--model-dir", default="data/push_planning/models/push-frame_linear")
+    ap.add_argument("--out", default="data/experiments/push_to_eval")
+    ap.add_argument("--report", action="store_true", help="only rebuild summary.md/json from the results")
+    args = ap.parse_args(argv)
+    args.planners = [p for p in args.planners.split(",") if p]
+    import lfd  # noqa: F401
+
+    if not args.report:
+        for spec in [s for s in args.objects.split(",") if s]:
+            run_object(spec, args)
+    summary = summarize(Path(args.out))
+    print((Path(args.out) / "summary.md").read_text())
+    return 0 if summary["overall"].get("runs") else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())
