@@ -8,8 +8,13 @@ writes tables of
 
 1. accuracy / reject rate against the number of eigen-images k (1..12) and the energy threshold,
 2. accuracy against the number of training images per object (1, 2, 3, 5, 10),
-3. the effect of training lighting (jittered vs nominal only) and of the object alignment step
+3. the effect of training lighting (jittered vs nominal only), of the channels (shadow-invariant
+   silhouette + chromaticity, the default, vs the grey object image) and of the object alignment step
    (off = the practical's plain grey + background subtraction, which needs views at every yaw),
+
+all on the capture cross (the practical's set-up). Each model uses ``lfd train-pca``'s rejection
+(one threshold per object, 2 x its largest training distance); ``experiments/recognition_seeds.py``
+measures recognition at random table spots.
 
 to data/experiments/pca_recognition/{tables.txt, accuracy.png, metrics.json}.
 
@@ -26,6 +31,7 @@ from lfd.io.image_sets import load_image_set
 from lfd.io.metrics import write_metrics
 from lfd.paths import default_data_dir
 from lfd.perception.recognition import Preprocessing, Recognition
+from lfd.tasks.pca_training import TrainSettings
 
 
 def collect(path, seed: int, per_object: int, jitter_train: bool, w: int, h: int):  # noqa: ANN001
@@ -48,9 +54,11 @@ def evaluate(s, prep: Preprocessing, *, energy: float = 0.85, k: int | None = No
             keep[np.flatnonzero(tr & (s.labels == o))[:per_object]] = True
         tr = keep
     te, neg = s.mask("test", objs), s.mask("test", exclude=objs)
-    rec = Recognition.train(s.images[tr], s.labels[tr], s.background, prep=prep, energy=energy, n_components=k)
-    acc = float(np.mean(np.array(rec.predict(s.images[te]).names) == s.labels[te]))
-    rej = float(np.mean(rec.predict(s.images[neg]).rejected))
+    d = TrainSettings()
+    rec = Recognition.train(s.images[tr], s.labels[tr], s.background, prep=prep, energy=energy, n_components=k,
+                            reject_factor=d.reject_factor, per_class=d.per_class, target_uv=s.view_uv[tr])
+    acc = float(np.mean(np.array(rec.predict(s.images[te], s.view_uv[te]).names) == s.labels[te]))
+    rej = float(np.mean(rec.predict(s.images[neg], s.view_uv[neg]).rejected))
     return acc, rej, rec.recognizer.n_components
 
 
@@ -69,9 +77,9 @@ def main() -> None:
     lines: list[str] = []
     n_test = int(s.mask("test", s.object_names).sum())
     metrics: dict = {"seed": args.seed, "per_object": args.per_object, "n_test": n_test}
-    base = Preprocessing()
+    base = TrainSettings().prep
 
-    lines.append("1. eigen-images k (training lighting jittered, aligned):\n   k  accuracy  reject")
+    lines.append("1. eigen-images k (training lighting jittered, aligned, chroma):\n   k  accuracy  reject")
     by_k = {}
     for k in (1, 2, 3, 4, 6, 8, 12):
         acc, rej, kk = evaluate(s, base, k=k)
@@ -92,7 +100,8 @@ def main() -> None:
         by_n[n] = (acc, rej)
         lines.append(f"  {n:2d}  {acc:8.1%}  {rej:6.1%}")
     lines.append("3. training lighting x preprocessing (test lighting always jittered, unseen):")
-    variants = {"aligned+table": base, "aligned, raw grey": Preprocessing(normalize="none"),
+    variants = {"aligned chroma (default)": base, "aligned grey+table": Preprocessing(),
+                "aligned, raw grey": Preprocessing(normalize="none"),
                 "practical (grey, bg-sub, no align)": Preprocessing(align=False, normalize="none")}
     by_v = {}
     for jit, st in sets.items():

@@ -12,7 +12,7 @@ import typer
 from lfd.cli.app import app, collect_app
 from lfd.errors import InvalidInputError
 
-_BLOCKS = "block_cube,block_cylinder,block_prism,block_brick,block_small_cube"
+_ALL_BLOCKS = "the five catalogue blocks, lfd.sim.katana_scene.BLOCKS"
 
 
 def _data(*parts: str) -> Path:
@@ -36,12 +36,22 @@ def _names(text: str) -> list[str]:
     return out
 
 
+def _blocks(text: str | None) -> list[str]:
+    """Comma-separated block names, or (None) every catalogue block."""
+    if text is None:
+        from lfd.tasks.katana_setup import KATANA_BLOCKS
+
+        return list(KATANA_BLOCKS)
+    return _names(text)
+
+
 # ---------------------------------------------------------------- collect images
 @collect_app.command("images")
 def collect_images_cmd(
     output: Annotated[Path | None, typer.Option(
         "--out", "--output", help="HDF5 image set (default data/images/image_set.h5)")] = None,
-    objects: Annotated[str, typer.Option(help="comma-separated blocks to photograph")] = _BLOCKS,
+    objects: Annotated[str | None, typer.Option(
+        help=f"comma-separated blocks to photograph (default: {_ALL_BLOCKS})")] = None,
     images_per_object: Annotated[int, typer.Option(help="training images per object")] = 10,
     test_per_object: Annotated[int, typer.Option(help="test images per object")] = 5,
     test_fraction: Annotated[float | None, typer.Option(
@@ -78,7 +88,7 @@ def collect_images_cmd(
     output = output or _data("images", "image_set.h5")
     unknown = _names(unknown_objects)
     cell = load_katana_cell(with_unknown_block="block_unknown" in unknown)
-    plan = plan_image_collection(cell.model, _names(objects), images_per_object=images_per_object,
+    plan = plan_image_collection(cell.model, _blocks(objects), images_per_object=images_per_object,
                                  test_per_object=test_per_object, test_fraction=test_fraction,
                                  unknown_objects=unknown, unknown_images=unknown_images, empty_images=empty_images,
                                  seed=seed, jitter_train=jitter_train, jitter_test=jitter_test, width=width,
@@ -299,7 +309,7 @@ def localize_cmd(
     calibration: Annotated[Path | None, typer.Option(help="calibration file")] = None,
     output: Annotated[Path | None, typer.Option(
         "--out", "--output", help="output folder (default data/localize)")] = None,
-    blocks: Annotated[str, typer.Option(help="blocks scattered at random")] = _BLOCKS,
+    blocks: Annotated[str | None, typer.Option(help=f"blocks scattered at random (default: {_ALL_BLOCKS})")] = None,
     max_obj: Annotated[int, typer.Option(help="MAX_OBJ")] = 10,
     threshold: Annotated[float, typer.Option(help="LOCALIZATION_THRESHOLD")] = 20.0,
     mode: Annotated[str, typer.Option(help="chroma (shadow-invariant) or grey (the practical's)")] = "chroma",
@@ -319,7 +329,7 @@ def localize_cmd(
     calibration = calibration or _data("calibration", "calibration.json")
     output = output or _data("localize")
     cf = load_calibration(calibration)
-    names = _names(blocks)
+    names = _blocks(blocks)
     cell = katana_cell(with_unknown_block=False).cell
     w, h = cf.image_size
     with _progress("localising", 2) as cb:

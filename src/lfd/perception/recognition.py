@@ -51,8 +51,9 @@ class Preprocessing:
             object's centroid is at the centre and its major axis horizontal (sign fixed by the third
             moment). This removes the yaw and offset variation PCA would otherwise have to learn from
             many views. Needs the background.
-        threshold, min_area: segmentation threshold [0-255 units] and the smallest object [px, full
-            resolution]; an image with no object that large is flagged ``empty``.
+        threshold, min_area: segmentation threshold [0-255 units] and the smallest object [px of a
+            640 x 480 image; scaled with the image area for other sizes]; an image with no object that
+            large is flagged ``empty``.
         target_radius: with a target pixel (where the point the camera was sent above appears), the
             object is the component nearest it, and none farther than ``target_radius`` times the
             image width counts (neighbouring blocks at the edge of the view are ignored).
@@ -205,8 +206,9 @@ def preprocess(images: npt.ArrayLike, background: npt.ArrayLike | None, prep: Pr
             raise InvalidInputError(f"background {bg.shape} does not match the images {arr.shape[1:]}")
         out = []
         max_dist = prep.target_radius * arr.shape[2]
+        min_area = max(1, int(round(prep.min_area * arr.shape[1] * arr.shape[2] / (640 * 480))))
         for k, img in enumerate(arr):
-            g, found[k] = align_object(img, bg, prep.threshold, prep.min_area, prep.normalize == "table",
+            g, found[k] = align_object(img, bg, prep.threshold, min_area, prep.normalize == "table",
                                        targets[k], max_dist, prep.channels)
             planes = g[None] if g.ndim == 2 else g
             out.append(np.concatenate([resize(p, prep.width, prep.height) for p in planes], axis=0))

@@ -18,13 +18,15 @@ from lfd.perception.recognition import Preprocessing, Recognition, confusion_mat
 
 @dataclass(frozen=True)
 class TrainSettings:
-    """Settings of :func:`train_on_image_set` (see :meth:`Recognition.train`)."""
+    """Settings of :func:`train_on_image_set` (see :meth:`Recognition.train`); the defaults are
+    ``lfd train-pca``'s: shadow-invariant chroma channels, one rejection threshold per object at twice
+    its largest training distance."""
 
-    prep: Preprocessing = field(default_factory=Preprocessing)
+    prep: Preprocessing = field(default_factory=lambda: Preprocessing(channels="chroma"))
     energy: float = 0.85
     n_components: int | None = None
-    reject_factor: float = 1.0
-    per_class: bool = False
+    reject_factor: float = 2.0
+    per_class: bool = True
 
 
 @dataclass(frozen=True)
