@@ -7,7 +7,8 @@ For every ``*.mat`` shape in the folder given by ``--lasa`` (or env ``LFD_LASA``
 demos; training time of one fit (for SEDS at the chosen K; for LPV-DS including the K selection); the stable
 fraction: rollouts from the test demos' starts and from 100 random starts in the 20%-enlarged bounding box
 that end within 1.0 of the target within 20,000 forward-Euler steps of 0.01 s; and the speed multiple: the
-largest speed of the field over a 101 x 101 grid of that box divided by the fastest training speed.
+largest speed of the field over a 101 x 101 grid of that box divided by the fastest training speed (for
+LPV-DS also without its speed cap, i.e. what the stiffness bound alone gives).
 
 Prints a table next to the published SEDS baseline and writes ``lasa_benchmark.md`` and ``metrics.json``
 under ``--out`` (default ``data/benchmarks/lasa``; ``data/benchmarks/lasa_<method>`` for a single method
@@ -42,6 +43,7 @@ from lfd.learn.lpvds import (  # noqa: E402
     DEFAULT_MAX_RATE,
     DEFAULT_SPEED_FACTOR,
     DEFAULT_TUBE,
+    LPVDSModel,
     fit_lpvds,
 )
 from lfd.learn.metrics import converged_fraction, evaluate_ds, random_starts  # noqa: E402
@@ -93,6 +95,9 @@ def run_shape(path: Path, method: str, args: argparse.Namespace) -> dict:
     pts = np.vstack([d.pos for d in demos])
     starts = np.vstack([np.array([d.pos[0] for d in test]), random_starts(pts, 100, rng, enlarge=0.2)])
     stable = converged_fraction(model, starts, dt=0.01, max_steps=20_000, tol=1.0)
+    if isinstance(model, LPVDSModel):  # the same field without its speed cap: what the stiffness bound alone gives
+        uncapped = LPVDSModel(model.priors, model.means, model.covariances, model.A, model.P, model.attractor)
+        extra["speed_multiple_uncapped"] = speed_ratio(uncapped, pts, np.linalg.norm(Xd, axis=1), enlarge=0.2)
     return {
         "shape": path.stem, "method": method, "K": K, "rmse_train": ev_train.rmse, "rmse_test": ev_test.rmse,
         "edot_train": ev_train.edot, "edot_test": ev_test.edot, "dtwd_train": ev_train.dtwd,
@@ -113,6 +118,9 @@ def _summary(rows: list[dict]) -> dict:
         "min_stable_fraction": float(min(r["stable_fraction"] for r in rows)),
         "max_speed_multiple": float(max(r["speed_multiple"] for r in rows)),
         "median_speed_multiple": float(np.median([r["speed_multiple"] for r in rows])),
+        **({"max_speed_multiple_uncapped": float(max(r["speed_multiple_uncapped"] for r in rows)),
+            "median_speed_multiple_uncapped": float(np.median([r["speed_multiple_uncapped"] for r in rows]))}
+           if rows and "speed_multiple_uncapped" in rows[0] else {}),
     }
 
 
@@ -162,9 +170,12 @@ def main() -> int:
                   f"edot {row['edot_test']:.3f} dtwd {row['dtwd_test']:.0f} train {row['train_s']:.2f}s "
                   f"stable {row['stable_fraction']:.2f} speed x{row['speed_multiple']:.2f}", flush=True)
     cols = "K | RMSE test | e_dot test | DTWD test | train s | stable | speed x"
+    def mcols(m: str) -> list[str]:
+        return cols.split(" | ") + (["speed x (no cap)"] if m == "lpvds" else [])
+
     head = "| shape | base K | base RMSE test | base e_dot test | base DTWD test | " + " | ".join(
-        f"{m} {c}" for m in methods for c in cols.split(" | ")) + " |"
-    n_cols = 5 + 7 * len(methods)
+        f"{m} {c}" for m in methods for c in mcols(m)) + " |"
+    n_cols = 5 + sum(len(mcols(m)) for m in methods)
     lines = [head, "|" + "---|" * n_cols]
     for i, f in enumerate(files):
         b = BASELINE.get(f.stem, (float("nan"),) * 4)
@@ -173,6 +184,8 @@ def main() -> int:
             r = rows[m][i]
             cells += [f"{r['K']}", f"{r['rmse_test']:.2f}", f"{r['edot_test']:.3f}", f"{r['dtwd_test']:.0f}",
                       f"{r['train_s']:.2f}", f"{r['stable_fraction']:.2f}", f"{r['speed_multiple']:.2f}"]
+            if m == "lpvds":
+                cells.append(f"{r['speed_multiple_uncapped']:.2f}")
         lines.append("| " + " | ".join(cells) + " |")
     based = [BASELINE[f.stem] for f in files if f.stem in BASELINE]
     summary: dict = {m: _summary(rows[m]) for m in methods}
@@ -201,6 +214,8 @@ def main() -> int:
         cells += ["", f"{sm['mean_rmse_test']:.2f}", f"{sm['mean_edot_test']:.3f}", f"{sm['mean_dtwd_test']:.0f}",
                   f"{sm['median_train_s']:.2f} (median)", f"{sm['min_stable_fraction']:.2f} (min)",
                   f"{sm['max_speed_multiple']:.2f} (max)"]
+        if m == "lpvds":
+            cells.append(f"{sm['max_speed_multiple_uncapped']:.2f} (max)")
     lines.append("| " + " | ".join(cells) + " |")
     lines.append("")
     lines.append(f"Published (26 shapes, same protocol): P-QLF LPV-DS RMSE {PUBLISHED_LPVDS[0]} / e_dot "
