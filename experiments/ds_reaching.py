@@ -123,7 +123,7 @@ def main() -> None:
     KEEP_OUT = not args.no_keep_out
 
     from lfd.io.metrics import write_metrics
-    from lfd.learn.seds import SEDSModel
+    from lfd.learn.dynamical_system import load_ds
     from lfd.paths import default_data_dir
     from lfd.robots.ik import IKSolver
     from lfd.robots.katana import KATANA
@@ -136,7 +136,7 @@ def main() -> None:
     rows, summary = [], {}
     for ti, task in enumerate(args.tasks):
         model_file = default_data_dir() / "models" / f"seds_{task}.h5"
-        model = SEDSModel.load(model_file)
+        model = load_ds(model_file)  # SEDS or LPV-DS, by the file's tag
         park = katana_setup(task).park_xy
         rng = np.random.default_rng([args.seed, ti])
         targets = draw_targets(cell, KATANA, ik, task, args.n_targets, rng)
