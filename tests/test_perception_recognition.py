@@ -115,3 +115,23 @@ def test_bad_channels_are_refused():
         Preprocessing(channels="rgb")
     with pytest.raises(InvalidInputError, match="align"):
         Preprocessing(channels="chroma", align=False)
+
+
+@pytest.mark.parametrize("angle", [0.0, 0.3, 0.47, 0.9, 1.3])
+def test_a_cube_seen_with_its_sides_is_turned_edge_on_not_diagonal(angle):
+    """A cube off the optical axis shows its top square plus two side faces: an outline whose covariance
+    is almost isotropic and whose 4th-order moment sign is unstable. The aligned silhouette must still
+    lie edge-on (it fills its bounding box), never as a diamond (which fills half of it)."""
+    bg = _scene([])
+    top = _square(80, 60, 14, angle)
+    shift = np.array([5.0, 3.0])  # the side faces: the top square swept towards the image edge
+    sides = np.concatenate([top, top + shift])
+    import cv2
+
+    hull = cv2.convexHull(sides.astype(np.float32)).reshape(-1, 2)
+    out, found = align_object(_scene([((200, 40, 30), hull)]), bg, min_area=20, channels="chroma")
+    assert found
+    sil = out[0] > 0.5
+    vs, us = np.nonzero(sil)
+    fill = sil.sum() / ((np.ptp(us) + 1) * (np.ptp(vs) + 1))
+    assert fill > 0.8, fill

@@ -125,6 +125,23 @@ def select_blob(mask: np.ndarray, min_area: int, target_uv: npt.ArrayLike | None
     return np.asarray(labels == best)
 
 
+def _edge_direction_mod90(mask: np.ndarray) -> float:
+    """Dominant outline direction of a silhouette mod 90 deg [rad, image frame]: ``arg(sum w e^(4 i phi)) / 4``
+    over the gradient directions ``phi`` of the smoothed mask, weighted by the gradient magnitude."""
+    import cv2
+
+    m = cv2.GaussianBlur(mask.astype(np.float32), (0, 0), 1.5)
+    gx = cv2.Sobel(m, cv2.CV_32F, 1, 0, ksize=3)
+    gy = cv2.Sobel(m, cv2.CV_32F, 0, 1, ksize=3)
+    z = (gx + 1j * gy).astype(np.complex128)
+    mag = np.abs(z)
+    sel = mag > 1e-3
+    if not np.any(sel):
+        return 0.0
+    unit = z[sel] / mag[sel]
+    return float(np.angle(np.sum(mag[sel] * unit ** 4))) / 4.0
+
+
 def align_object(image: np.ndarray, background: np.ndarray, threshold: float = 20.0,
                  min_area: int = 200, white: bool = False, target_uv: npt.ArrayLike | None = None,
                  max_dist_px: float = np.inf, channels: str = "grey") -> tuple[np.ndarray, bool]:
@@ -153,9 +170,11 @@ def align_object(image: np.ndarray, background: np.ndarray, threshold: float = 2
     cov = np.cov(np.stack([du, dv]))
     evals, evecs = np.linalg.eigh(cov)
     theta2 = float(np.arctan2(evecs[1, 1], evecs[0, 1]))  # major axis (undefined for a square's outline)
-    # Edge direction mod 90 deg from the fourth-order moment (well defined for squares too); of its four
-    # turns, the one nearest the major axis (mod 180 deg), so rectangles still lie along their length.
-    theta4 = float(np.angle(np.sum((du + 1j * dv) ** 4))) / 4.0
+    # Edge direction mod 90 deg from the outline: the mean of 4 x the direction of the silhouette's
+    # gradient (edge normals of a square or a rectangle agree mod 90 deg; well defined for a square,
+    # whose covariance has no major axis). Of its four turns, the one nearest the major axis (mod 180
+    # deg), so rectangles still lie along their length.
+    theta4 = _edge_direction_mod90(keep)
     cands = theta4 + np.arange(4) * np.pi / 2.0
     theta = float(cands[np.argmin(np.abs(np.sin(cands - theta2)))])
     major = np.array([np.cos(theta), np.sin(theta)])
