@@ -105,7 +105,7 @@ class PushToConfig:
     start_yaw: float | None = None
     min_start_distance: float = 0.15
     distances: tuple[float, ...] | None = None
-    max_first_tries: int = 6
+    max_first_tries: int = 10
     match: float = 0.02
     merge: float = 0.01
     max_expansions: int = 5000
@@ -204,6 +204,19 @@ def planner_config(config: PushToConfig, model: PushEffectModel) -> PlannerConfi
                          region_points=region_grid())
 
 
+#: Failures of the pre-push pose or the approach: they do not depend on the push length.
+_APPROACH_FAILURES = ("approach_ik", "approach_dome", "descent_line")
+
+
+def _excluded_by(key: tuple[float, float], reason: str, cfg: PlannerConfig) -> list[tuple[float, float]]:
+    """First pushes to exclude after ``key`` (theta, distance) failed for ``reason``: every length of that
+    direction when the pre-push pose or approach failed, else the push itself and its longer versions."""
+    th, d = key
+    if reason in _APPROACH_FAILURES:
+        return [(th, float(x)) for x in cfg.distances]
+    return [(th, float(x)) for x in cfg.distances if x >= d - 1e-9] or [key]
+
+
 def _push_back_candidates(ctx: Any, model: PushEffectModel, det: Any, goal: np.ndarray, cfg: PlannerConfig,
                           settings: Any, tries: int, rejected: list[str]) -> Iterator[tuple[Any, float, float]]:
     """Executable pushes (plan, theta, distance), best first: predicted end inside the region (5 cm
@@ -215,12 +228,21 @@ def _push_back_candidates(ctx: Any, model: PushEffectModel, det: Any, goal: np.n
     end = np.asarray(model.predict(np.tile(det.position[:2], (len(th), 1)), th,
                                    d if model.uses_distance else None)).reshape(-1, 2)
     cost = np.linalg.norm(end - goal, axis=1) + np.where(in_region(end, 0.05), 0.0, 10.0)
-    for k in np.argsort(cost)[:tries]:
+    dead: set[float] = set()  # directions whose pre-push pose or approach failed (any length fails)
+    n = 0
+    for k in np.argsort(cost):
+        if n >= tries:
+            return
+        if round(float(th[k]), 6) in dead:
+            continue
+        n += 1
         plan = plan_cycle_push(ctx, det.position[:2], th[k], d[k], settings)
         if plan.success:
             yield plan, float(th[k]), float(d[k])
         else:
             rejected.append(plan.reason)
+            if plan.reason in _APPROACH_FAILURES:
+                dead.add(round(float(th[k]), 6))
 
 
 def run_push_to(ctx: Any, model: PushEffectModel, config: PushToConfig, rng: np.random.Generator, *,
@@ -297,12 +319,12 @@ def run_push_to(ctx: Any, model: PushEffectModel, config: PushToConfig, rng: np.
                         det = c.end_detection
                 else:
                     rejected.append(cand.reason)
-                exclude.append(first.key)
+                exclude += _excluded_by(first.key, cand.reason if not cand.success else "", pcfg)
                 plan = plan_pushes(config.planner, model, det.position[:2], goal, config=pcfg, feasible=feas,
                                    exclude_first=exclude)
             if cyc is None:  # outside the region, or no executable plan: push back toward the goal
                 push_back = True
-                for cand, th_b, d_b in _push_back_candidates(ctx, model, det, goal, pcfg, settings, 8, rejected):
+                for cand, th_b, d_b in _push_back_candidates(ctx, model, det, goal, pcfg, settings, 12, rejected):
                     start_det = det
                     c = run_cycle(ctx, det, th_b, d_b, rng, settings=settings, plan=cand, observer=observer)
                     if c.executed:

@@ -192,15 +192,17 @@ def write_reachability(rmap: ReachabilityMap, config: ReachabilityConfig, out_di
 
 
 def planner_coverage(rmap: ReachabilityMap, model: Any, goals: np.ndarray, *, planner: str = "inverse",
-                     step: float = 0.1, tolerance: float = 0.03) -> dict[str, Any]:
+                     step: float = 0.15, tolerance: float = 0.03, max_expansions: int = 400) -> dict[str, Any]:
     """The share of the region's ``step`` grid points from which the planner finds a plan to each goal,
     with the map as its feasibility test (pure planning, nothing simulated)."""
     from lfd.plan.push_planner import PlannerConfig, plan_pushes
-    from lfd.tasks.push_to import make_feasibility, region_grid
+    from lfd.tasks.push_to import PLAN_DISTANCES, make_feasibility, region_grid
 
     feas = make_feasibility(rmap)
     starts = region_grid(step)
-    cfg = PlannerConfig(tolerance=tolerance, max_expansions=3000, region_points=region_grid())
+    dists = PLAN_DISTANCES if model.uses_distance else (0.10,)
+    cfg = PlannerConfig(tolerance=tolerance, max_expansions=max_expansions, region_points=region_grid(),
+                        distances=dists, distance_bounds=(min(dists), max(dists)))
     out: dict[str, Any] = {"starts": len(starts), "goals": []}
     t0 = time.perf_counter()
     for g in np.asarray(goals, dtype=float).reshape(-1, 2):
