@@ -37,3 +37,45 @@ def test_calibration_refuses_coincident_pixels(uv):
 def test_calibration_refuses_coincident_table_points():
     with pytest.raises(InvalidInputError, match="degenerate"):
         fit_calibration([[10.0, 10.0], [200.0, 150.0]], [[0.1, 0.1], [0.1, 0.1]])
+
+
+
+
+def _write_demo_file(tmp_path: Path) -> Path:
+    import numpy as np
+
+    from lfd.io.demos import make_demo, write_demos
+
+    t = np.linspace(0.0, 1.0, 50)
+    demos = [make_demo(t, np.stack([1 - t, (1 - t) ** 2 + k * 0.05], axis=1) * 0.1) for k in range(2)]
+    return write_demos(tmp_path / "demos.h5", demos, task="test", frame="test")
+
+
+@pytest.mark.parametrize(("extra", "needle"), [
+    (["--step", "0"], "--step"),
+    (["--max-iter", "-5"], "--max-iter"),
+    (["--margin", "0"], "--margin"),
+    (["--min-rate", "-1"], "--min-rate"),
+    (["--trim-rest", "1.5"], "--trim-rest"),
+    (["--K", "0"], "--K"),
+    (["--out", "{tmp}"], "folder"),
+    (["--out", "{tmp}/model.txt"], ".h5"),
+    (["--out", "{tmp}/demos.h5"], "not a DS model"),
+])
+def test_train_seds_bad_options(tmp_path: Path, extra: list[str], needle: str):
+    demo_file = _write_demo_file(tmp_path)
+    before = {p: p.read_bytes() for p in tmp_path.iterdir()}
+    result = runner.invoke(app, ["train-seds", "--demos", str(demo_file), "--K", "1", "--max-iter", "5",
+                                 *[a.format(tmp=tmp_path) for a in extra]])
+    assert result.exit_code == 2, result.output
+    assert needle in result.output
+    assert "Traceback" not in result.output
+    assert {p: p.read_bytes() for p in tmp_path.iterdir()} == before
+
+
+@pytest.mark.parametrize(("extra", "needle"), [(["--step", "0"], "--step"), (["--n-random", "-3"], "--n-random")])
+def test_eval_seds_bad_options(tmp_path: Path, extra: list[str], needle: str):
+    demo_file = _write_demo_file(tmp_path)
+    result = runner.invoke(app, ["eval-seds", str(tmp_path / "missing.h5"), "--demos", str(demo_file), *extra])
+    assert result.exit_code == 2, result.output
+    assert needle in result.output

@@ -60,7 +60,7 @@ def test_margin_default_follows_the_library_and_min_rate_trim_rest(tmp_path):
     assert m["max_eig"] <= -4.0 * (1 - 1e-9)
     assert SEDSModel.load(out).metadata["min_rate"] == 2.0
     res = runner.invoke(app, ["train-seds", "--demos", str(demos), "--K", "2", "--min-rate", "-1", "--out", str(out)])
-    assert res.exit_code == 2 and "min_rate" in res.output
+    assert res.exit_code == 2 and "--min-rate" in res.output
 
 
 def test_select_k_bic(tmp_path):

@@ -4,6 +4,7 @@ evaluate it."""
 from __future__ import annotations
 
 import json
+import math
 from pathlib import Path
 from typing import TYPE_CHECKING, Annotated
 
@@ -92,6 +93,9 @@ def train_seds(
         raise InvalidInputError(f"--select-k: expected one of ['aic', 'bic'], got {select_k!r}")
     if trials < 1:
         raise InvalidInputError(f"--trials: expected >= 1, got {trials}")
+    _check_common(step=step, max_iter=max_iter, margin=margin, min_rate=min_rate, trim_rest=trim_rest,
+                  K=K)
+    _check_out(out)
     loaded = load_demos(demos)
     X, Xd, att = stack_demos(loaded, step=step, trim_rest=trim_rest)
     units, frame = _units_and_frame(demos)
@@ -131,6 +135,33 @@ def train_seds(
     typer.echo(f"best trial seed {best.seed}: final error {best.final_error:.6g}, max eig {best.max_eig:.4g}, "
                f"guaranteed contraction rate {best.contraction_rate:.4g} /s")
     typer.echo(f"wrote {out}, {png}, {mpath}")
+
+
+def _check_common(*, step: int, max_iter: int = 1, margin: float = DEFAULT_MARGIN, min_rate: float | None = None,
+                  trim_rest: float | None = None, K: int | None = None) -> None:
+    """Refuse out-of-range training/evaluation options before any work (one clear message each)."""
+    if step < 1:
+        raise InvalidInputError(f"--step: expected an integer >= 1 (every step-th sample), got {step}")
+    if max_iter < 1:
+        raise InvalidInputError(f"--max-iter: expected >= 1, got {max_iter}")
+    if not (margin > 0 and math.isfinite(margin)):
+        raise InvalidInputError(f"--margin: expected a positive finite number, got {margin}")
+    if min_rate is not None and not (min_rate > 0 and math.isfinite(min_rate)):
+        raise InvalidInputError(f"--min-rate: expected a positive rate [1/s], got {min_rate}")
+    if trim_rest is not None and not 0 < trim_rest < 1:
+        raise InvalidInputError(f"--trim-rest: expected a fraction of the peak speed in (0, 1), got {trim_rest}")
+    if K is not None and K < 1:
+        raise InvalidInputError(f"--K: expected >= 1 Gaussians, got {K}")
+
+
+def _check_out(out: Path) -> None:
+    """The model file must be an ``.h5`` path that is not a folder and not another kind of file."""
+    if out.is_dir():
+        raise InvalidInputError(f"--out '{out}' is a folder; give the model file path, e.g. {out / 'model.h5'}")
+    if out.suffix.lower() not in (".h5", ".hdf5"):
+        raise InvalidInputError(f"--out '{out}': expected an HDF5 model file ending in .h5")
+    if out.exists() and not _is_seds_model(out):
+        raise InvalidInputError(f"--out '{out}' exists and is not a DS model file; refusing to overwrite it")
 
 
 def _train_lpvds(X: np.ndarray, Xd: np.ndarray, att: np.ndarray, loaded: list[Demo], *, K: int | None, seed: int,
@@ -235,6 +266,9 @@ def eval_seds(
     from lfd.learn.dynamical_system import load_ds, model_kind, speed_ratio
     from lfd.learn.metrics import converged_fraction, evaluate_ds, random_starts
 
+    _check_common(step=step)
+    if n_random < 0:
+        raise InvalidInputError(f"--n-random: expected >= 0 random starts, got {n_random}")
     model = load_ds(model_path)
     loaded = [d.subsample(step) for d in load_demos(demos)]
     if loaded[0].dim != model.d:
