@@ -253,3 +253,13 @@ def test_stack_pushes_empty_or_bad_dataset(tmp_path):
     (tmp_path / "bad.h5").write_text("garbage")
     with pytest.raises(LfdError):
         stack_pushes(tmp_path / "bad.h5")
+
+
+def test_push_model_modules_do_not_import_mujoco():
+    import subprocess
+    import sys
+
+    code = ("import sys, lfd.learn.push_regression, lfd.learn.push_baselines, lfd.learn.push_regressors, "
+            "lfd.io.push_models; print('mujoco' in sys.modules)")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "False"
