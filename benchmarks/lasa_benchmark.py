@@ -74,7 +74,7 @@ def _fit(method: str, X: np.ndarray, Xd: np.ndarray, att: np.ndarray, args: argp
         K = args.K or choose_k(X, Xd, k_max=15, seed=args.seed, subsample=args.bic_subsample)
         best, runs = fit_seds_trials(X, Xd, K, trials=args.trials, seed=args.seed, objective=args.objective,
                                      max_iter=args.max_iter, attractor=att, margin=args.margin, init=args.init,
-                                     gating_iter=args.gating_iter)
+                                     gating_iter=args.gating_iter, speed_factor=args.seds_speed_factor)
         return best.model, K, statistics.median(r.time_s for r in runs), {
             "max_eig": best.max_eig, "final_error": best.final_error, "iterations": best.iterations}
     r = fit_lpvds(X, Xd, args.K, gating=args.gating, seed=args.seed, margin=args.margin,
@@ -141,6 +141,8 @@ def main() -> int:
     ap.add_argument("--max-rate", type=float, default=DEFAULT_MAX_RATE, help="LPV-DS stiffness bound (relative)")
     ap.add_argument("--speed-factor", type=float, default=DEFAULT_SPEED_FACTOR,
                     help="LPV-DS speed cap, multiple of the fastest training speed")
+    ap.add_argument("--seds-speed-factor", type=float, default=None,
+                    help="SEDS speed cap, multiple of the fastest training speed (default: none)")
     ap.add_argument("--lpv-bic-subsample", type=int, default=DEFAULT_BIC_SUBSAMPLE,
                     help="LPV-DS: gating EM and BIC on every n-th sample")
     ap.add_argument("--tube", type=float, default=DEFAULT_TUBE,

@@ -201,3 +201,24 @@ def test_lasa_angle_short_fit_converges():
     starts = np.array([d.pos[0] for d in demos])
     ro = best.model.rollout(starts, dt=0.01, max_steps=20_000, tol=1.0, keep_paths=False)
     assert ro.converged.all()
+
+
+def test_speed_cap_bounds_the_field_keeps_stability_and_survives_the_file(tmp_path):
+    """``speed_factor`` caps |f| at that multiple of the fastest training speed everywhere, the capped
+    field still arrives from far away, and the cap is part of the saved model."""
+    t = np.linspace(0.0, 1.0, 120)
+    X = np.stack([np.cos(3 * t) * (1 - t), np.sin(3 * t) * (1 - t)], axis=1)
+    Xd = np.gradient(X, t, axis=0)
+    model = fit_seds(X, Xd, 2, max_iter=30, speed_factor=1.5).model
+    vmax = 1.5 * np.linalg.norm(Xd, axis=1).max()
+    assert model.max_speed == pytest.approx(vmax)
+    far = np.random.default_rng(0).uniform(-50.0, 50.0, (500, 2))
+    speeds = np.linalg.norm(model.velocity(far), axis=1)
+    assert speeds.max() <= vmax * (1 + 1e-12)
+    uncapped = SEDSModel(model.priors, model.means, model.covariances, model.attractor)
+    assert np.linalg.norm(uncapped.velocity(far), axis=1).max() > vmax  # the cap is what bounds it
+    assert np.allclose(model.velocity_one(far[0]), model.velocity(far[:1])[0])
+    assert model.rollout(far[:10], dt=0.01, max_steps=20_000, tol=0.01, keep_paths=False).converged.all()
+    loaded = SEDSModel.load(model.save(tmp_path / "capped.h5"))
+    assert loaded.max_speed == pytest.approx(vmax)
+    assert np.array_equal(loaded.velocity(far), model.velocity(far))

@@ -50,8 +50,9 @@ def train_seds(
     gating: Annotated[str, typer.Option(help="lpvds: gating GMM on positions + heading (pc) or positions (em)")] = "pc",
     max_rate: Annotated[float, typer.Option("--max-rate", help="lpvds: stiffness bound relative to the data's rate "
                                             "rms|xdot| / rms|x|")] = DEFAULT_MAX_RATE,
-    speed_factor: Annotated[float, typer.Option("--speed-factor", help="lpvds: speed cap as a multiple of the "
-                                                "fastest demonstrated speed (0: no cap)")] = DEFAULT_SPEED_FACTOR,
+    speed_factor: Annotated[float | None, typer.Option(
+        "--speed-factor", help="speed cap as a multiple of the fastest demonstrated speed (0: no cap; default "
+        f"{DEFAULT_SPEED_FACTOR} for lpvds, no cap for seds)")] = None,
     direction_weight: Annotated[float, typer.Option("--direction-weight", help="lpvds: heading weight of the pc "
                                                     "gating")] = DEFAULT_DIRECTION_WEIGHT,
     out: Annotated[Path, typer.Option(help="model file (HDF5); <stem>.png and the metrics (metrics.json, or "
@@ -85,14 +86,17 @@ def train_seds(
         for name, val in (("--max-rate", max_rate), ("--direction-weight", direction_weight)):
             if not val > 0:
                 raise InvalidInputError(f"{name}: expected a positive number, got {val}")
-        if not speed_factor >= 0:
-            raise InvalidInputError(f"--speed-factor: expected >= 0 (0: no cap), got {speed_factor}")
+
     if objective not in OBJECTIVES:
         raise InvalidInputError(f"--objective: expected one of {list(OBJECTIVES)}, got {objective!r}")
     if select_k not in ("bic", "aic"):
         raise InvalidInputError(f"--select-k: expected one of ['aic', 'bic'], got {select_k!r}")
     if trials < 1:
         raise InvalidInputError(f"--trials: expected >= 1, got {trials}")
+    if speed_factor is not None and not (speed_factor >= 0 and math.isfinite(speed_factor)):
+        raise InvalidInputError(f"--speed-factor: expected >= 0 (0: no cap), got {speed_factor}")
+    if speed_factor is None:
+        speed_factor = DEFAULT_SPEED_FACTOR if method == "lpvds" else 0.0
     _check_common(step=step, max_iter=max_iter, margin=margin, min_rate=min_rate, trim_rest=trim_rest,
                   K=K)
     _check_out(out)
@@ -112,7 +116,7 @@ def train_seds(
         task = progress.add_task(f"SEDS K={K} {objective}", total=trials)
         for i in range(trials):
             r = fit_seds(X, Xd, K, objective=objective, max_iter=max_iter, seed=seed + i, margin=margin,
-                         attractor=att, min_rate=min_rate)
+                         attractor=att, min_rate=min_rate, speed_factor=speed_factor or None)
             runs.append(r)
             progress.console.print(f"trial {i + 1}/{trials} (seed {seed + i}): final error {r.final_error:.6g} "
                                    f"rmse {r.rmse:.4g} iterations {r.iterations} time {r.time_s:.2f}s")
@@ -129,6 +133,7 @@ def train_seds(
                "rmse_train": best.rmse, "iterations": best.iterations, "time_s": best.time_s,
                "max_eig": best.max_eig, "margin": margin, "min_rate": min_rate,
                "contraction_rate_per_s": best.contraction_rate, "trim_rest": trim_rest,
+               "speed_factor": speed_factor, "max_speed": model.max_speed,
                "trial_errors": [r.final_error for r in runs],
                "n_demos": len(loaded), "n_samples": len(X), "model": out, "plot": png}
     mpath = write_metrics(metrics_path(out), metrics)

@@ -74,6 +74,28 @@ class DynamicalSystem(Protocol):
         ...
 
 
+def cap_speed(V: np.ndarray, max_speed: float | None) -> np.ndarray:
+    """Scale each velocity row (N, d) down to at most ``max_speed`` [units/s], in place; None: unchanged.
+
+    A positive scalar factor keeps the direction, so a Lyapunov function that decreases along ``f``
+    still decreases along the capped field: the cap bounds speed without touching stability."""
+    if max_speed is not None:
+        s = np.sqrt(np.einsum("ij,ij->i", V, V))
+        over = s > max_speed
+        if over.any():
+            V[over] *= (max_speed / s[over])[:, None]
+    return V
+
+
+def cap_speed_one(v: np.ndarray, max_speed: float | None) -> np.ndarray:
+    """:func:`cap_speed` for one velocity (d,), in place (control-loop speed)."""
+    if max_speed is not None:
+        s = float(np.sqrt(v @ v))
+        if s > max_speed:
+            v *= max_speed / s
+    return v
+
+
 def euler_rollout(
     f_rel: Callable[[np.ndarray], np.ndarray],
     attractor: np.ndarray,

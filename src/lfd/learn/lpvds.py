@@ -52,7 +52,7 @@ import numpy as np
 import numpy.typing as npt
 
 from lfd.errors import InvalidInputError, TrainingError
-from lfd.learn.dynamical_system import Rollout, euler_rollout
+from lfd.learn.dynamical_system import Rollout, cap_speed, cap_speed_one, euler_rollout
 from lfd.learn.gmm import GaussianMixture, select_k
 from lfd.learn.gmr import GMR
 from lfd.validation import check_array, check_positive
@@ -139,13 +139,7 @@ class LPVDSModel:
 
     def _field(self, Xrel: np.ndarray) -> np.ndarray:
         """Batch field on positions relative to the attractor (N, d) -> (N, d)."""
-        V = self._gmr._mean(Xrel)
-        if self.max_speed is not None:
-            s = np.sqrt(np.einsum("ij,ij->i", V, V))
-            over = s > self.max_speed
-            if over.any():
-                V[over] *= (self.max_speed / s[over])[:, None]
-        return V
+        return cap_speed(self._gmr._mean(Xrel), self.max_speed)
 
     def velocity(self, X: npt.ArrayLike) -> np.ndarray:
         """Velocities at positions ``X`` (data frame), shape (N, d) -> (N, d), data units per second."""
@@ -154,12 +148,7 @@ class LPVDSModel:
 
     def velocity_one(self, x: np.ndarray) -> np.ndarray:
         """Fast single query for control loops: ``x`` float64 of shape (d,), no validation."""
-        v = self._gmr.predict_one(x - self.attractor)
-        if self.max_speed is not None:
-            s = float(np.sqrt(v @ v))
-            if s > self.max_speed:
-                v *= self.max_speed / s
-        return v
+        return cap_speed_one(self._gmr.predict_one(x - self.attractor), self.max_speed)
 
     def lyapunov_eigs(self) -> np.ndarray:
         """Eigenvalues of ``P^(-1/2) (A_k^T P + P A_k) P^(-1/2)``, shape (K, d) (all < 0: stable)."""

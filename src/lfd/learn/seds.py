@@ -37,7 +37,7 @@ import numpy as np
 import numpy.typing as npt
 
 from lfd.errors import InvalidInputError, TrainingError
-from lfd.learn.dynamical_system import Rollout, euler_rollout
+from lfd.learn.dynamical_system import Rollout, cap_speed, cap_speed_one, euler_rollout
 from lfd.learn.gmm import GaussianMixture, select_k
 from lfd.learn.gmr import GMR
 from lfd.validation import check_array, check_positive
@@ -88,6 +88,13 @@ class SEDSModel:
         self.metadata: dict[str, Any] = dict(metadata or {})
         self.d, self.n_components = d, K
         self._gmr = GMR(self.priors, self.means, self.covariances, list(range(d)), list(range(d, 2 * d)))
+        vmax = self.metadata.get("max_speed")
+        #: Speed cap [data units/s] (metadata ``max_speed``; None: the plain GMR field).
+        self.max_speed = None if vmax is None else check_positive(float(vmax), "max_speed")
+
+    def _field(self, Xrel: np.ndarray) -> np.ndarray:
+        """Batch field on positions relative to the attractor (N, d) -> (N, d), speed-capped if set."""
+        return cap_speed(self._gmr._mean(Xrel), self.max_speed)
 
     @property
     def A(self) -> np.ndarray:
@@ -97,11 +104,11 @@ class SEDSModel:
     def velocity(self, X: npt.ArrayLike) -> np.ndarray:
         """Velocities at positions ``X`` (data frame), shape (N, d) -> (N, d), in data units per second."""
         X = check_array(X, "X", (None, self.d))
-        return self._gmr._mean(X - self.attractor)
+        return self._field(X - self.attractor)
 
     def velocity_one(self, x: np.ndarray) -> np.ndarray:
         """Fast single query for control loops: ``x`` float64 of shape (d,), no validation."""
-        return self._gmr.predict_one(x - self.attractor)
+        return cap_speed_one(self._gmr.predict_one(x - self.attractor), self.max_speed)
 
     def check_stability(self, raise_on_fail: bool = True) -> float:
         """Largest eigenvalue of ``A_k + A_k^T`` over all k (negative means globally stable).
@@ -137,7 +144,7 @@ class SEDSModel:
             tol: a trajectory stops once within ``tol`` (data units) of the attractor.
             keep_paths: return the visited states (memory ~ steps * M * d floats).
         """
-        return euler_rollout(self._gmr._mean, self.attractor, x0, dt, max_steps, tol, keep_paths)
+        return euler_rollout(self._field, self.attractor, x0, dt, max_steps, tol, keep_paths)
 
     def save(self, path: str | Path) -> Path:
         """Write the model (HDF5; layout in the README). Refuses an unstable model."""
@@ -487,6 +494,7 @@ def fit_seds(
     init: str = "ls",
     gating_iter: int | None = None,
     min_rate: float | None = None,
+    speed_factor: float | None = None,
 ) -> TrainResult:
     """Train SEDS on positions relative to the target and their velocities.
 
@@ -520,6 +528,10 @@ def fit_seds(
             Katana pick model with margin 0.03: 0.024 /s, 22-55 s to arrive from starts beside the demos).
             None (default): ``margin`` alone. It costs accuracy where the demonstrations move slower
             than ``min_rate |x|`` (e.g. their resting starts).
+        speed_factor: cap the field's speed at this multiple of the fastest training speed:
+            ``f(x) = g(x) min(1, max_speed / |g(x)|)`` (model metadata ``max_speed`` [units/s]). A positive
+            scalar factor keeps every Lyapunov decrease, so stability holds; the exponential rate bound
+            then holds only where ``|g(x)| <= max_speed``. None (default): no cap.
 
     Returns:
         a :class:`TrainResult` whose model has passed :meth:`SEDSModel.check_stability`.
@@ -597,6 +609,9 @@ def fit_seds(
             "gating_iter": n_fixed, "contraction_rate": eps * sv / sx}
     if min_rate is not None:
         meta["min_rate"] = float(min_rate)
+    if speed_factor is not None:  # the cap scales f(x) by a positive factor: stability is untouched
+        meta["speed_factor"] = check_positive(speed_factor, "speed_factor")
+        meta["max_speed"] = meta["speed_factor"] * float(np.linalg.norm(Xd, axis=1).max())
     model = SEDSModel(p["pi"], means, cov, att, meta)
     max_eig = model.check_stability()
     v = model.velocity(X + att)
