@@ -610,8 +610,9 @@ def fit_seds(
     if min_rate is not None:
         meta["min_rate"] = float(min_rate)
     if speed_factor is not None:  # the cap scales f(x) by a positive factor: stability is untouched
-        meta["speed_factor"] = check_positive(speed_factor, "speed_factor")
-        meta["max_speed"] = meta["speed_factor"] * float(np.linalg.norm(Xd, axis=1).max())
+        factor = check_positive(speed_factor, "speed_factor")
+        meta["speed_factor"] = factor
+        meta["max_speed"] = factor * float(np.linalg.norm(Xd, axis=1).max())
     model = SEDSModel(p["pi"], means, cov, att, meta)
     max_eig = model.check_stability()
     v = model.velocity(X + att)
