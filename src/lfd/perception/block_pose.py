@@ -41,6 +41,7 @@ class Footprint:
         length, width: sides of the minimum-area rectangle [m], ``length >= width``.
         axis_yaw: direction of the long side [rad], in (-pi/2, pi/2].
         area_px: blob size [px].
+        hue_deg: mean hue of the blob's central pixels [deg] (NaN if not measured).
     """
 
     xy: np.ndarray
@@ -48,6 +49,7 @@ class Footprint:
     width: float
     axis_yaw: float
     area_px: int
+    hue_deg: float = float("nan")
 
     @property
     def elongation(self) -> float:
@@ -56,7 +58,7 @@ class Footprint:
 
     def to_dict(self) -> dict[str, object]:
         return {"xy": self.xy.tolist(), "length_m": self.length, "width_m": self.width,
-                "axis_yaw": self.axis_yaw, "area_px": self.area_px}
+                "axis_yaw": self.axis_yaw, "area_px": self.area_px, "hue_deg": self.hue_deg}
 
 
 def _wrap_half(a: float) -> float:
@@ -184,7 +186,18 @@ def wrist_block_pose(image: npt.ArrayLike, cam2world: npt.ArrayLike, intrinsics:
     rays = rays_cam @ t[:3, :3].T
     lam = (plane_z - t[2, 3]) / rays[:, 2]
     pts = t[:3, 3] + lam[:, None] * rays
-    return footprint_of(pts[:, :2], int(len(us)))
+    fp = footprint_of(pts[:, :2], int(len(us)))
+    return Footprint(fp.xy, fp.length, fp.width, fp.axis_yaw, fp.area_px, float(h0 % 360.0))
+
+
+#: Hue [deg] of the blocks' colour names (:attr:`lfd.sim.katana_scene.BlockInfo.colour`), from the scene's
+#: material colours (e.g. red 0.85 0.12 0.1 -> 1 deg).
+COLOUR_HUE_DEG = {"red": 1.0, "yellow": 49.0, "green": 131.0, "blue": 224.0, "purple": 289.0}
+
+
+def hue_distance(a: float, b: float) -> float:
+    """Circular distance between two hues [deg]."""
+    return float(abs((a - b + 180.0) % 360.0 - 180.0))
 
 
 def block_yaw(footprint: Footprint, size_xy: tuple[float, float], rotation_symmetric: bool = False) -> float:
@@ -208,12 +221,14 @@ def yaw_error(a: float, b: float, period: float) -> float:
 
 
 __all__ = [
+    "COLOUR_HUE_DEG",
     "Footprint",
     "OverheadDetection",
     "block_yaw",
     "chroma",
     "detect_blocks",
     "footprint_of",
+    "hue_distance",
     "wrist_block_pose",
     "yaw_error",
 ]

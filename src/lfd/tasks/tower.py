@@ -37,7 +37,14 @@ from typing import Any
 import numpy as np
 
 from lfd.errors import InvalidInputError, UnreachableError
-from lfd.perception.block_pose import Footprint, block_yaw, detect_blocks, wrist_block_pose
+from lfd.perception.block_pose import (
+    COLOUR_HUE_DEG,
+    Footprint,
+    block_yaw,
+    detect_blocks,
+    hue_distance,
+    wrist_block_pose,
+)
 from lfd.plan.stacking import STRATEGIES, BlockGeometry, StackPlan, plan_stack
 from lfd.sim.katana_scene import (
     BLOCKS,
@@ -58,6 +65,12 @@ FAIL_COLLISION = "collision"
 FAIL_COLLAPSE = "collapse"
 FAILURE_CLASSES = (FAIL_RECOGNITION, FAIL_LOCALISATION, FAIL_GRASP, FAIL_REACH, FAIL_COLLISION, FAIL_COLLAPSE)
 UNKNOWN_BLOCK = "block_unknown"
+#: Katana finger size (ROBOTS.md): thickness along the closing axis and width across it [m].
+FINGER_THICKNESS = 0.0255
+FINGER_WIDTH = 0.056
+#: Free distance [m] between a scattered block's footprint and the tower spot (and the capture cross):
+#: the tower's bottom brick reaches 5.5 cm from the axis, and open fingers need room beside it.
+SPOT_CLEARANCE = 0.09
 
 Progress = Callable[[str, int, int], None]
 
@@ -74,7 +87,10 @@ class TowerConfig:
         calibration, pca, pick_model, place_model: model files (calibration JSON, PCA folder, SEDS HDF5).
         out: output folder; video: record an MP4 from the front camera.
         wait_s: simulated wait before the stability check [s]; moved_tol: "stood" threshold [m].
-        max_grasp_tries: attempts per block; overhead_supersample: overhead render scale.
+        max_grasp_tries: attempts per block; max_replans: re-plans after a failed placement check;
+        release_clearance: the held block is let go this far [m] above its support (a block that slipped
+        a few mm down in the fingers then still lands without the arm pressing on the tower);
+        overhead_supersample: overhead render scale.
         use_ds: drive approach and transport by the SEDS models (False: joint-space moves, for tests).
         ds_max_time: give up a DS segment after this long [s].
     """
@@ -91,6 +107,8 @@ class TowerConfig:
     wait_s: float = 5.0
     moved_tol: float = 0.01
     max_grasp_tries: int = 2
+    max_replans: int = 2
+    release_clearance: float = 0.008
     overhead_supersample: int = 2
     use_ds: bool = True
     ds_max_time: float = 15.0
@@ -206,9 +224,10 @@ def scatter(cell, names: tuple[str, ...], seed: int) -> dict[str, tuple[np.ndarr
     from lfd.sim.katana_scene import apply_layout
 
     trained = [n for n in BLOCKS if n in names]
-    layout = random_block_layout(np.random.default_rng(seed), cell, trained)
+    layout = random_block_layout(np.random.default_rng(seed), cell, trained, spot_clearance=SPOT_CLEARANCE)
     if UNKNOWN_BLOCK in names:  # not in the catalogue: a reachable free spot by the same sampler's rules
-        extra = random_block_layout(np.random.default_rng([seed, 1]), cell, [*trained, "block_cube"])
+        extra = random_block_layout(np.random.default_rng([seed, 1]), cell, [*trained, "block_cube"],
+                                    spot_clearance=SPOT_CLEARANCE)
         pos, yaw = extra["block_cube"]
         if all(np.linalg.norm(pos[:2] - p[:2]) > 0.08 for p, _ in layout.values()):
             layout[UNKNOWN_BLOCK] = (np.array([pos[0], pos[1], 0.0125]), yaw)
@@ -342,7 +361,7 @@ class TowerBuilder:
         if n <= 1:
             return []
         r = float(np.clip(max(np.hypot(a[0], a[1]), np.hypot(b[0], b[1])), 0.2, 0.25))
-        z = max(a[2], b[2])
+        z = max(a[2], b[2]) if a[2] < b[2] + 0.05 else b[2]  # from high up (home): at the target's height
         out = []
         for k in range(1, n):
             th = th0 + turn * k / n
@@ -378,11 +397,34 @@ class TowerBuilder:
                     raise BuildFailure(FAIL_COLLISION, f"{what}: the arm touched an obstacle during the DS run")
                 if not run.converged and run.final_error_m > (0.005 if last else 0.02):
                     raise BuildFailure(FAIL_REACH, f"{what}: {run.reason}")
+                if last:
+                    self.reorient(leg, yaw, what)
                 continue
             sol = solve_top_down(self.ik, leg, yaw, cell=self.cell, q0=self.arm.q)
             if not sol.success:
                 raise BuildFailure(FAIL_REACH, f"{what}: {sol.reason}")
             self._fail_motion(move_to_joints(self.arm, sol.q, speed_scale=0.6, observer=self.observer), what)
+
+    def reorient(self, target: np.ndarray, yaw: float, what: str, tilt_tol: float = 0.025,
+                 yaw_tol: float = 0.035) -> None:
+        """After a DS run whose IK could not hold the top-down pose all the way (the wrist roll ran into its
+        limit on a long swing and IK fell back to axis-only or position-only): if the tool is tilted more
+        than ``tilt_tol`` [rad] or turned more than ``yaw_tol`` [rad] (modulo pi: the grasp is symmetric)
+        from ``yaw``, move in joint space to the exact top-down pose at ``target`` [m, world]."""
+        from lfd.control.motion import move_to_joints
+        from lfd.robots.katana import solve_top_down
+        from lfd.tasks.ds_execution import current_yaw
+
+        rot = self.arm.tool_pose()[1]
+        tilt = float(np.arccos(np.clip(-rot[2, 0], -1.0, 1.0)))
+        dyaw = abs((current_yaw(self.arm) - yaw + np.pi / 2) % np.pi - np.pi / 2)
+        if tilt <= tilt_tol and dyaw <= yaw_tol:
+            return
+        sol = solve_top_down(self.ik, target, yaw, cell=self.cell, q0=self.arm.q)
+        if not sol.success:
+            raise BuildFailure(FAIL_REACH, f"{what}: no top-down pose to turn the wrist to: {sol.reason}")
+        self.log.add("reorient", self.t, what=what, tilt_rad=tilt, yaw_error_rad=dyaw)
+        self._fail_motion(move_to_joints(self.arm, sol.q, speed_scale=0.6, observer=self.observer), what)
 
     def highest_reachable(self, xy: np.ndarray, z_low: float, z_high: float, yaw: float) -> float:
         """Highest tool height [m] in [z_low, z_high] (1 cm steps) with a top-down pose above ``xy``."""
@@ -412,37 +454,87 @@ class TowerBuilder:
         """A tool yaw of ``yaws`` (or that yaw + pi: the same two-finger grasp) with top-down IK solutions at
         both ends of the vertical line above ``xy`` [m, world] from ``z_low`` up to the highest top in
         [``z_min_high``, ``z_high``] (1 cm steps), on one wrist branch: (exact yaw [rad, world], top [m])."""
-        from lfd.robots.katana import solve_top_down
 
         tops = np.arange(z_high, (z_high if z_min_high is None else z_min_high) - 1e-9, -0.01)
         for top in tops:
             for y in yaws:
                 for cand in (y, y + np.pi):
-                    hi = solve_top_down(self.ik, np.array([xy[0], xy[1], top]), cand, cell=self.cell,
-                                        q0=self.arm.q, symmetric=False)
-                    if not hi.success:
-                        continue
-                    lo = solve_top_down(self.ik, np.array([xy[0], xy[1], z_low]), cand, cell=self.cell, q0=hi.q,
-                                        symmetric=False)
-                    if lo.success:
+                    if self._line_ok(xy, top, z_low, cand):
                         return float((cand + np.pi) % (2 * np.pi) - np.pi), float(top)
         return None
 
+    def _line_ok(self, xy: np.ndarray, z_high: float, z_low: float, yaw: float, step: float = 0.02) -> bool:
+        """Top-down IK solutions every ``step`` [m] down the vertical line, each warm-started from the one
+        above and no joint jumping more than 0.3 rad between them (one wrist branch all the way)."""
+        from lfd.robots.katana import solve_top_down
+
+        zs = np.unique(np.concatenate([np.arange(z_high, z_low, -step), [z_low]]))[::-1]
+        q_prev = None
+        for z in zs:
+            res = solve_top_down(self.ik, np.array([xy[0], xy[1], z]), yaw, cell=self.cell,
+                                 q0=self.arm.q if q_prev is None else q_prev, symmetric=False)
+            if not res.success or (q_prev is not None and np.max(np.abs(res.q - q_prev)) > 0.3):
+                return False
+            q_prev = res.q
+        return True
+
+    def obstacles(self, est: Estimate) -> list[tuple[np.ndarray, float]]:
+        """What the open fingers must not touch near ``est``: the tower (its widest believed block) and
+        every other block the robot has seen and not stacked, as (xy [m, world], radius [m]) circles."""
+        out = []
+        if self.tower:
+            out.append((self.spot[:2], max(block_info(n).footprint_radius for n in self.tower)))
+        for e in self.estimates:
+            if e.label in self.tower or e is est or np.linalg.norm(e.xy - est.xy) < 0.01:
+                continue
+            r = block_info(e.label).footprint_radius if e.label in BLOCKS else 0.03
+            out.append((e.xy, r))
+        return out
+
+    @staticmethod
+    def finger_clearance(xy: np.ndarray, yaw: float, opening: float,
+                         obstacles: list[tuple[np.ndarray, float]]) -> float:
+        """Smallest distance [m] between the open fingers' footprint (a rectangle about ``xy``: half
+        ``opening`` plus a finger's thickness along the closing axis, half a finger's width across) and
+        the obstacle circles; +inf without obstacles."""
+        close = np.array([-np.sin(yaw), np.cos(yaw)])
+        across = np.array([close[1], -close[0]])
+        half = np.array([opening / 2 + FINGER_THICKNESS, FINGER_WIDTH / 2])
+        best = np.inf
+        for c, r in obstacles:
+            d = np.asarray(c) - xy
+            local = np.abs(np.array([d @ close, d @ across]))
+            gap = float(np.linalg.norm(np.maximum(local - half, 0.0))) - r
+            best = min(best, gap)
+        return best
+
     def grasp_line(self, est: Estimate, z_want: float) -> tuple[float, float]:
-        """Tool yaw and hover height for a top-down grasp of ``est``: the listed offsets, closest to the
-        place yaw first (least wrist turn during transport), on the highest reachable vertical line up to
-        ``z_want`` (at least 6 cm above the grasp)."""
+        """Tool yaw and hover height for a top-down grasp of ``est``: the listed offsets, those whose open
+        fingers keep 8 mm from the tower and the other blocks first, then closest to the place yaw (least
+        wrist turn during transport); the highest reachable vertical line up to ``z_want`` (at least 6 cm
+        above the grasp)."""
         info = block_info(est.label)
         if info.rotation_symmetric:
-            cands = [self.place_yaw + k * np.pi / 4 for k in (0, 1, -1, 2, -2)]
+            cands = [self.place_yaw + k * np.pi / 8 for k in range(8)]
         else:
-            cands = sorted((est.yaw + o for o in info.grasp_yaw_offsets),
-                           key=lambda y: abs((y - self.place_yaw + np.pi / 2) % np.pi - np.pi / 2))
+            cands = [est.yaw + o for o in info.grasp_yaw_offsets]
+        obst = self.obstacles(est)
+        opening = self.opening(est.label)
+
+        def key(y: float) -> tuple[bool, float]:
+            clear = self.finger_clearance(est.xy, y, opening, obst)
+            return clear < 0.008, abs((y - self.place_yaw + np.pi / 2) % np.pi - np.pi / 2) - min(clear, 0.0)
+
+        cands.sort(key=key)
         res = self.line_yaw(est.xy, z_want, info.grasp_height, cands, z_min_high=info.grasp_height + 0.06)
         if res is None:
             raise BuildFailure(FAIL_REACH, f"{est.label} at ({est.xy[0]:.3f}, {est.xy[1]:.3f}): no top-down grasp "
                                            "reachable along a vertical descent")
         return res
+
+    def opening(self, name: str) -> float:
+        """Finger gap [m] before a grasp: the block's grasp width plus 2.5 cm, at most fully open."""
+        return float(min(self.arm.spec.gripper_open, block_info(name).grasp_width + 0.025))
 
     # ---------------------------------------------------------------- one block
     def pick(self, est: Estimate) -> float:
@@ -456,7 +548,7 @@ class TowerBuilder:
             z_want = max(self.clear_height(), self.tower_top + info.grasp_height + 0.03)
             yaw, z_hover = self.grasp_line(est, z_want)
             self.rise()
-            self.arm.set_gripper(spec.gripper_open)
+            self.arm.set_gripper(self.opening(est.label))
             hover = np.array([est.xy[0], est.xy[1], z_hover])
             self.reach(self.pick_model, hover, yaw, f"approach {est.label}")
             self.straight(info.grasp_height, what=f"descend to {est.label}")
@@ -490,7 +582,7 @@ class TowerBuilder:
 
         info = block_info(name)
         z_carry = max(TRANSIT_HEIGHT, support_z + info.grasp_height + 0.03)
-        z_low = support_z + info.grasp_height + 0.003
+        z_low = support_z + info.grasp_height + self.cfg.release_clearance
         line = self.line_yaw(self.spot[:2], z_carry, z_low, [self.place_yaw])
         if line is None:
             raise BuildFailure(FAIL_REACH, f"{name}: the tower top at {support_z * 1000:.0f} mm cannot be reached "
@@ -514,23 +606,41 @@ class TowerBuilder:
         self.rise()
 
     def verify_top(self, name: str) -> dict[str, Any]:
-        """Wrist look at the tower top: position error [m] and the top height from the apparent size."""
+        """Wrist look down the tower axis: which believed block is on top, and where.
+
+        The top outline is cast onto the plane of the planned top; for each prefix of the believed tower,
+        the outline its top block would give there (its known size, scaled by the camera's distance) is
+        compared with the measured one, and the best match is the number of blocks still standing.
+        ``ok``: all of them stand and the top block is within 12 mm of the tower axis."""
         from lfd.tasks.katana_setup import WRIST_CAMERA
 
-        info = block_info(name)
         img = self.cell.render_rgb(WRIST_CAMERA, 640, 480)
         pose = self.cell.camera_pose(WRIST_CAMERA)
-        fp = self.wrist_footprint(img, pose, self.tower_top)
+        plane = self.tower_top
+        fp = self.wrist_footprint(img, pose, plane)
         if fp is None:
-            return {"ok": False, "reason": "no block seen on the tower"}
+            return {"ok": False, "standing": 0, "reason": "no block seen on the tower"}
         cam_z = float(pose[2, 3])
-        ax, ay = apparent_size_xy(info, cam_z - (self.tower_top - info.height))
-        true_len = max(ax, ay)
-        z_est = cam_z - true_len * (cam_z - self.tower_top) / max(fp.length, 1e-6)
-        err = float(np.linalg.norm(fp.xy - self.spot[:2]))
-        ok = err < 0.012 and abs(z_est - self.tower_top) < 0.012
-        return {"ok": ok, "xy_error_m": err, "top_z_est_m": z_est, "top_z_planned_m": self.tower_top,
-                "footprint": fp.to_dict(), "reason": "" if ok else "top block not where the plan put it"}
+        best_k, best_err = 0, np.inf
+        z = 0.0
+        for k, n in enumerate(self.tower, 1):
+            info = block_info(n)
+            z_bottom, z = z, z + info.height
+            ax, ay = apparent_size_xy(info, cam_z - z_bottom)
+            scale = (cam_z - plane) / max(cam_z - z, 1e-6)
+            err = abs(max(ax, ay) * scale - fp.length) + abs(min(ax, ay) * scale - fp.width)
+            hue = COLOUR_HUE_DEG.get(info.colour)
+            if hue is not None and np.isfinite(fp.hue_deg) and hue_distance(hue, fp.hue_deg) > 35.0:
+                continue  # another colour: not this block
+            if err < best_err:
+                best_k, best_err = k, err
+        xy_err = float(np.linalg.norm(fp.xy - self.spot[:2]))
+        standing = best_k if best_err < 0.012 else 0
+        ok = standing == len(self.tower) and xy_err < 0.012
+        return {"ok": ok, "standing": standing, "size_error_m": float(best_err), "xy_error_m": xy_err,
+                "footprint": fp.to_dict(), "top_z_planned_m": self.tower_top,
+                "reason": "" if ok else (f"{name} not where the plan put it: the top looks like "
+                                         f"{self.tower[standing - 1] if standing else 'nothing known'}")}
 
     # ---------------------------------------------------------------- the whole build
     def survey(self) -> list[Estimate]:
@@ -571,21 +681,20 @@ class TowerBuilder:
             chk = self.verify_top(step.name)
             self.log.add("placement", self.t, label=step.name, support_z_m=step.support_z, **chk)
             done += 1
-            if not chk["ok"] and queue:
+            if not chk["ok"]:
+                if self.replans >= self.cfg.max_replans:
+                    raise BuildFailure(FAIL_COLLAPSE, f"{chk['reason']}; {self.replans} re-plans already")
                 self.replans += 1
-                ests = self.resurvey()
-                by_label = {e.label: e for e in ests if e.label in BLOCKS}
-                on_table = set(by_label)
-                keep = []
-                for n in self.tower:
-                    if n in on_table:
-                        break
-                    keep.append(n)
+                keep = self.tower[:chk["standing"]]
+                fallen = self.tower[chk["standing"]:]
                 self.tower = keep
                 self.tower_top = sum(block_info(n).height for n in keep)
+                ests = self.resurvey()
+                by_label = {e.label: e for e in ests if e.label in BLOCKS}
                 rest = [e for e in ests if e.label in BLOCKS and e.label not in keep]
                 plan = self.make_plan(rest, keep)
-                self.log.add("replan", self.t, tower=list(keep), **plan.to_dict())
+                self.log.add("replan", self.t, tower=list(keep), fallen=fallen,
+                             found=[e.label for e in rest], **plan.to_dict())
                 queue = list(plan.steps)
                 total = done + len(queue)
         if self.progress:
