@@ -74,8 +74,7 @@ def plot_reachability(rmap: Any, path: str | Path, *, title: str = "") -> Path:
     f = rmap.fraction
     step = float(rmap.x[1] - rmap.x[0]) if len(rmap.x) > 1 else 0.05
     ext = (rmap.x[0] - step / 2, rmap.x[-1] + step / 2, rmap.y[0] - step / 2, rmap.y[-1] + step / 2)
-    cmap = plt.get_cmap("viridis").copy()
-    cmap.set_bad("0.85")
+    cmap = plt.get_cmap("viridis").with_extremes(bad="0.85")
     im = ax.imshow(np.ma.masked_invalid(f), origin="lower", extent=ext, vmin=0, vmax=1, cmap=cmap)
     fig.colorbar(im, ax=ax, label=f"share of the {len(rmap.theta)} directions that can be pushed")
     _table(ax)
