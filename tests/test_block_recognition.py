@@ -38,7 +38,7 @@ def test_view_above_point_under_fence(model):
     cross = capture_cross_position(setup.cell)
     setup.cell.set_object_pose("block_brick", cross + np.array([0.0, 0.0, 0.015]), 0.3)
     with setup.cell.ground_truth_fence():
-        view = recognize_at(setup.cell, setup.arm, setup.ik, model, cross[:2])
+        view = recognize_at(setup.cell, setup.arm, setup.ik, model, cross[:2], clear_height=0.2)
     assert isinstance(view, BlockView) and view.ok and view.reason == ""
     assert view.image is not None and view.image.shape == (120, 160, 3)
     p, r = setup.arm.tool_pose()

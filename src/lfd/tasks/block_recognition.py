@@ -89,18 +89,26 @@ def view_pose(cell, xy_world: npt.ArrayLike, height: float | None = None) -> tup
 
 
 def move_to_view(cell, arm, ik, position: np.ndarray, yaw: float, *,  # noqa: ANN001
-                 observer: Observer | None = None, speed_scale: float = 0.8) -> str:
-    """Bring the tool top-down to ``position`` / ``yaw`` with the gripper open; '' or the failure reason."""
+                 observer: Observer | None = None, speed_scale: float = 0.8,
+                 clear_height: float | None = None) -> str:
+    """Bring the tool top-down to ``position`` / ``yaw`` with the gripper open; '' or the failure reason.
+
+    The tool first rises vertically to the view height if it is below it. With ``clear_height`` [m,
+    world] it rises to that height instead, makes the joint move there (above the view point) and then
+    goes straight down to the view: for leaving a tower taller than the view height.
+    """
     from lfd.control.motion import move_straight, move_to_joints
     from lfd.robots.katana import solve_top_down
 
     p_now = arm.tool_pose()[0]
-    if p_now[2] < position[2] - 0.01:  # rise vertically first: never sweep low over blocks or the tower
-        up = move_straight(arm, ik, np.array([p_now[0], p_now[1], position[2]]), speed=0.1, observer=observer,
+    via_z = position[2] if clear_height is None else max(float(clear_height), position[2])
+    if p_now[2] < via_z - 0.01:  # rise vertically first: never sweep low over blocks or the tower
+        up = move_straight(arm, ik, np.array([p_now[0], p_now[1], via_z]), speed=0.1, observer=observer,
                            settle_time=0.1)
         if not up.success:
-            return f"reach/IK: could not rise to the view height: {up.reason}"
-    res = solve_top_down(ik, position, yaw, cell=cell, q0=arm.q)
+            return f"reach/IK: could not rise to {via_z:.3f} m before the view: {up.reason}"
+    via = np.array([position[0], position[1], via_z])
+    res = solve_top_down(ik, via, yaw, cell=cell, q0=arm.q)
     if not res.success:
         return f"reach/IK: no top-down view pose above ({position[0]:.3f}, {position[1]:.3f}): {res.reason}"
     if arm.gripper_id is not None:
@@ -108,6 +116,10 @@ def move_to_view(cell, arm, ik, position: np.ndarray, yaw: float, *,  # noqa: AN
     motion = move_to_joints(arm, res.q, speed_scale=speed_scale, observer=observer)
     if not motion.success:
         return f"motion: could not reach the view pose: {motion.reason}"
+    if via_z > position[2] + 1e-4:
+        down = move_straight(arm, ik, position, speed=0.1, observer=observer, settle_time=0.2)
+        if not down.success:
+            return f"reach/IK: could not descend to the view height: {down.reason}"
     return ""
 
 
@@ -121,6 +133,7 @@ def recognize_at(
     height: float | None = None,
     observer: Observer | None = None,
     camera: str = WRIST_CAMERA,
+    clear_height: float | None = None,
 ) -> BlockView:
     """Move the wrist camera above ``xy_world`` [m, world] (table point of a detection), grab an image
     and classify it.
@@ -132,12 +145,15 @@ def recognize_at(
         height: tool height above the table for the view [m] (default :data:`VIEW_HEIGHT`, the height
             the training images were taken at).
         observer: called after every control step of the motion (video, logging).
+        camera: the camera to grab from (the wrist camera the model was trained on).
+        clear_height: optional travel height [m, world]: rise to it, move above the point, then go
+            straight down to the view (see :func:`move_to_view`); default: move at the view height.
 
     Returns:
         A :class:`BlockView`; ``reason`` says why when the view could not be reached (no image then).
     """
     pos, yaw = view_pose(cell, xy_world, height)
-    reason = move_to_view(cell, arm, ik, pos, yaw, observer=observer)
+    reason = move_to_view(cell, arm, ik, pos, yaw, observer=observer, clear_height=clear_height)
     if reason:
         return BlockView(UNKNOWN_NAME, float("nan"), None, pos, yaw, reason)
     bg = recognition.background
