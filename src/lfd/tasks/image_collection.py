@@ -1,4 +1,5 @@
-"""``lfd collect images``: wrist-camera images of each block on the capture cross (practical 2.2.3).
+"""``lfd collect images``: wrist-camera images of each block, on the capture cross (practical 2.2.3) and
+where the blocks really lie.
 
 As on the real robot: the arm goes to the image-capture pose above the marked cross (the practical's
 ``pca`` command: tool straight down, ``capture_height`` above the cross, gripper open so the fingers
@@ -8,14 +9,20 @@ the table), and the wrist camera grabs a 640 x 480 RGB image (``grab``). One ima
 is the background (``bknd``). Test images get lighting jitter (every light's position moved and its
 intensity scaled) unless told otherwise, so the test set has lighting the training set never saw.
 
+*Table shots* (:class:`Shot` ``place="table"``) photograph a block where the tower finds it: at a random
+spot and yaw inside the reach annulus, the other blocks scattered around, and the arm sent above it as
+:func:`lfd.tasks.block_recognition.recognize_at` sends it (the commanded point carries the overhead
+localisation's error), so its shadow and the neighbours are in view. Each image records ``view_uv``, the
+pixel where the commanded point appears (the pixel the object should be at).
+
 The collection is first *planned* (:func:`plan_image_collection`: every shot's object, yaw, offset and
 lighting drawn from one seeded generator) and then *executed* (:func:`collect_images`), which appends
 each image to the HDF5 file (:mod:`lfd.io.image_sets`) and flushes; rerunning the same command resumes
 after the last saved image.
 
 The scene has five blocks; ``UNKNOWN_BLOCK`` is an extra, untrained-looking block (an orange hexagonal
-nut-like prism) added to the cell here so that rejection of an untrained object can be measured while
-all five catalogue blocks are trained.
+nut-like prism) added to the cell by :mod:`lfd.tasks.katana_setup` so that rejection of an untrained
+object can be measured while all five catalogue blocks are trained.
 """
 
 from __future__ import annotations
