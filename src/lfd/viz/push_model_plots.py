@@ -67,6 +67,9 @@ def plot_learning_curves(path: str | Path, curves: dict[str, dict[str, Any]], ba
     for (name, v), ls in zip((baselines or {}).items(), ("--", ":", "-.", "--"), strict=False):
         ax.axhline(v * 100, color="grey", ls=ls, lw=1.2, label=name)
     ax.set_xscale("log", base=2)
+    sizes = sorted({int(v) for c in curves.values() for v in c["sizes"]})
+    ax.set_xticks(sizes, [str(v) for v in sizes])
+    ax.minorticks_off()
     ax.set_xlabel("training pushes")
     ax.set_ylabel("test RMSE, combined [cm]")
     ax.set_title(title)
