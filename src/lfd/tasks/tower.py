@@ -315,11 +315,11 @@ class TowerBuilder:
         from lfd.tasks.block_recognition import recognize_at
 
         view = recognize_at(self.cell, self.arm, self.ik, self.rec, xy, observer=self.observer)
-        if not view.ok:
+        if not view.ok:  # no view there: the object counts as unknown (logged) and the build goes on
             self.log.add("recognition", self.t, index=index, label="unknown", reason=view.reason)
-            if view.reason.startswith("reach"):
-                return Estimate(index, "unknown", np.asarray(xy, float), 0.0)
-            raise BuildFailure(FAIL_COLLISION if "collision" in view.reason else FAIL_REACH, view.reason)
+            est = Estimate(index, "unknown", np.asarray(xy, float), 0.0)
+            self.estimates.append(est)
+            return est
         est = Estimate(index, view.label, np.asarray(xy, float), 0.0, view.distance)
         if view.label in BLOCKS and view.image is not None and view.camera_pose is not None:
             info = block_info(view.label)
@@ -554,7 +554,13 @@ class TowerBuilder:
             self.straight(info.grasp_height, what=f"descend to {est.label}")
             actuate_gripper(self.arm, spec.gripper_closed, 0.8, observer=self.observer)
             gap_closed = self.finger_gap()
-            self.straight(z_hover, what=f"lift {est.label}")
+            try:
+                self.straight(z_hover, what=f"lift {est.label}")
+            except BuildFailure as exc:  # the top of the checked line was marginal from the grasped pose
+                if exc.cls != FAIL_REACH:
+                    raise
+                z_hover -= 0.02
+                self.straight(z_hover, what=f"lift {est.label} (2 cm lower)")
             gap = self.finger_gap()
             ok = abs(gap - info.grasp_width) < 0.008 and abs(gap - gap_closed) < 0.004
             self.log.add("grasp", self.t, label=est.label, attempt=attempt, yaw=yaw, xy_world=est.xy,
