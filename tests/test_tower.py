@@ -147,3 +147,23 @@ def test_full_five_block_tower_with_trained_models(tmp_path, monkeypatch):
     assert res.exit_code == 0, res.output
     m = read_metrics(tmp_path / "tower")
     assert m["stacked"] >= 4 and m["stood"]
+
+
+def test_bootstrap_steps_are_valid_stage_commands(tmp_path):
+    """With no models, build-tower runs these stage commands first: every one parses."""
+    import typer
+    import typer.main
+
+    from lfd.cli import app
+    from lfd.cli.tower import bootstrap_steps, model_paths
+
+    root = typer.main.get_command(app)
+    steps = bootstrap_steps(tmp_path, list(model_paths(tmp_path)))
+    assert [a[0] for _, a in steps] == ["collect", "calibrate", "collect", "train-pca", "collect", "train-seds",
+                                         "collect", "train-seds"]
+    for title, argv in steps:
+        cmd, args = root, list(argv)
+        while hasattr(cmd, "get_command"):
+            cmd = cmd.get_command(typer.Context(root), args.pop(0))
+            assert cmd is not None, title
+        cmd.make_context(argv[0], args)
