@@ -8,7 +8,8 @@ same placement (position and yaw), with at most ``--max-pushes`` pushes and the 
 Prints and writes (``--out``, default ``data/experiments/push_to_eval/``): ``results_<object>.json``
 (every run, resumable: rerunning skips the runs already there), ``summary.md`` and ``summary.json``:
 per object and planner the runs, the share within 3 cm of the goal by ground truth (and by vision),
-mean pushes, mean direct-line count and their ratio, the first plan's mean count, median / p90 final
+mean pushes, mean direct-line count and their ratio (over all runs, and over the runs that reached the
+goal), the first plan's mean count, median / p90 final
 error, and the stop reasons.
 
     python experiments/push_to_eval.py                        # all three objects, both planners
@@ -128,6 +129,9 @@ def summarize(out: Path, tolerance: float = 0.03) -> dict:
             "mean_direct_line": float(direct.mean()) if len(direct) else float("nan"),
             "ratio_mean_pushes_to_direct": float(pushes.mean() / direct.mean()) if len(direct) else float("nan"),
             "mean_first_plan": float(np.mean([r["first_plan_pushes"] for r in ran])) if ran else float("nan"),
+            "ratio_reached": (float(np.mean([r["pushes"] for r in ran if r["reached_true"]]) /
+                                    np.mean([r["direct_line"] for r in ran if r["reached_true"]]))
+                              if any(r["reached_true"] for r in ran) else float("nan")),
             "median_err_true_cm": float(np.median(err) * 100) if len(err) else float("nan"),
             "p90_err_true_cm": float(np.percentile(err, 90) * 100) if len(err) else float("nan"),
             "stop_reasons": reasons,
@@ -143,13 +147,14 @@ def summarize(out: Path, tolerance: float = 0.03) -> dict:
     summary = {"tolerance_m": tolerance, "per_object_planner": table, "overall": overall}
     (out / "summary.json").write_text(json.dumps(summary, indent=1))
     lines = ["| object | surface | planner | model | runs | within 3 cm (true) | within 3 cm (vision) | mean pushes | "
-             "mean direct line | ratio | first plan mean | median / p90 error [cm] | stops |",
+             "mean direct line | ratio (all / reached) | first plan mean | median / p90 error [cm] | stops |",
              "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for t in table.values():
         stops = ", ".join(f"{k} {v}" for k, v in sorted(t["stop_reasons"].items()))
         lines.append(f"| {t['object']} | {t['surface']} | {t['planner']} | {t['model']} | {t['runs']} | "
                      f"{t['reached_true']} ({t['reached_true_share'] * 100:.0f} %) | {t['reached_vision']} | "
-                     f"{t['mean_pushes']:.2f} | {t['mean_direct_line']:.2f} | {t['ratio_mean_pushes_to_direct']:.2f} | "
+                     f"{t['mean_pushes']:.2f} | {t['mean_direct_line']:.2f} | {t['ratio_mean_pushes_to_direct']:.2f} / "
+                     f"{t['ratio_reached']:.2f} | "
                      f"{t['mean_first_plan']:.2f} | {t['median_err_true_cm']:.1f} / {t['p90_err_true_cm']:.1f} | "
                      f"{stops} |")
     if allr:
