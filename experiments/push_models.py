@@ -13,10 +13,16 @@ What it shows:
 4. Learning curves (test RMSE vs training pushes) on brick/wood and duck/rubber with all their trials.
 5. If ``<data>/brick_wood_var/pushes.h5`` exists (pushes of 4-12 cm): models with and without the push
    length as an input.
+6. Orientation-aware models (``push-frame-yaw``: push-frame + the push direction relative to the
+   object's vision yaw before the push, from its points), every model kind, same split and CV; the
+   accuracy of the vision yaw against the simulator's (after removing the constant body offset); and
+   the same protocol (seed-0 80:20 split, 5-fold CV) on all trials of brick/wood and duck/rubber.
 
 The **pre-declared model** (one configuration for every dataset, fixed before looking at test scores)
-is the configuration with the lowest mean CV RMSE over the six datasets. Scores are against ground
-truth; inputs and training targets are vision.
+is the configuration with the lowest mean CV RMSE over the six datasets (of the five original feature
+sets, as before); the **pre-declared yaw model** is, by the same rule, the push-frame-yaw configuration
+with the lowest mean CV RMSE over the six datasets. Scores are against ground truth; inputs and
+training targets are vision.
 
 Prints the tables; writes ``results.json``, ``table.md`` and figures (``arrows_<ds>.png``,
 ``learning_curves.png``, ``residuals_<ds>.png``, ``test_rmse.png``) into ``--out`` (default
@@ -40,7 +46,7 @@ import numpy as np  # noqa: E402
 from lfd.io.metrics import write_metrics  # noqa: E402
 from lfd.io.push_dataset import PushArrays, PushDataset, stack_pushes  # noqa: E402
 from lfd.learn.push_baselines import ExtrapolationBaseline, MeanTravelBaseline  # noqa: E402
-from lfd.learn.push_regression import FEATURE_SETS  # noqa: E402
+from lfd.learn.push_regression import YAW_SETS  # noqa: E402
 from lfd.learn.push_regressors import MODEL_KINDS  # noqa: E402
 from lfd.tasks.push_training import (  # noqa: E402
     STUDY_TEST_RMSE,
@@ -57,6 +63,8 @@ from lfd.viz.push_model_plots import plot_arrows, plot_learning_curves, plot_res
 
 DATASETS = [f"{o}_{s}" for o in ("ball", "duck", "brick") for s in ("wood", "rubber")]
 HEADLINE = ("brick_wood", "duck_rubber")
+#: the original feature sets (the main table and the pre-declared model); the yaw sets are added rows
+FEATURE_SETS = ("phi0", "phi1", "phi2", "phi3", "push-frame")
 UNIVERSAL_FEATURES = ("phi1", "push-frame")
 CURVE_MODELS = (("linear", "phi1"), ("linear", "push-frame"), ("knn", "push-frame"), ("gbr", "push-frame"),
                 ("gp", "push-frame"), ("gp", "phi1"))
@@ -76,7 +84,7 @@ def first_trials(arr: PushArrays, path: Path, n: int) -> PushArrays:
     counts["no_vision"] = counts["trials"] - counts["used"] - counts["skipped"] - counts["toppled"] - counts["stuck"]
     sub = arr.subset(np.flatnonzero(arr.index < n))
     return PushArrays(sub.start_xy, sub.theta, sub.distance, sub.end_xy, sub.start_true, sub.end_true, sub.index,
-                      sub.object, sub.surface, counts)
+                      sub.object, sub.surface, counts, sub.object_yaw)
 
 
 def per_dataset(parts: dict[str, PushArrays], seed: int, log: Any) -> dict[str, Any]:
@@ -88,7 +96,7 @@ def per_dataset(parts: dict[str, PushArrays], seed: int, log: Any) -> dict[str, 
         tr, te = arr.subset(tr_i), arr.subset(te_i)
         res: dict[str, Any] = {"n_train": len(tr), "n_test": len(te), "counts": arr.counts}
         for kind in MODEL_KINDS:
-            for feat in FEATURE_SETS:
+            for feat in (*FEATURE_SETS, *YAW_SETS):
                 def fit(a: PushArrays, kind: str = kind, feat: str = feat) -> Any:
                     return fit_model(kind, feat, a, seed=seed)
                 m = fit(tr)
@@ -167,6 +175,62 @@ def variable_length(path: Path, seed: int) -> dict[str, Any] | None:
     return out
 
 
+def yaw_accuracy(arr: PushArrays, path: Path) -> dict[str, Any]:
+    """Vision yaw vs the simulator's body yaw (``start_pose`` quaternion w, x, y, z) before each push,
+    modulo the object's symmetry, after removing the constant offset (circular mean) between them."""
+    import json
+
+    from lfd.perception.object_orientation import symmetry_of, yaw_resolved
+
+    sym = symmetry_of(str(arr.object[0]))
+    if sym == "round" or arr.object_yaw is None:
+        return {"symmetry": sym, "n": 0}
+    attrs = PushDataset.open(path).trial_attrs()
+    true = []
+    for i in arr.index:
+        w, x, y, z = json.loads(attrs[int(i)]["start_pose"])[3:7]
+        true.append(np.arctan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z)))
+    k = 1.0 if yaw_resolved(sym) else 2.0  # compare k * yaw: full turn (duck) or modulo pi (brick)
+    d = np.exp(1j * k * (arr.object_yaw - np.asarray(true)))
+    ok = np.isfinite(d)
+    off = np.angle(np.mean(d[ok]))
+    err = np.abs(np.angle(d[ok] * np.exp(-1j * off))) / k
+    return {"symmetry": sym, "n": int(ok.sum()), "n_nan": int((~ok).sum()), "offset_deg": float(np.degrees(off / k)),
+            "median_abs_err_deg": float(np.degrees(np.median(err))),
+            "p95_abs_err_deg": float(np.degrees(np.percentile(err, 95))),
+            "share_over_90deg": float(np.mean(err > np.pi / 2))}
+
+
+def full_data(full: dict[str, PushArrays], seed: int, log: Any) -> dict[str, Any]:
+    """The main protocol (seed split, 5-fold CV) on all trials of the headline datasets."""
+    out: dict[str, Any] = {}
+    configs = [("linear", "phi1"), *((k, f) for f in ("push-frame", *YAW_SETS) for k in MODEL_KINDS)]
+    for key in HEADLINE:
+        if key not in full:
+            continue
+        arr = full[key]
+        tr_i, te_i = split_indices(len(arr), seed)
+        tr, te = arr.subset(tr_i), arr.subset(te_i)
+        res: dict[str, Any] = {"n": len(arr), "n_train": len(tr), "n_test": len(te)}
+        for kind, feat in configs:
+            def fit(a: PushArrays, kind: str = kind, feat: str = feat) -> Any:
+                return fit_model(kind, feat, a, seed=seed)
+            res[cfg_name(kind, feat)] = {"test": score(fit(tr), te), "cv": cross_validate([arr], fit, seed=seed)}
+        for name, b in fit_baselines(tr, seed).items():
+            if name not in ("extrapolation", "mean-travel"):
+                continue
+            if name == "mean-travel":
+                def fitb(a: PushArrays) -> Any:
+                    return MeanTravelBaseline.fit(a.start_xy, a.theta, a.end_xy, a.distance)
+            else:
+                def fitb(a: PushArrays, b: Any = b) -> Any:
+                    return b
+            res[name] = {"test": score(b, te), "cv": cross_validate([arr], fitb, seed=seed)}
+        out[key] = res
+        log(f"all trials {key} ({len(arr)} pushes)")
+    return out
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--data", type=Path, default=Path("data/pushes"))
@@ -190,6 +254,12 @@ def main() -> None:
     cv_mean = {c: float(np.mean([main_res[d][c]["cv"]["rmse"] for d in parts])) for c in configs}
     declared = min(cv_mean, key=lambda c: cv_mean[c])
     log(f"pre-declared model (lowest mean CV RMSE over {len(parts)} datasets): {declared}")
+    yaw_configs = [cfg_name(k, f) for k in MODEL_KINDS for f in YAW_SETS]
+    cv_mean.update({c: float(np.mean([main_res[d][c]["cv"]["rmse"] for d in parts])) for c in yaw_configs})
+    declared_yaw = min(yaw_configs, key=lambda c: cv_mean[c])
+    log(f"pre-declared yaw model (lowest mean CV RMSE over {len(parts)} datasets): {declared_yaw}")
+    yaw_acc = {k: yaw_accuracy(a, args.data / k / "pushes.h5") for k, a in full.items()}
+    all_trials = full_data(full, args.seed, log)
     uni = universal(parts, args.seed, log)
     lc = {} if args.skip_curves else curves(full, args.seed, log)
     var = variable_length(args.data / "brick_wood_var" / "pushes.h5", args.seed)
@@ -197,12 +267,12 @@ def main() -> None:
     # ------------------------------------------------------------------ tables
     lines = ["### Test RMSE, combined [m] (seeded 80:20 split; 5-fold CV mean +- std in brackets)", "",
              "| model | " + " | ".join(parts) + " |", "|---|" + "---|" * len(parts)]
-    for c in [*configs, *baselines]:
+    for c in [*configs, *yaw_configs, *baselines]:
         cells = []
         for d in parts:
             r = main_res[d][c]
             cells.append(f"{r['test']['rmse']:.4f} ({r['cv']['rmse']:.3f} +- {r['cv']['rmse_std']:.3f})")
-        mark = " **(pre-declared)**" if c == declared else ""
+        mark = " **(pre-declared)**" if c == declared else (" **(pre-declared yaw)**" if c == declared_yaw else "")
         lines.append(f"| {c}{mark} | " + " | ".join(cells) + " |")
     lines.append("| pushes train / test | " + " | ".join(f"{main_res[d]['n_train']} / {main_res[d]['n_test']}"
                                                       for d in parts) + " |")
@@ -224,7 +294,19 @@ def main() -> None:
                                            (("best_by_test", best), ("best_by_cv", best_cv), ("declared", declared))},
             "below_mean_travel": {k: r[c]["test"]["rmse"] < mt for k, c in
                                   (("best_by_test", best), ("best_by_cv", best_cv), ("declared", declared))},
+            "declared_yaw": declared_yaw, "declared_yaw_test_rmse": r[declared_yaw]["test"]["rmse"],
+            "declared_yaw_reduction_vs_extrapolation": 1 - r[declared_yaw]["test"]["rmse"] / ext,
+            "declared_yaw_below_mean_travel": r[declared_yaw]["test"]["rmse"] < mt,
         }
+        if d in all_trials:
+            a = all_trials[d]
+            a_ext, a_mt = a["extrapolation"]["test"]["rmse"], a["mean-travel"]["test"]["rmse"]
+            checks[d]["all_trials"] = {
+                "n": a["n"], "extrapolation": a_ext, "mean_travel": a_mt,
+                "declared": declared, "declared_test_rmse": a[declared]["test"]["rmse"] if declared in a else None,
+                "declared_yaw_test_rmse": a[declared_yaw]["test"]["rmse"],
+                "declared_yaw_reduction_vs_extrapolation": 1 - a[declared_yaw]["test"]["rmse"] / a_ext,
+                "declared_yaw_below_mean_travel": a[declared_yaw]["test"]["rmse"] < a_mt}
         study_lines += [f"**{d}** ({r['n_train']} train / {r['n_test']} test pushes)", "",
                         "| | X | Y | combined | beats extrapolation | study (combined) |", "|---|---|---|---|---|---|"]
         s = STUDY_TEST_RMSE[d]
@@ -233,7 +315,8 @@ def main() -> None:
                              ("mean travel", "mean-travel", None), ("study's model (linear-phi1)", "linear-phi1",
                                                                     s["model"]),
                              (f"pre-declared ({declared})", declared, None), (f"best by CV ({best_cv})", best_cv, None),
-                             (f"best on test ({best})", best, None)):
+                             (f"best on test ({best})", best, None),
+                             (f"pre-declared yaw ({declared_yaw})", declared_yaw, None)):
             t = r[c]["test"]
             study_lines.append(f"| {label} | {t['rmse_x']:.4f} | {t['rmse_y']:.4f} | {t['rmse']:.4f} | "
                                f"{t['beats_extrapolation'] * 100:.0f}% | {'' if st is None else f'{st:.4f}'} |")
@@ -276,7 +359,25 @@ def main() -> None:
         for k, v in var.items():
             if isinstance(v, dict) and "rmse" in v:
                 var_lines.append(f"| {k} | {v['rmse']:.4f} | {v['err_per_push_length']:.2f} |")
-    text = "\n".join([*lines, *study_lines, *uni_lines, *calib, *lc_lines, *var_lines])
+    yaw_lines = ["", "### Orientation-aware models: vision yaw accuracy (vs simulator yaw, constant offset removed)",
+                 "",
+                 "| dataset | symmetry | pushes | NaN | median abs error [deg] | 95 % [deg] | > 90 deg |",
+                 "|---|---|---|---|---|---|---|"]
+    for k, v in yaw_acc.items():
+        if v["n"]:
+            yaw_lines.append(f"| {k} | {v['symmetry']} | {v['n']} | {v['n_nan']} | {v['median_abs_err_deg']:.1f} | "
+                             f"{v['p95_abs_err_deg']:.1f} | {v['share_over_90deg'] * 100:.0f}% |")
+        else:
+            yaw_lines.append(f"| {k} | {v['symmetry']} | - | - | - | - | - |")
+    for d, a in all_trials.items():
+        yaw_lines += ["", f"**{d}, all trials** ({a['n_train']} train / {a['n_test']} test pushes; test RMSE, "
+                      "5-fold CV mean +- std [m])", "", "| model | test | CV |", "|---|---|---|"]
+        for c, v in a.items():
+            if isinstance(v, dict) and "test" in v:
+                mark = " (pre-declared yaw)" if c == declared_yaw else (" (pre-declared)" if c == declared else "")
+                yaw_lines.append(f"| {c}{mark} | {v['test']['rmse']:.4f} | {v['cv']['rmse']:.4f} +- "
+                                 f"{v['cv']['rmse_std']:.4f} |")
+    text = "\n".join([*lines, *study_lines, *uni_lines, *calib, *lc_lines, *var_lines, *yaw_lines])
     print(text)
     (args.out / "table.md").write_text(text + "\n")
 
@@ -301,6 +402,8 @@ def main() -> None:
     _bar(args.out / "test_rmse.png", main_res, list(parts), [declared, "linear-phi1", "extrapolation", "mean-travel"])
     wall = time.perf_counter() - t_start
     write_metrics(args.out / "results.json", {"per_dataset": main_res, "declared": declared, "cv_mean": cv_mean,
+                                              "declared_yaw": declared_yaw, "yaw_accuracy": yaw_acc,
+                                              "all_trials": all_trials,
                                               "checks": checks, "universal": uni, "universal_ratio": uni_ratio,
                                               "learning_curves": lc, "variable_length": var, "seed": args.seed,
                                               "n_trials": args.n_trials, "wall_s": wall})

@@ -18,7 +18,8 @@ from lfd.cli.app import app
 @app.command("train-push")
 def train_push_cmd(
     datasets: Annotated[list[Path], typer.Argument(help="push dataset files (pushes.h5 of lfd collect pushes)")],
-    features: Annotated[str, typer.Option(help="phi0|phi1|phi2|phi3|push-frame")] = "phi1",
+    features: Annotated[str, typer.Option(help="phi0|phi1|phi2|phi3|push-frame|push-frame-yaw (push-frame + "
+                                          "the push direction relative to the object's vision yaw)")] = "phi1",
     model: Annotated[str, typer.Option(help="linear|knn|gbr|gp")] = "linear",
     universal: Annotated[bool, typer.Option("--universal", help="one model over all datasets with one-hot "
                                             "object/surface features")] = False,

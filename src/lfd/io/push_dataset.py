@@ -247,6 +247,9 @@ class PushArrays:
         object, surface: (N,) object and surface name of each row.
         counts: trials in the file(s) and why the others were left out: ``trials``, ``used``,
             ``skipped`` (no plannable push), ``toppled``, ``stuck``, ``no_vision`` (start or end not seen).
+        object_yaw: (N,) vision yaw of the object before the push [rad, world], from its filtered points
+            (``object_start/points``) by :func:`lfd.perception.object_orientation.object_yaw` under the
+            object's symmetry (brick modulo pi, duck head/tail resolved, ball NaN); None = not available.
     """
 
     start_xy: np.ndarray
@@ -259,6 +262,11 @@ class PushArrays:
     object: np.ndarray
     surface: np.ndarray
     counts: dict[str, int]
+    object_yaw: np.ndarray | None = None
+
+    def yaw_or_nan(self) -> np.ndarray:
+        """:attr:`object_yaw`, or NaN per row when it is not available."""
+        return np.full(len(self), np.nan) if self.object_yaw is None else self.object_yaw
 
     def __len__(self) -> int:
         return len(self.theta)
@@ -267,7 +275,8 @@ class PushArrays:
         """The rows ``rows`` (indices or mask); ``counts`` are kept (they describe the source)."""
         return PushArrays(self.start_xy[rows], self.theta[rows], self.distance[rows], self.end_xy[rows],
                           self.start_true[rows], self.end_true[rows], self.index[rows], self.object[rows],
-                          self.surface[rows], dict(self.counts))
+                          self.surface[rows], dict(self.counts),
+                          None if self.object_yaw is None else self.object_yaw[rows])
 
     @staticmethod
     def concat(parts: list[PushArrays]) -> PushArrays:
@@ -283,7 +292,8 @@ class PushArrays:
                           cat([p.distance for p in parts]), cat([p.end_xy for p in parts]),
                           cat([p.start_true for p in parts]), cat([p.end_true for p in parts]),
                           cat([p.index for p in parts]), cat([p.object for p in parts]),
-                          cat([p.surface for p in parts]), counts)
+                          cat([p.surface for p in parts]), counts,
+                          None if all(p.object_yaw is None for p in parts) else cat([p.yaw_or_nan() for p in parts]))
 
 
 def _xy(value: Any) -> np.ndarray:
@@ -328,18 +338,37 @@ def stack_pushes(dataset: PushDataset | str | Path, *, min_trials: int = 1) -> P
             continue
         rows.append((s, theta, dist, e, st, et, idx))
     counts["used"] = len(rows)
+    obj = str(ds.attrs.get("object", ""))
+    yaws = _start_yaws(ds, [r[6] for r in rows], obj)
     if len(rows) < max(1, min_trials):
         raise DataFileError(f"{ds.path}: {len(rows)} usable pushes (need {max(1, min_trials)}); of "
                             f"{counts['trials']} trials {counts['skipped']} skipped, {counts['toppled']} toppled, "
                             f"{counts['stuck']} stuck, {counts['no_vision']} not seen by the vision")
-    obj, surf = str(ds.attrs.get("object", "")), str(ds.attrs.get("surface", ""))
+    surf = str(ds.attrs.get("surface", ""))
     n = len(rows)
     return PushArrays(
         start_xy=np.array([r[0] for r in rows]), theta=np.array([r[1] for r in rows]),
         distance=np.array([r[2] for r in rows]), end_xy=np.array([r[3] for r in rows]),
         start_true=np.array([r[4] for r in rows]), end_true=np.array([r[5] for r in rows]),
         index=np.array([r[6] for r in rows], dtype=int), object=np.array([obj] * n), surface=np.array([surf] * n),
-        counts=counts)
+        counts=counts, object_yaw=yaws)
+
+
+def _start_yaws(ds: PushDataset, indices: list[int], object_name: str) -> np.ndarray:
+    """Vision yaw [rad] before the push of the trials ``indices``, from ``object_start/points``
+    (NaN where a trial has no points or the object has no yaw)."""
+    from lfd.perception.object_orientation import object_yaw, symmetry_of
+
+    sym = symmetry_of(object_name)
+    out = np.full(len(indices), np.nan)
+    if sym == "round" or not indices:
+        return out
+    with ds._h5(ds.path, "r") as f:
+        for k, idx in enumerate(indices):
+            key = f"{trial_name(idx)}/object_start/points"
+            if key in f:
+                out[k] = object_yaw(np.asarray(f[key][()], dtype=float), sym)
+    return out
 
 
 __all__ += ["PushArrays", "stack_pushes"]

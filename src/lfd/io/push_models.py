@@ -5,7 +5,8 @@ Layout::
     /  attrs  format         "lfd.push_model/1"
               kind           "linear" | "knn" | "gbr" | "gp" | "no-motion" | "extrapolation" | "mean-travel"
               name           label in tables ("linear-phi1", "gp-push-frame-universal", ...)
-              features       "phi0" | "phi1" | "phi2" | "phi3" | "push-frame" ("" for baselines)
+              features       "phi0" | "phi1" | "phi2" | "phi3" | "push-frame" | "push-frame-yaw" ("" for baselines)
+              yaw_resolved   bool (push-frame-yaw): the cos phi, sin phi columns are present (head/tail yaw)
               target         "world" (Xf, Yf) | "push-frame" (along, side) | ""
               uses_distance  bool: the push length [m] is an input
               mean_travel_m  mean displacement along the push of the training pushes [m]
@@ -34,7 +35,7 @@ from lfd.errors import DataFileError, InvalidInputError
 from lfd.io.models import read_model_h5, write_model_h5
 from lfd.learn.push_baselines import ExtrapolationBaseline, MeanTravelBaseline, NoMotionBaseline
 from lfd.learn.push_effect import DEFAULT_PUSH_DISTANCE, PushEffectModel
-from lfd.learn.push_regression import Categories, LinearPushModel, feature_names
+from lfd.learn.push_regression import PUSH_FRAME_SETS, Categories, LinearPushModel, feature_names
 from lfd.learn.push_regressors import SKLEARN_KINDS, SklearnPushModel
 
 FORMAT = "lfd.push_model/1"
@@ -85,9 +86,11 @@ def save_push_model(path: str | Path, model: Any, *, seed: int = 0, meta: dict[s
     if isinstance(model, LinearPushModel | SklearnPushModel):
         cats = model.categories
         attrs.update(kind="linear" if isinstance(model, LinearPushModel) else model.kind,
-                     features=model.features, target="push-frame" if model.features == "push-frame" else "world",
-                     universal=cats is not None, categories=_categories_json(cats))
-        names = feature_names(model.features, model.uses_distance)
+                     features=model.features,
+                     target="push-frame" if model.features in PUSH_FRAME_SETS else "world",
+                     universal=cats is not None, categories=_categories_json(cats),
+                     yaw_resolved=bool(model.yaw_resolved))
+        names = feature_names(model.features, model.uses_distance, model.yaw_resolved)
         if isinstance(model, SklearnPushModel):
             names = names[1:]
         datasets["feature_names"] = np.array(names + (cats.names() if cats else []), dtype=object)
@@ -145,10 +148,12 @@ def load_push_model(path: str | Path, *, object_name: str | None = None,
                                   float(attrs.get("reference_distance_m", DEFAULT_PUSH_DISTANCE)))
     cats = _categories(str(attrs.get("categories", "")))
     features = str(attrs.get("features", ""))
+    yaw_res = bool(attrs.get("yaw_resolved", False))
     if kind == "linear":
         if "coef" not in data:
             raise DataFileError(f"{path}: linear push model without a 'coef' dataset")
-        model = LinearPushModel(features, np.asarray(data["coef"], dtype=float), uses_d, travel, cats, name=name)
+        model = LinearPushModel(features, np.asarray(data["coef"], dtype=float), uses_d, travel, cats, name=name,
+                                yaw_resolved=yaw_res)
     elif kind in SKLEARN_KINDS:
         if "estimator_skops" not in data:
             raise DataFileError(f"{path}: {kind} push model without an 'estimator_skops' dataset")
@@ -164,7 +169,7 @@ def load_push_model(path: str | Path, *, object_name: str | None = None,
             raise DataFileError(f"{path}: the scikit-learn archive holds types lfd does not trust: {bad}")
         estimators = list(sio.loads(blob, trusted=list(untrusted)))
         model = SklearnPushModel(kind, features, estimators, uses_d, travel, cats, seed=int(attrs.get("seed", 0)),
-                                 name=name)
+                                 name=name, yaw_resolved=yaw_res)
     else:
         raise DataFileError(f"{path}: unknown push-model kind {kind!r}")
     model.extra = json.loads(str(attrs.get("meta", "{}")) or "{}")

@@ -22,6 +22,14 @@ null direction are not).
 ``[1, cos theta, sin theta, X0, Y0]`` (plus ``[d, d cos theta, d sin theta]`` when the push length
 varies); the end point is ``start + along u + side n``. Physics suggests it: a push carries the object
 about a fixed distance along itself, whatever the direction.
+
+``push-frame-yaw``: push-frame plus the push direction relative to the object's vision yaw before the
+push, ``phi = theta - object_yaw``, encoded with the object's symmetry: ``[cos 2phi, sin 2phi]`` (valid
+for a pi-symmetric yaw such as the brick's) plus ``[cos phi, sin phi]`` when the model is
+``yaw_resolved`` (a head/tail-resolved yaw, the duck's). A NaN yaw (the ball; an unseen footprint)
+gives zeros in these columns (no information). Same target as push-frame. Predicting needs
+``object_yaw=`` [rad, world]: these models are for one-step prediction and do **not** fit the planners'
+:class:`~lfd.learn.push_effect.PushEffectModel` call ``predict(start, theta, distance)``.
 """
 
 from __future__ import annotations
@@ -35,7 +43,11 @@ from lfd.errors import InvalidInputError, TrainingError
 from lfd.learn.push_effect import DEFAULT_PUSH_DISTANCE
 
 PHI_SETS = ("phi0", "phi1", "phi2", "phi3")
-FEATURE_SETS = (*PHI_SETS, "push-frame")
+FEATURE_SETS = (*PHI_SETS, "push-frame", "push-frame-yaw")
+#: feature sets whose target is the push-frame displacement (along, side)
+PUSH_FRAME_SETS = ("push-frame", "push-frame-yaw")
+#: feature sets that need the object's yaw before the push
+YAW_SETS = ("push-frame-yaw",)
 
 _PHI_NAMES = {
     "phi0": ["1", "X0", "Y0", "theta"],
@@ -45,6 +57,8 @@ _PHI_NAMES = {
 }
 _PUSH_FRAME_NAMES = ["1", "cos", "sin", "X0", "Y0"]
 _DISTANCE_NAMES = ["d", "d cos", "d sin"]
+_YAW_NAMES = ["cos 2phi", "sin 2phi"]
+_YAW_RESOLVED_NAMES = ["cos phi", "sin phi"]
 
 
 def wrap_angle(theta: npt.ArrayLike) -> np.ndarray:
@@ -109,25 +123,50 @@ def from_push_frame(start_xy: np.ndarray, disp: np.ndarray, theta: np.ndarray) -
     return np.asarray(start_xy, dtype=float) + disp[:, :1] * u + disp[:, 1:2] * n
 
 
-def feature_names(features: str, uses_distance: bool = False) -> list[str]:
+def feature_names(features: str, uses_distance: bool = False, yaw_resolved: bool = False) -> list[str]:
     """Column names of :func:`push_features`."""
     if features in _PHI_NAMES:
         names = list(_PHI_NAMES[features])
-    elif features == "push-frame":
+    elif features in PUSH_FRAME_SETS:
         names = list(_PUSH_FRAME_NAMES)
     else:
         raise InvalidInputError(f"features: unknown set {features!r}; choose one of {', '.join(FEATURE_SETS)}")
-    return names + (list(_DISTANCE_NAMES) if uses_distance else [])
+    names += list(_DISTANCE_NAMES) if uses_distance else []
+    if features in YAW_SETS:
+        names += _YAW_NAMES + (_YAW_RESOLVED_NAMES if yaw_resolved else [])
+    return names
+
+
+def check_yaw(features: str, object_yaw: npt.ArrayLike | None, n: int) -> np.ndarray | None:
+    """Canonical object yaws (N,) [rad] for a feature set that needs them (None otherwise); NaN allowed.
+
+    Raises:
+        InvalidInputError: the feature set needs ``object_yaw`` and it is missing, or of the wrong length.
+    """
+    if features not in YAW_SETS:
+        return None
+    if object_yaw is None:
+        raise InvalidInputError(f"features {features!r}: predict needs object_yaw= (the object's yaw before the "
+                                "push [rad, world], NaN where unknown)")
+    y = np.atleast_1d(np.asarray(object_yaw, dtype=float)).ravel()
+    if y.size == 1 and n > 1:
+        y = np.full(n, y[0])
+    if len(y) != n:
+        raise InvalidInputError(f"object_yaw: expected {n} yaws, got {len(y)}")
+    if np.any(np.isinf(y)):
+        raise InvalidInputError("object_yaw: contains inf")
+    return y
 
 
 def push_features(features: str, start_xy: np.ndarray, theta: np.ndarray, distance: np.ndarray | None = None,
-                  uses_distance: bool = False) -> np.ndarray:
+                  uses_distance: bool = False, object_yaw: np.ndarray | None = None,
+                  yaw_resolved: bool = False) -> np.ndarray:
     """Design matrix (N, D) of the feature set ``features`` (see the module docstring)."""
     x0, y0 = start_xy[:, 0], start_xy[:, 1]
     t = wrap_angle(theta)
     c, s = np.cos(t), np.sin(t)
     one = np.ones_like(x0)
-    if features == "push-frame":
+    if features in PUSH_FRAME_SETS:
         cols = [one, c, s, x0, y0]
     elif features in _PHI_NAMES:
         cols = [one, x0, y0, t]
@@ -143,19 +182,28 @@ def push_features(features: str, start_xy: np.ndarray, theta: np.ndarray, distan
     if uses_distance:
         d = np.full_like(x0, DEFAULT_PUSH_DISTANCE) if distance is None else np.asarray(distance, dtype=float)
         cols += [d, d * c, d * s]
+    if features in YAW_SETS:
+        yaw = check_yaw(features, object_yaw, len(x0))
+        assert yaw is not None
+        phi = np.asarray(theta, dtype=float) - yaw
+        known = np.isfinite(phi)
+        phi = np.where(known, phi, 0.0)
+        cols += [np.where(known, np.cos(2 * phi), 0.0), np.where(known, np.sin(2 * phi), 0.0)]
+        if yaw_resolved:
+            cols += [np.where(known, np.cos(phi), 0.0), np.where(known, np.sin(phi), 0.0)]
     return np.stack(cols, axis=1)
 
 
 def targets(features: str, start_xy: np.ndarray, end_xy: np.ndarray, theta: np.ndarray) -> np.ndarray:
     """Regression targets (N, 2): the world end point for phi0..phi3, (along, side) for push-frame."""
-    if features == "push-frame":
+    if features in PUSH_FRAME_SETS:
         return to_push_frame(start_xy, end_xy, theta)
     return np.asarray(end_xy, dtype=float)
 
 
 def to_end(features: str, start_xy: np.ndarray, theta: np.ndarray, y: np.ndarray) -> np.ndarray:
     """End points (N, 2) [m, world] from the regression outputs ``y`` of :func:`targets`."""
-    if features == "push-frame":
+    if features in PUSH_FRAME_SETS:
         return from_push_frame(start_xy, y, theta)
     return y
 
@@ -228,14 +276,18 @@ class PushRegressorBase:
     mean_travel: float
     categories: Categories | None
     context: tuple[str, str] | None
+    #: push-frame-yaw: the yaw is head/tail resolved (adds cos phi, sin phi)
+    yaw_resolved: bool = False
     #: drop the constant column (the sklearn models do not need it)
     _drop_constant: bool = False
 
     def design(self, s: np.ndarray, t: np.ndarray, d: np.ndarray, objects: np.ndarray | None = None,
-               surfaces: np.ndarray | None = None) -> np.ndarray:
+               surfaces: np.ndarray | None = None, object_yaw: npt.ArrayLike | None = None) -> np.ndarray:
         """Design matrix (N, D [+ C]) for canonical inputs; the categorical columns of a universal model
-        come from ``objects``/``surfaces`` (N,) or, if None, from :attr:`context`."""
-        phi = push_features(self.features, s, t, d, self.uses_distance)
+        come from ``objects``/``surfaces`` (N,) or, if None, from :attr:`context`; ``object_yaw`` (N,)
+        [rad] for a feature set in :data:`YAW_SETS`."""
+        yaw = check_yaw(self.features, object_yaw, len(s))
+        phi = push_features(self.features, s, t, d, self.uses_distance, yaw, self.yaw_resolved)
         if self._drop_constant:
             phi = phi[:, 1:]  # every feature set starts with the constant column
         if self.categories is None:
@@ -255,36 +307,40 @@ class PushRegressorBase:
         return None
 
     def predict_rows(self, start_xy: npt.ArrayLike, theta: npt.ArrayLike, distance: npt.ArrayLike | None = None,
-                     objects: npt.ArrayLike | None = None, surfaces: npt.ArrayLike | None = None) -> np.ndarray:
-        """End points (N, 2) [m, world]; a universal model takes each row's object/surface names."""
+                     objects: npt.ArrayLike | None = None, surfaces: npt.ArrayLike | None = None,
+                     object_yaw: npt.ArrayLike | None = None) -> np.ndarray:
+        """End points (N, 2) [m, world]; a universal model takes each row's object/surface names;
+        ``object_yaw`` (N,) [rad, world] is required by a push-frame-yaw model."""
         s, t, d, _ = check_inputs(start_xy, theta, distance)
         o = None if objects is None else np.asarray(objects, dtype=str)
         f = None if surfaces is None else np.asarray(surfaces, dtype=str)
-        return to_end(self.features, s, t, self._raw(self.design(s, t, d, o, f)))
+        return to_end(self.features, s, t, self._raw(self.design(s, t, d, o, f, object_yaw)))
 
     def std_rows(self, start_xy: npt.ArrayLike, theta: npt.ArrayLike, distance: npt.ArrayLike | None = None,
-                 objects: npt.ArrayLike | None = None, surfaces: npt.ArrayLike | None = None) -> np.ndarray | None:
+                 objects: npt.ArrayLike | None = None, surfaces: npt.ArrayLike | None = None,
+                 object_yaw: npt.ArrayLike | None = None) -> np.ndarray | None:
         """Predictive std (N, 2) [m, world x/y] or None (push-frame stds rotated, covariance ignored)."""
         s, t, d, _ = check_inputs(start_xy, theta, distance)
         o = None if objects is None else np.asarray(objects, dtype=str)
         f = None if surfaces is None else np.asarray(surfaces, dtype=str)
-        sd = self._raw_std(self.design(s, t, d, o, f))
-        if sd is None or self.features != "push-frame":
+        sd = self._raw_std(self.design(s, t, d, o, f, object_yaw))
+        if sd is None or self.features not in PUSH_FRAME_SETS:
             return sd
         c, sn = np.cos(t), np.sin(t)
         va, vs = sd[:, 0] ** 2, sd[:, 1] ** 2
         return np.sqrt(np.stack([c * c * va + sn * sn * vs, sn * sn * va + c * c * vs], axis=1))
 
     def predict(self, start_xy: npt.ArrayLike, theta: npt.ArrayLike,
-                distance: npt.ArrayLike | None = None) -> np.ndarray:
+                distance: npt.ArrayLike | None = None, *, object_yaw: npt.ArrayLike | None = None) -> np.ndarray:
         single = np.asarray(start_xy).ndim == 1
-        out = self.predict_rows(start_xy, theta, distance)
+        out = self.predict_rows(start_xy, theta, distance, object_yaw=object_yaw)
         return out[0] if single else out
 
     def predict_std(self, start_xy: npt.ArrayLike, theta: npt.ArrayLike,
-                    distance: npt.ArrayLike | None = None) -> np.ndarray | None:
+                    distance: npt.ArrayLike | None = None, *,
+                    object_yaw: npt.ArrayLike | None = None) -> np.ndarray | None:
         single = np.asarray(start_xy).ndim == 1
-        out = self.std_rows(start_xy, theta, distance)
+        out = self.std_rows(start_xy, theta, distance, object_yaw=object_yaw)
         return out[0] if (single and out is not None) else out
 
     def bind(self, object_name: str, surface: str) -> PushRegressorBase:
@@ -322,6 +378,7 @@ class LinearPushModel(PushRegressorBase):
     extra: dict[str, object] = field(default_factory=dict)
     name: str = ""
     kind: str = "linear"
+    yaw_resolved: bool = False
 
     def __post_init__(self) -> None:
         self.name = self.name or f"linear-{self.features}" + ("-universal" if self.categories else "")
@@ -329,19 +386,22 @@ class LinearPushModel(PushRegressorBase):
     @classmethod
     def fit(cls, features: str, start_xy: npt.ArrayLike, theta: npt.ArrayLike, end_xy: npt.ArrayLike,
             distance: npt.ArrayLike | None = None, uses_distance: bool = False,
-            objects: npt.ArrayLike | None = None, surfaces: npt.ArrayLike | None = None) -> LinearPushModel:
+            objects: npt.ArrayLike | None = None, surfaces: npt.ArrayLike | None = None, *,
+            object_yaw: npt.ArrayLike | None = None, yaw_resolved: bool = False) -> LinearPushModel:
         """Fit on training pushes: starts (N, 2), directions (N,), ends (N, 2) [m, world]; with
-        ``objects``/``surfaces`` (N,) names, a universal model with one-hot columns."""
+        ``objects``/``surfaces`` (N,) names, a universal model with one-hot columns; ``object_yaw`` (N,)
+        [rad] and ``yaw_resolved`` for push-frame-yaw."""
         feature_names(features)
         s, t, d, _ = check_inputs(start_xy, theta, distance)
         e = np.atleast_2d(np.asarray(end_xy, dtype=float))[:, :2]
         if len(e) != len(s):
             raise InvalidInputError(f"end_xy: expected {len(s)} end points, got {len(e)}")
         cats = None if objects is None or surfaces is None else Categories.from_rows(objects, surfaces)
-        model = cls(features, np.zeros((0, 2)), uses_distance, categories=cats)
+        model = cls(features, np.zeros((0, 2)), uses_distance, categories=cats,
+                    yaw_resolved=bool(yaw_resolved and features in YAW_SETS))
         o = None if objects is None else np.asarray(objects, dtype=str)
         f = None if surfaces is None else np.asarray(surfaces, dtype=str)
-        model.coef = fit_linear(model.design(s, t, d, o, f), targets(features, s, e, t))
+        model.coef = fit_linear(model.design(s, t, d, o, f, object_yaw), targets(features, s, e, t))
         model.mean_travel = float(np.mean(to_push_frame(s, e, t)[:, 0])) if len(s) else DEFAULT_PUSH_DISTANCE
         return model
 
@@ -354,7 +414,10 @@ __all__ = [
     "Categories",
     "PushRegressorBase",
     "PHI_SETS",
+    "PUSH_FRAME_SETS",
+    "YAW_SETS",
     "LinearPushModel",
+    "check_yaw",
     "check_inputs",
     "feature_names",
     "fit_linear",

@@ -3,7 +3,8 @@ Gaussian process with a predictive standard deviation.
 
 Inputs are the columns of a feature set of :mod:`lfd.learn.push_regression` (without its constant
 column), plus the one-hot object/surface columns for a universal model; targets are the world end point
-(phi0..phi3) or the push-frame displacement (``push-frame``), one estimator per target coordinate.
+(phi0..phi3) or the push-frame displacement (``push-frame``, ``push-frame-yaw``), one estimator per
+target coordinate.
 Settings are fixed once (no tuning on test data):
 
 * ``knn``: standardised inputs, 5 neighbours, uniform weights.
@@ -25,6 +26,7 @@ import numpy.typing as npt
 from lfd.errors import InvalidInputError, TrainingError
 from lfd.learn.push_effect import DEFAULT_PUSH_DISTANCE
 from lfd.learn.push_regression import (
+    YAW_SETS,
     Categories,
     PushRegressorBase,
     check_inputs,
@@ -84,6 +86,7 @@ class SklearnPushModel(PushRegressorBase):
     extra: dict[str, object] = field(default_factory=dict)
     name: str = ""
     _drop_constant: bool = True
+    yaw_resolved: bool = False
 
     def __post_init__(self) -> None:
         self.name = self.name or f"{self.kind}-{self.features}" + ("-universal" if self.categories else "")
@@ -91,7 +94,8 @@ class SklearnPushModel(PushRegressorBase):
     @classmethod
     def fit(cls, kind: str, features: str, start_xy: npt.ArrayLike, theta: npt.ArrayLike, end_xy: npt.ArrayLike,
             distance: npt.ArrayLike | None = None, uses_distance: bool = False, seed: int = 0,
-            objects: npt.ArrayLike | None = None, surfaces: npt.ArrayLike | None = None) -> SklearnPushModel:
+            objects: npt.ArrayLike | None = None, surfaces: npt.ArrayLike | None = None, *,
+            object_yaw: npt.ArrayLike | None = None, yaw_resolved: bool = False) -> SklearnPushModel:
         """Fit on training pushes (see :meth:`LinearPushModel.fit <lfd.learn.push_regression.LinearPushModel.fit>`)."""
         if kind not in SKLEARN_KINDS:
             raise InvalidInputError(f"model: unknown kind {kind!r}; choose one of {', '.join(SKLEARN_KINDS)}")
@@ -104,10 +108,11 @@ class SklearnPushModel(PushRegressorBase):
         if len(s) < min_n:
             raise TrainingError(f"{kind} push model: {len(s)} training pushes, need at least {min_n}")
         cats = None if objects is None or surfaces is None else Categories.from_rows(objects, surfaces)
-        model = cls(kind, features, [], uses_distance, categories=cats, seed=seed)
+        model = cls(kind, features, [], uses_distance, categories=cats, seed=seed,
+                    yaw_resolved=bool(yaw_resolved and features in YAW_SETS))
         o = None if objects is None else np.asarray(objects, dtype=str)
         f = None if surfaces is None else np.asarray(surfaces, dtype=str)
-        x = model.design(s, t, d, o, f)
+        x = model.design(s, t, d, o, f, object_yaw)
         y = targets(features, s, e, t)
         if not (np.all(np.isfinite(x)) and np.all(np.isfinite(y))):
             raise TrainingError(f"{kind} push model: NaN or inf in the training data")

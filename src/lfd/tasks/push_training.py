@@ -26,7 +26,7 @@ from lfd.errors import InvalidInputError, TrainingError
 from lfd.io.push_dataset import PushArrays, stack_pushes
 from lfd.learn.push_baselines import ExtrapolationBaseline, MeanTravelBaseline, NoMotionBaseline, RandomBaseline
 from lfd.learn.push_effect import PushEffectModel
-from lfd.learn.push_regression import FEATURE_SETS, LinearPushModel, PushRegressorBase
+from lfd.learn.push_regression import FEATURE_SETS, YAW_SETS, LinearPushModel, PushRegressorBase
 from lfd.learn.push_regressors import MODEL_KINDS, SklearnPushModel
 
 #: Learning-curve training sizes (capped at the training split).
@@ -120,8 +120,18 @@ def uses_distance_for(arrays: PushArrays, mode: str) -> bool:
 # ---------------------------------------------------------------------------------------------- fitting
 def fit_model(kind: str, features: str, train: PushArrays, *, seed: int = 0, universal: bool = False,
               uses_distance: bool = False) -> PushRegressorBase:
-    """Fit a ``kind`` model on the ``features`` set to ``train`` (vision start -> vision end)."""
-    cat = {"objects": train.object, "surfaces": train.surface} if universal else {}
+    """Fit a ``kind`` model on the ``features`` set to ``train`` (vision start -> vision end).
+
+    push-frame-yaw takes ``train.object_yaw``; it is head/tail resolved (cos phi, sin phi) when every
+    training object's yaw is (:func:`lfd.perception.object_orientation.yaw_resolved`; never for a universal
+    model, which uses the pi-symmetric encoding valid for every object)."""
+    from lfd.perception.object_orientation import symmetry_of, yaw_resolved
+
+    cat: dict[str, Any] = {"objects": train.object, "surfaces": train.surface} if universal else {}
+    if features in YAW_SETS:
+        cat["object_yaw"] = train.yaw_or_nan()
+        cat["yaw_resolved"] = (not universal and len(train) > 0
+                               and all(yaw_resolved(symmetry_of(o)) for o in set(train.object.tolist())))
     if kind == "linear":
         return LinearPushModel.fit(features, train.start_xy, train.theta, train.end_xy, train.distance,
                                    uses_distance, **cat)
@@ -147,9 +157,11 @@ def fit_baselines(train: PushArrays, seed: int = 0) -> dict[str, PushEffectModel
 def predict_arrays(model: PushEffectModel, arrays: PushArrays) -> tuple[np.ndarray, np.ndarray | None]:
     """Predicted end points (N, 2) and std (N, 2) or None for every row (a universal model per row's
     object/surface)."""
-    if isinstance(model, PushRegressorBase) and model.categories is not None:
-        return (model.predict_rows(arrays.start_xy, arrays.theta, arrays.distance, arrays.object, arrays.surface),
-                model.std_rows(arrays.start_xy, arrays.theta, arrays.distance, arrays.object, arrays.surface))
+    if isinstance(model, PushRegressorBase) and (model.categories is not None or model.features in YAW_SETS):
+        yaw = arrays.yaw_or_nan() if model.features in YAW_SETS else None
+        o, f = (arrays.object, arrays.surface) if model.categories is not None else (None, None)
+        return (model.predict_rows(arrays.start_xy, arrays.theta, arrays.distance, o, f, yaw),
+                model.std_rows(arrays.start_xy, arrays.theta, arrays.distance, o, f, yaw))
     pred = np.atleast_2d(model.predict(arrays.start_xy, arrays.theta, arrays.distance))
     std = model.predict_std(arrays.start_xy, arrays.theta, arrays.distance)
     return pred, (None if std is None else np.atleast_2d(std))
