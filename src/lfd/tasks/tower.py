@@ -721,6 +721,35 @@ class TowerBuilder:
                                          observer=self.observer), "home")
 
 
+class StreamingVideo:
+    """An observer that writes every ``1 / (fps * control_dt)``-th control step's front-camera frame straight
+    into an MP4 (a build is minutes of simulated time: keeping the frames in memory would take gigabytes)."""
+
+    def __init__(self, cell, path: Path, camera: str = "front", width: int = 480, height: int = 360,  # noqa: ANN001
+                 fps: float = 20.0, control_dt: float = 0.01) -> None:
+        import cv2
+
+        self.cell, self.camera, self.width, self.height, self.path = cell, camera, width, height, Path(path)
+        self.every = max(1, int(round(1.0 / (fps * control_dt))))
+        self._count = 0
+        fourcc = cv2.VideoWriter.fourcc(*"mp4v")
+        self._writer: Any = cv2.VideoWriter(str(self.path), fourcc, fps, (width, height))
+
+    def __call__(self, cell) -> None:  # noqa: ANN001
+        import cv2
+
+        if self._count % self.every == 0 and self._writer is not None:
+            frame = cell.render_rgb(self.camera, self.width, self.height)
+            self._writer.write(cv2.cvtColor(frame, cv2.COLOR_RGB2BGR))
+        self._count += 1
+
+    def close(self) -> Path:
+        if self._writer is not None:
+            self._writer.release()
+            self._writer = None
+        return self.path
+
+
 # ------------------------------------------------------------------ scoring (truth, after the build)
 def _truth(cell, names: list[str]) -> dict[str, np.ndarray]:  # noqa: ANN001
     with cell.scoring():
@@ -777,9 +806,8 @@ def build_tower(config: TowerConfig, *, progress: Progress | None = None, models
     out = Path(cfg.out)
     rec_video = None
     if cfg.video:
-        from lfd.viz.video import VideoRecorder
-
-        rec_video = VideoRecorder(cell, "front")
+        out.mkdir(parents=True, exist_ok=True)
+        rec_video = StreamingVideo(cell, out / "video.mp4")
     builder = TowerBuilder(setup, cfg, cal, rec, pick, place, observer=rec_video, progress=progress)
     builder.background = builder.overhead()  # the empty table, arm home (the practical's bknd)
     layout = scatter(cell, cfg.objects, cfg.seed)
@@ -833,7 +861,7 @@ def build_tower(config: TowerConfig, *, progress: Progress | None = None, models
         files["log"] = str(write_metrics(out / "log.json", {"events": builder.log.events, "layout_truth": {
             n: {"position": p, "yaw": y} for n, (p, y) in layout.items()}}))
         if rec_video is not None:
-            files["video"] = str(rec_video.save(out / "video.mp4"))
+            files["video"] = str(rec_video.close())
     cell.close()
     res = TowerResult(cfg.seed, cfg.strategy, tuple(cfg.objects), plan_dict, stacked, planned, score["height_m"],
                       score["stood"], score["max_moved_m"], sim_build + cfg.wait_s, wall, cpu, failure, reason,
