@@ -225,12 +225,17 @@ def scatter(cell, names: tuple[str, ...], seed: int) -> dict[str, tuple[np.ndarr
 
     trained = [n for n in BLOCKS if n in names]
     layout = random_block_layout(np.random.default_rng(seed), cell, trained, spot_clearance=SPOT_CLEARANCE)
-    if UNKNOWN_BLOCK in names:  # not in the catalogue: a reachable free spot by the same sampler's rules
-        extra = random_block_layout(np.random.default_rng([seed, 1]), cell, [*trained, "block_cube"],
-                                    spot_clearance=SPOT_CLEARANCE)
-        pos, yaw = extra["block_cube"]
-        if all(np.linalg.norm(pos[:2] - p[:2]) > 0.08 for p, _ in layout.values()):
-            layout[UNKNOWN_BLOCK] = (np.array([pos[0], pos[1], 0.0125]), yaw)
+    if UNKNOWN_BLOCK in names:  # not in the catalogue: a free reachable spot drawn by the same sampler's rules
+        for k in range(50):
+            extra = random_block_layout(np.random.default_rng([seed, 1, k]), cell, ["block_cube"],
+                                        spot_clearance=SPOT_CLEARANCE)
+            pos, yaw = extra["block_cube"]
+            if all(np.linalg.norm(pos[:2] - p[:2]) > 0.025 + block_info(n).footprint_radius + 0.02
+                   for n, (p, _) in layout.items()):
+                layout[UNKNOWN_BLOCK] = (np.array([pos[0], pos[1], 0.0125]), yaw)
+                break
+        else:
+            raise InvalidInputError(f"no free spot for {UNKNOWN_BLOCK} next to {trained} (seed {seed})")
     apply_layout(cell, layout)
     return layout
 
