@@ -2,29 +2,16 @@
 
 import json
 
-import numpy as np
 from typer.testing import CliRunner
 
+from csv_demos import write_csv_demos
 from lfd.cli import app
 
 runner = CliRunner()
 
 
-def _write_csv_demos(folder, n=3):
-    folder.mkdir()
-    A = np.array([[-1.0, 1.5], [-1.5, -1.0]])
-    for i in range(n):
-        x = np.array([3.0 * np.cos(i), 3.0 * np.sin(i + 0.3)])
-        rows = []
-        for k in range(120):
-            rows.append((0.05 * k, *x))
-            x = x + 0.05 * (A @ x)
-        np.savetxt(folder / f"demo_{i}.csv", np.array(rows), delimiter=",", header="t,x,y", comments="")
-    return folder
-
-
 def test_train_then_eval(tmp_path):
-    demos = _write_csv_demos(tmp_path / "demos")
+    demos = write_csv_demos(tmp_path / "demos")
     out = tmp_path / "out" / "model.h5"
     res = runner.invoke(app, ["train-seds", "--demos", str(demos), "--K", "2", "--trials", "2",
                               "--max-iter", "30", "--seed", "1", "--out", str(out)])
@@ -46,7 +33,7 @@ def test_margin_default_follows_the_library_and_min_rate_trim_rest(tmp_path):
     from lfd.learn.seds import DEFAULT_MARGIN, SEDSModel
 
     assert inspect.signature(train_seds).parameters["margin"].default == DEFAULT_MARGIN
-    demos = _write_csv_demos(tmp_path / "demos")
+    demos = write_csv_demos(tmp_path / "demos")
     out = tmp_path / "m.h5"
     res = runner.invoke(app, ["train-seds", "--demos", str(demos), "--K", "2", "--max-iter", "20", "--out", str(out)])
     assert res.exit_code == 0, res.output
@@ -64,7 +51,7 @@ def test_margin_default_follows_the_library_and_min_rate_trim_rest(tmp_path):
 
 
 def test_select_k_bic(tmp_path):
-    demos = _write_csv_demos(tmp_path / "demos", 2)
+    demos = write_csv_demos(tmp_path / "demos", 2)
     out = tmp_path / "m.h5"
     res = runner.invoke(app, ["train-seds", "--demos", str(demos / "demo_0.csv"), "--demos",
                               str(demos / "demo_1.csv"), "--select-k", "bic", "--max-iter", "10",
@@ -88,7 +75,7 @@ def test_missing_and_corrupt_files_exit_2(tmp_path):
 
 def test_two_models_in_one_folder_keep_their_own_metrics(tmp_path):
     """Training pick then place into one folder (as the README does): neither overwrites the other's metrics."""
-    demos = _write_csv_demos(tmp_path / "demos", 2)
+    demos = write_csv_demos(tmp_path / "demos", 2)
     models = tmp_path / "models"
     args = ["--demos", str(demos), "--K", "1", "--max-iter", "5"]
     assert runner.invoke(app, ["train-seds", *args, "--out", str(models / "a.h5")]).exit_code == 0

@@ -12,6 +12,7 @@ from hypothesis import strategies as st
 from scipy.linalg import expm
 from typer.testing import CliRunner
 
+from csv_demos import write_csv_demos
 from lfd.cli import app
 from lfd.errors import DataFileError, InvalidInputError, TrainingError
 from lfd.learn import SEDSModel, fit_seds
@@ -203,22 +204,9 @@ def test_both_learners_satisfy_the_ds_interface():
         assert ro.converged.all() and ro.paths[0].shape[1] == m.d
 
 
-def _write_csv_demos(folder, n=3):
-    folder.mkdir()
-    A = np.array([[-1.0, 1.5], [-1.5, -1.0]])
-    for i in range(n):
-        x = np.array([3.0 * np.cos(i), 3.0 * np.sin(i + 0.3)])
-        rows = []
-        for k in range(120):
-            rows.append((0.05 * k, *x))
-            x = x + 0.05 * (A @ x)
-        np.savetxt(folder / f"demo_{i}.csv", np.array(rows), delimiter=",", header="t,x,y", comments="")
-    return folder
-
-
 def test_cli_train_and_eval_lpvds(tmp_path):
     runner = CliRunner()
-    demos = _write_csv_demos(tmp_path / "demos")
+    demos = write_csv_demos(tmp_path / "demos")
     out = tmp_path / "out" / "lpv.h5"
     res = runner.invoke(app, ["train-seds", "--method", "lpvds", "--demos", str(demos), "--K", "2", "--out", str(out)])
     assert res.exit_code == 0, res.output

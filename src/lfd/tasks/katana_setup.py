@@ -59,17 +59,7 @@ class KatanaSetup:
 
 def katana_cell(*, with_unknown_block: bool = False, home: bool = True, park: bool = True) -> KatanaSetup:
     """Load the Katana cell and bind arm and IK; by default arm home and every block parked."""
-    from lfd.robots.arm import Arm
-    from lfd.robots.ik import IKSolver
-    from lfd.robots.katana import KATANA
-
-    cell = load_katana_cell(with_unknown_block=with_unknown_block)
-    setup = KatanaSetup(cell, Arm(cell, KATANA), IKSolver(cell, KATANA), tuple(scene_blocks(cell)))
-    if home:
-        setup.home()
-    if park:
-        setup.park()
-    return setup
+    return setup_for(load_katana_cell(with_unknown_block=with_unknown_block), home=home, park=park)
 
 
 def setup_for(cell: Cell, *, home: bool = True, park: bool = True) -> KatanaSetup:
