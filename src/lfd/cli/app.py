@@ -55,7 +55,8 @@ app = LfdTyper(
     no_args_is_help=True,
     add_completion=False,
     pretty_exceptions_enable=False,
+    rich_markup_mode=None,  # help texts are plain: units like [m] must not be read as rich style tags
 )
 collect_app = LfdTyper(help="Collect data in simulation: images, calibration points, demonstrations, pushes.",
-                       no_args_is_help=True)
+                       no_args_is_help=True, rich_markup_mode=None)
 app.add_typer(collect_app, name="collect")
