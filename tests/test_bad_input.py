@@ -79,3 +79,41 @@ def test_eval_seds_bad_options(tmp_path: Path, extra: list[str], needle: str):
     result = runner.invoke(app, ["eval-seds", str(tmp_path / "missing.h5"), "--demos", str(demo_file), *extra])
     assert result.exit_code == 2, result.output
     assert needle in result.output
+
+
+@pytest.mark.parametrize(("args", "needle"), [
+    (["collect", "images", "--test-per-object", "-3"], "--test-per-object"),
+    (["collect", "images", "--images-per-object", "0"], "--images-per-object"),
+    (["collect", "images", "--test-fraction", "1.5"], "--test-fraction"),
+    (["collect", "images", "--width", "4"], "--width"),
+    (["collect", "images", "--out", "{tmp}"], "folder"),
+    (["collect", "images", "--out", "{tmp}/demos.h5"], "not an lfd image set"),
+    (["train-pca", "--n-components", "0", "--images", "{tmp}/missing.h5"], "--n-components"),
+    (["train-pca", "--energy", "0", "--images", "{tmp}/missing.h5"], "--energy"),
+    (["collect", "calibration", "--validate", "-1"], "--validate"),
+    (["collect", "calibration", "--points", "1"], "--points"),
+    (["collect", "calibration", "--pixel-noise", "-1"], "noise"),
+])
+def test_perception_commands_refuse_bad_options_before_any_work(tmp_path: Path, args: list[str], needle: str):
+    _write_demo_file(tmp_path)  # a file of another kind, to be left untouched
+    before = {p: p.read_bytes() for p in tmp_path.iterdir()}
+    result = runner.invoke(app, [a.format(tmp=tmp_path) for a in args], env={"LFD_DATA": str(tmp_path / "data")})
+    assert result.exit_code == 2, result.output
+    assert needle in result.output
+    assert "Traceback" not in result.output
+    assert {p: p.read_bytes() for p in tmp_path.iterdir()} == before
+
+
+def test_image_set_of_other_settings_is_kept_unless_overwrite(tmp_path: Path):
+    import h5py
+
+    from lfd.io.image_sets import FORMAT, check_target
+
+    path = tmp_path / "set.h5"
+    with h5py.File(path, "w") as f:
+        f.attrs["format"] = FORMAT
+        f.attrs["plan_hash"] = "abc"
+    check_target(path, "abc")  # same plan: resume
+    with pytest.raises(InvalidInputError, match="other settings"):
+        check_target(path, "other")
+    check_target(path, "other", overwrite=True)

@@ -31,6 +31,13 @@ def _progress(description: str, total: int):  # noqa: ANN202
         yield lambda done, n: bar.update(task, completed=done, total=n)
 
 
+def _at_least(minimum: int, **counts: int) -> None:
+    """Refuse a count option below ``minimum`` (named as the command-line option)."""
+    for name, value in counts.items():
+        if value < minimum:
+            raise InvalidInputError(f"--{name.replace('_', '-')}: expected >= {minimum}, got {value}")
+
+
 def _names(text: str) -> list[str]:
     out = [t.strip() for t in text.split(",") if t.strip()]
     return out
@@ -73,11 +80,12 @@ def collect_images_cmd(
     height: Annotated[int, typer.Option(help="image height [px]")] = 480,
     png: Annotated[bool, typer.Option(help="also write training/ and testing/ PNG folders")] = False,
     resume: Annotated[bool, typer.Option(help="continue an interrupted collection with the same plan")] = True,
+    overwrite: Annotated[bool, typer.Option(help="replace an image set collected with other settings")] = False,
     seed: Annotated[int, typer.Option(help="seed of yaw, offset, table spots and lighting draws")] = 0,
 ) -> None:
     """Photograph each block with the wrist camera: on the capture cross (the practical's pca/grab) and at
     random table spots, the arm above them as when it recognises a block on the table."""
-    from lfd.io.image_sets import PLACEMENTS, export_pngs, load_image_set
+    from lfd.io.image_sets import PLACEMENTS, check_target, export_pngs, load_image_set
     from lfd.io.metrics import write_metrics
     from lfd.tasks.image_collection import collect_images, load_katana_cell, plan_image_collection
 
@@ -85,6 +93,12 @@ def collect_images_cmd(
         raise InvalidInputError(f"--test-placement: unknown '{test_placement}'. Available: {list(PLACEMENTS)}")
     if view_noise < 0:
         raise InvalidInputError(f"--view-noise: expected >= 0, got {view_noise}")
+    _at_least(1, images_per_object=images_per_object)
+    _at_least(0, test_per_object=test_per_object, unknown_images=unknown_images, empty_images=empty_images,
+              table_images_per_object=table_images_per_object)
+    _at_least(16, width=width, height=height)
+    if test_fraction is not None and not 0 < test_fraction < 1:
+        raise InvalidInputError(f"--test-fraction: expected a fraction in (0, 1), got {test_fraction}")
     output = output or _data("images", "image_set.h5")
     unknown = _names(unknown_objects)
     cell = load_katana_cell(with_unknown_block="block_unknown" in unknown)
@@ -95,6 +109,7 @@ def collect_images_cmd(
                                  height=height, table_images_per_object=table_images_per_object,
                                  test_placement=test_placement, view_noise_m=view_noise, distractors=distractors,
                                  cell=cell)
+    check_target(output, plan.hash(), overwrite=overwrite or not resume)
     with _progress("grabbing wrist images", len(plan.shots)) as cb:
         res = collect_images(plan, output, cell=cell, resume=resume, progress=cb)
     if png:
@@ -138,6 +153,11 @@ def train_pca_cmd(
 
     if reject_factor <= 0:
         raise InvalidInputError(f"--reject-factor: expected > 0, got {reject_factor}")
+    if n_components is not None:
+        _at_least(1, n_components=n_components)
+    if not 0 < energy <= 1:
+        raise InvalidInputError(f"--energy: expected a fraction in (0, 1], got {energy}")
+    _at_least(8, width=width, height=height)
     prep = Preprocessing(width, height, subtract_background, normalize, align, channels=channels if align else "grey")
     images = images or _data("images", "image_set.h5")
     output = output or _data("pca")
@@ -246,6 +266,11 @@ def collect_calibration_cmd(
     from lfd.io.metrics import write_metrics
     from lfd.tasks.calibration_collection import collect_calibration_points, save_points
 
+    _at_least(2, points=points)
+    _at_least(0, validate=validate)
+    if pixel_noise < 0 or placement_noise < 0:
+        raise InvalidInputError(f"--pixel-noise / --placement-noise: expected >= 0, got {pixel_noise} / "
+                                f"{placement_noise}")
     output = output or _data("calibration", "points.json")
     with _progress("calibration points", points + validate) as cb:
         pts = collect_calibration_points(points, validate, seed=seed, block=block, pixel_noise_px=pixel_noise,

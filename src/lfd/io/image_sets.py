@@ -113,6 +113,36 @@ def _decode(arr: np.ndarray) -> np.ndarray:
     return np.array([s.decode() if isinstance(s, bytes) else str(s) for s in arr], dtype=object)
 
 
+def check_target(path: str | Path, plan_hash: str, *, overwrite: bool = False) -> None:
+    """Refuse, before any work, to write an image set over a file it would destroy.
+
+    An existing file must be an lfd image set; one collected with another plan (other counts, seed,
+    size, ...) is only replaced with ``overwrite``. The same plan resumes.
+
+    Raises:
+        InvalidInputError: ``path`` is a folder, another kind of file, or an image set of another plan.
+    """
+    import h5py
+
+    from lfd.errors import InvalidInputError
+
+    p = Path(path)
+    if p.is_dir():
+        raise InvalidInputError(f"--out '{p}' is a folder; give the image-set file, e.g. {p / 'image_set.h5'}")
+    if not p.exists():
+        return
+    try:
+        with h5py.File(p, "r") as f:
+            fmt, old_hash = f.attrs.get("format"), f.attrs.get("plan_hash")
+    except OSError:
+        fmt, old_hash = None, None
+    if fmt != FORMAT:
+        raise InvalidInputError(f"--out '{p}' exists and is not an lfd image set; refusing to overwrite it")
+    if old_hash != plan_hash and not overwrite:
+        raise InvalidInputError(f"--out '{p}' holds an image set collected with other settings; rerun with "
+                                "the same options to resume it, pick another --out, or pass --overwrite")
+
+
 class ImageSetWriter:
     """Appends images to an HDF5 image set, flushing after each one.
 
