@@ -117,3 +117,56 @@ def test_image_set_of_other_settings_is_kept_unless_overwrite(tmp_path: Path):
     with pytest.raises(InvalidInputError, match="other settings"):
         check_target(path, "other")
     check_target(path, "other", overwrite=True)
+
+
+def _katana_demo_file(tmp_path: Path, drop: str | None = None) -> Path:
+    """A valid 3-D ``lfd.demos/1`` file (base frame) with one item removed."""
+    import h5py
+    import numpy as np
+
+    from lfd.io.demos import make_demo, write_demos
+
+    t = np.linspace(0.0, 1.0, 30)
+    pos = np.stack([0.2 + 0.05 * (1 - t), 0.05 * (1 - t), -0.05 + 0.05 * (1 - t)], axis=1)
+    path = write_demos(tmp_path / "pick.h5", [make_demo(t, pos)], task="pick", frame="katana_base")
+    if drop is not None:
+        with h5py.File(path, "a") as f:
+            if drop in f["demo_000"]:
+                del f["demo_000"][drop]
+            else:
+                del f["demo_000"].attrs[drop]
+    return path
+
+
+@pytest.mark.parametrize("drop", ["pos", "target"])
+def test_run_ds_refuses_demo_file_missing_items_before_moving(tmp_path: Path, drop: str):
+    import numpy as np
+
+    from lfd.learn.seds import fit_seds
+
+    x = np.linspace(0.1, 0.0, 40)[:, None] * np.ones((1, 3))
+    model_file = fit_seds(x, np.gradient(x, 0.05, axis=0), 1, max_iter=5).model.save(tmp_path / "m.h5")
+    demos = _katana_demo_file(tmp_path, drop)
+    result = runner.invoke(app, ["run-ds", "--task", "pick", "--target", "0.22", "0.05", "-0.095", "--model",
+                                 str(model_file), "--demos", str(demos), "--out", str(tmp_path / "run")])
+    assert result.exit_code == 2, result.output
+    assert drop in result.output and "Traceback" not in result.output
+    assert not (tmp_path / "run").exists()
+
+
+def test_run_ds_refuses_a_2d_model_and_an_out_file(tmp_path: Path):
+    import numpy as np
+
+    from lfd.learn.seds import fit_seds
+
+    x = np.linspace(1.0, 0.0, 40)[:, None] * np.ones((1, 2))
+    model_2d = fit_seds(x, np.gradient(x, 0.05, axis=0), 1, max_iter=5).model.save(tmp_path / "m2.h5")
+    base = ["run-ds", "--task", "pick", "--target", "0.22", "0.05", "-0.095"]
+    result = runner.invoke(app, [*base, "--model", str(model_2d), "--out", str(tmp_path / "run")])
+    assert result.exit_code == 2 and "2-D" in result.output, result.output
+    x3 = np.linspace(0.1, 0.0, 40)[:, None] * np.ones((1, 3))
+    model_3d = fit_seds(x3, np.gradient(x3, 0.05, axis=0), 1, max_iter=5).model.save(tmp_path / "m3.h5")
+    (tmp_path / "taken").write_text("keep me")
+    result = runner.invoke(app, [*base, "--model", str(model_3d), "--out", str(tmp_path / "taken")])
+    assert result.exit_code == 2 and "is a file" in result.output, result.output
+    assert (tmp_path / "taken").read_text() == "keep me"

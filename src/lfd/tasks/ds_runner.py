@@ -154,6 +154,16 @@ def run_ds_session(config: DSRunConfig, *, data: Path, status: Any = None,
         raise DataFileError(f"{model_file}: no SEDS model; train one with `lfd train-seds --demos "
                             f"{data / 'demos' / (cfg.task + '.h5')} --out {model_file}` or pass --model")
     model = SEDSModel.load(model_file)
+    if model.d != 3:
+        raise InvalidInputError(f"{model_file}: the model is {model.d}-D; run-ds needs a 3-D model of tool "
+                                "positions in the arm's base frame (trained on `lfd collect demos` files)")
+    out_dir = cfg.out_dir(data)
+    if out_dir.exists() and not out_dir.is_dir():
+        raise InvalidInputError(f"--out '{out_dir}' is a file; give a folder for the run's outputs")
+    demos_file = cfg.demos_path or data / "demos" / f"{cfg.task}.h5"
+    if cfg.demos_path is not None and not demos_file.is_file():
+        raise DataFileError(f"{demos_file}: demonstration file not found")
+    demos_rel = [d.pos - d.target for d in read_demo_file(demos_file)[0]] if demos_file.is_file() else []
     cell = Cell.load("katana")
     setup = katana_setup(cfg.task)
     park_objects(cell, setup.park_xy)
@@ -185,7 +195,6 @@ def run_ds_session(config: DSRunConfig, *, data: Path, status: Any = None,
     warning = rate_warning(model, world_to_base(cell, arm.tool_pose()[0][None])[0], tgt, cfg.max_time)
     if warning and on_warning is not None:
         on_warning(warning)
-    out_dir = cfg.out_dir(data)
     rec = VideoRecorder(cell, "front") if cfg.video else None
     if rec is not None:
         rec.snapshot()
@@ -197,8 +206,6 @@ def run_ds_session(config: DSRunConfig, *, data: Path, status: Any = None,
                      keep_out=keep_out)
     sim = simulate_ds(model, run.pos[0], run.target_t[0], max_time=cfg.max_time, move_target_at=cfg.move_target_at,
                       new_target=new_tgt, floor_z=floor, keep_out=keep_out)
-    demos_file = cfg.demos_path or data / "demos" / f"{cfg.task}.h5"
-    demos_rel = [d.pos - d.target for d in read_demo_file(demos_file)[0]] if demos_file.is_file() else []
     out_dir.mkdir(parents=True, exist_ok=True)
     traj = save_run_h5(run, out_dir / "trajectory.h5", cfg.task)
     png = plot_run(run, demos_rel, sim, out_dir / "ds_run.png", title=f"{cfg.task}: executed vs DS simulation")

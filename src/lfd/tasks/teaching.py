@@ -291,6 +291,10 @@ def read_demo_file(path: str | Path) -> tuple[list[Demonstration], dict[str, obj
             demos = []
             for name in sorted(k for k in f if k.startswith("demo_")):
                 g = f[name]
+                missing = [k for k in ("t", "pos") if k not in g] + ([] if "target" in g.attrs else ["target"])
+                if missing:
+                    raise DataFileError(f"{path}: {name} lacks {missing} (every demo_NNN needs datasets 't' and "
+                                        "'pos' and the attribute 'target')")
                 pos = g["pos"][()]
                 t = g["t"][()]
                 demos.append(Demonstration(
