@@ -170,3 +170,31 @@ def test_run_ds_refuses_a_2d_model_and_an_out_file(tmp_path: Path):
     result = runner.invoke(app, [*base, "--model", str(model_3d), "--out", str(tmp_path / "taken")])
     assert result.exit_code == 2 and "is a file" in result.output, result.output
     assert (tmp_path / "taken").read_text() == "keep me"
+
+
+@pytest.mark.parametrize("change", [{"push_speed": 0.1}, {"directions": "32"}, {"drift_mm": 5.0},
+                                    {"depth_noise_m": 0.0}, {"episode_len": 5}])
+def test_push_resume_with_other_settings_is_refused(tmp_path: Path, change: dict):
+    from dataclasses import replace
+
+    from lfd.errors import DataFileError
+    from lfd.io.push_dataset import PushDataset
+    from lfd.tasks.push_collection import CollectionConfig, check_resume_options
+
+    cfg = CollectionConfig(object="ball", surface="wood", n=2, out=str(tmp_path / "p.h5"))
+    ds = PushDataset.open(cfg.out, create={"object": "ball", "surface": "wood", "seed": 0,
+                                           "collection": cfg.file_attrs()})
+    check_resume_options(ds, cfg)  # the same settings resume
+    with pytest.raises(DataFileError, match=next(iter(change))):
+        check_resume_options(ds, replace(cfg, **change))
+
+
+def test_collect_pushes_refuses_a_corrupt_metrics_file_before_any_work(tmp_path: Path):
+    bad = tmp_path / "metrics.json"
+    bad.write_text("{ not json")
+    result = runner.invoke(app, ["collect", "pushes", "--object", "ball", "--surface", "wood", "--n", "1",
+                                 "--out", str(tmp_path / "pushes.h5")])
+    assert result.exit_code == 2, result.output
+    assert "not valid JSON" in result.output and "Traceback" not in result.output
+    assert bad.read_text() == "{ not json"
+    assert not (tmp_path / "pushes.h5").exists()

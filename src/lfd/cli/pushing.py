@@ -50,7 +50,7 @@ def collect_pushes_cmd(
     from rich.console import Console
     from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
 
-    from lfd.io.metrics import write_metrics
+    from lfd.io.metrics import read_metrics, write_metrics
     from lfd.paths import default_data_dir
     from lfd.tasks.push_collection import CollectionConfig, collect_pushes
 
@@ -62,6 +62,8 @@ def collect_pushes_cmd(
         vision_hz=vision_hz,
         image_hz=image_hz, depth_noise_m=depth_noise_mm / 1000.0, drift_mm=drift_mm, drift_deg=drift_deg,
     ).validate()
+    mfile = metrics_path or path.parent / "metrics.json"
+    old = read_metrics(mfile) if mfile.exists() else {}  # a corrupt one is refused before any work
     console = Console()
     t0 = time.perf_counter()
     with Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TimeRemainingColumn(),
@@ -78,11 +80,7 @@ def collect_pushes_cmd(
                     "directions": directions, "keep_reachable": keep_reachable, "wall_s": wall,
                     "distance_range": list(distance_range) if distance_range else None,
                     "trials_per_min": summary.new_trials / (wall / 60.0) if summary.new_trials else 0.0})
-    mfile = metrics_path or path.parent / "metrics.json"
-    if summary.new_trials == 0 and mfile.exists():  # nothing to do: keep the throughput of the run that worked
-        from lfd.io.metrics import read_metrics
-
-        old = read_metrics(mfile)
+    if summary.new_trials == 0:  # nothing to do: keep the throughput of the run that worked
         for key in ("trials_per_min", "wall_s", "workers"):
             if key in old:
                 metrics[key] = old[key]

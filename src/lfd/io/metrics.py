@@ -38,11 +38,24 @@ def write_metrics(path: str | Path, metrics: dict[str, Any]) -> Path:
 
 
 def read_metrics(path: str | Path) -> dict[str, Any]:
-    """Read a ``metrics.json`` (file or folder)."""
+    """Read a ``metrics.json`` (file or folder).
+
+    Raises:
+        DataFileError: missing, unreadable, not JSON, or not a JSON object.
+    """
+    from lfd.errors import DataFileError
+
     path = Path(path)
     if path.is_dir():
         path = path / "metrics.json"
-    data: dict[str, Any] = json.loads(path.read_text())
+    try:
+        data = json.loads(path.read_text())
+    except (OSError, UnicodeDecodeError) as exc:
+        raise DataFileError(f"{path}: cannot read the metrics file ({exc})") from None
+    except ValueError as exc:
+        raise DataFileError(f"{path}: not valid JSON ({exc}); move it away to let the command rewrite it") from None
+    if not isinstance(data, dict):
+        raise DataFileError(f"{path}: expected a JSON object of figures, got {type(data).__name__}")
     return data
 
 

@@ -14,6 +14,8 @@ from collections.abc import Callable, Hashable, Iterable
 from dataclasses import dataclass, field
 from typing import Any, Generic, TypeVar
 
+from lfd.errors import InvalidInputError
+
 State = TypeVar("State", bound=Hashable)
 
 
@@ -76,7 +78,7 @@ def astar(
         g = best_cost[state]
         for nxt, action, cost in neighbours(state):
             if cost < 0:
-                raise ValueError(f"negative edge cost {cost} from {state!r}")
+                raise InvalidInputError(f"negative edge cost {cost} from {state!r}: A* needs costs >= 0")
             new_cost = g + cost
             if nxt not in closed and new_cost < best_cost.get(nxt, float("inf")):
                 best_cost[nxt] = new_cost

@@ -607,18 +607,31 @@ def summarize(dataset: PushDataset, new_trials: int, wall_s: float) -> Collectio
                              float(np.median(errs0)) if errs0 else float("nan"), dict(outcomes))
 
 
+def _comparable(value: Any) -> Any:
+    """A recorded option in a form that compares equal across JSON round trips (numbers as float lists)."""
+    if value is None or isinstance(value, str | bool):
+        return value
+    try:
+        return np.atleast_1d(np.asarray(value, dtype=float)).tolist()
+    except (TypeError, ValueError):
+        return value
+
+
 def check_resume_options(ds: PushDataset, config: CollectionConfig) -> None:
-    """Refuse to resume a file collected with another push-length setting (``distance_range``,
-    ``push_distance``): its trials would mix two designs."""
+    """Refuse to resume a file collected with other trial settings (push length, directions, speed,
+    vision and image rates, noise, drift, episode length, ...): its trials would mix two designs.
+    Settings the file does not record (older files) are not compared, except the push length, whose
+    old default was 10 cm."""
     raw = ds.attrs.get("collection", "{}")
-    stored = json.loads(raw) if isinstance(raw, str) and raw else {}
-    mine = config.file_attrs()
-    for key, default in (("distance_range", None), ("push_distance", 0.10)):
-        old, new = stored.get(key, default), mine.get(key)
-        old = None if old is None else np.atleast_1d(np.asarray(old, dtype=float)).tolist()
-        new = None if new is None else np.atleast_1d(np.asarray(new, dtype=float)).tolist()
-        if old != new:
-            raise DataFileError(f"{ds.path} was collected with {key}={old}, not {new}; "
+    try:
+        stored = json.loads(raw) if isinstance(raw, str) and raw else {}
+    except ValueError:
+        raise DataFileError(f"{ds.path}: its 'collection' attribute is not valid JSON") from None
+    stored.setdefault("distance_range", None)
+    stored.setdefault("push_distance", 0.10)
+    for key, new in config.file_attrs().items():
+        if key in stored and _comparable(stored[key]) != _comparable(new):
+            raise DataFileError(f"{ds.path} was collected with {key}={stored[key]!r}, not {new!r}; "
                                 "resume it with the same setting or choose another --out")
 
 
