@@ -87,6 +87,14 @@ def first_trials(arr: PushArrays, path: Path, n: int) -> PushArrays:
                       sub.object, sub.surface, counts, sub.object_yaw)
 
 
+def baseline_refitter(name: str, baseline: Any) -> Any:
+    """The fit function cross-validation uses for a baseline: mean travel is refitted on each fold's
+    training pushes; the others have nothing to learn (the fitted baseline is returned as it is)."""
+    if name == "mean-travel":
+        return lambda a: MeanTravelBaseline.fit(a.start_xy, a.theta, a.end_xy, a.distance)
+    return lambda a: baseline
+
+
 def per_dataset(parts: dict[str, PushArrays], seed: int, log: Any) -> dict[str, Any]:
     """Every configuration and baseline on every dataset: train/test scores and CV."""
     out: dict[str, Any] = {}
@@ -103,12 +111,7 @@ def per_dataset(parts: dict[str, PushArrays], seed: int, log: Any) -> dict[str, 
                 res[cfg_name(kind, feat)] = {"train": score(m, tr), "test": score(m, te),
                                              "cv": cross_validate([arr], fit, seed=seed)}
         for name, b in fit_baselines(tr, seed).items():
-            if name == "mean-travel":
-                def fitb(a: PushArrays) -> Any:
-                    return MeanTravelBaseline.fit(a.start_xy, a.theta, a.end_xy, a.distance)
-            else:
-                def fitb(a: PushArrays, b: Any = b) -> Any:
-                    return b
+            fitb = baseline_refitter(name, b)
             res[name] = {"train": score(b, tr), "test": score(b, te), "cv": cross_validate([arr], fitb, seed=seed)}
         out[key] = res
         log(f"{key}: {len(arr)} pushes, {time.perf_counter() - t0:.0f} s")
@@ -219,12 +222,7 @@ def full_data(full: dict[str, PushArrays], seed: int, log: Any) -> dict[str, Any
         for name, b in fit_baselines(tr, seed).items():
             if name not in ("extrapolation", "mean-travel"):
                 continue
-            if name == "mean-travel":
-                def fitb(a: PushArrays) -> Any:
-                    return MeanTravelBaseline.fit(a.start_xy, a.theta, a.end_xy, a.distance)
-            else:
-                def fitb(a: PushArrays, b: Any = b) -> Any:
-                    return b
+            fitb = baseline_refitter(name, b)
             res[name] = {"test": score(b, te), "cv": cross_validate([arr], fitb, seed=seed)}
         out[key] = res
         log(f"all trials {key} ({len(arr)} pushes)")
