@@ -18,7 +18,11 @@ def collect_pushes_cmd(
     object_name: str = typer.Option(..., "--object", help="ball, duck or brick."),
     surface: str = typer.Option(..., "--surface", help="wood or rubber (the whole table)."),
     n: int = typer.Option(50, "--n", min=1, help="Number of trials in the file (resumes up to it)."),
-    workers: int = typer.Option(1, "--workers", min=1, help="Parallel processes (each loads its own cell)."),
+    workers: int = typer.Option(1, "--workers", min=1, help="Parallel workers (each loads its own cell)."),
+    backend: str = typer.Option("local", "--backend", help="local (processes on this machine) or ray (Ray actors; "
+                                "needs pip install -e \".[cluster]\")."),
+    ray_address: str | None = typer.Option(None, "--ray-address", help="Ray cluster to join with --backend ray "
+                                           "[default: $RAY_ADDRESS, else a local Ray with --workers CPUs]."),
     directions: str = typer.Option("uniform", "--directions", help="uniform, or 32 (the study's discrete set)."),
     keep_reachable: bool = typer.Option(False, "--keep-reachable",
                                         help="Only directions that keep the object in the pushable region."),
@@ -51,6 +55,7 @@ def collect_pushes_cmd(
     from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
 
     from lfd.io.metrics import read_metrics, write_metrics
+    from lfd.parallel import BackendOptions
     from lfd.paths import default_data_dir
     from lfd.tasks.push_collection import CollectionConfig, collect_pushes
 
@@ -62,6 +67,7 @@ def collect_pushes_cmd(
         vision_hz=vision_hz,
         image_hz=image_hz, depth_noise_m=depth_noise_mm / 1000.0, drift_mm=drift_mm, drift_deg=drift_deg,
     ).validate()
+    backend_options = BackendOptions(backend, workers, ray_address).validate()
     mfile = metrics_path or path.parent / "metrics.json"
     old = read_metrics(mfile) if mfile.exists() else {}  # a corrupt one is refused before any work
     console = Console()
@@ -73,15 +79,15 @@ def collect_pushes_cmd(
         def on_progress(done: int, total: int) -> None:
             progress.update(bar, completed=done, total=total)
 
-        summary = collect_pushes(config, progress=on_progress)
+        summary = collect_pushes(config, progress=on_progress, backend=backend, ray_address=ray_address)
     wall = time.perf_counter() - t0
     metrics = summary.metrics()
-    metrics.update({"object": object_name, "surface": surface, "seed": seed, "workers": workers,
+    metrics.update({"object": object_name, "surface": surface, "seed": seed, **backend_options.describe(),
                     "directions": directions, "keep_reachable": keep_reachable, "wall_s": wall,
                     "distance_range": list(distance_range) if distance_range else None,
                     "trials_per_min": summary.new_trials / (wall / 60.0) if summary.new_trials else 0.0})
     if summary.new_trials == 0:  # nothing to do: keep the throughput of the run that worked
-        for key in ("trials_per_min", "wall_s", "workers"):
+        for key in ("trials_per_min", "wall_s", "workers", "backend", "ray_address"):
             if key in old:
                 metrics[key] = old[key]
     mpath = write_metrics(mfile, metrics)

@@ -16,18 +16,16 @@ Trials come in *episodes* of ``episode_len`` consecutive trials; within an episo
 starts where the previous one left the object (its final true pose is stored in the file), and
 every episode starts from a fresh random placement. A resumed or parallel run therefore produces
 exactly the trials an uninterrupted single-process run would, and ``--workers`` can run episodes in
-parallel processes (spawn context, one cell per process) while the parent writes the one file.
+parallel (``--backend local``: spawned processes; ``ray``: Ray actors, see :mod:`lfd.parallel`; one
+cell per worker, kept between episodes) while the parent writes the one file.
 """
 
 from __future__ import annotations
 
 import json
-import multiprocessing as mp
-import os
-import queue as queue_mod
 import time
 from collections import Counter
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
@@ -37,6 +35,7 @@ import numpy as np
 
 from lfd.errors import DataFileError, InvalidInputError
 from lfd.io.push_dataset import PushDataset, TrialRecord
+from lfd.parallel import BackendOptions, WorkerPool, WorkerSpec
 
 OBJECT_NAMES = ("ball", "duck", "brick")
 SURFACE_NAMES = ("wood", "rubber")
@@ -525,39 +524,44 @@ def pending_tasks(n: int, episode_len: int, done: dict[int, dict[str, Any]]) -> 
 
 def run_episode(ctx: TrialContext, task: EpisodeTask, emit: Callable[[TrialRecord], None]) -> None:
     """Run an episode's missing trials in order, handing each finished record to ``emit``."""
+    for rec in episode_records(ctx, task):
+        emit(rec)
+
+
+def episode_records(ctx: TrialContext, task: EpisodeTask) -> Iterator[TrialRecord]:
+    """An episode's missing trials run in order, each record yielded as soon as it is finished."""
     start = task.start
     prev = None
     for i in task.indices:
         if prev is not None and i != prev + 1:
             start = None  # a gap (should not happen): start afresh
         rec = run_trial(ctx, i, start)
-        emit(rec)
+        yield rec
         start = _next_start(rec.attrs)
         prev = i
 
 
-def _worker_main(config: CollectionConfig, tasks: Any, results: Any, parent: int) -> None:
-    """Worker process: load its own cell, run episodes from ``tasks``, send records to ``results``."""
-    import lfd  # noqa: F401  (MUJOCO_GL default before MuJoCo loads)
+# the collection as a lfd.parallel worker: a TrialContext kept alive between episodes
+def _worker_setup(config: CollectionConfig) -> TrialContext:
+    return TrialContext(config)
 
-    ctx = TrialContext(config)
-    try:
-        while True:
-            if os.getppid() != parent:
-                return  # the parent was killed: stop instead of computing into the void
-            try:
-                task = tasks.get(timeout=1.0)
-            except queue_mod.Empty:
-                continue
-            if task is None:
-                break
-            run_episode(ctx, task, lambda rec: results.put(("trial", rec)))
-    except BaseException as exc:  # report and stop
-        results.put(("error", f"{type(exc).__name__}: {exc}"))
-        raise
-    finally:
-        results.put(("exit", os.getpid()))
-        ctx.close()
+
+def _worker_close(ctx: TrialContext) -> None:
+    ctx.close()
+
+
+def _rest_of_episode(task: EpisodeTask, received: int, last: TrialRecord) -> EpisodeTask | None:
+    """What is left of ``task`` after its first ``received`` trials (the last one ``last``) were
+    written: the remaining trials, starting where ``last`` left the object (as a resumed run)."""
+    rest = task.indices[received:]
+    return EpisodeTask(task.episode, rest, _next_start(last.attrs)) if rest else None
+
+
+def collection_worker(config: CollectionConfig) -> WorkerSpec:
+    """The collection's worker for :class:`lfd.parallel.WorkerPool`: one :class:`TrialContext` per
+    worker, an :class:`EpisodeTask` per task, a :class:`TrialRecord` per finished trial."""
+    return WorkerSpec(setup=_worker_setup, work=episode_records, arg=config, teardown=_worker_close,
+                      resume=_rest_of_episode)
 
 
 @dataclass
@@ -635,13 +639,16 @@ def check_resume_options(ds: PushDataset, config: CollectionConfig) -> None:
                                 "resume it with the same setting or choose another --out")
 
 
-def collect_pushes(config: CollectionConfig, *, progress: Callable[[int, int], None] | None = None
-                   ) -> CollectionSummary:
+def collect_pushes(config: CollectionConfig, *, progress: Callable[[int, int], None] | None = None,
+                   backend: str = "local", ray_address: str | None = None) -> CollectionSummary:
     """Collect ``config.n`` trials into ``config.out`` (resuming what is there); see the module doc.
 
-    ``progress(done, total)`` is called after every written trial.
+    ``progress(done, total)`` is called after every written trial. ``backend``: ``local`` (processes
+    on this machine, ``config.workers`` of them) or ``ray`` (as many Ray actors, on ``ray_address`` /
+    ``$RAY_ADDRESS`` or a local Ray); the trials are the same either way, and this process writes them.
     """
     config.validate()
+    options = BackendOptions(backend, config.workers, ray_address).validate()
     wall0 = time.perf_counter()
     ds = PushDataset.open(config.out, create={"object": config.object, "surface": config.surface,
                                                "seed": config.seed, "collection": config.file_attrs()})
@@ -662,56 +669,19 @@ def collect_pushes(config: CollectionConfig, *, progress: Callable[[int, int], N
         if progress:
             progress(count, total)
 
-    if tasks and config.workers == 1:
-        ctx = TrialContext(config)
-        try:
-            for task in tasks:
-                run_episode(ctx, task, emit)
-        finally:
-            ctx.close()
-    elif tasks:
-        _run_parallel(config, tasks, emit)
+    if tasks:
+        _run_parallel(config, tasks, emit, options)
     return summarize(ds, new, time.perf_counter() - wall0)
 
 
-def _run_parallel(config: CollectionConfig, tasks: list[EpisodeTask], emit: Callable[[TrialRecord], None]) -> None:
-    from lfd.errors import LfdError
-
-    spawn = mp.get_context("spawn")
-    task_q = spawn.Queue()
-    result_q = spawn.Queue()
-    for t in tasks:
-        task_q.put(t)
-    n_workers = min(config.workers, len(tasks))
-    for _ in range(n_workers):
-        task_q.put(None)
-    procs = [spawn.Process(target=_worker_main, args=(config, task_q, result_q, os.getpid()), daemon=True)
-             for _ in range(n_workers)]
-    for p in procs:
-        p.start()
-    exited = 0
-    error = None
-    try:
-        while exited < n_workers:
-            try:
-                kind, payload = result_q.get(timeout=5.0)
-            except queue_mod.Empty:
-                if not any(p.is_alive() for p in procs):
-                    break
-                continue
-            if kind == "trial":
-                emit(payload)
-            elif kind == "error":
-                error = payload
-            else:
-                exited += 1
-    finally:
-        for p in procs:
-            p.join(timeout=10)
-            if p.is_alive():
-                p.terminate()
-    if error:
-        raise LfdError(f"a collection worker failed: {error}")
+def _run_parallel(config: CollectionConfig, tasks: list[EpisodeTask], emit: Callable[[TrialRecord], None],
+                  options: BackendOptions) -> None:
+    """Run ``tasks`` on the chosen backend (local with 1 worker: in this process), handing every trial
+    record to ``emit`` in this process as it arrives (a lost worker's episode is rerun from its
+    first unwritten trial)."""
+    with WorkerPool(collection_worker(config), options) as pool:
+        for _, rec in pool.imap(tasks):
+            emit(rec)
 
 
 __all__ = [
@@ -728,6 +698,8 @@ __all__ = [
     "check_resume_options",
     "choose_direction",
     "collect_pushes",
+    "collection_worker",
+    "episode_records",
     "pending_tasks",
     "run_episode",
     "run_trial",

@@ -1,0 +1,197 @@
+"""The backend-neutral part: which backend, how a worker is built and what it runs.
+
+A :class:`WorkerSpec` says how one worker builds its expensive state once (``setup(arg)``, e.g. a
+MuJoCo cell) and runs a task on it (``work(state, task)`` yields the task's results in order). A
+:class:`WorkerPool` runs a list of tasks over ``workers`` such workers on the chosen backend and
+yields ``(task index, result)`` as results finish, so that the driver process alone writes outputs.
+
+The callables must be module-level functions (the local backend pickles them by name into spawned
+processes; Ray pickles them with cloudpickle). Results must be picklable.
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Callable, Iterable, Iterator, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+from lfd.errors import InvalidInputError, LfdError
+
+#: The backends every ``--backend`` option accepts.
+BACKENDS = ("local", "ray")
+#: What ``--backend ray`` without Ray installed tells the user.
+RAY_INSTALL_HINT = 'pip install -e ".[cluster]"  (or: pip install "ray>=2.40")'
+
+
+class BackendError(LfdError):
+    """A backend is unavailable (Ray not installed, cluster unreachable) or a worker failed."""
+
+
+@dataclass(frozen=True)
+class BackendOptions:
+    """Where tasks run: ``backend`` local (this machine's processes) or ray (actors on a Ray cluster),
+    ``workers`` workers (local: 1 = in this process; ray: actors of 1 CPU each), and for Ray the
+    cluster ``ray_address`` (default: ``$RAY_ADDRESS``, else a local Ray with ``workers`` CPUs).
+    ``max_retries``: how often one task is rerun after its worker was lost before giving up."""
+
+    backend: str = "local"
+    workers: int = 1
+    ray_address: str | None = None
+    max_retries: int = 3
+
+    def validate(self) -> BackendOptions:
+        """Check the options before any work (and that Ray can be imported, for ``ray``)."""
+        if self.backend not in BACKENDS:
+            raise InvalidInputError(f"unknown backend '{self.backend}'. Available backends: {list(BACKENDS)}")
+        if self.workers < 1:
+            raise InvalidInputError(f"workers must be >= 1, got {self.workers}")
+        if self.max_retries < 0:
+            raise InvalidInputError(f"max_retries must be >= 0, got {self.max_retries}")
+        if self.ray_address is not None and self.backend != "ray":
+            raise InvalidInputError("--ray-address needs --backend ray")
+        if self.backend == "ray":
+            require_ray()
+        return self
+
+    def address(self) -> str | None:
+        """The Ray cluster to join: ``ray_address``, else ``$RAY_ADDRESS``, else None (start a local Ray)."""
+        return self.ray_address or os.environ.get("RAY_ADDRESS") or None
+
+    def describe(self) -> dict[str, Any]:
+        """The options as recorded in a ``metrics.json``."""
+        return {"backend": self.backend, "workers": self.workers,
+                "ray_address": self.address() if self.backend == "ray" else None}
+
+
+def require_ray() -> Any:
+    """The ``ray`` module, or :class:`BackendError` saying how to install it."""
+    try:
+        import ray
+    except ImportError:
+        raise BackendError(f"--backend ray needs Ray, which is not installed: {RAY_INSTALL_HINT}") from None
+    return ray
+
+
+@dataclass(frozen=True)
+class WorkerSpec:
+    """How a worker is built and what it runs (module-level callables, see the module doc).
+
+    - ``setup(arg) -> state``: once per worker (e.g. load a cell);
+    - ``work(state, task) -> iterable of results``: one task, its results in order;
+    - ``teardown(state)``: when the worker stops (optional);
+    - ``resume(task, n_received, last_result) -> task | None``: the rest of a task whose worker was lost
+      after the driver received ``n_received`` results, the last being ``last_result`` (None: nothing
+      left). Without it the whole task is rerun and the results already received are skipped (tasks
+      must then be deterministic).
+    """
+
+    setup: Callable[[Any], Any]
+    work: Callable[[Any, Any], Iterable[Any]]
+    arg: Any = None
+    teardown: Callable[[Any], None] | None = None
+    resume: Callable[[Any, int, Any], Any] | None = None
+
+
+@dataclass
+class TaskRun:
+    """Driver-side book-keeping of one task: how many results were received (and the last one), how
+    many of a rerun's results to skip, and how often it was rerun after a lost worker."""
+
+    index: int
+    task: Any
+    received: int = 0
+    last: Any = None
+    skip: int = 0
+    retries: int = 0
+
+    def accept(self, result: Any) -> bool:
+        """Count a result from the worker; False if it repeats one already received (a rerun's skip)."""
+        if self.skip > 0:
+            self.skip -= 1
+            return False
+        self.received += 1
+        self.last = result
+        return True
+
+    def rerun(self, spec: WorkerSpec, max_retries: int, why: str) -> Any:
+        """The task to submit after its worker was lost (None: nothing is left to do); sets how many of
+        its results to skip. Raises :class:`BackendError` after ``max_retries`` reruns."""
+        self.retries += 1
+        if self.retries > max_retries:
+            raise BackendError(f"task {self.index} lost its worker {self.retries} times (last: {why}); giving up")
+        if spec.resume is None or self.received == 0:
+            self.skip = self.received
+            return self.task
+        self.task = spec.resume(self.task, self.received, self.last)
+        self.received, self.last, self.skip = 0, None, 0  # counted from the rest on
+        return self.task
+
+
+class WorkerPool:
+    """Workers of one :class:`WorkerSpec` on one backend; use as a context manager::
+
+        with WorkerPool(spec, BackendOptions("ray", workers=2)) as pool:
+            for index, result in pool.imap(tasks):
+                write(result)          # the driver alone writes
+
+    Workers start at the first :meth:`imap` with tasks (at most one per task) and stay alive, with
+    their state, until the pool closes.
+    """
+
+    def __init__(self, spec: WorkerSpec, options: BackendOptions) -> None:
+        self.spec = spec
+        self.options = options.validate()
+        self._impl: Any = None
+
+    def imap(self, tasks: Sequence[Any]) -> Iterator[tuple[int, Any]]:
+        """Run ``tasks``; yield ``(index into tasks, result)`` as results arrive (in order within a task).
+        A task whose worker is lost (process killed, node gone) is rerun from where it stopped."""
+        if not tasks:
+            return
+        if self._impl is None:
+            n = min(self.options.workers, len(tasks))
+            if self.options.backend == "ray":
+                from lfd.parallel.ray_backend import RayWorkers
+
+                self._impl = RayWorkers(self.spec, self.options, n)
+            elif n == 1:
+                from lfd.parallel.local import InProcessWorker
+
+                self._impl = InProcessWorker(self.spec)
+            else:
+                from lfd.parallel.local import ProcessWorkers
+
+                self._impl = ProcessWorkers(self.spec, self.options, n)
+        yield from self._impl.imap(tasks)
+
+    def close(self) -> None:
+        """Stop the workers (and a local Ray this pool started)."""
+        if self._impl is not None:
+            impl, self._impl = self._impl, None
+            impl.close()
+
+    def __enter__(self) -> WorkerPool:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+
+def run_tasks(spec: WorkerSpec, tasks: Sequence[Any], options: BackendOptions) -> list[tuple[int, Any]]:
+    """All ``(task index, result)`` pairs of ``tasks``, in arrival order (a pool for one batch)."""
+    with WorkerPool(spec, options) as pool:
+        return list(pool.imap(tasks))
+
+
+__all__ = [
+    "BACKENDS",
+    "RAY_INSTALL_HINT",
+    "BackendError",
+    "BackendOptions",
+    "TaskRun",
+    "WorkerPool",
+    "WorkerSpec",
+    "require_ray",
+    "run_tasks",
+]
