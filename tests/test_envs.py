@@ -142,3 +142,47 @@ def test_async_vector_env_of_two_steps_once(env):
             reward, env.unwrapped.compute_reward(obs["achieved_goal"], obs["desired_goal"], info))
     finally:
         venv.close()
+
+
+# ------------------------------------------------------------------ the policies
+def _mean_travel_model():
+    from lfd.learn.push_baselines import MeanTravelBaseline
+
+    return MeanTravelBaseline(0.13, per_metre=1.0)  # straight along the push, 1.3 x its length
+
+
+def test_planner_policy_pushes_toward_the_goal_and_avoids_an_unexecutable_push():
+    from lfd.envs.policies import PlannerPolicy
+
+    e = UR10PushEnv(length_range=(0.02, 0.12))
+    pol = PlannerPolicy(e, _mean_travel_model(), planner="forward")
+    obs = {"achieved_goal": np.array([-0.3, -0.4]), "desired_goal": np.array([0.0, -0.4]),
+           "observation": np.zeros(10)}
+    th, d = e.decode_action(pol(obs, {}))
+    assert abs(np.arctan2(np.sin(th), np.cos(th))) < np.deg2rad(13)  # along +x, the goal's direction
+    # the env says the pre-push pose of that push cannot be reached: the next push takes another direction
+    th2, _ = e.decode_action(pol(obs, {"executed": False, "skip_reason": "approach_ik"}))
+    assert abs(np.arctan2(np.sin(th2 - th), np.cos(th2 - th))) > 1e-3
+    # a discrete env gets one of its 32 directions
+    e32 = UR10PushEnv(action_type="discrete")
+    pol32 = PlannerPolicy(e32, _mean_travel_model())
+    a = pol32(obs, {})
+    assert e32.action_space.contains(a) and np.cos(e32.decode_action(a)[0]) > 0.5
+    assert pol32.last_plan.success and np.linalg.norm(pol32.last_plan.path[-1] - obs["desired_goal"]) <= 0.03 + 1e-9
+
+
+@pytest.mark.slow
+def test_planner_policy_reaches_a_goal_in_the_cell():
+    from lfd.envs.policies import PlannerPolicy
+
+    e = UR10PushEnv("brick", "wood", length_range=(0.02, 0.12), max_pushes=4, terminate_on_success=True)
+    try:
+        pol = PlannerPolicy(e, _mean_travel_model(), planner="forward")
+        obs, info = e.reset(seed=2, options={"start": (-0.2, -0.4), "goal": (0.05, -0.4), "yaw": 0.0})
+        term = trunc = False
+        while not (term or trunc):
+            obs, reward, term, trunc, info = e.step(pol(obs, info))
+        assert info["is_success"] == 1.0 and reward == 0.0 and term and not trunc
+        assert info["error_true_m"] < 0.05 + 0.01  # vision and truth agree within 1 cm
+    finally:
+        e.close()

@@ -35,8 +35,10 @@ class RandomPolicy:
         self.space = env.action_space
         self.space.seed(int(seed))
 
-    def reset(self) -> None:
-        """Start of an episode (nothing to forget)."""
+    def reset(self, seed: int | None = None) -> None:
+        """Start of an episode; with ``seed`` the action stream restarts from it (episodes reproducible alone)."""
+        if seed is not None:
+            self.space.seed(int(seed))
 
     def __call__(self, obs: dict[str, np.ndarray], info: dict[str, Any]) -> Any:
         return self.space.sample()
@@ -72,8 +74,8 @@ class PlannerPolicy:
         self.feasible = make_feasibility()
         self.reset()
 
-    def reset(self) -> None:
-        """Start of an episode: forget the excluded pushes."""
+    def reset(self, seed: int | None = None) -> None:
+        """Start of an episode: forget the excluded pushes (``seed`` is accepted for symmetry; unused)."""
         self._excluded: list[tuple[float, float]] = []
         self._last_key: tuple[float, float] | None = None
         self._at: np.ndarray | None = None
