@@ -3,6 +3,7 @@ without Ray, ``--backend ray`` says how to install it."""
 
 from __future__ import annotations
 
+import json
 import os
 import sys
 from pathlib import Path
@@ -151,3 +152,19 @@ def test_backend_options_are_validated():
         BackendOptions("local", ray_address="auto").validate()
     with pytest.raises(InvalidInputError, match="workers"):
         BackendOptions("local", workers=0).validate()
+
+
+def test_a_lost_episode_resumes_exactly_as_a_resumed_file_would():
+    """The collection's rerun hook gives the task pending_tasks makes from a file holding the same trials."""
+    from lfd.io.push_dataset import TrialRecord
+    from lfd.tasks.push_collection import EpisodeTask, collection_worker, pending_tasks
+
+    spec = collection_worker(None)  # type: ignore[arg-type]
+    task = pending_tasks(30, 10, {})[1]
+    assert task == EpisodeTask(1, tuple(range(10, 20)), None)
+    pose = [0.1, -0.2, 0.03, 1.0, 0.0, 0.0, 0.0]
+    last = TrialRecord(12, {"next_pose": json.dumps(pose), "end_pose": "[]"}, {}, {})
+    rest = spec.resume(task, 3, last)
+    done = {i: {"next_pose": json.dumps(pose), "end_pose": "[]"} for i in range(13)}
+    assert rest == pending_tasks(30, 10, done)[0] == EpisodeTask(1, tuple(range(13, 20)), pose)
+    assert spec.resume(task, 10, last) is None  # nothing left
