@@ -82,6 +82,18 @@ def test_env_checker_passes(env):
     check_env(env.unwrapped)  # made by gym.make: its spec lets the checker make it again (render, close)
 
 
+@pytest.mark.slow
+@pytest.mark.parametrize("kwargs", [{"action_type": "discrete"},
+                                    {"action_type": "discrete", "length_range": (0.02, 0.12)},
+                                    {"length_range": (0.02, 0.12), "reward_type": "dense"}])
+def test_env_checker_passes_for_the_other_action_spaces(kwargs):
+    e = gym.make(ENV_ID, max_pushes=2, **kwargs)
+    try:
+        check_env(e.unwrapped, skip_render_check=True)
+    finally:
+        e.close()
+
+
 def test_seeded_reset_is_deterministic_and_in_the_region(env):
     obs1, info1 = env.reset(seed=11)
     obs2, info2 = env.reset(seed=11)
