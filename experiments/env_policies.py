@@ -103,18 +103,18 @@ def summarise(rows: list[dict[str, Any]]) -> dict[str, Any]:
 
 
 def table(summary: dict[str, dict[str, Any]], settings: dict[str, Any]) -> str:
-    lines = [f"Episodes `reset(seed={settings['seed']} + i)`, at most {settings['max_pushes']} pushes, success = "
+    lines = [f"Episodes `reset(seed={settings['seed']} + i)`, at most `max pushes` steps, success = "
              "within 5 cm of the goal; CPU shared with other jobs (wall under load).", "",
-             "| object | surface | policy | episodes | success (vision) | success (true) | mean steps | "
+             "| object | surface | policy | max pushes | episodes | success (vision) | success (true) | mean steps | "
              "mean executed | unexecutable pushes | off table | median final error (true) [cm] | "
-             "wall / CPU per episode [s] |", "|---" * 12 + "|"]
+             "wall / CPU per episode [s] |", "|---" * 13 + "|"]
     for key, s in summary.items():
-        obj, surf, pol = key.split("/")
+        obj, surf, pol, mp = key.split("/")
         n = s["episodes"]
         sk = ", ".join(f"{k} {v}" for k, v in sorted(s["skipped"].items())) or "0"
         sv = s["success_vision"]
-        lines.append(f"| {obj} | {surf} | {pol} | {n} | {sv}/{n} ({100 * sv / n:.0f} %) | {s['success_true']}/{n} | "
-                     f"{s['mean_steps']:.1f} | {s['mean_executed']:.1f} | {sk} | "
+        lines.append(f"| {obj} | {surf} | {pol} | {mp} | {n} | {sv}/{n} ({100 * sv / n:.0f} %) | "
+                     f"{s['success_true']}/{n} | {s['mean_steps']:.1f} | {s['mean_executed']:.1f} | {sk} | "
                      f"{s['off_table']} | {100 * s['median_final_error_true_m']:.1f} | "
                      f"{s['mean_wall_s']:.0f} / {s['mean_cpu_s']:.0f} |")
     return "\n".join(lines) + "\n"
@@ -123,7 +123,7 @@ def table(summary: dict[str, dict[str, Any]], settings: dict[str, Any]) -> str:
 def write(out: Path, settings: dict[str, Any], episodes: list[dict[str, Any]]) -> dict[str, dict[str, Any]]:
     groups: dict[str, list[dict[str, Any]]] = {}
     for e in episodes:
-        groups.setdefault(f"{e['object']}/{e['surface']}/{e['policy']}", []).append(e)
+        groups.setdefault(f"{e['object']}/{e['surface']}/{e['policy']}/{e['max_pushes']}", []).append(e)
     summary = {k: summarise(v) for k, v in groups.items()}
     out.mkdir(parents=True, exist_ok=True)
     (out / "results.json").write_text(json.dumps({"settings": settings, "summary": summary, "episodes": episodes},
@@ -153,7 +153,7 @@ def main(argv: list[str] | None = None) -> int:
     from lfd.envs.ur10_push import DEFAULT_LENGTH_RANGE, UR10PushEnv
     from lfd.io.push_models import load_push_model
 
-    settings = {"seed": args.seed, "max_pushes": args.max_pushes, "planner": args.planner,
+    settings = {"seed": args.seed, "planner": args.planner,
                 "length_range": list(DEFAULT_LENGTH_RANGE), "action_type": "continuous",
                 "terminate_on_success": True, "model_dir": str(args.model_dir),
                 "model_command": "lfd train-push data/push_planning/pushes/<object>_<surface>/pushes.h5 --features "
