@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from collections.abc import Sequence
+from pathlib import Path
 
 import numpy as np
 import numpy.typing as npt
@@ -42,3 +43,35 @@ def check_positive(value: float, name: str) -> float:
     if not np.isfinite(v) or v <= 0:
         raise InvalidInputError(f"{name}: expected a positive number, got {value}")
     return v
+
+
+def check_out_folder(path: str | Path, option: str = "--out") -> Path:
+    """Refuse an output *folder* option that names an existing file (nothing is written into it)."""
+    p = Path(path)
+    if p.exists() and not p.is_dir():
+        raise InvalidInputError(f"{option} '{p}' is a file; give a folder for the outputs")
+    return p
+
+
+def check_out_file(path: str | Path, suffixes: Sequence[str], option: str = "--out") -> Path:
+    """Refuse an output *file* option that is a folder or lacks one of ``suffixes`` (e.g. ``(".json",)``)."""
+    p = Path(path)
+    if p.is_dir():
+        raise InvalidInputError(f"{option} '{p}' is a folder; give a file path, e.g. {p / ('out' + suffixes[0])}")
+    if p.suffix.lower() not in suffixes:
+        raise InvalidInputError(f"{option} '{p}': expected a file ending in {' or '.join(suffixes)}")
+    return p
+
+
+def json_format(path: str | Path) -> str | None:
+    """The ``"format"`` tag of an existing JSON document (``None``: missing file; ``""``: not an lfd JSON)."""
+    import json
+
+    p = Path(path)
+    if not p.is_file():
+        return None
+    try:
+        doc = json.loads(p.read_text())
+    except (OSError, UnicodeDecodeError, ValueError):
+        return ""
+    return str(doc.get("format", "")) if isinstance(doc, dict) else ""

@@ -98,7 +98,9 @@ def demo(
     import typer.main
 
     from lfd.io.metrics import write_metrics
+    from lfd.validation import check_out_folder
 
+    check_out_folder(out)
     command = typer.main.get_command(app)
     steps = demo_steps(out, seed)
     timings = {}

@@ -100,6 +100,7 @@ def collect_images_cmd(
     if test_fraction is not None and not 0 < test_fraction < 1:
         raise InvalidInputError(f"--test-fraction: expected a fraction in (0, 1), got {test_fraction}")
     output = output or _data("images", "image_set.h5")
+    check_target(output, "", overwrite=True)  # a folder or another kind of file: refused before the cell loads
     unknown = _names(unknown_objects)
     cell = load_katana_cell(with_unknown_block="block_unknown" in unknown)
     plan = plan_image_collection(cell.model, _blocks(objects), images_per_object=images_per_object,
@@ -158,6 +159,10 @@ def train_pca_cmd(
     if not 0 < energy <= 1:
         raise InvalidInputError(f"--energy: expected a fraction in (0, 1], got {energy}")
     _at_least(8, width=width, height=height)
+    from lfd.validation import check_out_folder
+
+    if output is not None:
+        check_out_folder(output)
     prep = Preprocessing(width, height, subtract_background, normalize, align, channels=channels if align else "grey")
     images = images or _data("images", "image_set.h5")
     output = output or _data("pca")
@@ -250,6 +255,17 @@ def _plot_pca(rec, folder: Path) -> None:  # noqa: ANN001
 
 
 # ---------------------------------------------------------------- calibration
+def _check_json_target(path: Path, fmt: str, kind: str) -> None:
+    """An output JSON must end in .json, not be a folder, and if it exists be an lfd ``kind`` (``fmt``)."""
+    from lfd.validation import check_out_file, json_format
+
+    check_out_file(path, (".json",))
+    found = json_format(path)
+    if found is not None and found != fmt:
+        raise InvalidInputError(f"--out '{path}' exists and is not an lfd {kind} (format {found or 'none'!r}); "
+                                "refusing to overwrite it")
+
+
 @collect_app.command("calibration")
 def collect_calibration_cmd(
     output: Annotated[Path | None, typer.Option(
@@ -264,6 +280,7 @@ def collect_calibration_cmd(
 ) -> None:
     """Move the tool to table points (FK) and locate a block there in the overhead image."""
     from lfd.io.metrics import write_metrics
+    from lfd.tasks.calibration_collection import FORMAT as POINTS_FORMAT
     from lfd.tasks.calibration_collection import collect_calibration_points, save_points
 
     _at_least(2, points=points)
@@ -272,6 +289,7 @@ def collect_calibration_cmd(
         raise InvalidInputError(f"--pixel-noise / --placement-noise: expected >= 0, got {pixel_noise} / "
                                 f"{placement_noise}")
     output = output or _data("calibration", "points.json")
+    _check_json_target(output, POINTS_FORMAT, "calibration-points file")
     with _progress("calibration points", points + validate) as cb:
         pts = collect_calibration_points(points, validate, seed=seed, block=block, pixel_noise_px=pixel_noise,
                                          placement_noise_m=placement_noise, progress=cb,
@@ -298,6 +316,7 @@ def calibrate_cmd(
     """Fit X_robot = G R(theta) X_cam + P to the fit points; validate on the new points (RMS mm)."""
     import numpy as np
 
+    from lfd.io.calibration_file import FORMAT as CALIBRATION_FORMAT
     from lfd.io.calibration_file import save_calibration
     from lfd.io.metrics import write_metrics
     from lfd.learn.calibration import METHODS, fit_calibration
@@ -305,8 +324,11 @@ def calibrate_cmd(
 
     if method not in METHODS:
         raise InvalidInputError(f"unknown method '{method}'. Available methods: {list(METHODS)}")
+    if not (threshold_mm > 0 and np.isfinite(threshold_mm)):
+        raise InvalidInputError(f"--threshold-mm: expected a positive distance [mm], got {threshold_mm}")
     points = points or _data("calibration", "points.json")
     output = output or _data("calibration", "calibration.json")
+    _check_json_target(output, CALIBRATION_FORMAT, "calibration file")
     pts = load_points(points)
     uv, xy = pts.select("fit")
     cal = fit_calibration(uv, xy, method, rng=np.random.default_rng(seed), threshold_m=threshold_mm / 1000)
@@ -346,13 +368,19 @@ def localize_cmd(
 
     from lfd.io.calibration_file import load_calibration
     from lfd.io.metrics import write_metrics
-    from lfd.perception.localization import draw_overlay, localize_blobs, match_to_truth
+    from lfd.perception.localization import MODES, draw_overlay, localize_blobs, match_to_truth
     from lfd.robots.katana import world_to_base
     from lfd.sim.katana_scene import apply_layout, random_block_layout
     from lfd.tasks.katana_setup import OVERHEAD_CAMERA, katana_cell
+    from lfd.validation import check_out_folder
 
+    _at_least(1, max_obj=max_obj)
+    if not 0 < threshold < 255:
+        raise InvalidInputError(f"--threshold: expected a difference-image threshold in (0, 255), got {threshold}")
+    if mode not in MODES:
+        raise InvalidInputError(f"--mode: unknown '{mode}'. Available modes: {list(MODES)}")
     calibration = calibration or _data("calibration", "calibration.json")
-    output = output or _data("localize")
+    output = check_out_folder(output or _data("localize"))
     cf = load_calibration(calibration)
     names = _blocks(blocks)
     cell = katana_cell(with_unknown_block=False).cell

@@ -40,6 +40,10 @@ def train_push_cmd(
 
     config = TrainPushConfig(tuple(str(p) for p in datasets), features=features, model=model, universal=universal,
                              seed=seed, folds=folds, distance=distance).validate()
+    if out is not None:
+        from lfd.validation import check_out_folder
+
+        check_out_folder(out)
     out_dir = out or default_data_dir() / "models" / "push" / (f"{features}_{model}" + ("_universal" if universal
                                                                                         else ""))
     console = Console(width=None if Console().is_terminal else 140)

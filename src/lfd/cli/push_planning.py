@@ -62,6 +62,10 @@ def push_to_cmd(
     config = PushToConfig(object_name, surface, (x, y), tolerance=tolerance, max_pushes=max_pushes,
                           planner=planner, seed=seed, start=tuple(start) if start else None,  # type: ignore[arg-type]
                           video=video).validate()
+    if out is not None:
+        from lfd.validation import check_out_folder
+
+        check_out_folder(out)
     mpath = model_path or default_model_path(object_name, surface)
     if not mpath.exists():
         raise DataFileError(f"push model not found: {mpath}; train one with `lfd train-push "
@@ -106,9 +110,10 @@ def reachability_cmd(
 
     from lfd.paths import default_data_dir
     from lfd.tasks.reachability import ReachabilityConfig, compute_reachability, write_reachability
+    from lfd.validation import check_out_folder
 
     config = ReachabilityConfig(object_name, step=step, workers=workers, distance=distance, seed=seed).validate()
-    out_dir = out or default_data_dir() / "reachability" / object_name
+    out_dir = check_out_folder(out or default_data_dir() / "reachability" / object_name)
     console = Console()
     t0 = time.perf_counter()
     with Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TimeRemainingColumn(),

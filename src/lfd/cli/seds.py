@@ -221,15 +221,24 @@ def _units_and_frame(paths: list[Path]) -> tuple[str, str]:
 
 
 def _is_seds_model(path: Path) -> bool:
-    """Whether ``path`` is a DS model file (SEDS or LPV-DS) by its ``model`` schema tag."""
+    """Whether ``path`` is a DS model file (SEDS or LPV-DS) by its ``model`` schema tag (an untagged file
+    with SEDS datasets counts: the layout older files have)."""
     import h5py
 
     try:
         with h5py.File(path, "r") as f:
             schema = f.attrs.get("model", "")  # the model's save() schema tag
+            untagged_seds = not schema and all(k in f for k in ("priors", "means", "covariances"))
     except OSError:
         return False
-    return (schema.decode() if isinstance(schema, bytes) else str(schema)) in DS_SCHEMAS
+    return (schema.decode() if isinstance(schema, bytes) else str(schema)) in DS_SCHEMAS or untagged_seds
+
+
+def _other_kind_of_hdf5(path: Path) -> bool:
+    """A readable HDF5 file that is not a DS model (an unreadable one is reported by the loader)."""
+    import h5py
+
+    return path.is_file() and h5py.is_hdf5(path) and not _is_seds_model(path)
 
 
 def metrics_path(model_file: Path) -> Path:
@@ -274,6 +283,8 @@ def eval_seds(
     _check_common(step=step)
     if n_random < 0:
         raise InvalidInputError(f"--n-random: expected >= 0 random starts, got {n_random}")
+    if _other_kind_of_hdf5(model_path):
+        raise InvalidInputError(f"{model_path} is not a DS model file (SEDS or LPV-DS; `lfd train-seds` writes one)")
     model = load_ds(model_path)
     loaded = [d.subsample(step) for d in load_demos(demos)]
     if loaded[0].dim != model.d:

@@ -102,12 +102,17 @@ def run_ds_cmd(
     """
     from rich.console import Console
 
+    from lfd.cli.seds import _other_kind_of_hdf5
+    from lfd.errors import DataFileError
     from lfd.paths import default_data_dir
     from lfd.tasks.ds_runner import DSRunConfig, run_ds_session
 
     cfg = DSRunConfig(task=task, target=target, frame=frame, seed=seed, yaw=yaw, move_target_at=move_target_at,
                       new_target=new_target, model_path=model_path, demos_path=demos_path, out=out, video=video,
                       max_time=max_time).validate()
+    if model_path is not None and _other_kind_of_hdf5(model_path):
+        raise DataFileError(f"--model {model_path} is not a DS model file (SEDS or LPV-DS; `lfd train-seds` "
+                            "writes one)")
     console = Console()
     session = run_ds_session(cfg, data=default_data_dir(), status=console.status,
                              on_warning=lambda text: typer.secho(text, fg=typer.colors.YELLOW, err=True))

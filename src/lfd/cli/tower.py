@@ -72,9 +72,12 @@ def build_tower_cmd(
     from rich.console import Console
     from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn
 
+    from lfd.cli.seds import _is_seds_model
     from lfd.errors import DataFileError, LfdError
+    from lfd.io.calibration_file import load_calibration
     from lfd.paths import default_data_dir
     from lfd.tasks.tower import TowerConfig, build_tower
+    from lfd.validation import check_out_folder
 
     console = Console()
     data = default_data_dir()
@@ -85,9 +88,14 @@ def build_tower_cmd(
                       strategy=strategy, video=video, out=out or data / "tower" / f"seed{seed}",
                       calibration=paths["calibration"], pca=paths["pca"], pick_model=paths["pick"],
                       place_model=paths["place"], wait_s=wait_s).validate()
+    check_out_folder(cfg.out)
     for k, p in given.items():
         if p is not None and not _is_present(k, p):
             raise DataFileError(f"{p}: no {k} model there")
+        if p is not None and k == "calibration":
+            load_calibration(p)  # a file of another kind or a corrupt one is refused here, before any work
+        if p is not None and k in ("pick", "place") and not _is_seds_model(p):
+            raise DataFileError(f"--{k}-model {p} is not a DS model file (SEDS or LPV-DS)")
     missing = [k for k in defaults if given[k] is None and not _is_present(k, defaults[k])]
     if missing:
         steps = bootstrap_steps(data, missing)

@@ -84,8 +84,11 @@ class DSRunConfig:
             raise InvalidInputError(f"--frame must be one of ['base', 'world'], got '{self.frame}'")
         if (self.move_target_at is None) != (self.new_target is None):
             raise InvalidInputError("--move-target-at and --new-target go together")
-        if self.max_time <= 0:
+        if not self.max_time > 0:
             raise InvalidInputError(f"--max-time must be > 0, got {self.max_time}")
+        for name, value in (("--target", self.target), ("--new-target", self.new_target)):
+            if value is not None and not np.all(np.isfinite(np.asarray(value, dtype=float))):
+                raise InvalidInputError(f"{name}: expected three finite numbers X Y Z [m], got {tuple(value)}")
         return self
 
     def model_file(self, data: Path) -> Path:
@@ -164,6 +167,9 @@ def run_ds_session(config: DSRunConfig, *, data: Path, status: Any = None,
     if cfg.demos_path is not None and not demos_file.is_file():
         raise DataFileError(f"{demos_file}: demonstration file not found")
     demos_rel = [d.pos - d.target for d in read_demo_file(demos_file)[0]] if demos_file.is_file() else []
+    if demos_rel and demos_rel[0].shape[1] != model.d:
+        raise InvalidInputError(f"{demos_file}: the demonstrations are {demos_rel[0].shape[1]}-D but the model is "
+                                f"{model.d}-D")
     cell = Cell.load("katana")
     setup = katana_setup(cfg.task)
     park_objects(cell, setup.park_xy)

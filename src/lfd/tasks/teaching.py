@@ -297,6 +297,9 @@ def read_demo_file(path: str | Path) -> tuple[list[Demonstration], dict[str, obj
                                         "'pos' and the attribute 'target')")
                 pos = g["pos"][()]
                 t = g["t"][()]
+                for label, arr in (("t", t), ("pos", pos), ("target", g.attrs["target"])):
+                    if not np.all(np.isfinite(np.asarray(arr, dtype=float))):
+                        raise DataFileError(f"{path}: {name} {label} contains NaN or infinite values")
                 demos.append(Demonstration(
                     t=t, pos=pos, vel=g["vel"][()] if "vel" in g else np.gradient(pos, t, axis=0),
                     joints=g["joints"][()] if "joints" in g else np.zeros((len(t), 0)),
