@@ -28,15 +28,15 @@ from __future__ import annotations
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 
-import mujoco
 import numpy as np
 import numpy.typing as npt
 from scipy.spatial import cKDTree
 
 from lfd.errors import InvalidInputError
 from lfd.perception.color_filter import RGBThreshold
+from lfd.sim.camera import CameraIntrinsics
 from lfd.sim.cell import Cell
-from lfd.sim.transforms import make_transform, transform_points
+from lfd.sim.transforms import make_transform
 from lfd.validation import check_array
 
 POSITION_METHODS = ("extent", "mean")
@@ -87,48 +87,76 @@ def perturb_extrinsics(cam2world: npt.ArrayLike, rng: np.random.Generator, *, tr
 
 
 class FastRenderer:
-    """An offscreen renderer with shadows and reflections off, for RGB-D capture.
+    """An offscreen renderer with shadows and reflections off, for RGB-D capture of a cell's cameras.
 
     With software OpenGL a 320 x 240 RGB frame costs about 50 ms with shadows and 3 ms without,
-    which decides whether the four-camera vision can run at 5 Hz during a push.
+    which decides whether the four-camera vision can run at 5 Hz during a push. Colour and depth
+    come from one render pass (:meth:`rgbd`), and a frame of an unchanged scene is not rendered
+    again (see :class:`lfd.sim.camera.RGBDRenderer`). Returned images are read-only.
     """
 
     def __init__(self, cell: Cell, width: int, height: int) -> None:
+        from lfd.sim.camera import RGBDRenderer
+
         self.cell = cell
         self.width, self.height = int(width), int(height)
-        self._renderer = mujoco.Renderer(cell.model, height=self.height, width=self.width)
+        self._renderer = RGBDRenderer(cell.model, self.width, self.height)
 
-    def _update(self, camera: str) -> None:
-        self._renderer.update_scene(self.cell.data, camera=camera)
-        flags = self._renderer.scene.flags
-        flags[mujoco.mjtRndFlag.mjRND_SHADOW] = False
-        flags[mujoco.mjtRndFlag.mjRND_REFLECTION] = False
+    @property
+    def renders(self) -> int:
+        """Render passes made so far."""
+        return self._renderer.renders
+
+    def rgbd(self, camera: str) -> tuple[np.ndarray, np.ndarray]:
+        """RGB (H, W, 3) uint8 and depth (H, W) float32 [m along the optical axis], one pass."""
+        rgb, depth = self._renderer.render(self.cell.data, self.cell.camera_id(camera), depth=True)
+        assert depth is not None
+        return rgb, depth
 
     def rgb(self, camera: str) -> np.ndarray:
         """RGB image (H, W, 3) uint8."""
-        self.cell.camera_id(camera)
-        self._renderer.disable_depth_rendering()
-        self._update(camera)
-        return self._renderer.render().copy()
+        return self._renderer.render(self.cell.data, self.cell.camera_id(camera), depth=False)[0]
 
     def depth(self, camera: str) -> np.ndarray:
         """Depth image (H, W) float32 [m along the optical axis]."""
-        self.cell.camera_id(camera)
-        self._renderer.enable_depth_rendering()
-        self._update(camera)
-        out = self._renderer.render().astype(np.float32)
-        self._renderer.disable_depth_rendering()
-        return out
+        return self.rgbd(camera)[1]
+
+    def invalidate(self) -> None:
+        """Forget kept frames (after changing the model's colours or materials)."""
+        self._renderer.invalidate()
 
     def close(self) -> None:
         self._renderer.close()
+
+
+_RAYS: dict[tuple, np.ndarray] = {}
+
+
+def world_rays(k: CameraIntrinsics, rot: np.ndarray) -> np.ndarray:
+    """Per pixel the world-frame direction (H, W, 3) of unit optical depth: ``rot @ ((u - cx) / fx,
+    (v - cy) / fy, 1)`` for a camera with intrinsics ``k`` and ``cam2world`` rotation ``rot`` (3, 3).
+    A point of depth z [m] at pixel (u, v) lies at ``z * rays[v, u] + cam2world translation``.
+    Kept for the last few cameras (fixed cameras ask for the same grid at every frame)."""
+    key = (k.width, k.height, k.fx, k.fy, k.cx, k.cy, np.asarray(rot, dtype=float).tobytes())
+    rays = _RAYS.get(key)
+    if rays is None:
+        if len(_RAYS) >= 64:
+            _RAYS.clear()
+        u = (np.arange(k.width, dtype=np.float64) - k.cx) / k.fx
+        v = (np.arange(k.height, dtype=np.float64) - k.cy) / k.fy
+        cam = np.stack(np.broadcast_arrays(u[None, :], v[:, None], np.ones((1, 1))), axis=-1)
+        rays = cam @ np.asarray(rot, dtype=float).T
+        rays.flags.writeable = False
+        _RAYS[key] = rays
+    return rays
 
 
 def render_cloud(cell: Cell, camera: str, width: int = 320, height: int = 240, *,
                  cam2world: npt.ArrayLike | None = None, depth_noise_m: float = 0.0,
                  rng: np.random.Generator | None = None, max_depth_m: float = 4.0,
                  renderer: FastRenderer | None = None,
-                 pixel_mask: Callable[[np.ndarray], np.ndarray] | None = None) -> PointCloud:
+                 pixel_mask: Callable[[np.ndarray], np.ndarray] | None = None,
+                 box: tuple[np.ndarray, np.ndarray] | None = None) -> PointCloud:
     """Render ``camera`` (RGB + depth) and return its points in the world frame.
 
     Args:
@@ -140,26 +168,32 @@ def render_cloud(cell: Cell, camera: str, width: int = 320, height: int = 240, *
         renderer: a :class:`FastRenderer` of this size (no shadows); default the cell's renderer.
         pixel_mask: optional ``f(rgb (H, W, 3)) -> (H, W) bool`` applied before back-projection
             (a colour filter run on the image, so only the object's pixels become points).
+        box: optional pass-through box (lower (3,), upper (3,)) [m, world]: only points inside it
+            are kept (the same as :func:`passthrough` on the result, without building the rest).
     """
     if renderer is not None:
-        rgb, depth = renderer.rgb(camera), renderer.depth(camera).astype(np.float64)
+        rgb, depth32 = renderer.rgbd(camera)
+        depth = depth32.astype(np.float64)
     else:
         rgb = cell.render_rgb(camera, width, height)
         depth = cell.render_depth(camera, width, height).astype(np.float64)
     if depth_noise_m > 0:
         if rng is None:
             raise InvalidInputError("depth_noise_m > 0 needs a seeded rng")
-        depth = depth + rng.normal(0.0, depth_noise_m, size=depth.shape)
+        depth += rng.normal(0.0, depth_noise_m, size=depth.shape)
     valid = (depth > 0.0) & (depth < max_depth_m)
     if pixel_mask is not None:
         valid &= pixel_mask(rgb)
     v, u = np.nonzero(valid)
     z = depth[v, u]
     k = cell.camera_intrinsics(camera, width, height)
-    pts_cam = np.stack([(u - k.cx) * z / k.fx, (v - k.cy) * z / k.fy, z], axis=1)
     t = cell.camera_pose(camera) if cam2world is None else check_array(cam2world, "cam2world", (4, 4))
-    pts_world = transform_points(t, pts_cam).astype(np.float32)
-    return PointCloud(pts_world, rgb[v, u])
+    pts = z[:, None] * world_rays(k, t[:3, :3])[v, u]
+    pts += t[:3, 3]
+    if box is not None:
+        keep = np.all((pts >= box[0]) & (pts <= box[1]), axis=1)
+        pts, v, u = pts[keep], v[keep], u[keep]
+    return PointCloud(pts.astype(np.float32), rgb[v, u])
 
 
 def merge_clouds(clouds: Sequence[PointCloud]) -> PointCloud:
@@ -206,12 +240,11 @@ def voxel_downsample(cloud: PointCloud, voxel_m: float) -> PointCloud:
     _, inverse, counts = np.unique(keys, return_inverse=True, return_counts=True)
     inverse = inverse.ravel()
     m = counts.shape[0]
-    pts = np.zeros((m, 3))
-    cols = np.zeros((m, 3))
-    np.add.at(pts, inverse, cloud.points)
-    np.add.at(cols, inverse, cloud.colors)
-    pts /= counts[:, None]
-    cols /= counts[:, None]
+    # per-voxel sums by bincount (the points' order, as a sequential sum), one column at a time
+    pts: np.ndarray = np.stack([np.bincount(inverse, cloud.points[:, j], m) for j in range(3)], axis=1)
+    cols: np.ndarray = np.stack([np.bincount(inverse, cloud.colors[:, j], m) for j in range(3)], axis=1)
+    pts = pts / counts[:, None]
+    cols = cols / counts[:, None]
     return PointCloud(pts.astype(np.float32), np.round(cols).astype(np.uint8))
 
 
@@ -311,10 +344,10 @@ class VisionSystem:
 
     def capture(self, rng: np.random.Generator | None = None) -> PointCloud:
         """Render all cameras, merge, and keep the pass-through box: the filtered scene cloud."""
-        clouds = [render_cloud(self.cell, cam, self.width, self.height, cam2world=self.cam2world.get(cam),
-                               depth_noise_m=self.depth_noise_m, rng=rng, renderer=self._renderer)
-                  for cam in self.cameras]
-        return passthrough(merge_clouds(clouds), self.table_lower, self.table_upper)
+        box = (self.table_lower, self.table_upper)
+        return merge_clouds([render_cloud(self.cell, cam, self.width, self.height, cam2world=self.cam2world.get(cam),
+                                          depth_noise_m=self.depth_noise_m, rng=rng, renderer=self._renderer,
+                                          box=box) for cam in self.cameras])
 
     def locate_now(self, threshold: RGBThreshold, rng: np.random.Generator | None = None) -> Detection:
         """Render and locate one object, back-projecting only the pixels that pass its colour filter.
@@ -325,10 +358,11 @@ class VisionSystem:
         def mask(rgb: np.ndarray) -> np.ndarray:
             return threshold.mask(rgb.reshape(-1, 3)).reshape(rgb.shape[:2])
 
+        box = (self.table_lower, self.table_upper)
         clouds = [render_cloud(self.cell, cam, self.width, self.height, cam2world=self.cam2world.get(cam),
                                depth_noise_m=self.depth_noise_m, rng=rng, renderer=self._renderer,
-                               pixel_mask=mask) for cam in self.cameras]
-        return self.locate(passthrough(merge_clouds(clouds), self.table_lower, self.table_upper), threshold)
+                               pixel_mask=mask, box=box) for cam in self.cameras]
+        return self.locate(merge_clouds(clouds), threshold)
 
     def locate(self, cloud: PointCloud, threshold: RGBThreshold) -> Detection:
         """Colour filter + outlier removal + position estimate for one object in a filtered cloud."""
@@ -358,4 +392,5 @@ __all__ = [
     "remove_statistical_outliers",
     "render_cloud",
     "voxel_downsample",
+    "world_rays",
 ]

@@ -7,7 +7,9 @@ Used by ``collect pushes`` (one random push per trial) and ``push-to`` (one plan
 2. **Push** (``execute_push``) while the four depth cameras track the object at ``vision_hz``
    (the tracker's low-resolution copy).
 3. **Wait until still, by vision**: the object is at rest when ``still_samples`` consecutive tracking
-   samples lie within ``still_tol_m`` of their mean, or after ``settle_max_s``. This also follows an
+   samples lie within ``still_tol_m`` of their mean (the last samples of the push and retreat count:
+   an object already at rest when the arm is back up is not watched any longer), or after
+   ``settle_max_s``. This also follows an
    approach that collided and knocked the object: whatever happened is observed, not undone.
 4. **Observe** the rest position with the full-resolution vision and **label** the outcome from the
    two vision positions and the visible shape: ``toppled`` when the visible top height differs from
@@ -166,9 +168,16 @@ def wait_until_still(ctx: Any, tracking: _Tracking, settings: CycleSettings) -> 
     """Step the cell until vision sees the object at rest (see the module doc); returns (still, waited [s])."""
     sub = max(1, int(round(CONTROL_DT / ctx.cell.timestep)))
     t0 = ctx.cell.time
+    recent: list[np.ndarray] = []
     if not tracking.active:  # nothing was pushed (e.g. a collided approach): track from now on
         tracking.phase("push")
-    recent: list[np.ndarray] = []
+    else:  # the samples of the push and retreat count: an object already at rest needs no more
+        for p in tracking.pos[::-1][:settings.still_samples]:
+            if not np.all(np.isfinite(p)):
+                break
+            recent.insert(0, p[:2])
+    if _still(recent, settings):
+        return True, 0.0
     while ctx.cell.time - t0 < settings.settle_max_s:
         n = len(tracking.pos)
         while len(tracking.pos) == n:  # control steps until the tracker's next sample (its own cadence)
@@ -176,11 +185,17 @@ def wait_until_still(ctx: Any, tracking: _Tracking, settings: CycleSettings) -> 
             tracking(ctx.cell)
         p = tracking.pos[-1]
         recent = ([*recent, p[:2]] if np.all(np.isfinite(p)) else [])[-settings.still_samples:]
-        if len(recent) == settings.still_samples:
-            r = np.asarray(recent)
-            if np.max(np.linalg.norm(r - r.mean(axis=0), axis=1)) <= settings.still_tol_m:
-                return True, ctx.cell.time - t0
+        if _still(recent, settings):
+            return True, ctx.cell.time - t0
     return False, ctx.cell.time - t0
+
+
+def _still(recent: list[np.ndarray], settings: CycleSettings) -> bool:
+    """``still_samples`` positions (2,) [m], all within ``still_tol_m`` of their mean."""
+    if len(recent) < settings.still_samples:
+        return False
+    r = np.asarray(recent[-settings.still_samples:])
+    return bool(np.max(np.linalg.norm(r - r.mean(axis=0), axis=1)) <= settings.still_tol_m)
 
 
 def plan_cycle_push(ctx: Any, position_xy: np.ndarray, theta: float, distance: float,
