@@ -205,6 +205,102 @@ def ur10_analytic_ik(flange2base: npt.ArrayLike, *, singular_tol: float = 1e-9) 
     return sols
 
 
+def _dh_batch(theta: np.ndarray, i: int) -> np.ndarray:
+    """DH transforms (N, 4, 4) of joint ``i`` for angles ``theta`` (N,) [rad]."""
+    ct, st = np.cos(theta), np.sin(theta)
+    ca, sa = math.cos(UR10_DH_ALPHA[i]), math.sin(UR10_DH_ALPHA[i])
+    t = np.zeros((theta.shape[0], 4, 4))
+    t[:, 0, 0], t[:, 0, 1], t[:, 0, 2], t[:, 0, 3] = ct, -st * ca, st * sa, UR10_DH_A[i] * ct
+    t[:, 1, 0], t[:, 1, 1], t[:, 1, 2], t[:, 1, 3] = st, ct * ca, -ct * sa, UR10_DH_A[i] * st
+    t[:, 2, 1], t[:, 2, 2], t[:, 2, 3] = sa, ca, UR10_DH_D[i]
+    t[:, 3, 3] = 1.0
+    return t
+
+
+def _rigid_inv_batch(t: np.ndarray) -> np.ndarray:
+    inv = np.zeros_like(t)
+    rt = np.swapaxes(t[:, :3, :3], 1, 2)
+    inv[:, :3, :3] = rt
+    inv[:, :3, 3] = -np.einsum("nij,nj->ni", rt, t[:, :3, 3])
+    inv[:, 3, 3] = 1.0
+    return inv
+
+
+#: Branch flags (shoulder, wrist, elbow) of the 8 columns of :func:`ur10_analytic_ik_batch`.
+BRANCHES = tuple((sh, wr, el) for sh in (1, -1) for wr in (1, -1) for el in (1, -1))
+
+
+def ur10_analytic_ik_batch(flange2base: npt.ArrayLike, *, singular_tol: float = 1e-9
+                           ) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`ur10_analytic_ik` for many flange poses at once (vectorised over poses and branches).
+
+    Args:
+        flange2base: (N, 4, 4) poses of DH frame 6 in the arm base frame.
+
+    Returns:
+        q (N, 8, 6) [rad] in (-pi, pi] (NaN where a branch has no solution) and valid (N, 8) bool;
+        column k is branch :data:`BRANCHES` [k] = (shoulder, wrist, elbow), as the flags of
+        :class:`AnalyticIKSolution`.
+    """
+    t06 = np.asarray(flange2base, dtype=float)
+    if t06.ndim != 3 or t06.shape[1:] != (4, 4):
+        raise ValueError(f"flange2base: expected shape (N, 4, 4), got {t06.shape}")
+    n = t06.shape[0]
+    d4, d6 = UR10_DH_D[3], UR10_DH_D[5]
+    a2, a3 = UR10_DH_A[1], UR10_DH_A[2]
+    q = np.full((n, 8, 6), np.nan)
+    valid = np.zeros((n, 8), dtype=bool)
+    p05 = t06[:, :3, 3] - d6 * t06[:, :3, 2]
+    r_xy = np.hypot(p05[:, 0], p05[:, 1])
+    ok0 = r_xy >= d4
+    phi = np.arctan2(p05[:, 1], p05[:, 0])
+    psi = np.arccos(np.clip(d4 / np.maximum(r_xy, 1e-300), -1.0, 1.0))
+    t60 = _rigid_inv_batch(t06)
+    k = 0
+    for s_sh in (1, -1):
+        q1 = phi + s_sh * psi + np.pi / 2
+        s1, c1 = np.sin(q1), np.cos(q1)
+        c5 = (t06[:, 0, 3] * s1 - t06[:, 1, 3] * c1 - d4) / d6
+        ok1 = ok0 & (np.abs(c5) <= 1.0 + 1e-9)
+        inv1 = _rigid_inv_batch(_dh_batch(q1, 0))
+        for s_wr in (1, -1):
+            q5 = s_wr * np.arccos(np.clip(c5, -1.0, 1.0))
+            s5 = np.sin(q5)
+            singular = np.abs(s5) < singular_tol
+            s5_safe = np.where(singular, 1.0, s5)
+            q6 = np.where(singular, 0.0,
+                          np.arctan2((-t60[:, 1, 0] * s1 + t60[:, 1, 1] * c1) / s5_safe,
+                                     (t60[:, 0, 0] * s1 - t60[:, 0, 1] * c1) / s5_safe))
+            t14 = inv1 @ t06 @ _rigid_inv_batch(_dh_batch(q6, 5)) @ _rigid_inv_batch(_dh_batch(q5, 4))
+            p13 = t14[:, :3, 3] - d4 * t14[:, :3, 1]
+            n13 = np.linalg.norm(p13, axis=1)
+            c3 = (n13**2 - a2**2 - a3**2) / (2.0 * a2 * a3)
+            ok2 = ok1 & (np.abs(c3) <= 1.0 + 1e-9)
+            for s_el in (1, -1):
+                q3 = s_el * np.arccos(np.clip(c3, -1.0, 1.0))
+                q2 = -np.arctan2(p13[:, 1], -p13[:, 0]) + np.arcsin(
+                    np.clip(a3 * np.sin(q3) / np.maximum(n13, 1e-300), -1.0, 1.0))
+                t13 = _dh_batch(q2, 1) @ _dh_batch(q3, 2)
+                t34 = _rigid_inv_batch(t13) @ t14
+                q4 = np.arctan2(t34[:, 1, 0], t34[:, 0, 0])
+                qk = (np.stack([q1, q2, q3, q4, q5, q6], axis=1) + np.pi) % (2 * np.pi) - np.pi
+                q[ok2, k] = qk[ok2]
+                valid[:, k] = ok2
+                k += 1
+    return q, valid
+
+
+def ur10_dh_fk_batch(q: npt.ArrayLike) -> np.ndarray:
+    """``flange2base`` (N, 4, 4) of the DH chain for joint vectors ``q`` (N, 6) [rad] (vectorised FK)."""
+    q = np.asarray(q, dtype=float)
+    if q.ndim != 2 or q.shape[1] != 6:
+        raise ValueError(f"q: expected shape (N, 6), got {q.shape}")
+    t = _dh_batch(q[:, 0], 0)
+    for i in range(1, 6):
+        t = t @ _dh_batch(q[:, i], i)
+    return t
+
+
 def wrap_toward(q: npt.ArrayLike, q_ref: npt.ArrayLike, lower: npt.ArrayLike = UR10_LOWER,
                 upper: npt.ArrayLike = UR10_UPPER) -> np.ndarray:
     """Shift each angle of ``q`` by multiples of 2 pi to lie closest to ``q_ref`` within the limits."""
@@ -335,6 +431,62 @@ class UR10IKSolver(IKSolver):
         return replace(res, iterations=res.iterations + iterations)
 
 
+class UR10ClosedForm:
+    """The UR-10's closed-form IK in a cell's **world** frame for the tool site, vectorised over poses.
+
+    The mount pose and the tool offset come from the kinematic model of an :class:`IKSolver` (so
+    the closed form follows the MJCF); :meth:`from_ik` checks the DH chain against MuJoCo's forward
+    kinematics on random joint vectors and returns None when they disagree (another arm, or an
+    edited model), so callers can fall back to iterative IK.
+    """
+
+    def __init__(self, world2base: np.ndarray, flange2tcp: np.ndarray) -> None:
+        self.world2base = np.asarray(world2base, dtype=float)
+        self.flange2tcp = np.asarray(flange2tcp, dtype=float)
+        self._base2world = np.linalg.inv(self.world2base)
+        self._tcp2flange = np.linalg.inv(self.flange2tcp)
+
+    @classmethod
+    def from_ik(cls, ik: IKSolver, *, check: int = 8, tol: float = 1e-7) -> UR10ClosedForm | None:
+        """The closed form of ``ik``'s arm, or None if it is not this UR-10 chain (FK check on
+        ``check`` random joint vectors, tolerance ``tol`` [m] / [rad-ish matrix entries])."""
+        if tuple(ik.spec.joints) != UR10_JOINTS:
+            return None
+        data = mujoco.MjData(ik.model)
+        mujoco.mj_kinematics(ik.model, data)
+        base = mujoco.mj_name2id(ik.model, mujoco.mjtObj.mjOBJ_BODY, ik.spec.base_body)
+        if base < 0:
+            return None
+        world2base = np.linalg.inv(make_transform(data.xmat[base].reshape(3, 3), data.xpos[base]))
+        q_zero = np.zeros(6)
+        pos, rot = ik.fk(q_zero)
+        flange2world0 = np.linalg.inv(world2base) @ ur10_dh_fk(q_zero)
+        cf = cls(world2base, np.linalg.inv(np.linalg.inv(flange2world0) @ make_transform(rot, pos)))
+        rng = np.random.default_rng(0)
+        for q in rng.uniform(-np.pi, np.pi, (check, 6)):
+            pos, rot = ik.fk(q)
+            t = cf.fk_batch(q[None])[0]
+            if np.max(np.abs(t[:3, 3] - pos)) > tol or np.max(np.abs(t[:3, :3] - rot)) > tol:
+                return None
+        return cf
+
+    def fk_batch(self, q: npt.ArrayLike) -> np.ndarray:
+        """``tcp2world`` (N, 4, 4) for joint vectors ``q`` (N, 6) [rad]."""
+        return self._base2world @ ur10_dh_fk_batch(q) @ self._tcp2flange
+
+    def ik_batch(self, positions: npt.ArrayLike, rotations: npt.ArrayLike) -> tuple[np.ndarray, np.ndarray]:
+        """All branches for tool poses: ``positions`` (N, 3) [m, world], ``rotations`` (N, 3, 3) or
+        one (3, 3) for all; returns q (N, 8, 6) [rad] in (-pi, pi] and valid (N, 8), columns as
+        :data:`BRANCHES`."""
+        p = np.asarray(positions, dtype=float).reshape(-1, 3)
+        r = np.asarray(rotations, dtype=float)
+        t = np.zeros((p.shape[0], 4, 4))
+        t[:, :3, :3] = r
+        t[:, :3, 3] = p
+        t[:, 3, 3] = 1.0
+        return ur10_analytic_ik_batch(self.world2base @ t @ self.flange2tcp)
+
+
 def push_rotation(theta: float) -> np.ndarray:
     """Tool rotation (3, 3, world) of the study's push: roll pi, pitch pi/4, yaw ``theta`` [rad].
 
@@ -384,9 +536,13 @@ __all__ = [
     "UR10_TCP_OFFSET",
     "UR10_UPPER",
     "AnalyticIKSolution",
+    "BRANCHES",
     "BRANCH_WEIGHTS",
+    "UR10ClosedForm",
     "UR10IKSolver",
     "ur10_analytic_ik",
+    "ur10_analytic_ik_batch",
+    "ur10_dh_fk_batch",
     "ur10_ik_seeds",
     "wrap_toward",
     "base2world",

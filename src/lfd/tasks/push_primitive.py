@@ -16,6 +16,7 @@ whose approach or line cannot be planned is *skipped* with its reason and the ar
 
 from __future__ import annotations
 
+import weakref
 from collections.abc import Callable
 from dataclasses import dataclass
 
@@ -29,11 +30,13 @@ from lfd.control.motion import (
     follow_joint_path,
     min_jerk,
     plan_straight,
+    slerp_matrices,
     wait,
 )
 from lfd.robots.arm import Arm
 from lfd.robots.ik import IKSolver
-from lfd.sim.transforms import rpy_to_matrix
+from lfd.robots.ur10 import BRANCH_WEIGHTS, UR10ClosedForm, wrap_toward
+from lfd.sim.transforms import rotation_angle, rpy_to_matrix
 from lfd.validation import check_array, check_positive
 
 #: The study's push orientation: roll pi, pitch pi/4 (tool tilted 45 deg down), yaw = direction.
@@ -50,6 +53,9 @@ SKIP_APPROACH_COLLISION = "approach_collision"
 SKIP_NOT_FOUND = "object_not_found"
 SKIP_REASONS = (SKIP_APPROACH_IK, SKIP_APPROACH_DOME, SKIP_DESCENT, SKIP_PUSH_LINE, SKIP_RETREAT,
                 SKIP_APPROACH_COLLISION, SKIP_NOT_FOUND)
+#: How :func:`plan_push` solves poses: ``auto`` (closed form when the arm is the UR-10, else
+#: iterative), ``closed_form`` (required), ``iterative`` (mink at every waypoint, as before issue 13).
+IK_METHODS = ("auto", "closed_form", "iterative")
 
 
 def push_rotation(theta: float) -> np.ndarray:
@@ -159,21 +165,52 @@ def _dome_clearance(ik: IKSolver, path: np.ndarray, center: np.ndarray, samples:
     return float(min(np.linalg.norm(ik.fk(path[i])[0] - center) for i in idx))
 
 
+_CLOSED_FORMS: weakref.WeakKeyDictionary[IKSolver, UR10ClosedForm | None] = weakref.WeakKeyDictionary()
+
+
+def closed_form_for(ik: IKSolver) -> UR10ClosedForm | None:
+    """The UR-10 closed-form IK matching ``ik``'s model (built and checked once per solver), or None."""
+    if ik not in _CLOSED_FORMS:
+        _CLOSED_FORMS[ik] = UR10ClosedForm.from_ik(ik)
+    return _CLOSED_FORMS[ik]
+
+
 def plan_push(arm: Arm, ik: IKSolver, command: PushCommand, *, q_start: np.ndarray | None = None,
               seeds: list[np.ndarray] | None = None, speed_scale: float = 0.5,
-              control_dt: float = 0.01) -> PushPlan:
+              control_dt: float = 0.01, method: str = "auto") -> PushPlan:
     """Plan the whole push from the arm's joints ``q_start`` (default: its current set-points).
 
     ``seeds``: IK initial guesses for the point above the pre-push pose, tried in order (default:
     ``q_start`` then the spec's ``ik_seed``); the first one whose approach, descent, push and
     retreat can all be planned wins, otherwise the first failure's reason is returned.
+
+    ``method`` (:data:`IK_METHODS`): for the UR-10 the poses are solved in closed form by default:
+    the pre-push pose takes the closed-form solution nearest the seed (weighted joint distance), and
+    every straight line stays on that solution's shoulder/elbow/wrist branch, all waypoints of a
+    line solved at once; each joint vector is verified by forward kinematics and refined by mink
+    only if it misses the solver's tolerances. ``iterative`` solves every waypoint with mink.
     """
     check_positive(command.distance, "distance")
+    if method not in IK_METHODS:
+        raise ValueError(f"unknown IK method '{method}'. Available methods: {list(IK_METHODS)}")
     q0 = arm.command if q_start is None else check_array(q_start, "q_start", (arm.spec.dof,))
     candidates = list(seeds) if seeds is not None else [q0, np.asarray(arm.spec.ik_seed, dtype=float)]
+    cf = None if method == "iterative" else closed_form_for(ik)
+    if method == "closed_form" and cf is None:
+        raise ValueError(f"no closed-form IK for arm '{arm.spec.name}'")
     first_fail: PushPlan | None = None
+    tried: list[np.ndarray] = []
     for seed in candidates:
-        plan = _plan_from_seed(arm, ik, command, q0, np.asarray(seed, dtype=float), speed_scale, control_dt)
+        seed = np.asarray(seed, dtype=float)
+        if cf is None:
+            plan = _plan_from_seed(arm, ik, command, q0, seed, speed_scale, control_dt)
+        else:
+            low = _closed_form_pose(cf, ik, command.start, command.rotation, seed)
+            if low is not None and any(np.array_equal(low, q) for q in tried):
+                continue  # another seed chose the same solution: it fails the same way
+            plan = _plan_closed_form(cf, arm, ik, command, q0, low, speed_scale, control_dt)
+            if low is not None:
+                tried.append(low)
         if plan.success:
             return plan
         if first_fail is None or (first_fail.reason == SKIP_APPROACH_IK and plan.reason != SKIP_APPROACH_IK):
@@ -182,18 +219,109 @@ def plan_push(arm: Arm, ik: IKSolver, command: PushCommand, *, q_start: np.ndarr
     return first_fail
 
 
-def _plan_from_seed(arm: Arm, ik: IKSolver, command: PushCommand, q0: np.ndarray, seed: np.ndarray,
-                    speed_scale: float, control_dt: float) -> PushPlan:
-    """One planning attempt. The low pre-push pose is the hard one (45 deg tool near the table), so
-    it is solved first; the descent is planned upward from it and reversed."""
+def _closed_form_pose(cf: UR10ClosedForm, ik: IKSolver, position: np.ndarray, rotation: np.ndarray,
+                      seed: np.ndarray) -> np.ndarray | None:
+    """The closed-form solution (6,) [rad] of a tool pose nearest ``seed`` within the joint limits."""
+    q_all, valid = cf.ik_batch(position[None], rotation)
+    best, best_d = None, np.inf
+    for q in q_all[0][valid[0]]:
+        q = wrap_toward(q, seed, ik.lower, ik.upper)
+        if np.any(q < ik.lower - 1e-9) or np.any(q > ik.upper + 1e-9):
+            continue
+        d = float(np.sum(BRANCH_WEIGHTS * np.abs(q - seed)))
+        if d < best_d:
+            best, best_d = q, d
+    return best
+
+
+def _verified(ik: IKSolver, q: np.ndarray, position: np.ndarray, rotation: np.ndarray) -> np.ndarray | None:
+    """``q`` if its forward kinematics meets ``ik``'s tolerances at the pose, else mink's refinement
+    from it (None if that fails too)."""
+    pos, rot = ik.fk(q)
+    if np.linalg.norm(pos - position) <= ik.position_tol and rotation_angle(rot, rotation) <= ik.orientation_tol:
+        return q
+    res = ik.solve(position, rotation, q0=q, max_iterations=50, restarts=0)
+    return res.q if res.success else None
+
+
+def _line_closed_form(cf: UR10ClosedForm, arm: Arm, ik: IKSolver, target: np.ndarray, rotation: np.ndarray,
+                      speed: float, control_dt: float, q_start: np.ndarray) -> CartesianPlan:
+    """:func:`lfd.control.motion.plan_straight` (same waypoints, same checks and messages) with every
+    waypoint solved in closed form on ``q_start``'s branch instead of by warm-started mink."""
+    p0, r0 = ik.fk(q_start)
+    turn = rotation_angle(r0, rotation)
+    length = float(np.linalg.norm(target - p0))
+    duration = max(MIN_JERK_PEAK * length / speed, MIN_JERK_PEAK * turn / 1.0, control_dt)
+    n = max(1, int(np.ceil(duration / control_dt)))
+    s = min_jerk(np.arange(1, n + 1) / n)
+    positions = p0 + s[:, None] * (target - p0)
+    rotations = rotation if turn < 1e-6 else slerp_matrices(r0, rotation, s)
+
+    def fail(i: int, why: str) -> CartesianPlan:
+        return CartesianPlan(False, q_path[:i], positions, f"straight line not feasible at {s[i] * 100:.0f}% "
+                                                          f"of the way: {why}")
+
+    q_path = np.empty((n, arm.spec.dof))
+    # the branch of the start: the closed-form column that reproduces q_start
+    q_here, ok_here = cf.ik_batch(p0[None], r0)
+    d_here = np.abs((q_here[0] - q_start + np.pi) % (2 * np.pi) - np.pi).max(axis=1)
+    d_here[~ok_here[0]] = np.inf
+    branch = int(np.argmin(d_here))
+    q_all, valid = cf.ik_batch(positions, rotations)
+    col, ok = q_all[:, branch, :], valid[:, branch]
+    bad = np.flatnonzero(~ok)
+    n_ok = int(bad[0]) if bad.size else n
+    steps = np.diff(np.vstack([q_start[None], col[:n_ok]]), axis=0)
+    steps = (steps + np.pi) % (2 * np.pi) - np.pi
+    q_path[:n_ok] = q_start + np.cumsum(steps, axis=0)
+    max_step = arm.max_velocity * control_dt * 1.5
+    jump = np.flatnonzero(np.any(np.abs(steps) > max_step + 1e-9, axis=1))
+    limits = np.flatnonzero(np.any((q_path[:n_ok] < ik.lower - 1e-6) | (q_path[:n_ok] > ik.upper + 1e-6), axis=1))
+    first = min([n_ok, *jump[:1], *limits[:1]])
+    if first < n:
+        if first == n_ok:
+            return fail(first, f"target unreachable for {arm.spec.name}: "
+                               f"no closed-form solution at {np.round(positions[first], 4).tolist()}")
+        if jump.size and first == jump[0]:
+            return fail(first, "it needs a joint jump (singularity or limit); try a slower speed or another start")
+        return fail(first, f"joint limits at {np.round(positions[first], 4).tolist()}")
+    # verify by forward kinematics (the closed form's own chain, checked against MuJoCo's when it was built)
+    tcp = cf.fk_batch(q_path)
+    rot_goal = np.broadcast_to(rotations, (n, 3, 3))
+    perr = np.linalg.norm(tcp[:, :3, 3] - positions, axis=1)
+    cos = (np.einsum("nij,nij->n", tcp[:, :3, :3], rot_goal) - 1.0) / 2.0
+    oerr = np.arccos(np.clip(cos, -1.0, 1.0))
+    for i in np.flatnonzero((perr > ik.position_tol) | (oerr > ik.orientation_tol)):
+        q = _verified(ik, q_path[i], positions[i], rot_goal[i])
+        if q is None:
+            return fail(int(i), f"target unreachable for {arm.spec.name} at {np.round(positions[i], 4).tolist()}")
+        q_path[i] = q
+    return CartesianPlan(True, q_path, positions)
+
+
+def _plan_closed_form(cf: UR10ClosedForm, arm: Arm, ik: IKSolver, command: PushCommand, q0: np.ndarray,
+                      low_q: np.ndarray | None, speed_scale: float, control_dt: float) -> PushPlan:
+    """:func:`_plan_from_seed` with closed-form poses and lines (same steps, checks and reasons)."""
     rot = command.rotation
-    low = ik.solve(command.start, rot, q0=seed, restarts=0)
-    if not low.success:
-        return PushPlan(False, command, reason=SKIP_APPROACH_IK, detail=low.reason)
+    low = None if low_q is None else _verified(ik, low_q, command.start, rot)
+    if low is None:
+        return PushPlan(False, command, reason=SKIP_APPROACH_IK,
+                        detail=f"target unreachable for {arm.spec.name}: no closed-form solution within the joint "
+                               f"limits at {np.round(command.start, 4).tolist()}")
+    return _plan_lines(arm, ik, command, q0, low, speed_scale, control_dt,
+                       lambda target, speed, q_from: _line_closed_form(cf, arm, ik, target, rot, speed, control_dt,
+                                                                       q_from))
+
+
+def _plan_lines(arm: Arm, ik: IKSolver, command: PushCommand, q0: np.ndarray, low_q: np.ndarray,
+                speed_scale: float, control_dt: float,
+                line: Callable[[np.ndarray, float, np.ndarray], CartesianPlan]) -> PushPlan:
+    """Descent (planned upward from the low pose ``low_q``), dome check, push and retreat lines;
+    ``line(target, speed, q_from)`` plans one straight tool line at the push orientation."""
     detail = ""
     for extra in (0.0, 0.10, 0.20):  # raise the approach point if the joint move enters the dome
         above = command.start + np.array([0.0, 0.0, command.safe_height + extra])
-        up = plan_straight(arm, ik, above, rot, speed=0.15, control_dt=control_dt, q_start=low.q)
+        up = line(above, 0.15, low_q)
         if not up.success:
             return PushPlan(False, command, reason=SKIP_DESCENT, detail=up.reason)
         q_above = up.q_path[-1]
@@ -204,16 +332,29 @@ def _plan_from_seed(arm: Arm, ik: IKSolver, command: PushCommand, q0: np.ndarray
         detail = f"approach passes {clearance * 1000:.0f} mm from the object (dome {command.dome_radius} m)"
     else:
         return PushPlan(False, command, reason=SKIP_APPROACH_DOME, detail=detail)
-    down_q = np.vstack([up.q_path[::-1][1:], low.q[None, :]])
+    down_q = np.vstack([up.q_path[::-1][1:], low_q[None, :]])
     descent = CartesianPlan(True, down_q, up.positions[::-1])
-    push = plan_straight(arm, ik, command.end, rot, speed=command.speed, control_dt=control_dt, q_start=low.q)
+    push = line(command.end, command.speed, low_q)
     if not push.success:
         return PushPlan(False, command, q_above, path, descent, reason=SKIP_PUSH_LINE, detail=push.reason)
     top = command.end + np.array([0.0, 0.0, command.safe_height])
-    retreat = plan_straight(arm, ik, top, rot, speed=0.3, control_dt=control_dt, q_start=push.q_path[-1])
+    retreat = line(top, 0.3, push.q_path[-1])
     if not retreat.success:
         return PushPlan(False, command, q_above, path, descent, push, reason=SKIP_RETREAT, detail=retreat.reason)
     return PushPlan(True, command, q_above, path, descent, push, retreat)
+
+
+def _plan_from_seed(arm: Arm, ik: IKSolver, command: PushCommand, q0: np.ndarray, seed: np.ndarray,
+                    speed_scale: float, control_dt: float) -> PushPlan:
+    """One planning attempt. The low pre-push pose is the hard one (45 deg tool near the table), so
+    it is solved first; the descent is planned upward from it and reversed."""
+    rot = command.rotation
+    low = ik.solve(command.start, rot, q0=seed, restarts=0)
+    if not low.success:
+        return PushPlan(False, command, reason=SKIP_APPROACH_IK, detail=low.reason)
+    return _plan_lines(arm, ik, command, q0, low.q, speed_scale, control_dt,
+                       lambda target, speed, q_from: plan_straight(arm, ik, target, rot, speed=speed,
+                                                                   control_dt=control_dt, q_start=q_from))
 
 
 def execute_push(arm: Arm, plan: PushPlan, *, control_dt: float = 0.01, observer: Observer | None = None,
@@ -268,12 +409,14 @@ def push(arm: Arm, ik: IKSolver, position: np.ndarray, theta: float, distance: f
 
 
 __all__ = [
+    "IK_METHODS",
     "PUSH_PITCH",
     "PUSH_ROLL",
     "SKIP_REASONS",
     "PushCommand",
     "PushPlan",
     "PushResult",
+    "closed_form_for",
     "execute_push",
     "plan_push",
     "push",
