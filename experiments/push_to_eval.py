@@ -17,7 +17,11 @@ error, and the stop reasons.
     python experiments/push_to_eval.py --report               # only rebuild the summary from the results
 
 Models: ``--model-dir DIR`` holds ``<object>_<surface>/model.h5`` (``lfd train-push ... --out DIR``);
-the default is ``data/push_planning/models/push-frame_linear``.
+the default is ``data/push_planning/models/push-frame_linear_short`` (``experiments/push_to_models.py``:
+the 2-12 cm and the 0.5-4 cm pushes together). ``--region-margin`` and ``--plan-tolerance`` are the loop's
+settings (:class:`lfd.tasks.push_to.PushToConfig`), ``--arm-margin`` too; with a map at
+``--maps/<object>/reachability.h5`` (``lfd reachability``) the planners use it as their feasibility test
+(as ``lfd push-to`` does); all are recorded in every row.
 """
 
 from __future__ import annotations
@@ -38,7 +42,7 @@ def pairs(object_name: str, n: int, seed: int, min_distance: float = 0.15) -> li
     from lfd.sim import ur10_scene
 
     rng = np.random.default_rng(np.random.SeedSequence(seed, spawn_key=(sum(map(ord, object_name)),)))
-    out = []
+    out: list[dict] = []
     while len(out) < n:
         start = ur10_scene.random_object_position(rng, object_name, margin=0.10)[:2]
         goal = ur10_scene.random_object_position(rng, object_name, margin=0.05)[:2]
@@ -55,7 +59,7 @@ def run_object(spec: str, args: argparse.Namespace) -> list[dict]:
 
     from lfd.errors import LfdError
     from lfd.io.push_models import load_push_model
-    from lfd.tasks.push_to import PushToConfig, make_context, place_start, run_push_to
+    from lfd.tasks.push_to import PushToConfig, make_context, make_feasibility, place_start, run_push_to
 
     obj, surf = spec.split(":")
     out = Path(args.out)
@@ -65,6 +69,13 @@ def run_object(spec: str, args: argparse.Namespace) -> list[dict]:
     have = {(r["planner"], r["pair"]) for r in done}
     mpath = Path(args.model_dir) / f"{obj}_{surf}" / "model.h5"
     model = load_push_model(mpath)
+    rmap = None
+    mfile = Path(args.maps) / obj / "reachability.h5"
+    if args.maps and mfile.exists():
+        from lfd.io.reachability_map import load_reachability
+
+        rmap = load_reachability(mfile)
+    feas = make_feasibility(rmap)
     todo = [(p, pl) for p in pairs(obj, args.pairs, args.seed) for pl in args.planners if (pl, p["pair"]) not in have]
     ctx = make_context(PushToConfig(obj, surf, (0.3, 0.3), seed=args.seed))
     try:
@@ -73,14 +84,18 @@ def run_object(spec: str, args: argparse.Namespace) -> list[dict]:
             bar = progress.add_task(f"{obj} on {surf}", total=len(todo))
             for p, planner in todo:
                 cfg = PushToConfig(obj, surf, tuple(p["goal"]), start=tuple(p["start"]), start_yaw=p["yaw"],
-                                   planner=planner, max_pushes=args.max_pushes, seed=args.seed * 1000 + p["pair"])
+                                   planner=planner, max_pushes=args.max_pushes, seed=args.seed * 1000 + p["pair"],
+                                   region_margin=args.region_margin, arm_margin=args.arm_margin,
+                                   plan_tolerance=args.plan_tolerance)
                 rng = np.random.default_rng(cfg.seed)
                 place_start(ctx, cfg, rng)
                 t0 = time.perf_counter()
                 row = {"object": obj, "surface": surf, "planner": planner, "pair": p["pair"], "start": p["start"],
-                       "goal": p["goal"], "model": str(mpath)}
+                       "goal": p["goal"], "model": str(mpath), "seed": args.seed,
+                       "region_margin": args.region_margin, "arm_margin": args.arm_margin,
+                       "plan_tolerance": args.plan_tolerance, "map": str(mfile) if rmap is not None else None}
                 try:
-                    res = run_push_to(ctx, model, cfg, rng)
+                    res = run_push_to(ctx, model, cfg, rng, feasible=feas)
                     m = res.metrics()
                     row.update({k: m[k] for k in ("pushes", "direct_line", "first_plan_pushes", "final_err_true_m",
                                                   "final_err_vision_m", "reached_true", "reached_vision",
@@ -138,7 +153,7 @@ def summarize(out: Path, tolerance: float = 0.03) -> dict:
             "mean_wall_s": float(np.mean([r["wall_s"] for r in rs])) if rs else float("nan"),
         }
     allr = [r for r in rows]
-    overall = {"runs": len(allr), "reached_true": int(sum(r["reached_true"] for r in allr))}
+    overall: dict = {"runs": len(allr), "reached_true": int(sum(r["reached_true"] for r in allr))}
     if allr:
         ran = [r for r in allr if r["stop_reason"] != "refused"]
         overall["reached_true_share"] = overall["reached_true"] / len(allr)
@@ -173,7 +188,16 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--pairs", type=int, default=20)
     ap.add_argument("--max-pushes", type=int, default=10)
     ap.add_argument("--seed", type=int, default=0)
-    ap.add_argument("--model-dir", default="data/push_planning/models/push-frame_linear")
+    ap.add_argument("--model-dir", default="data/push_planning/models/push-frame_linear_short")
+    ap.add_argument("--region-margin", type=float, default=0.05,
+                    help="planned positions keep this far inside the pushable region [m]")
+    ap.add_argument("--arm-margin", type=float, default=0.10,
+                    help="planned positions keep this far outside the arm's disc [m]")
+    ap.add_argument("--maps", default="data/reachability",
+                    help="reachability maps <maps>/<object>/reachability.h5 as the planners' feasibility "
+                         "(where present; '' = none)")
+    ap.add_argument("--plan-tolerance", type=float, default=None,
+                    help="the planners' goal tolerance [m] (default: the 3 cm of the evaluation)")
     ap.add_argument("--out", default="data/experiments/push_to_eval")
     ap.add_argument("--report", action="store_true", help="only rebuild summary.md/json from the results")
     args = ap.parse_args(argv)

@@ -69,8 +69,9 @@ def brick_cell():
     ctx.close()
 
 
-# the brick on wood travels about 13 cm per 10 cm push, and about 1 cm more per cm of push length
-MODEL = MeanTravelBaseline(0.13, per_metre=1.0)
+# the brick on wood travels about 13.6 cm per 10 cm push and 0.9 cm more per cm of push length (a line
+# fitted to the 0.5-12 cm pushes of data/push_planning/pushes*/brick_wood: 4.6 cm + 0.9 x length)
+MODEL = MeanTravelBaseline(0.136, per_metre=0.9)
 
 
 def test_unreachable_goal_is_refused_before_anything_moves(brick_cell):
@@ -118,3 +119,36 @@ def test_short_closed_loop_run_reaches_the_goal(brick_cell, tmp_path):
     for key in ("pushes", "direct_line", "first_plan_pushes", "final_err_vision_m", "final_err_true_m"):
         assert key in m
     assert files["figure"].stat().st_size > 10_000
+
+
+def test_margin_feasibility_keeps_planned_positions_off_the_rim_and_the_arm():
+    from lfd.plan.push_planner import plan_pushes
+    from lfd.sim import ur10_scene
+    from lfd.tasks.push_to import in_region_margins, make_feasibility, with_margin
+
+    base = make_feasibility()
+    here = np.array([0.0, -0.56])  # 4 cm inside the rim: allowed as the object's own position only
+    feas = with_margin(base, here, 0.05, arm_margin=0.10)
+    pts = np.array([here, [0.035, -0.554], [0.0, -0.50], [0.33, 0.06], [0.36, 0.06], [0.0, 0.45]])
+    ok = feas(pts, np.zeros(len(pts)), np.full(len(pts), 0.1))
+    # the object itself; 3.5 cm from it and 4.5 cm inside the rim: no; 10 cm inside: yes; 33 cm and 36 cm
+    # from the arm's axis (disc 25 cm + 10 cm margin): no / yes; 39 cm from the axis, 15 cm inside the rim: yes
+    assert ok.tolist() == [True, False, True, False, True, True]
+    assert in_region_margins(np.array([[0.0, -0.5]]), 0.1, 0.0).tolist() == [True]
+    assert in_region_margins(np.array([[0.0, -0.5]]), 0.11, 0.0).tolist() == [False]
+    # a plan around the arm: every position after the object's keeps the margins
+    rng = np.random.default_rng(0)
+    s = rng.uniform(-0.5, 0.5, (400, 2))
+    th = rng.uniform(-np.pi, np.pi, 400)
+    d = rng.uniform(0.04, 0.12, 400)
+    model = LinearPushModel.fit("push-frame", s, th, _law(s, th, d), distance=d, uses_distance=True)
+    cfg = PlannerConfig(distances=(0.04, 0.08, 0.12), distance_bounds=(0.04, 0.12))
+    obj, goal = np.array([0.35, 0.25]), np.array([-0.35, 0.25])
+    for planner in ("inverse", "forward"):
+        plan = plan_pushes(planner, model, obj, goal, config=cfg,
+                           feasible=with_margin(base, obj, 0.05, arm_margin=0.10))
+        assert plan.success and plan.n_pushes >= 2
+        mid = plan.path[1:-1]
+        r_arm = np.linalg.norm(mid - ur10_scene.ARM_AXIS_XY, axis=1)
+        assert np.all(r_arm >= ur10_scene.MIN_ARM_DISTANCE + 0.10 - 1e-9)
+        assert np.all(np.linalg.norm(mid, axis=1) <= ur10_scene.PUSHABLE_RADIUS - 0.05 + 1e-9)

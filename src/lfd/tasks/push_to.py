@@ -38,8 +38,10 @@ from lfd.plan.push_planner import PLANNERS, PlannerConfig, plan_pushes
 from lfd.sim import ur10_scene
 from lfd.tasks.push_collection import OBJECT_NAMES, SURFACE_NAMES
 
-#: Push lengths the planners try when the model takes the length as an input [m].
-PLAN_DISTANCES = (0.02, 0.04, 0.06, 0.08, 0.10, 0.12)
+#: Push lengths the planners try when the model takes the length as an input [m] (the first push is
+#: re-aimed on a finer grid between the extremes). 5 mm past the centre is the shortest push: it still
+#: moves the object by its radius plus its slide (5-8 cm); the push-to models are trained on 0.5-12 cm.
+PLAN_DISTANCES = (0.005, 0.02, 0.04, 0.06, 0.08, 0.10, 0.12)
 
 
 def in_region(xy: np.ndarray, margin: float = 0.0) -> np.ndarray:
@@ -66,6 +68,34 @@ def make_feasibility(rmap: Any | None = None) -> Feasibility:
         ok = in_region(start_xy)
         if rmap is not None and ok.any():
             ok[ok] = rmap.feasible(np.asarray(start_xy)[ok], np.asarray(theta)[ok])
+        return ok
+    return feasible
+
+
+def in_region_margins(xy: np.ndarray, rim: float, arm: float) -> np.ndarray:
+    """(N,) bool: points (N, 2) [m, world] at least ``rim`` inside the pushable region's outer edge and
+    at least ``arm`` farther than :data:`~lfd.sim.ur10_scene.MIN_ARM_DISTANCE` from the arm's axis."""
+    p = np.atleast_2d(np.asarray(xy, dtype=float))[:, :2]
+    r0 = np.linalg.norm(p - ur10_scene.TABLE_CENTRE, axis=1)
+    r1 = np.linalg.norm(p - ur10_scene.ARM_AXIS_XY, axis=1)
+    return (r0 <= ur10_scene.PUSHABLE_RADIUS - rim) & (r1 >= ur10_scene.MIN_ARM_DISTANCE + arm)
+
+
+def with_margin(base: Feasibility, here: np.ndarray, margin: float, here_radius: float = 0.03, *,
+                arm_margin: float | None = None) -> Feasibility:
+    """``base``, and every push that does not start within ``here_radius`` of ``here`` (the object's
+    observed position [m, world]) starts at least ``margin`` [m] inside the pushable region's rim and
+    ``arm_margin`` (default ``margin``) outside its disc around the arm's axis: the plan's intermediate
+    positions keep off the rim and the arm, where a push that lands a few cm off leaves the object with
+    no executable push."""
+    h = np.asarray(here, dtype=float).reshape(2)
+    arm = margin if arm_margin is None else arm_margin
+
+    def feasible(start_xy: np.ndarray, theta: np.ndarray, distance: np.ndarray) -> np.ndarray:
+        s = np.atleast_2d(np.asarray(start_xy, dtype=float))
+        ok = np.asarray(base(s, theta, distance), dtype=bool).copy()
+        far = np.linalg.norm(s[:, :2] - h, axis=1) > here_radius
+        ok[far] &= in_region_margins(s[far], margin, arm)
         return ok
     return feasible
 
@@ -106,6 +136,10 @@ class PushToConfig:
     min_start_distance: float = 0.15
     distances: tuple[float, ...] | None = None
     max_first_tries: int = 10
+    region_margin: float = 0.05
+    arm_margin: float = 0.10
+    push_back_tries: int = 96
+    plan_tolerance: float | None = None
     match: float = 0.02
     merge: float = 0.01
     max_expansions: int = 5000
@@ -121,8 +155,13 @@ class PushToConfig:
             raise InvalidInputError(f"unknown planner '{self.planner}'. Available planners: {list(PLANNERS)}")
         if not 0.0 < self.tolerance <= 0.2:
             raise InvalidInputError(f"tolerance must be in (0, 0.2] m, got {self.tolerance}")
-        if self.max_pushes < 1 or self.max_first_tries < 1:
-            raise InvalidInputError("max_pushes and max_first_tries must be >= 1")
+        if self.max_pushes < 1 or self.max_first_tries < 1 or self.push_back_tries < 1:
+            raise InvalidInputError("max_pushes, max_first_tries and push_back_tries must be >= 1")
+        if not (0.0 <= self.region_margin <= 0.2 and 0.0 <= self.arm_margin <= 0.2):
+            raise InvalidInputError(f"region_margin and arm_margin must be in [0, 0.2] m, got "
+                                    f"{self.region_margin}, {self.arm_margin}")
+        if self.plan_tolerance is not None and not 0.0 < self.plan_tolerance <= self.tolerance:
+            raise InvalidInputError(f"plan_tolerance must be in (0, tolerance] m, got {self.plan_tolerance}")
         goal = np.asarray(self.goal, dtype=float)
         if goal.shape != (2,) or not np.all(np.isfinite(goal)):
             raise InvalidInputError(f"goal: expected two finite numbers X Y [m], got {self.goal}")
@@ -199,7 +238,8 @@ def planner_config(config: PushToConfig, model: PushEffectModel) -> PlannerConfi
     else:
         dists = PLAN_DISTANCES if model.uses_distance else (DEFAULT_PUSH_DISTANCE,)
     bounds = (min(dists), max(dists)) if model.uses_distance else (DEFAULT_PUSH_DISTANCE, DEFAULT_PUSH_DISTANCE)
-    return PlannerConfig(distances=dists, tolerance=config.tolerance, match=config.match, merge=config.merge,
+    tol = config.tolerance if config.plan_tolerance is None else config.plan_tolerance
+    return PlannerConfig(distances=dists, tolerance=tol, match=config.match, merge=config.merge,
                          max_expansions=config.max_expansions, distance_bounds=bounds,
                          region_points=region_grid())
 
@@ -218,16 +258,18 @@ def _excluded_by(key: tuple[float, float], reason: str, cfg: PlannerConfig) -> l
 
 
 def _push_back_candidates(ctx: Any, model: PushEffectModel, det: Any, goal: np.ndarray, cfg: PlannerConfig,
-                          settings: Any, tries: int, rejected: list[str]) -> Iterator[tuple[Any, float, float]]:
+                          settings: Any, tries: int, rejected: list[str], arm_margin: float = 0.05
+                          ) -> Iterator[tuple[Any, float, float]]:
     """Executable pushes (plan, theta, distance), best first: predicted end inside the region (5 cm
-    margin) and nearest the goal; the reasons of unplannable ones go to ``rejected``."""
+    inside the rim, ``arm_margin`` off the arm's disc) and nearest the goal; the reasons of unplannable
+    ones go to ``rejected``."""
     from lfd.tasks.push_cycle import plan_cycle_push
 
     th = np.repeat(cfg.thetas, len(cfg.distances))
     d = np.tile(np.asarray(cfg.distances, dtype=float), len(cfg.thetas))
     end = np.asarray(model.predict(np.tile(det.position[:2], (len(th), 1)), th,
                                    d if model.uses_distance else None)).reshape(-1, 2)
-    cost = np.linalg.norm(end - goal, axis=1) + np.where(in_region(end, 0.05), 0.0, 10.0)
+    cost = np.linalg.norm(end - goal, axis=1) + np.where(in_region_margins(end, 0.05, arm_margin), 0.0, 10.0)
     dead: set[float] = set()  # directions whose pre-push pose or approach failed (any length fails)
     n = 0
     for k in np.argsort(cost):
@@ -265,6 +307,18 @@ def run_push_to(ctx: Any, model: PushEffectModel, config: PushToConfig, rng: np.
     true_path: list[list[float]] = []
     planning_s = 0.0
     stop = ""
+
+    def replan(xy: np.ndarray, exclude: list[tuple[float, float]] | None = None) -> Any:
+        """A plan whose intermediate positions keep ``region_margin`` inside the region; without the
+        margin if there is none."""
+        ex = exclude or []
+        if config.region_margin > 0 or config.arm_margin > 0:
+            p = plan_pushes(config.planner, model, xy, goal, config=pcfg, exclude_first=ex,
+                            feasible=with_margin(feas, xy, config.region_margin, arm_margin=config.arm_margin))
+            if p.success:
+                return p
+        return plan_pushes(config.planner, model, xy, goal, config=pcfg, feasible=feas, exclude_first=ex)
+
     with cell.ground_truth_fence():
         det = ctx.vision.locate_now(ctx.threshold, rng)
         if not det.found:
@@ -275,7 +329,7 @@ def run_push_to(ctx: Any, model: PushEffectModel, config: PushToConfig, rng: np.
         travel = mean_travel(model, start_vis)
         direct = direct_line_count(float(np.linalg.norm(start_vis[:2] - goal)), travel)
         t = time.perf_counter()
-        plan = plan_pushes(config.planner, model, start_vis[:2], goal, config=pcfg, feasible=feas)
+        plan = replan(start_vis[:2])
         planning_s += time.perf_counter() - t
         if not plan.success:
             raise UnreachableError(f"goal ({goal[0]:.3f}, {goal[1]:.3f}) refused before moving: {plan.reason} "
@@ -298,7 +352,7 @@ def run_push_to(ctx: Any, model: PushEffectModel, config: PushToConfig, rng: np.
             cyc, theta, dist, n_plan, push_back, tries = None, float("nan"), float("nan"), 0, False, 0
             start_det = det
             if steps:  # replan from the new observation
-                plan = plan_pushes(config.planner, model, det.position[:2], goal, config=pcfg, feasible=feas)
+                plan = replan(det.position[:2])
             while plan.success and plan.pushes and tries < config.max_first_tries:
                 tries += 1
                 first = plan.pushes[0]
@@ -320,11 +374,12 @@ def run_push_to(ctx: Any, model: PushEffectModel, config: PushToConfig, rng: np.
                 else:
                     rejected.append(cand.reason)
                 exclude += _excluded_by(first.key, cand.reason if not cand.success else "", pcfg)
-                plan = plan_pushes(config.planner, model, det.position[:2], goal, config=pcfg, feasible=feas,
-                                   exclude_first=exclude)
+                plan = replan(det.position[:2], exclude)
             if cyc is None:  # outside the region, or no executable plan: push back toward the goal
                 push_back = True
-                for cand, th_b, d_b in _push_back_candidates(ctx, model, det, goal, pcfg, settings, 12, rejected):
+                for cand, th_b, d_b in _push_back_candidates(ctx, model, det, goal, pcfg, settings,
+                                                               config.push_back_tries, rejected,
+                                                               config.arm_margin):
                     start_det = det
                     c = run_cycle(ctx, det, th_b, d_b, rng, settings=settings, plan=cand, observer=observer)
                     if c.executed:
@@ -444,6 +499,7 @@ __all__ = [
     "PushToResult",
     "direct_line_count",
     "in_region",
+    "in_region_margins",
     "make_context",
     "make_feasibility",
     "mean_travel",
@@ -452,5 +508,6 @@ __all__ = [
     "push_to",
     "region_grid",
     "run_push_to",
+    "with_margin",
     "write_outputs",
 ]

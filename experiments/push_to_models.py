@@ -1,0 +1,81 @@
+"""The push-to models (issue 11): one push-frame linear model per object over the full and the short pushes.
+
+The push datasets of ``data/push_planning/pushes/<object>_<surface>/`` cover commanded lengths of 2-12 cm;
+``data/push_planning/pushes_short/<object>_<surface>/`` adds 0.5-4 cm pushes (the last, corrective push of a
+plan: the shortest push still moves the object by its radius plus its slide, 5-8 cm). ``lfd train-push``
+trains one model per file, so this script fits the same model (``--features push-frame --model linear
+--distance yes``) on both files of an object together, scores it by 5-fold cross-validation (all rows and
+per band of commanded length) and writes ``<out>/<object>_<surface>/model.h5`` and ``<out>/metrics.json``.
+
+    python experiments/push_to_models.py          # -> data/push_planning/models/push-frame_linear_short/
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+import numpy as np
+
+SETS = ("brick_wood", "duck_rubber", "ball_rubber")
+BANDS = ((0.0, 0.02), (0.02, 0.045), (0.045, 0.07), (0.07, 0.095), (0.095, 0.121))
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--data", default="data/push_planning")
+    ap.add_argument("--out", default="data/push_planning/models/push-frame_linear_short")
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--folds", type=int, default=5)
+    args = ap.parse_args(argv)
+
+    from lfd.io.push_dataset import PushArrays, stack_pushes
+    from lfd.io.push_models import save_push_model
+    from lfd.learn.push_regression import PushRegressorBase
+    from lfd.tasks.push_training import fit_model, fold_indices, score
+
+    out = Path(args.out)
+    summary: dict = {"seed": args.seed, "folds": args.folds, "model": "push-frame linear, distance as input",
+                     "objects": {}}
+    for key in SETS:
+        files = [Path(args.data) / "pushes" / key / "pushes.h5", Path(args.data) / "pushes_short" / key / "pushes.h5"]
+        parts = [stack_pushes(f) for f in files]
+        allr = PushArrays.concat(parts)
+
+        def fit(a: PushArrays) -> PushRegressorBase:
+            return fit_model("linear", "push-frame", a, seed=args.seed, uses_distance=True)
+
+        # k-fold CV: out-of-fold predictions for every row
+        pred = np.full_like(allr.end_xy, np.nan)
+        for rows in fold_indices(len(allr), args.seed, args.folds):
+            mask = np.zeros(len(allr), dtype=bool)
+            mask[rows] = True
+            m = fit(allr.subset(~mask))
+            pred[mask] = np.asarray(m.predict(allr.start_xy[mask], allr.theta[mask],
+                                              allr.distance[mask])).reshape(-1, 2)
+        err = np.linalg.norm(pred - allr.end_xy, axis=1)
+        bands = {}
+        for lo, hi in BANDS:
+            k = (allr.distance >= lo) & (allr.distance < hi)
+            if k.any():
+                travel = np.linalg.norm(allr.end_xy[k] - allr.start_xy[k], axis=1)
+                bands[f"{lo:.3f}-{hi:.3f}"] = {"n": int(k.sum()), "cv_rmse_m": float(np.sqrt(np.mean(err[k] ** 2))),
+                                               "mean_travel_m": float(travel.mean())}
+        model = fit(allr)
+        meta = {"datasets": [str(f) for f in files], "counts": allr.counts, "n_train": len(allr)}
+        path = save_push_model(out / key / "model.h5", model, seed=args.seed, meta=meta)
+        summary["objects"][key] = {"rows": len(allr), "cv_rmse_m": float(np.sqrt(np.mean(err ** 2))),
+                                   "in_sample": score(model, allr), "bands": bands, "model_file": str(path),
+                                   "distance_range_m": [float(allr.distance.min()), float(allr.distance.max())]}
+        print(f"{key}: {len(allr)} pushes, CV RMSE {summary['objects'][key]['cv_rmse_m'] * 100:.1f} cm; " +
+              ", ".join(f"d {b}: n {v['n']}, {v['cv_rmse_m'] * 100:.1f} cm, travel {v['mean_travel_m'] * 100:.1f} cm"
+                        for b, v in bands.items()))
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "metrics.json").write_text(json.dumps(summary, indent=1, default=float))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
