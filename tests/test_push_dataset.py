@@ -39,15 +39,55 @@ def test_round_trip_and_attributes(tmp_path):
         ds.write_trial(_record(2))
 
 
-def test_partial_group_from_a_kill_is_removed_on_open(tmp_path):
+def test_leftovers_of_a_kill_are_cleaned_and_finished_parts_kept(tmp_path):
+    import shutil
+
+    from lfd.io.push_dataset import parts_dir
+
     path = tmp_path / "d.h5"
-    PushDataset.open(path, create=ATTRS).write_trial(_record(0))
-    with h5py.File(path, "a") as f:  # what a SIGKILL in the middle of a write leaves behind
-        f.create_group("_partial_" + trial_name(1)).create_dataset("time", data=[0.0])
     ds = PushDataset.open(path, create=ATTRS)
+    ds.write_trial(_record(0))
+    index_after_0 = path.read_bytes()
+    ds.write_trial(_record(1))
+    # a kill between the part's rename and the index's: the index does not link trial 1 yet
+    path.write_bytes(index_after_0)
+    # a kill in the middle of writing trial 2: a half-written temporary file
+    (parts_dir(path) / ".trial_00002.h5.tmp").write_bytes(b"\x89HDF\r\n half a file")
+    assert PushDataset.open(path).indices() == [0, 1]  # readers find the finished part
+    ds = PushDataset.open(path, create=ATTRS)  # a writer cleans up and relinks before its first write
+    ds.write_trial(_record(3))
+    assert sorted(p.name for p in parts_dir(path).iterdir()) == ["trial_00000.h5", "trial_00001.h5",
+                                                                  "trial_00003.h5"]
     with h5py.File(path, "r") as f:
-        assert sorted(f) == ["trial_00000"]
-    assert ds.indices() == [0]
+        assert sorted(f) == ["trial_00000", "trial_00001", "trial_00003"]
+        np.testing.assert_array_equal(f["trial_00001/joints/q"][()], np.zeros((300, 6)))
+    # the index and its parts move together (links are relative)
+    shutil.move(str(path), str(tmp_path / "moved.h5"))
+    shutil.move(str(parts_dir(path)), str(parts_dir(tmp_path / "moved.h5")))
+    assert PushDataset.open(tmp_path / "moved.h5").read_trial(1)["attrs"]["index"] == 1
+
+
+def test_single_file_layout_is_read_and_moved_into_parts_on_resume(tmp_path):
+    from lfd.io.push_dataset import parts_dir
+
+    path = tmp_path / "old.h5"
+    with h5py.File(path, "w") as f:  # the layout of files written before the parts folder
+        for k, v in {**ATTRS, "schema_version": 1, "lfd_version": "0.1.0"}.items():
+            f.attrs[k] = v
+        g = f.create_group(trial_name(0))
+        g.attrs["index"] = 0
+        g.attrs["theta"] = 0.25
+        g["time"] = np.arange(3) * 0.2
+        f.create_group("_partial_" + trial_name(1)).create_dataset("time", data=[0.0])  # a kill's leftover
+    assert PushDataset.open(path).indices() == [0]
+    assert PushDataset.open(path).trial_attrs()[0]["theta"] == 0.25
+    ds = PushDataset.open(path, create=ATTRS)
+    ds.write_trial(_record(1))
+    assert sorted(p.name for p in parts_dir(path).iterdir()) == ["trial_00000.h5", "trial_00001.h5"]
+    assert ds.indices() == [0, 1]
+    np.testing.assert_array_equal(ds.read_trial(0)["time"], np.arange(3) * 0.2)
+    with h5py.File(path, "r") as f:
+        assert sorted(f) == ["trial_00000", "trial_00001"]
 
 
 def test_corrupt_and_foreign_files_are_reported(tmp_path):

@@ -272,9 +272,10 @@ def write_demos(
     """Write demonstrations in the ``lfd.demos/1`` HDF5 schema (see the module docstring)."""
     import h5py
 
+    from lfd.io.atomic import atomic_write
+
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    with h5py.File(path, "w") as f:
+    with atomic_write(path) as tmp, h5py.File(tmp, "w") as f:  # a kill leaves the old file or the new one
         f.attrs["lfd_schema"] = SCHEMA
         f.attrs["task"] = task
         f.attrs["frame"] = frame

@@ -1,7 +1,8 @@
 """HDF5 image sets: the wrist-camera images ``lfd collect images`` grabs and ``lfd train-pca`` reads.
 
-One file per collection; every image is appended and flushed as soon as it is grabbed, so an
-interrupted collection keeps what it has and can be resumed. Layout (N images of H x W RGB)::
+One file per collection. While it is collected, each grabbed image is its own small file in
+``<file>.parts/`` (renamed into place: a kill never damages an image already taken); the set is built
+from them at the end (temporary file + rename), see :class:`ImageSetWriter`. Layout (N images of H x W RGB)::
 
     /                       attrs: format="lfd-image-set", version=1, camera, width, height, seed,
                                    plan_hash (identifies the collection plan, for resuming),
@@ -144,128 +145,218 @@ def check_target(path: str | Path, plan_hash: str, *, overwrite: bool = False) -
 
 
 class ImageSetWriter:
-    """Appends images to an HDF5 image set, flushing after each one.
+    """Writes an image set crash-safely: every image goes to its own small file, the set is built at the end.
 
-    With ``resume=True`` an existing file with the same ``plan_hash`` is reopened and :attr:`count`
-    says how many planned images it already holds; otherwise the file is (re)created.
+    While collecting, ``<file>.parts/`` holds ``header.h5`` (the plan's attributes and the background) and
+    one ``img_NNNNN.h5`` per grabbed image, each written under a temporary name and renamed into place
+    (atomic), so a kill at any instant loses at most the image being written and never damages one
+    already taken. :meth:`mark_complete` builds the image-set file from the parts (temporary file +
+    rename) and removes the folder. With ``resume=True`` a parts folder of the same ``plan_hash`` (or an
+    incomplete single-file set of the same plan, written by older versions) is continued, and
+    :attr:`count` says how many planned images are already there; otherwise the collection starts afresh
+    (an existing file is only replaced once the new collection completes).
     """
 
     def __init__(self, path: str | Path, *, width: int, height: int, n_lights: int, plan_hash: str,
                  n_planned: int, attrs: dict[str, Any] | None = None, resume: bool = True) -> None:
+        import shutil
+
         import h5py
 
         self.path = Path(path)
-        self.path.parent.mkdir(parents=True, exist_ok=True)
+        self.parts = parts_dir(self.path)
         self.width, self.height, self.n_lights = int(width), int(height), int(n_lights)
+        self.plan_hash = plan_hash
         self.resumed = False
-        f = None
+        self.count = 0
+        self._background = False
+        header = {"format": FORMAT, "version": VERSION, "width": self.width, "height": self.height,
+                  "n_lights": self.n_lights, "plan_hash": plan_hash, "n_planned": int(n_planned)}
+        header.update({k: json.dumps(v) if isinstance(v, list | dict) else v for k, v in (attrs or {}).items()})
+        if resume and self._parts_plan() == plan_hash:
+            for tmp in self.parts.glob(".*.tmp"):
+                tmp.unlink()
+            self.count = self._consecutive_parts()
+            with h5py.File(self.parts / "header.h5", "r") as f:
+                self._background = "background" in f
+            self.resumed = True
+            return
+        if resume and self._complete_rows() is not None:  # finished already: nothing to write
+            self.count, self._background, self.resumed = self._complete_rows() or 0, True, True
+            return
+        if self.parts.exists():
+            shutil.rmtree(self.parts)
+        self.parts.mkdir(parents=True)
+        self._write_part("header.h5", attrs=header)
         if resume and self.path.exists():
-            try:
-                f = h5py.File(self.path, "a")
-                ok = (f.attrs.get("format") == FORMAT and f.attrs.get("plan_hash") == plan_hash
-                      and "images" in f and f["images"].shape[1:] == (self.height, self.width, 3))
-                if not ok:
-                    f.close()
-                    f = None
-                else:
-                    self.resumed = True
-            except OSError:
-                f = None
-        if f is None:
-            f = h5py.File(self.path, "w")
-            self._create(f, plan_hash, n_planned, attrs or {})
-        self._f = f
-        # A crash between writing the images row and the last per-image dataset leaves them uneven.
-        self.count = min(int(f[k].shape[0]) for k in ("images", *_PER_IMAGE, *[k for k in _OPTIONAL if k in f]))
+            self._adopt_single_file()
+            self.resumed = self.count > 0 or self._background
 
-    def _create(self, f: Any, plan_hash: str, n_planned: int, attrs: dict[str, Any]) -> None:
+    # ---------------------------------------------------------------- parts
+    def _parts_plan(self) -> str | None:
         import h5py
 
-        h, w, n_l = self.height, self.width, self.n_lights
-        f.attrs["format"] = FORMAT
-        f.attrs["version"] = VERSION
-        f.attrs["width"] = w
-        f.attrs["height"] = h
-        f.attrs["plan_hash"] = plan_hash
-        f.attrs["n_planned"] = int(n_planned)
-        f.attrs["complete"] = False
-        for k, v in attrs.items():
-            f.attrs[k] = json.dumps(v) if isinstance(v, list | dict) else v
-        f.create_dataset("images", shape=(0, h, w, 3), maxshape=(None, h, w, 3), dtype=np.uint8,
-                         chunks=(1, h, w, 3), compression="gzip", compression_opts=4)
-        sdt = h5py.string_dtype()
-        f.create_dataset("labels", shape=(0,), maxshape=(None,), dtype=sdt, chunks=(256,))
-        f.create_dataset("split", shape=(0,), maxshape=(None,), dtype=sdt, chunks=(256,))
-        f.create_dataset("yaw", shape=(0,), maxshape=(None,), dtype=np.float64, chunks=(256,))
-        f.create_dataset("offset", shape=(0, 2), maxshape=(None, 2), dtype=np.float64, chunks=(256, 2))
-        f.create_dataset("object_position", shape=(0, 3), maxshape=(None, 3), dtype=np.float64, chunks=(256, 3))
-        f.create_dataset("light_pos", shape=(0, n_l, 3), maxshape=(None, n_l, 3), dtype=np.float64,
-                         chunks=(64, n_l, 3))
-        f.create_dataset("light_diffuse", shape=(0, n_l, 3), maxshape=(None, n_l, 3), dtype=np.float64,
-                         chunks=(64, n_l, 3))
-        f.create_dataset("camera_pose", shape=(0, 4, 4), maxshape=(None, 4, 4), dtype=np.float64,
-                         chunks=(64, 4, 4))
-        f.create_dataset("view_uv", shape=(0, 2), maxshape=(None, 2), dtype=np.float64, chunks=(256, 2))
-        f.create_dataset("placement", shape=(0,), maxshape=(None,), dtype=sdt, chunks=(256,))
-        f.flush()
+        try:
+            with h5py.File(self.parts / "header.h5", "r") as f:
+                v = f.attrs.get("plan_hash")
+        except (OSError, FileNotFoundError):
+            return None
+        return v.decode() if isinstance(v, bytes) else (None if v is None else str(v))
 
+    def _complete_rows(self) -> int | None:
+        """Images in a complete set of this plan at :attr:`path` (None: no such set)."""
+        import h5py
+
+        try:
+            with h5py.File(self.path, "r") as f:
+                if (f.attrs.get("format") == FORMAT and f.attrs.get("plan_hash") == self.plan_hash
+                        and bool(f.attrs.get("complete", False)) and "images" in f):
+                    return int(f["images"].shape[0])
+        except (OSError, FileNotFoundError):
+            pass
+        return None
+
+    def _consecutive_parts(self) -> int:
+        n = 0
+        while (self.parts / _image_part(n)).is_file():
+            n += 1
+        return n
+
+    def _write_part(self, name: str, *, attrs: dict[str, Any] | None = None,
+                    data: dict[str, Any] | None = None) -> None:
+        """One part file, written under a temporary name and renamed into place."""
+        import h5py
+
+        from lfd.io.atomic import durable_replace
+
+        tmp = self.parts / f".{name}.tmp"
+        with h5py.File(tmp, "w") as f:
+            for k, v in (attrs or {}).items():
+                f.attrs[k] = v
+            for k, v in (data or {}).items():
+                arr = np.asarray(v)
+                if arr.dtype.kind in "UO":
+                    f.create_dataset(k, data=str(v), dtype=h5py.string_dtype())
+                else:
+                    f.create_dataset(k, data=arr, compression="gzip" if arr.size > 4096 else None)
+        durable_replace(tmp, self.parts / name)
+
+    def _adopt_single_file(self) -> None:
+        """Continue an incomplete set of the same plan written as one file (older versions): its rows
+        become parts. A file of another plan, a complete one or an unreadable one is left alone."""
+        import h5py
+
+        try:
+            with h5py.File(self.path, "r") as f:
+                ok = (f.attrs.get("format") == FORMAT and f.attrs.get("plan_hash") == self.plan_hash
+                      and not bool(f.attrs.get("complete", False)) and "images" in f
+                      and f["images"].shape[1:] == (self.height, self.width, 3))
+                if not ok:
+                    return
+                if "background" in f:
+                    self.set_background(f["background"][()], f["background_camera_pose"][()])
+                keys = ("images", *_PER_IMAGE, *[k for k in _OPTIONAL if k in f])
+                n = min(int(f[k].shape[0]) for k in keys)
+                for i in range(n):
+                    row = {k: f[k][i] for k in keys}
+                    row = {k: (v.decode() if isinstance(v, bytes) else v) for k, v in row.items()}
+                    self._write_part(_image_part(i), data={("image" if k == "images" else k): v
+                                                           for k, v in row.items()})
+                self.count = n
+        except OSError:
+            return
+
+    # ---------------------------------------------------------------- the writer's API
     @property
     def has_background(self) -> bool:
-        return "background" in self._f
+        return self._background
 
     def set_background(self, image: npt.ArrayLike, camera_pose: npt.ArrayLike) -> None:
         """Store the empty-cross background image (H, W, 3) uint8 and its cam2world (4, 4)."""
+        import h5py
+
         img = np.asarray(image, dtype=np.uint8)
         if img.shape != (self.height, self.width, 3):
             raise DataFileError(f"background: expected shape {(self.height, self.width, 3)}, got {img.shape}")
-        for name in ("background", "background_camera_pose"):
-            if name in self._f:
-                del self._f[name]
-        self._f.create_dataset("background", data=img, compression="gzip", compression_opts=4)
-        self._f.create_dataset("background_camera_pose", data=np.asarray(camera_pose, dtype=np.float64))
-        self._f.flush()
+        with h5py.File(self.parts / "header.h5", "r") as f:
+            attrs = dict(f.attrs.items())
+        self._write_part("header.h5", attrs=attrs, data={
+            "background": img, "background_camera_pose": np.asarray(camera_pose, dtype=np.float64)})
+        self._background = True
 
     def append(self, rec: ImageRecord) -> None:
-        """Write one image and its record, then flush to disk."""
+        """Write one image and its record as the next part."""
         img = np.asarray(rec.image, dtype=np.uint8)
         if img.shape != (self.height, self.width, 3):
             raise DataFileError(f"image: expected shape {(self.height, self.width, 3)}, got {img.shape}")
-        i = self.count
-        values = {
-            "labels": rec.label, "split": rec.split, "yaw": float(rec.yaw),
+        self._write_part(_image_part(self.count), data={
+            "image": img, "labels": rec.label, "split": rec.split, "yaw": float(rec.yaw),
             "offset": np.asarray(rec.offset, dtype=float).reshape(2),
             "object_position": np.asarray(rec.object_position, dtype=float).reshape(3),
             "light_pos": np.asarray(rec.light_pos, dtype=float).reshape(self.n_lights, 3),
             "light_diffuse": np.asarray(rec.light_diffuse, dtype=float).reshape(self.n_lights, 3),
             "camera_pose": np.asarray(rec.camera_pose, dtype=float).reshape(4, 4),
-        }
-        if "view_uv" in self._f:
-            values["view_uv"] = np.full(2, np.nan) if rec.view_uv is None else \
-                np.asarray(rec.view_uv, dtype=float).reshape(2)
-        if "placement" in self._f:
-            values["placement"] = str(rec.placement)
-        for name in ("images", *_PER_IMAGE, *[k for k in _OPTIONAL if k in self._f]):
-            ds = self._f[name]
-            ds.resize(i + 1, axis=0)
-        self._f["images"][i] = img
-        for name, v in values.items():
-            self._f[name][i] = v
-        self._f.flush()
-        self.count = i + 1
+            "view_uv": np.full(2, np.nan) if rec.view_uv is None else np.asarray(rec.view_uv, dtype=float).reshape(2),
+            "placement": str(rec.placement)})
+        self.count += 1
 
     def mark_complete(self) -> None:
-        self._f.attrs["complete"] = True
-        self._f.flush()
+        """Build the image-set file from the parts (temporary file + rename), then remove the parts."""
+        import shutil
+
+        import h5py
+
+        from lfd.io.atomic import atomic_write
+
+        if not self.parts.is_dir():
+            return
+        n = self._consecutive_parts()
+        h, w, n_l = self.height, self.width, self.n_lights
+        sdt = h5py.string_dtype()
+        with atomic_write(self.path) as tmp, h5py.File(tmp, "w") as f, \
+                h5py.File(self.parts / "header.h5", "r") as hdr:
+            for k, v in hdr.attrs.items():
+                if k != "n_lights":
+                    f.attrs[k] = v
+            f.attrs["complete"] = True
+            for k in ("background", "background_camera_pose"):
+                if k in hdr:
+                    f.create_dataset(k, data=hdr[k][()], compression="gzip" if k == "background" else None)
+            f.create_dataset("images", shape=(n, h, w, 3), dtype=np.uint8, chunks=(1, h, w, 3), compression="gzip",
+                             compression_opts=4)
+            shapes: dict[str, tuple[tuple[int, ...], Any]] = {
+                "labels": ((), sdt), "split": ((), sdt), "placement": ((), sdt), "yaw": ((), np.float64),
+                "offset": ((2,), np.float64), "object_position": ((3,), np.float64), "view_uv": ((2,), np.float64),
+                "light_pos": ((n_l, 3), np.float64), "light_diffuse": ((n_l, 3), np.float64),
+                "camera_pose": ((4, 4), np.float64)}
+            for k, (shape, dt) in shapes.items():
+                f.create_dataset(k, shape=(n, *shape), dtype=dt, maxshape=(None, *shape))
+            for i in range(n):
+                with h5py.File(self.parts / _image_part(i), "r") as part:
+                    f["images"][i] = part["image"][()]
+                    for k in shapes:
+                        v = part[k][()]
+                        f[k][i] = v.decode() if isinstance(v, bytes) else v
+        shutil.rmtree(self.parts)
 
     def close(self) -> None:
-        if self._f:
-            self._f.close()
+        """Nothing to close: every part is complete on disk once written."""
 
     def __enter__(self) -> ImageSetWriter:
         return self
 
     def __exit__(self, *exc: object) -> None:
         self.close()
+
+
+def parts_dir(path: str | Path) -> Path:
+    """The folder of an image set's per-image files while it is being collected: ``<file>.parts``."""
+    p = Path(path)
+    return p.with_name(p.name + ".parts")
+
+
+def _image_part(i: int) -> str:
+    return f"img_{i:05d}.h5"
 
 
 def load_image_set(path: str | Path, *, require_complete: bool = False) -> ImageSet:
@@ -279,6 +370,9 @@ def load_image_set(path: str | Path, *, require_complete: bool = False) -> Image
 
     path = Path(path)
     if not path.is_file():
+        if parts_dir(path).is_dir():
+            raise DataFileError(f"image set {path} is incomplete (collection interrupted); rerun the same "
+                                "`lfd collect images` command to finish it")
         raise DataFileError(f"image set not found: {path} (run `lfd collect images` first)")
     try:
         with h5py.File(path, "r") as f:

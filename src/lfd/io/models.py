@@ -19,9 +19,10 @@ def write_model_h5(path: str | Path, datasets: Mapping[str, Any], attrs: Mapping
     """Write ``datasets`` (arrays) and root ``attrs`` (str, numbers, arrays; None skipped) to ``path``."""
     import h5py
 
+    from lfd.io.atomic import atomic_write
+
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    with h5py.File(path, "w") as f:
+    with atomic_write(path) as tmp, h5py.File(tmp, "w") as f:  # a kill never leaves half a model
         for name, value in datasets.items():
             arr = np.asarray(value)
             if arr.dtype.kind in "UO":

@@ -1,4 +1,12 @@
-"""One HDF5 file per push dataset (object x surface): a group per trial, crash-safe and resumable.
+"""A push dataset (object x surface): one HDF5 file indexing one small HDF5 file per finished trial.
+
+Files::
+
+    pushes.h5                  the index: attributes below, and per trial an HDF5 external link
+                               ``trial_XXXXX -> pushes.h5.parts/trial_XXXXX.h5:/`` (plain ``h5py`` readers
+                               see ordinary ``trial_XXXXX`` groups; keep the ``.parts`` folder beside it)
+    pushes.h5.parts/           the trials, one file each (the data; written once, never modified)
+        trial_00042.h5
 
 Layout (schema version 1; the README's "pushing" section documents every field)::
 
@@ -18,10 +26,15 @@ Layout (schema version 1; the README's "pushing" section documents every field):
         cloud_end/...              (voxel-downsampled), and object_start/..., object_end/...: the
                                    object's own filtered points
 
-Crash safety: each trial is written into a group ``_partial_trial_XXXXX`` that is renamed to
-``trial_XXXXX`` once complete, and the file is flushed and closed after every trial (it is open
-only for those milliseconds). Opening removes any ``_partial_*`` group left by a kill, so a killed
-collection loses at most the trials in progress.
+Crash safety (a SIGKILL at any instant loses at most the trial in progress and never damages a
+finished one): no HDF5 file is ever modified in place. A finished trial is written to
+``.parts/.trial_XXXXX.h5.tmp``, flushed to disk and renamed to ``trial_XXXXX.h5`` (``os.replace``: atomic);
+the index ``pushes.h5`` is then rebuilt beside itself (``pushes.h5.tmp``) and renamed over the old one.
+A kill before the first rename leaves a ``.tmp`` file, removed on the next open; a kill between the two
+renames leaves a finished part the index does not link yet: readers find trials from the ``.parts``
+folder (the index only supplies the attributes), and the next writer relinks it. Files of the older
+single-file layout (trial groups inside ``pushes.h5``) are read as they are, and moved into parts the
+first time a collection resumes them.
 """
 
 from __future__ import annotations
@@ -30,6 +43,7 @@ import json
 import re
 import time
 from collections.abc import Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -39,10 +53,11 @@ import numpy as np
 
 import lfd
 from lfd.errors import DataFileError
+from lfd.io.atomic import durable_replace
 
 SCHEMA_VERSION = 1
 TRIAL_RE = re.compile(r"^trial_(\d{5,})$")
-PARTIAL_PREFIX = "_partial_"
+PART_RE = re.compile(r"^trial_(\d{5,})\.h5$")
 
 
 def trial_name(index: int) -> str:
@@ -86,11 +101,17 @@ def _plain_attr(value: Any) -> Any:
 
 
 class PushDataset:
-    """A push dataset file. Open with :meth:`open`; every write opens and closes the file."""
+    """A push dataset. Open with :meth:`open`; every write creates new files and renames them into place."""
 
     def __init__(self, path: Path, attrs: dict[str, Any]) -> None:
         self.path = path
         self.attrs = attrs
+        self._pending_recovery: list[str] | None = None  # a writer's clean-up, done before its first write
+
+    @property
+    def parts_dir(self) -> Path:
+        """The folder of the per-trial files: ``<file>.parts`` beside the index file."""
+        return parts_dir(self.path)
 
     # ---------------------------------------------------------------- opening
     @staticmethod
@@ -114,9 +135,10 @@ class PushDataset:
     def open(cls, path: str | Path, *, create: dict[str, Any] | None = None) -> PushDataset:
         """Open an existing dataset, or create it with the attributes ``create``.
 
-        With ``create`` and an existing file, the file's ``object``, ``surface`` and ``seed`` must
-        match (resuming a different collection into it is refused). Partial trial groups left by
-        a killed writer are removed.
+        With ``create`` (a writer) and an existing file, the file's ``object``, ``surface`` and ``seed``
+        must match (resuming a different collection into it is refused); before the first
+        :meth:`write_trial`, leftovers of a killed writer are cleaned up and the index is rebuilt from the
+        finished parts.
 
         Raises:
             DataFileError: missing (without ``create``), corrupt, or another dataset's file.
@@ -125,48 +147,91 @@ class PushDataset:
         if not path.exists():
             if create is None:
                 raise DataFileError(f"push dataset not found: {path}")
-            path.parent.mkdir(parents=True, exist_ok=True)
-            tmp = path.with_name(path.name + ".creating")
-            with cls._h5(tmp, "w") as f:
-                for k, v in create.items():
-                    f.attrs[k] = _attr_value(v)
-                f.attrs["lfd_version"] = lfd.__version__
-                f.attrs["schema_version"] = SCHEMA_VERSION
-                f.attrs["created"] = time.strftime("%Y-%m-%dT%H:%M:%S")
-            tmp.replace(path)
-        mode = "r" if create is None else "a"
+            if path.is_symlink():
+                raise DataFileError(f"{path} is a broken symbolic link")
+            attrs = {k: _attr_value(v) for k, v in create.items()}
+            attrs.update({"lfd_version": lfd.__version__, "schema_version": SCHEMA_VERSION,
+                          "created": time.strftime("%Y-%m-%dT%H:%M:%S")})
+            ds = cls(path, {k: _plain_attr(v) for k, v in attrs.items()})
+            ds._rebuild_index()
+            return ds
+        if path.is_dir():
+            raise DataFileError(f"{path} is a folder, not a push dataset file")
         try:
-            with cls._h5(path, mode) as f:
+            with cls._h5(path, "r") as f:
                 attrs = {k: _plain_attr(v) for k, v in f.attrs.items()}
-                if "schema_version" not in attrs or "object" not in attrs:
-                    raise DataFileError(f"{path} is an HDF5 file but not a push dataset "
-                                        "(no object/schema_version attributes)")
-                if create is not None:
-                    for key in ("object", "surface", "seed"):
-                        if key in create and str(attrs.get(key)) != str(create[key]):
-                            raise DataFileError(
-                                f"{path} holds a dataset with {key}={attrs.get(key)!r}, not "
-                                f"{create[key]!r}; choose another --out to start a new one")
-                    for name in [n for n in f if n.startswith(PARTIAL_PREFIX)]:
-                        del f[name]
-                    f.flush()
+                embedded = [n for n in f if TRIAL_RE.match(n) and not _is_external(f, n)]
         except DataFileError:
             raise
         except (OSError, KeyError, RuntimeError) as exc:
             raise DataFileError(f"{path}: damaged push dataset ({exc})") from None
-        return cls(path, attrs)
+        if "schema_version" not in attrs or "object" not in attrs:
+            raise DataFileError(f"{path} is an HDF5 file but not a push dataset (no object/schema_version attributes)")
+        ds = cls(path, attrs)
+        if create is not None:
+            for key in ("object", "surface", "seed"):
+                if key in create and str(attrs.get(key)) != str(create[key]):
+                    raise DataFileError(f"{path} holds a dataset with {key}={attrs.get(key)!r}, not "
+                                        f"{create[key]!r}; choose another --out to start a new one")
+            ds._pending_recovery = embedded  # nothing is written until the first trial (a refused resume
+        return ds                          # leaves the files byte-identical)
+
+    def _recover(self, embedded: list[str]) -> None:
+        """Writer start-up: drop unfinished temporaries, move trials of the single-file layout into parts
+        (each atomically), and rebuild the index over every finished part."""
+        folder = self.parts_dir
+        if folder.is_dir():
+            for tmp in folder.glob(".*.tmp"):
+                tmp.unlink()
+        for name in embedded:
+            index = int(TRIAL_RE.match(name).group(1))  # type: ignore[union-attr]
+            target = self._part(index)
+            if target.exists():
+                continue
+            folder.mkdir(parents=True, exist_ok=True)
+            tmp = folder / f".{target.name}.tmp"
+            with self._h5(self.path, "r") as src, h5py.File(tmp, "w") as dst:
+                g = src[name]
+                for k, v in g.attrs.items():
+                    dst.attrs[k] = v
+                for key in g:
+                    src.copy(g[key], dst, name=key)
+            durable_replace(tmp, target)
+        self._rebuild_index()
+
+    def _part(self, index: int) -> Path:
+        return self.parts_dir / f"{trial_name(index)}.h5"
+
+    def _rebuild_index(self) -> None:
+        """Write the index (attributes + one external link per finished part) beside the old one, then
+        rename it over it."""
+        tmp = self.path.with_name(f".{self.path.name}.tmp")
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        with h5py.File(tmp, "w") as f:
+            for k, v in self.attrs.items():
+                f.attrs[k] = _attr_value(v)
+            for index in self._part_indices():
+                f[trial_name(index)] = h5py.ExternalLink(f"{self.parts_dir.name}/{trial_name(index)}.h5", "/")
+        durable_replace(tmp, self.path)
+
+    def _part_indices(self) -> list[int]:
+        folder = self.parts_dir
+        if not folder.is_dir():
+            return []
+        return sorted(int(m.group(1)) for p in folder.iterdir() if (m := PART_RE.match(p.name)))
 
     # ---------------------------------------------------------------- writing
     def write_trial(self, record: TrialRecord) -> None:
-        """Write one complete trial (atomically: temporary group, then rename, flush, close)."""
-        final = trial_name(record.index)
-        tmp = PARTIAL_PREFIX + final
-        with self._h5(self.path, "a") as f:
-            if final in f:
-                raise DataFileError(f"{self.path}: trial {record.index} already recorded")
-            if tmp in f:
-                del f[tmp]
-            g = f.create_group(tmp)
+        """Write one complete trial: its own file (temporary name, flushed, renamed), then the index."""
+        if self._pending_recovery is not None:
+            self._recover(self._pending_recovery)
+            self._pending_recovery = None
+        target = self._part(record.index)
+        if record.index in self._sources():
+            raise DataFileError(f"{self.path}: trial {record.index} already recorded")
+        self.parts_dir.mkdir(parents=True, exist_ok=True)
+        tmp = self.parts_dir / f".{target.name}.tmp"
+        with h5py.File(tmp, "w") as g:
             g.attrs["index"] = int(record.index)
             for k, v in record.attrs.items():
                 g.attrs[k] = _attr_value(v)
@@ -181,35 +246,56 @@ class PushDataset:
                 ds = cg.create_dataset("jpeg", (len(frames),), dtype=h5py.vlen_dtype(np.uint8))
                 for i, b in enumerate(frames):
                     ds[i] = np.frombuffer(b, dtype=np.uint8)
-            f.flush()
-            f.move(tmp, final)
-            f.flush()
+        durable_replace(tmp, target)
+        self._rebuild_index()
 
     # ---------------------------------------------------------------- reading
+    def _sources(self) -> dict[int, tuple[Path, str]]:
+        """Where each finished trial lives: (file, group) - its part, or a group of a single-file layout."""
+        out: dict[int, tuple[Path, str]] = {}
+        with self._h5(self.path, "r") as f:
+            for n in f:
+                if (m := TRIAL_RE.match(n)) and not _is_external(f, n):
+                    out[int(m.group(1))] = (self.path, n)
+        for index in self._part_indices():
+            out[index] = (self._part(index), "/")
+        return dict(sorted(out.items()))
+
+    @contextmanager
+    def _trial_group(self, index: int, sources: dict[int, tuple[Path, str]] | None = None) -> Iterator[h5py.Group]:
+        src = (sources or self._sources()).get(index)
+        if src is None:
+            raise DataFileError(f"{self.path}: no trial {index}. Recorded trials: {len(self.indices())}")
+        try:
+            with self._h5(src[0], "r") as f:
+                yield f[src[1]]
+        except KeyError as exc:
+            raise DataFileError(f"{src[0]}: damaged trial {index} ({exc})") from None
+
     def indices(self) -> list[int]:
         """Indices of the complete trials, sorted."""
-        with self._h5(self.path, "r") as f:
-            return sorted(int(m.group(1)) for n in f if (m := TRIAL_RE.match(n)))
+        return list(self._sources())
 
     def __len__(self) -> int:
         return len(self.indices())
 
     def trial_attrs(self) -> dict[int, dict[str, Any]]:
         """Attributes of every complete trial, by index."""
+        sources = self._sources()
         out = {}
-        with self._h5(self.path, "r") as f:
-            for n in f:
-                if m := TRIAL_RE.match(n):
-                    out[int(m.group(1))] = {k: _plain_attr(v) for k, v in f[n].attrs.items()}
-        return dict(sorted(out.items()))
+        for index in sources:
+            with self._trial_group(index, sources) as g:
+                out[index] = {k: _plain_attr(v) for k, v in g.attrs.items()}
+        return out
+
+    def read_dataset(self, index: int, key: str) -> np.ndarray | None:
+        """One dataset of trial ``index`` (``None`` if the trial has no ``key``)."""
+        with self._trial_group(index) as g:
+            return np.asarray(g[key][()]) if key in g else None
 
     def read_trial(self, index: int) -> dict[str, Any]:
         """One trial as a dict: ``attrs`` plus every dataset by path (images as lists of bytes)."""
-        with self._h5(self.path, "r") as f:
-            name = trial_name(index)
-            if name not in f:
-                raise DataFileError(f"{self.path}: no trial {index}. Recorded trials: {len(self.indices())}")
-            g = f[name]
+        with self._trial_group(index) as g:
             out: dict[str, Any] = {"attrs": {k: _plain_attr(v) for k, v in g.attrs.items()}}
 
             def visit(key: str, obj: Any) -> None:
@@ -227,7 +313,17 @@ class PushDataset:
             yield self.read_trial(i)
 
 
-__all__ = ["SCHEMA_VERSION", "PushDataset", "TrialRecord", "trial_name"]
+def parts_dir(path: str | Path) -> Path:
+    """The per-trial folder of the dataset file ``path``: ``<path>.parts``."""
+    p = Path(path)
+    return p.with_name(p.name + ".parts")
+
+
+def _is_external(f: h5py.File, name: str) -> bool:
+    return isinstance(f.get(name, getlink=True), h5py.ExternalLink)
+
+
+__all__ = ["SCHEMA_VERSION", "PushDataset", "TrialRecord", "parts_dir", "trial_name"]
 
 
 # ---------------------------------------------------------------------------------------------- training arrays
@@ -363,11 +459,10 @@ def _start_yaws(ds: PushDataset, indices: list[int], object_name: str) -> np.nda
     out = np.full(len(indices), np.nan)
     if sym == "round" or not indices:
         return out
-    with ds._h5(ds.path, "r") as f:
-        for k, idx in enumerate(indices):
-            key = f"{trial_name(idx)}/object_start/points"
-            if key in f:
-                out[k] = object_yaw(np.asarray(f[key][()], dtype=float), sym)
+    for k, idx in enumerate(indices):
+        points = ds.read_dataset(idx, "object_start/points")
+        if points is not None:
+            out[k] = object_yaw(np.asarray(points, dtype=float), sym)
     return out
 
 
