@@ -19,6 +19,11 @@ file of that label, so runs with 1 and 2 workers may be made separately), and wi
     git worktree add /tmp/lfd_before c19b9c5
     PYTHONPATH=/tmp/lfd_before/src python benchmarks/push_throughput.py --label before --workers 1 2
     python benchmarks/push_throughput.py --compare before after
+    # labels trial for trial, each trial from its own seeded placement (no chaining within episodes):
+    PYTHONPATH=/tmp/lfd_before/src python benchmarks/push_throughput.py --label before_ep1 --episode-len 1 \
+        --workers 1 --profile-n 0
+    python benchmarks/push_throughput.py --label after_ep1 --episode-len 1 --workers 1 --profile-n 0
+    python benchmarks/push_throughput.py --compare before_ep1 after_ep1
 """
 
 from __future__ import annotations
@@ -54,7 +59,7 @@ def _config(args: argparse.Namespace, out: Path, workers: int, n: int) -> Any:
     from lfd.tasks.push_collection import CollectionConfig
 
     return CollectionConfig(object=args.object, surface=args.surface, n=n, out=str(out), seed=args.seed,
-                            workers=workers).validate()
+                            workers=workers, episode_len=args.episode_len).validate()
 
 
 def _labels(path: Path) -> list[dict[str, Any]]:
@@ -138,7 +143,7 @@ def profile_run(args: argparse.Namespace) -> dict[str, Any]:
 
 def _md_label(label: str, doc: dict[str, Any]) -> str:
     lines = [f"# Push throughput: {label}", "", f"lfd imported from `{doc['lfd_file']}` (git {doc.get('git', '?')}); "
-             f"{doc['object']} on {doc['surface']}, seed {doc['seed']}", "",
+             f"{doc['object']} on {doc['surface']}, seed {doc['seed']}, episodes of {doc.get('episode_len', 10)}", "",
              "| workers | trials | wall s | trials/min (wall) | CPU s/trial | load avg (1 min) |",
              "|---|---|---|---|---|---|"]
     for w, r in sorted(doc.get("runs", {}).items()):
@@ -213,6 +218,9 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--n", type=int, default=30, help="trials per timed run")
     p.add_argument("--seed", type=int, default=2001)
     p.add_argument("--workers", type=int, nargs="*", default=[1, 2], help="worker counts to time (none: skip)")
+    p.add_argument("--episode-len", type=int, default=10,
+                   help="trials per episode (1: every trial starts from its own seeded placement, so labels "
+                        "compare trial for trial without one trial's end feeding the next)")
     p.add_argument("--profile-n", type=int, default=10, help="trials of the cProfile pass (0: skip)")
     p.add_argument("--compare", nargs=2, metavar=("A", "B"), help="only compare two stored labels")
     args = p.parse_args(argv)
@@ -229,10 +237,12 @@ def main(argv: list[str] | None = None) -> int:
     git = os.popen(f"git -C {Path(lfd_file).parent} rev-parse --short HEAD 2>/dev/null").read().strip()
     path = OUT_DIR / f"{args.label}.json"
     doc: dict[str, Any] = json.loads(path.read_text()) if path.is_file() else {}
-    same = all(doc.get(k) == v for k, v in (("object", args.object), ("surface", args.surface), ("seed", args.seed)))
+    same = all(doc.get(k, 10 if k == "episode_len" else None) == v for k, v in (
+        ("object", args.object), ("surface", args.surface), ("seed", args.seed), ("episode_len", args.episode_len)))
     if not same:
         doc = {}
     doc.update({"label": args.label, "object": args.object, "surface": args.surface, "seed": args.seed,
+                "episode_len": args.episode_len,
                 "lfd_file": lfd_file, "git": git, "python": sys.version.split()[0],
                 "command": " ".join([os.path.basename(sys.executable), *sys.argv]),
                 "pythonpath": os.environ.get("PYTHONPATH", "")})
