@@ -21,7 +21,7 @@ the default is ``data/push_planning/models/push-frame_linear_short`` (``experime
 the 2-12 cm and the 0.5-4 cm pushes together). ``--region-margin`` and ``--plan-tolerance`` are the loop's
 settings (:class:`lfd.tasks.push_to.PushToConfig`), ``--arm-margin`` too; with a map at
 ``--maps/<object>/reachability.h5`` (``lfd reachability``) the planners use it as their feasibility test
-(as ``lfd push-to`` does); all are recorded in every row.
+(as ``lfd push-to`` does; default none); all are recorded in every row.
 """
 
 from __future__ import annotations
@@ -193,9 +193,9 @@ def main(argv: list[str] | None = None) -> int:
                     help="planned positions keep this far inside the pushable region [m]")
     ap.add_argument("--arm-margin", type=float, default=0.10,
                     help="planned positions keep this far outside the arm's disc [m]")
-    ap.add_argument("--maps", default="data/reachability",
-                    help="reachability maps <maps>/<object>/reachability.h5 as the planners' feasibility "
-                         "(where present; '' = none)")
+    ap.add_argument("--maps", default="",
+                    help="reachability maps <maps>/<object>/reachability.h5 (e.g. data/reachability) as the "
+                         "planners' feasibility where present (default: none, the pushable region only)")
     ap.add_argument("--plan-tolerance", type=float, default=None,
                     help="the planners' goal tolerance [m] (default: the 3 cm of the evaluation)")
     ap.add_argument("--out", default="data/experiments/push_to_eval")

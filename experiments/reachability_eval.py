@@ -27,7 +27,7 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--objects", default="brick:wood,duck:rubber,ball:rubber")
     ap.add_argument("--maps", default="data/reachability")
-    ap.add_argument("--model-dir", default="data/push_planning/models/push-frame_linear")
+    ap.add_argument("--model-dir", default="data/push_planning/models/push-frame_linear_short")
     ap.add_argument("--goals", default="0.3,0.3;-0.35,-0.2;0.2,-0.4", help="x,y;x,y;... [m, world]")
     ap.add_argument("--planners", default="inverse,forward")
     ap.add_argument("--out", default="data/experiments/reachability/results.json")
