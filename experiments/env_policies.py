@@ -42,7 +42,7 @@ from typing import Any
 
 import numpy as np
 
-POLICIES = ("random", "planner")
+POLICIES = ("random", "planner", "planner-direction")
 
 
 def model_path(model_dir: Path, obj: str, surf: str) -> Path:
@@ -139,7 +139,8 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--seed", type=int, default=1000, help="episode i resets with seed SEED + i")
     p.add_argument("--max-pushes", type=int, default=10)
     p.add_argument("--planner", default="forward", choices=("forward", "inverse"))
-    p.add_argument("--policies", nargs="+", default=list(POLICIES), choices=POLICIES)
+    p.add_argument("--policies", nargs="+", default=["random", "planner"], choices=POLICIES,
+                   help="planner-direction: after an unexecutable push exclude its direction, stop re-aiming")
     p.add_argument("--model-dir", type=Path, default=Path("data/push_planning/models/push-frame_linear"))
     p.add_argument("--out", type=Path, default=Path("data/experiments/env_policies"))
     p.add_argument("--report", action="store_true", help="only rebuild table.md from results.json")
@@ -165,11 +166,13 @@ def main(argv: list[str] | None = None) -> int:
             obj, surf = spec.split(":")
             env = UR10PushEnv(obj, surf, action_type="continuous", length_range=DEFAULT_LENGTH_RANGE,
                               max_pushes=args.max_pushes, terminate_on_success=True)
-            model = load_push_model(model_path(args.model_dir, obj, surf)) if "planner" in args.policies else None
+            needs_model = any(n.startswith("planner") for n in args.policies)
+            model = load_push_model(model_path(args.model_dir, obj, surf)) if needs_model else None
             try:
                 for name in args.policies:
                     policy = RandomPolicy(env, seed=args.seed) if name == "random" else \
-                        PlannerPolicy(env, model, planner=args.planner)
+                        PlannerPolicy(env, model, planner=args.planner,
+                                      after_failure="direction" if name == "planner-direction" else "push-to")
                     pname = policy.name
                     have = {e["seed"] for e in episodes if e["max_pushes"] == args.max_pushes
                             and (e["object"], e["surface"], e["policy"]) == (obj, surf, pname)}

@@ -183,6 +183,22 @@ def test_planner_policy_pushes_toward_the_goal_and_avoids_an_unexecutable_push()
     assert pol32.last_plan.success and np.linalg.norm(pol32.last_plan.path[-1] - obs["desired_goal"]) <= 0.03 + 1e-9
 
 
+def test_planner_policy_after_failure_direction_never_retries_a_failed_direction():
+    from lfd.envs.policies import PlannerPolicy
+
+    e = UR10PushEnv(length_range=(0.02, 0.12))
+    pol = PlannerPolicy(e, _mean_travel_model(), after_failure="direction")
+    obs = {"achieved_goal": np.array([-0.3, -0.4]), "desired_goal": np.array([0.0, -0.4]),
+           "observation": np.zeros(10)}
+    pol(obs, {})
+    thetas = []
+    for reason in ("push_line", "approach_ik", "push_line", "push_line"):
+        thetas.append(e.decode_action(pol(obs, {"executed": False, "skip_reason": reason}))[0] % (2 * np.pi))
+    k = np.asarray(thetas) / (2 * np.pi / 32)
+    np.testing.assert_allclose(k, np.round(k), atol=1e-4)  # exactly planned directions (no re-aiming)
+    assert len(set(np.round(k).astype(int) % 32)) == len(k)  # each failed direction excluded for good
+
+
 @pytest.mark.slow
 def test_planner_policy_reaches_a_goal_in_the_cell():
     from lfd.envs.policies import PlannerPolicy

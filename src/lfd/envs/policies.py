@@ -10,7 +10,9 @@ only what the env observes (the object's xy by vision, the goal), never the grou
   reports that push as not executable (``info["skip_reason"]``) it is excluded for the next plan (every
   length of its direction when the pre-push pose or the approach failed), as ``push-to`` does, until the
   object moves. With no plan, the push whose predicted end lies nearest the goal (inside the region
-  first) is taken.
+  first) is taken. ``after_failure="direction"`` excludes every length of a failed push's direction
+  and stops re-aiming the first push until the object moves (a re-aimed push can land within a few
+  degrees of one that just failed, and a shorter version of a failed push line often fails too).
 """
 
 from __future__ import annotations
@@ -24,6 +26,8 @@ from lfd.envs.ur10_push import UR10PushEnv
 
 #: Skip reasons of the pre-push pose or the approach: every length of that direction fails too.
 APPROACH_FAILURES = ("approach_ik", "approach_dome", "descent_line")
+#: What :class:`PlannerPolicy` excludes after an unexecutable push.
+AFTER_FAILURE = ("push-to", "direction")
 
 
 class RandomPolicy:
@@ -52,13 +56,18 @@ class PlannerPolicy:
         model: a push-effect model (``predict(start_xy, theta, distance)``), e.g. from ``lfd train-push``.
         planner: ``forward`` or ``inverse``.
         tolerance: the plans end within this of the goal [m] (``push-to``'s 3 cm, inside the env's 5 cm).
+        after_failure: ``push-to`` (its exclusion rule) or ``direction`` (see the module doc).
     """
 
-    def __init__(self, env: UR10PushEnv, model: Any, planner: str = "forward", tolerance: float = 0.03) -> None:
+    def __init__(self, env: UR10PushEnv, model: Any, planner: str = "forward", tolerance: float = 0.03,
+                 after_failure: str = "push-to") -> None:
+        from lfd.errors import InvalidInputError
         from lfd.tasks.push_to import PLAN_DISTANCES, PushToConfig, make_feasibility, planner_config
 
-        self.env, self.model, self.planner = env, model, planner
-        self.name = f"planner-{planner}"
+        if after_failure not in AFTER_FAILURE:
+            raise InvalidInputError(f"unknown after_failure '{after_failure}'. Available: {list(AFTER_FAILURE)}")
+        self.env, self.model, self.planner, self.after_failure = env, model, planner, after_failure
+        self.name = f"planner-{planner}" + ("" if after_failure == "push-to" else "-direction")
         if env.length_range is not None and model.uses_distance:
             lo, hi = env.length_range
             dists = tuple(d for d in PLAN_DISTANCES if lo - 1e-9 <= d <= hi + 1e-9) or (float(lo), float(hi))
@@ -77,13 +86,15 @@ class PlannerPolicy:
     def reset(self, seed: int | None = None) -> None:
         """Start of an episode: forget the excluded pushes (``seed`` is accepted for symmetry; unused)."""
         self._excluded: list[tuple[float, float]] = []
+        self._failed_here = False
         self._last_key: tuple[float, float] | None = None
         self._at: np.ndarray | None = None
         self.last_plan: Any = None
 
     def _exclude(self, key: tuple[float, float], reason: str) -> None:
         th, d = key
-        if reason in APPROACH_FAILURES:
+        self._failed_here = True
+        if reason in APPROACH_FAILURES or self.after_failure == "direction":
             self._excluded += [(th, float(x)) for x in self.config.distances]
         else:
             self._excluded += [(th, float(x)) for x in self.config.distances if x >= d - 1e-9] or [key]
@@ -111,10 +122,14 @@ class PlannerPolicy:
         goal = np.asarray(obs["desired_goal"], dtype=float)
         if self._at is not None and np.linalg.norm(xy - self._at) > 0.01:
             self._excluded = []  # the object moved: a new situation
+            self._failed_here = False
         if self._last_key is not None and not info.get("executed", True) and info.get("skip_reason"):
             self._exclude(self._last_key, str(info["skip_reason"]))
         self._at = xy.copy()
-        plan = plan_pushes(self.planner, self.model, xy, goal, config=self.config, feasible=self.feasible,
+        cfg = self.config
+        if self._failed_here and self.after_failure == "direction":
+            cfg = dataclasses.replace(cfg, aim=False)  # the first push exactly as planned: exclusions hold
+        plan = plan_pushes(self.planner, self.model, xy, goal, config=cfg, feasible=self.feasible,
                            exclude_first=self._excluded)
         self.last_plan = plan
         if plan.success and plan.pushes:
@@ -127,4 +142,4 @@ class PlannerPolicy:
         return self.env.encode_action(theta, dist)
 
 
-__all__ = ["APPROACH_FAILURES", "PlannerPolicy", "RandomPolicy"]
+__all__ = ["AFTER_FAILURE", "APPROACH_FAILURES", "PlannerPolicy", "RandomPolicy"]
