@@ -10,6 +10,7 @@ seconds, the load average before and after, and whether its trials equal the fir
 trial (direction, poses, labels). It prints a table and writes ``results.json``.
 
     python benchmarks/backend_overhead.py                      # brick / wood, n 30, seed 2001, all four runs
+    python benchmarks/backend_overhead.py --repeat 2           # twice, interleaved (medians; for a loaded machine)
     python benchmarks/backend_overhead.py --n 10 --runs local:1 ray:1   # a quick look
 
 Timings on a loaded machine are distorted by the other load (the load average is recorded with each
@@ -22,6 +23,7 @@ import argparse
 import json
 import os
 import resource
+import statistics
 import sys
 import tempfile
 import time
@@ -82,16 +84,17 @@ def main() -> None:
     p.add_argument("--seed", type=int, default=2001)
     p.add_argument("--runs", nargs="+", default=["local:1", "ray:1", "local:2", "ray:2"],
                    help="BACKEND:WORKERS, in the order run")
+    p.add_argument("--repeat", type=int, default=1, help="passes over --runs (interleaved); medians are reported")
     p.add_argument("--out", type=Path, default=OUT_DIR)
     args = p.parse_args()
-    runs = [(r.split(":")[0], int(r.split(":")[1])) for r in args.runs]
+    runs = [(r.split(":")[0], int(r.split(":")[1])) for r in args.runs] * args.repeat
     import lfd
 
     print(f"lfd from {Path(lfd.__file__).parent}; python {sys.version.split()[0]}", flush=True)
     rows, reference = [], None
     with tempfile.TemporaryDirectory() as tmp:
-        for backend, workers in runs:
-            row, trials = run_one(args, backend, workers, Path(tmp) / f"{backend}_{workers}.h5")
+        for k, (backend, workers) in enumerate(runs):  # a fresh file per run (never a resume)
+            row, trials = run_one(args, backend, workers, Path(tmp) / f"run{k}_{backend}_{workers}.h5")
             reference = reference or trials
             row["same_trials_as_first_run"] = trials == reference
             rows.append(row)
@@ -99,13 +102,22 @@ def main() -> None:
                   f"(wall {row['wall_s']:.1f} s, first trial after {row['first_trial_s']:.1f} s, trial phase "
                   f"{row['trial_phase_per_min']:.1f}/min), load {row['load_avg_start'][0]:.1f}, same trials: "
                   f"{row['same_trials_as_first_run']}", flush=True)
-    local = {r["workers"]: r["trials_per_min"] for r in rows if r["backend"] == "local"}
-    for r in rows:
-        if r["backend"] == "ray" and r["workers"] in local:
-            r["ray_vs_local"] = r["trials_per_min"] / local[r["workers"]]
+    summary = []
+    for backend, workers in dict.fromkeys(runs):
+        mine = [r for r in rows if (r["backend"], r["workers"]) == (backend, workers)]
+        summary.append({"backend": backend, "workers": workers, "runs": len(mine),
+                        **{k: statistics.median(r[k] for r in mine)
+                           for k in ("trials_per_min", "first_trial_s", "trial_phase_per_min", "wall_s")},
+                        "all_same_trials": all(r["same_trials_as_first_run"] for r in mine)})
+    local = {s["workers"]: s["trials_per_min"] for s in summary if s["backend"] == "local"}
+    for s in summary:
+        if s["backend"] == "ray" and s["workers"] in local:
+            s["ray_vs_local"] = s["trials_per_min"] / local[s["workers"]]
+        print(f"median {s['backend']:5s} {s['workers']}: {s['trials_per_min']:.1f} trials/min, first trial after "
+              f"{s['first_trial_s']:.1f} s" + (f", ray/local {s['ray_vs_local']:.2f}" if "ray_vs_local" in s else ""))
     result = {"command": "python benchmarks/backend_overhead.py " + " ".join(sys.argv[1:]),
               "object": args.object, "surface": args.surface, "n": args.n, "seed": args.seed,
-              "cores": os.cpu_count(), "runs": rows}
+              "repeat": args.repeat, "cores": os.cpu_count(), "summary": summary, "runs": rows}
     args.out.mkdir(parents=True, exist_ok=True)
     path = args.out / "results.json"
     path.write_text(json.dumps(result, indent=2) + "\n")

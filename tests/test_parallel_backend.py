@@ -64,7 +64,7 @@ def local_ray():
     """One local Ray with 2 CPUs for the module (WorkerPool reuses an initialised Ray and leaves it running)."""
     if ray is None:
         pytest.skip('ray not installed (pip install -e ".[cluster]")')
-    ray.init(num_cpus=2, include_dashboard=False, logging_level="warning", object_store_memory=128 * 1024**2)
+    ray.init(address="local", num_cpus=2, include_dashboard=False, logging_level="warning", object_store_memory=128 * 1024**2)
     ray.cloudpickle.register_pickle_by_value(sys.modules[__name__])  # the toy workers above, by value
     yield ray
     ray.shutdown()

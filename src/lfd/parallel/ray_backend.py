@@ -78,8 +78,9 @@ class RayWorkers:
                 if address:
                     ray.init(address=address, logging_level=logging.WARNING)
                 else:
-                    ray.init(num_cpus=options.workers, include_dashboard=False, logging_level=logging.WARNING,
-                             object_store_memory=LOCAL_OBJECT_STORE_BYTES)
+                    # "local": a new Ray of our own, never a cluster left running on this machine by `ray start`
+                    ray.init(address="local", num_cpus=options.workers, include_dashboard=False,
+                             logging_level=logging.WARNING, object_store_memory=LOCAL_OBJECT_STORE_BYTES)
             except (ConnectionError, RuntimeError, ValueError) as exc:
                 where = f"the Ray cluster at {address}" if address else "a local Ray"
                 raise BackendError(f"could not start or join {where}: {exc}") from None
@@ -146,9 +147,9 @@ class RayWorkers:
                 runs.pop(i)
                 assign(k)
                 continue
+            submit(k, False)  # the actor works on the next result while the driver handles this one
             if runs[i].accept(result):
                 yield i, result
-            submit(k, False)
         if error is not None:
             raise BackendError(f"a worker failed: {error}")
         if runs:
