@@ -24,6 +24,9 @@ file of that label, so runs with 1 and 2 workers may be made separately), and wi
         --workers 1 --profile-n 0
     python benchmarks/push_throughput.py --label after_ep1 --episode-len 1 --workers 1 --profile-n 0
     python benchmarks/push_throughput.py --compare before_ep1 after_ep1
+    # ablation: the new code with the old iterative planner and the old stillness wait
+    python benchmarks/push_throughput.py --label ablation_ep1 --episode-len 1 --workers 1 --profile-n 0 \
+        --variant iterative-ik+old-still
 """
 
 from __future__ import annotations
@@ -60,6 +63,23 @@ def _config(args: argparse.Namespace, out: Path, workers: int, n: int) -> Any:
 
     return CollectionConfig(object=args.object, surface=args.surface, n=n, out=str(out), seed=args.seed,
                             workers=workers, episode_len=args.episode_len).validate()
+
+
+#: Ablations of the issue-13 changes (in-process runs only): the settings of the push cycle they undo.
+VARIANTS = {"as-is": {}, "iterative-ik": {"ik_method": "iterative"}, "old-still": {"still_from_push": False},
+            "iterative-ik+old-still": {"ik_method": "iterative", "still_from_push": False}}
+
+
+def apply_variant(name: str) -> None:
+    """Make every push cycle of this process use the settings of variant ``name`` (see VARIANTS)."""
+    if not VARIANTS[name]:
+        return
+    import dataclasses
+
+    import lfd.tasks.push_cycle as push_cycle
+
+    base = push_cycle.CycleSettings
+    push_cycle.CycleSettings = lambda **kw: dataclasses.replace(base(**kw), **VARIANTS[name])  # type: ignore
 
 
 def _labels(path: Path) -> list[dict[str, Any]]:
@@ -222,6 +242,8 @@ def main(argv: list[str] | None = None) -> int:
                    help="trials per episode (1: every trial starts from its own seeded placement, so labels "
                         "compare trial for trial without one trial's end feeding the next)")
     p.add_argument("--profile-n", type=int, default=10, help="trials of the cProfile pass (0: skip)")
+    p.add_argument("--variant", choices=list(VARIANTS), default="as-is",
+                   help="undo some of the issue-13 changes (ablation; needs --workers 1, runs in this process)")
     p.add_argument("--compare", nargs=2, metavar=("A", "B"), help="only compare two stored labels")
     args = p.parse_args(argv)
     OUT_DIR.mkdir(parents=True, exist_ok=True)
@@ -230,6 +252,9 @@ def main(argv: list[str] | None = None) -> int:
         return 0
     if args.n < 1 or args.profile_n < 0 or any(w < 1 for w in args.workers):
         p.error("--n must be >= 1, --profile-n >= 0, --workers >= 1")
+    if args.variant != "as-is" and any(w != 1 for w in args.workers):
+        p.error("--variant needs --workers 1 (the settings are patched in this process only)")
+    apply_variant(args.variant)
     import lfd
 
     lfd_file = str(Path(lfd.__file__).resolve())
@@ -237,12 +262,14 @@ def main(argv: list[str] | None = None) -> int:
     git = os.popen(f"git -C {Path(lfd_file).parent} rev-parse --short HEAD 2>/dev/null").read().strip()
     path = OUT_DIR / f"{args.label}.json"
     doc: dict[str, Any] = json.loads(path.read_text()) if path.is_file() else {}
-    same = all(doc.get(k, 10 if k == "episode_len" else None) == v for k, v in (
-        ("object", args.object), ("surface", args.surface), ("seed", args.seed), ("episode_len", args.episode_len)))
+    defaults = {"episode_len": 10, "variant": "as-is"}
+    same = all(doc.get(k, defaults.get(k)) == v for k, v in (
+        ("object", args.object), ("surface", args.surface), ("seed", args.seed), ("episode_len", args.episode_len),
+        ("variant", args.variant)))
     if not same:
         doc = {}
     doc.update({"label": args.label, "object": args.object, "surface": args.surface, "seed": args.seed,
-                "episode_len": args.episode_len,
+                "episode_len": args.episode_len, "variant": args.variant,
                 "lfd_file": lfd_file, "git": git, "python": sys.version.split()[0],
                 "command": " ".join([os.path.basename(sys.executable), *sys.argv]),
                 "pythonpath": os.environ.get("PYTHONPATH", "")})

@@ -194,7 +194,7 @@ class LPVDSModel:
 
     def save(self, path: str | Path) -> Path:
         """Write the model (HDF5, ``model = "lfd.lpvds/1"``; layout in the README). Refuses an unstable model."""
-        from lfd.io.models import write_model_h5
+        from lfd.model_files import write_model_h5
 
         max_eig = self.check_stability()
         attrs: dict[str, Any] = {"model": SCHEMA, "attractor": self.attractor, "d": self.d,
@@ -214,7 +214,7 @@ class LPVDSModel:
             TrainingError: the stored model violates the Lyapunov condition.
         """
         from lfd.errors import DataFileError
-        from lfd.io.models import read_model_h5
+        from lfd.model_files import read_model_h5
 
         data, attrs = read_model_h5(path, ("priors", "means", "covariances", "A", "P"))
         tag = attrs.get("model", "")

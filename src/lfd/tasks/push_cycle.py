@@ -47,6 +47,11 @@ class CycleSettings:
     still_samples: int = 3
     still_tol_m: float = 0.0025
     topple_ratio: float = 0.2
+    #: the push's and retreat's last tracking samples count toward "still" (False: only samples
+    #: taken after the retreat, as before issue 13)
+    still_from_push: bool = True
+    #: how the push is planned (:data:`lfd.tasks.push_primitive.IK_METHODS`)
+    ik_method: str = "auto"
 
 
 @dataclass(frozen=True)
@@ -171,7 +176,7 @@ def wait_until_still(ctx: Any, tracking: _Tracking, settings: CycleSettings) -> 
     recent: list[np.ndarray] = []
     if not tracking.active:  # nothing was pushed (e.g. a collided approach): track from now on
         tracking.phase("push")
-    else:  # the samples of the push and retreat count: an object already at rest needs no more
+    elif settings.still_from_push:  # the push's and retreat's samples count: an object at rest needs no more
         for p in tracking.pos[::-1][:settings.still_samples]:
             if not np.all(np.isfinite(p)):
                 break
@@ -203,7 +208,8 @@ def plan_cycle_push(ctx: Any, position_xy: np.ndarray, theta: float, distance: f
     """The primitive's plan of a push at vision position ``position_xy`` (2,) [m, world], from home."""
     target = np.array([position_xy[0], position_xy[1], ctx.catalogue.push_z])
     cmd = PushCommand(target, float(theta), float(distance), speed=settings.push_speed)
-    return plan_push(ctx.arm, ctx.ik, cmd, q_start=ctx.home, seeds=ctx.push_seeds(cmd.start))
+    return plan_push(ctx.arm, ctx.ik, cmd, q_start=ctx.home, seeds=ctx.push_seeds(cmd.start),
+                     method=settings.ik_method)
 
 
 def run_cycle(ctx: Any, start: Detection, theta: float, distance: float, rng: np.random.Generator, *,
