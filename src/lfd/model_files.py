@@ -1,6 +1,7 @@
 """HDF5 files of learned models: named datasets plus scalar/array attributes at the root.
 
-The learners in :mod:`lfd.learn` (GMM, SEDS, PCA) save and load through these two functions, so every
+The learners in :mod:`lfd.learn` (GMM, SEDS, LPV-DS, PCA) save and load through these two functions (a top-level
+module: below both :mod:`lfd.learn` and :mod:`lfd.io`), so every
 model file is readable with plain ``h5py`` (see the README for the layout of each model).
 """
 
@@ -19,7 +20,7 @@ def write_model_h5(path: str | Path, datasets: Mapping[str, Any], attrs: Mapping
     """Write ``datasets`` (arrays) and root ``attrs`` (str, numbers, arrays; None skipped) to ``path``."""
     import h5py
 
-    from lfd.io.atomic import atomic_write
+    from lfd.atomic import atomic_write
 
     path = Path(path)
     with atomic_write(path) as tmp, h5py.File(tmp, "w") as f:  # a kill never leaves half a model

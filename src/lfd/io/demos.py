@@ -272,7 +272,7 @@ def write_demos(
     """Write demonstrations in the ``lfd.demos/1`` HDF5 schema (see the module docstring)."""
     import h5py
 
-    from lfd.io.atomic import atomic_write
+    from lfd.atomic import atomic_write
 
     path = Path(path)
     with atomic_write(path) as tmp, h5py.File(tmp, "w") as f:  # a kill leaves the old file or the new one

@@ -227,7 +227,7 @@ class ImageSetWriter:
         """One part file, written under a temporary name and renamed into place."""
         import h5py
 
-        from lfd.io.atomic import durable_replace
+        from lfd.atomic import durable_replace
 
         tmp = self.parts / f".{name}.tmp"
         with h5py.File(tmp, "w") as f:
@@ -306,7 +306,7 @@ class ImageSetWriter:
 
         import h5py
 
-        from lfd.io.atomic import atomic_write
+        from lfd.atomic import atomic_write
 
         if not self.parts.is_dir():
             return

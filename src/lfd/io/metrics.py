@@ -32,7 +32,7 @@ def write_metrics(path: str | Path, metrics: dict[str, Any]) -> Path:
     path = Path(path)
     if path.suffix != ".json":
         path = path / "metrics.json"
-    from lfd.io.atomic import atomic_write
+    from lfd.atomic import atomic_write
 
     with atomic_write(path) as tmp:  # a kill leaves the old figures or the new ones, never half a file
         tmp.write_text(json.dumps(_plain(metrics), indent=2, sort_keys=True) + "\n")

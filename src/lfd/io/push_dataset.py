@@ -52,8 +52,8 @@ import h5py
 import numpy as np
 
 import lfd
+from lfd.atomic import durable_replace
 from lfd.errors import DataFileError
-from lfd.io.atomic import durable_replace
 
 SCHEMA_VERSION = 1
 TRIAL_RE = re.compile(r"^trial_(\d{5,})$")

@@ -233,7 +233,7 @@ class GaussianMixture:
 
     def save(self, path: str | Path) -> Path:
         """Write datasets ``priors``, ``means``, ``covariances`` to an HDF5 file."""
-        from lfd.io.models import write_model_h5
+        from lfd.model_files import write_model_h5
 
         self._check_fitted()
         return write_model_h5(
@@ -244,7 +244,7 @@ class GaussianMixture:
     @classmethod
     def load(cls, path: str | Path) -> GaussianMixture:
         """Read a file written by :meth:`save` (or any file with the same three datasets)."""
-        from lfd.io.models import read_model_h5
+        from lfd.model_files import read_model_h5
 
         data, _ = read_model_h5(path, ("priors", "means", "covariances"))
         return cls(data["priors"], data["means"], data["covariances"])

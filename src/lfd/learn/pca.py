@@ -201,7 +201,7 @@ class PCARecognizer:
 
     def save(self, path: str | Path) -> Path:
         """Write the recogniser to HDF5 (datasets mean, components, eigenvalues, centres, classes)."""
-        from lfd.io.models import write_model_h5
+        from lfd.model_files import write_model_h5
 
         self._check_fitted()
         data = {"mean": self.mean_, "components": self.components_, "eigenvalues": self.eigenvalues_,
@@ -216,7 +216,7 @@ class PCARecognizer:
     @classmethod
     def load(cls, path: str | Path) -> PCARecognizer:
         """Read a recogniser written by :meth:`save`."""
-        from lfd.io.models import read_model_h5
+        from lfd.model_files import read_model_h5
 
         data, attrs = read_model_h5(path, ("mean", "components", "eigenvalues", "centres", "classes"))
         r = cls(energy=float(attrs.get("energy", 0.85)), reject_factor=float(attrs.get("reject_factor", 1.5)),

@@ -148,7 +148,7 @@ class SEDSModel:
 
     def save(self, path: str | Path) -> Path:
         """Write the model (HDF5; layout in the README). Refuses an unstable model."""
-        from lfd.io.models import write_model_h5
+        from lfd.model_files import write_model_h5
 
         max_eig = self.check_stability()
         attrs: dict[str, Any] = {"model": SCHEMA, "attractor": self.attractor, "d": self.d,
@@ -169,7 +169,7 @@ class SEDSModel:
             TrainingError: the stored model violates the stability condition.
         """
         from lfd.errors import DataFileError
-        from lfd.io.models import read_model_h5
+        from lfd.model_files import read_model_h5
 
         data, attrs = read_model_h5(path, ("priors", "means", "covariances"))
         D = data["means"].shape[-1] if data["means"].ndim == 2 else 0

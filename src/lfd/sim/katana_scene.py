@@ -1,7 +1,7 @@
 """The Katana tabletop scene: block catalogue, marked spots, random layouts, top-down reachability.
 
 Frames: positions are in the **world** frame [m] unless a name says ``_base`` (Katana base frame, see
-:mod:`lfd.robots.katana`). The table top is z = 0; a block's position is its body origin, the centre
+:mod:`lfd.sim.katana_kinematics`). The table top is z = 0; a block's position is its body origin, the centre
 of its bounding box, so a block resting upright sits at ``z = height / 2``. Yaws are rotations about
 the vertical [rad].
 
@@ -19,8 +19,8 @@ import numpy as np
 import numpy.typing as npt
 
 from lfd.errors import InvalidInputError, SceneError
-from lfd.robots.katana import base_to_world, top_down_candidates, world_to_base
 from lfd.sim.cell import Cell
+from lfd.sim.katana_kinematics import base_to_world, top_down_candidates, world_to_base
 from lfd.validation import check_array
 
 #: Distance from the tool point to the finger tips along the approach axis [m].
