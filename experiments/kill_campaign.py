@@ -321,7 +321,7 @@ def campaign(key: str, cmd: Command, *, kills: int, rng: np.random.Generator, ro
     return rep
 
 
-def table(reports: list[Report], kills: int) -> str:
+def table(reports: list[Report], kills: int = 0) -> str:
     rows = ["| command | kills | unreadable after a kill (goal 0) | finished units lost per kill, max (goal 0) "
             "| duplicates (goal 0) | final files = uninterrupted run | rounds completed between kills (equal) "
             "| units per run | reference wall [s] |",
@@ -358,15 +358,25 @@ def main(argv: list[str] | None = None) -> int:
             reports.append(campaign(key, cmds[key], kills=args.kills, rng=rng, root=root, shared=shared, env=env,
                                     log=lambda s: print(s, flush=True)))
     args.out.mkdir(parents=True, exist_ok=True)
-    res = {"kills_per_command": args.kills, "seed": args.seed, "wall_s": time.perf_counter() - t0,
-           "driver_cpu_s": time.process_time() - cpu0,
-           "command": f"python experiments/kill_campaign.py --kills {args.kills} --seed {args.seed} "
-                      f"--commands {args.commands}",
-           "note": "wall times under the machine's load at the time; they only set the kill moments",
-           "results": [r.__dict__ for r in reports]}
-    (args.out / "results.json").write_text(json.dumps(res, indent=2) + "\n")
-    md = table(reports, args.kills)
-    (args.out / "results.md").write_text(f"Kill campaign ({res['command']}):\n\n{md}")
+    command = (f"python experiments/kill_campaign.py --kills {args.kills} --seed {args.seed} "
+               f"--commands {args.commands}")
+    runs = [{"command": command, "wall_s": time.perf_counter() - t0, "driver_cpu_s": time.process_time() - cpu0,
+             "commands": keys}]
+    results = [{**r.__dict__, "run": command} for r in reports]
+    old_file = args.out / "results.json"
+    if old_file.exists():  # a run of some commands replaces their rows and keeps the others'
+        old = json.loads(old_file.read_text())
+        names = {r["command"] for r in results}
+        results = [r for r in old.get("results", []) if r["command"] not in names] + results
+        runs = [r for r in old.get("runs", []) if set(r.get("commands", [])) - set(keys)] + runs
+    order = [c.name for c in cmds.values()]
+    results.sort(key=lambda r: order.index(r["command"]) if r["command"] in order else len(order))
+    res = {"note": "wall times under the machine's load at the time; they only set the kill moments",
+           "runs": runs, "results": results}
+    old_file.write_text(json.dumps(res, indent=2) + "\n")
+    md = table([Report(**{k: v for k, v in r.items() if k != "run"}) for r in results], args.kills)
+    (args.out / "results.md").write_text("Kill campaign (" + "; ".join(f"`{r['command']}`" for r in runs)
+                                         + "):\n\n" + md)
     print(md)
     bad = [r for r in reports if r.unreadable or r.finished_units_lost_max or r.duplicates or not r.final_equal]
     return 1 if bad else 0

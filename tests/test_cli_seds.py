@@ -21,7 +21,8 @@ def test_train_then_eval(tmp_path):
     res = runner.invoke(app, ["eval-seds", str(out), "--demos", str(demos), "--json", "--n-random", "10"])
     assert res.exit_code == 0, res.output
     data = json.loads(res.output)
-    assert set(data) == {"model", "rmse", "edot", "dtwd", "max_eig", "converged_fraction", "speed_multiple"}
+    assert set(data) == {"model", "rmse", "edot", "dtwd", "max_eig", "converged_fraction", "speed_multiple", "scale",
+                         "arrive_tol", "dtw_tol"}
     assert data["model"] == "lfd.seds/1"
     assert data["max_eig"] < 0 and data["converged_fraction"] == 1.0
 

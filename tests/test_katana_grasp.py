@@ -50,5 +50,5 @@ def grasp_lift_hold(rig, name):
 @pytest.mark.parametrize("name", sorted(BLOCKS))
 def test_grasp_lift_hold(rig, name):
     slip, rise = grasp_lift_hold(rig, name)
-    assert slip < 3e-3, f"{name}: slip {slip * 1000:.2f} mm"
+    assert slip < 1.0e-3, f"{name}: slip {slip * 1000:.2f} mm"  # README: 0.26-0.53 mm; a 1 mm slip is a regression
     assert rise > 0.095  # lifted with the gripper (10 cm), still well above the table

@@ -77,7 +77,10 @@ def test_train_pca_end_to_end(image_set, tmp_path):
                "--height", "48"])
     assert "accuracy" in out
     m = read_metrics(tmp_path / "pca")
-    assert 0.0 <= m["accuracy"] <= 1.0 and 0.0 <= m["reject_rate"] <= 1.0
+    # 6 test images of 3 blocks from 3 training images each at 160 x 120: chance is 1/3, this set gives 4/6;
+    # a recogniser that guesses, or rejects everything, fails here
+    assert m["n_test"] == 6 and m["accuracy"] >= 0.5
+    assert m["reject_rate_by_label"] == {"block_unknown": 1.0, "empty": 1.0}
     assert m["reject_rate_by_label"]["empty"] == 1.0
     for f in ("pca_model.h5", "preprocessing.h5", "confusion_matrix.png", "eigen_images.png",
               "cumulative_energy.png"):

@@ -271,33 +271,47 @@ def eval_seds(
     step: Annotated[int, typer.Option(help="use every step-th sample")] = 1,
     n_random: Annotated[int, typer.Option("--n-random", help="random starts for converged_fraction")] = 100,
     seed: Annotated[int, typer.Option(help="random seed of the random starts")] = 0,
+    arrive_tol: Annotated[float, typer.Option(
+        "--arrive-tol", help="converged = the rollout ends within this fraction of the data's scale (the largest "
+        "demonstrated start distance to the target)")] = 0.02,
+    dtw_tol: Annotated[float, typer.Option(
+        "--dtw-tol", help="DTWD rollouts stop within this fraction of the data's scale")] = 0.002,
 ) -> None:
     """RMSE, e_dot, DTWD (PROTOCOL.md), max eigenvalue, converged fraction and speed multiple (largest speed
-    over the 20%-enlarged box / fastest demonstrated speed) of a SEDS or LPV-DS model on demos."""
+    over the 20%-enlarged box / fastest demonstrated speed) of a SEDS or LPV-DS model on demos.
+
+    Tolerances are relative to the data's scale (the largest start distance to the target over the demos),
+    so the same options judge data in metres and in millimetres alike."""
     import numpy as np
 
     from lfd.io.demos import load_demos
     from lfd.learn.dynamical_system import load_ds, model_kind, speed_ratio
-    from lfd.learn.metrics import converged_fraction, evaluate_ds, random_starts
+    from lfd.learn.metrics import converged_fraction, data_scale, evaluate_ds, random_starts
 
     _check_common(step=step)
     if n_random < 0:
         raise InvalidInputError(f"--n-random: expected >= 0 random starts, got {n_random}")
+    for name, tol in (("--arrive-tol", arrive_tol), ("--dtw-tol", dtw_tol)):
+        if not 0 < tol < 1:
+            raise InvalidInputError(f"{name}: expected a fraction of the data's scale in (0, 1), got {tol}")
     if _other_kind_of_hdf5(model_path):
         raise InvalidInputError(f"{model_path} is not a DS model file (SEDS or LPV-DS; `lfd train-seds` writes one)")
     model = load_ds(model_path)
     loaded = [d.subsample(step) for d in load_demos(demos)]
     if loaded[0].dim != model.d:
         raise InvalidInputError(f"demos are {loaded[0].dim}-D but the model is {model.d}-D")
-    ev = evaluate_ds(model, [(d.pos - d.target + model.attractor, d.vel) for d in loaded])
+    scale = data_scale([d.pos for d in loaded], [d.target for d in loaded])
+    ev = evaluate_ds(model, [(d.pos - d.target + model.attractor, d.vel) for d in loaded], tol=dtw_tol * scale)
     rng = np.random.default_rng(seed)
-    pts = np.vstack([d.pos for d in loaded])
-    starts = np.vstack([np.array([d.pos[0] for d in loaded]), random_starts(pts, n_random, rng)])
-    frac = converged_fraction(model, starts)
+    rel = [d.pos - d.target + model.attractor for d in loaded]  # in the model's frame, as evaluate_ds
+    pts = np.vstack(rel)
+    starts = np.vstack([np.array([r[0] for r in rel]), random_starts(pts, n_random, rng)])
+    frac = converged_fraction(model, starts, tol=arrive_tol * scale)
     pts_rel = np.vstack([d.pos - d.target for d in loaded]) + model.attractor
     speeds = np.concatenate([np.linalg.norm(d.vel, axis=1) for d in loaded])
     result = {"rmse": ev.rmse, "edot": ev.edot, "dtwd": ev.dtwd, "max_eig": model.check_stability(False),
-              "converged_fraction": frac, "speed_multiple": speed_ratio(model, pts_rel, speeds)}
+              "converged_fraction": frac, "speed_multiple": speed_ratio(model, pts_rel, speeds),
+              "scale": scale, "arrive_tol": arrive_tol * scale, "dtw_tol": dtw_tol * scale}
     if as_json:
         typer.echo(json.dumps({"model": model_kind(model_path), **result}))
     else:

@@ -118,6 +118,28 @@ def random_starts(points: np.ndarray, n: int, rng: np.random.Generator, enlarge:
     return rng.uniform(lo - pad, hi + pad, size=(n, points.shape[1]))
 
 
+def data_scale(trajectories: Sequence[npt.ArrayLike], targets: Sequence[npt.ArrayLike] | None = None) -> float:
+    """The scale tolerances are relative to: the largest start distance ``|x(0) - target|`` over the
+    demonstrations (data units). ``targets`` default to each trajectory's last sample.
+
+    Raises:
+        InvalidInputError: no trajectories, or all of them start on their target (scale 0).
+    """
+    from lfd.errors import InvalidInputError
+
+    if len(trajectories) == 0:
+        raise InvalidInputError("data_scale: no trajectories")
+    dists = []
+    for k, tr in enumerate(trajectories):
+        pos = check_array(tr, f"trajectories[{k}]", (None, None))
+        tgt = pos[-1] if targets is None else check_array(targets[k], f"targets[{k}]", (pos.shape[1],))
+        dists.append(float(np.linalg.norm(pos[0] - tgt)))
+    scale = max(dists)
+    if not scale > 0:
+        raise InvalidInputError("data_scale: every demonstration starts on its target")
+    return scale
+
+
 def converged_fraction(
     model: Any, starts: np.ndarray, *, dt: float = 0.01, max_steps: int = 20_000, tol: float = 1.0
 ) -> float:
@@ -129,6 +151,7 @@ def converged_fraction(
 __all__ = [
     "DSEvaluation",
     "converged_fraction",
+    "data_scale",
     "dtw_distance",
     "edot",
     "evaluate_ds",

@@ -380,8 +380,10 @@ def collect_images(
             for i, s in enumerate(plan.shots):
                 counts.setdefault(s.split, {}).setdefault(s.label, 0)
                 counts[s.split][s.label] += 1
-                if i < start:
-                    continue
+                # a resumed collection replays the arm's motions and the placements of the shots already
+                # taken (without rendering them), so its next shots start from the state an uninterrupted
+                # run has there: the image set is the same whether or not it was interrupted
+                replay = i < start
                 light = nominal if s.light_pos is None else Lighting(
                     np.array(s.light_pos).reshape(-1, 3), np.array(s.light_diffuse).reshape(-1, 3))
                 apply_lighting(cell.model, light)
@@ -409,10 +411,12 @@ def collect_images(
                     view_point = np.array([cross[0], cross[1], VIEW_POINT_Z])
                 if s.label != EMPTY_LABEL:
                     cell.set_object_pose(s.label, obj_pos, s.yaw)
-                img = cell.render_rgb(WRIST_CAMERA, w, h)
+                img = None if replay else cell.render_rgb(WRIST_CAMERA, w, h)
                 uv = project_point(cell, WRIST_CAMERA, view_point, w, h)
                 on_table = [n for n, *_ in s.others] + ([s.label] if s.label != EMPTY_LABEL else [])
                 park_blocks(cell, on_table)
+                if img is None:
+                    continue
                 writer.append(ImageRecord(img, s.label, s.split, s.yaw, np.array(s.offset), obj_pos,
                                           light.pos, light.diffuse, cell.camera_pose(WRIST_CAMERA), uv, s.place))
                 if progress is not None:
