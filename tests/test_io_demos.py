@@ -1,16 +1,14 @@
 """Demonstration loaders (LASA .mat, lfd.demos/1 HDF5, CSV) and their error messages."""
 
-from pathlib import Path
 
 import h5py
 import numpy as np
 import pytest
 import scipy.io
 
+from lasa_data import LASA  # $LFD_LASA or ../shared/lasa; CI fails if missing
 from lfd.errors import DataFileError
 from lfd.io.demos import load_demos, make_demo, stack_demos, write_demos
-
-LASA = Path(__file__).resolve().parents[1] / ".." / "shared" / "lasa"
 
 
 def _csv(path, rows, header="t,x,y"):

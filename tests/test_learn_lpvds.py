@@ -2,7 +2,6 @@
 contraction rate and speed bounds, and the DS interface shared with SEDS."""
 
 import json
-from pathlib import Path
 
 import h5py
 import numpy as np
@@ -13,13 +12,12 @@ from scipy.linalg import expm
 from typer.testing import CliRunner
 
 from csv_demos import write_csv_demos
+from lasa_data import LASA  # $LFD_LASA or ../shared/lasa; CI fails if missing
 from lfd.cli import app
 from lfd.errors import DataFileError, InvalidInputError, TrainingError
 from lfd.learn import SEDSModel, fit_seds
 from lfd.learn.dynamical_system import DynamicalSystem, box_grid, load_ds
 from lfd.learn.lpvds import LPVDSModel, fit_lpvds, fit_p, p_objective, solve_dynamics
-
-LASA = Path(__file__).resolve().parents[1] / ".." / "shared" / "lasa"
 
 
 def _linear_demos(A, starts, T=4.0, n=200):

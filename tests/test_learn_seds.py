@@ -1,6 +1,5 @@
 """SEDS: recovers a known linear system, is always stable (hypothesis), round-trips through HDF5."""
 
-from pathlib import Path
 
 import h5py
 import numpy as np
@@ -9,11 +8,10 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from scipy.linalg import expm
 
+from lasa_data import LASA  # $LFD_LASA or ../shared/lasa; CI fails if missing
 from lfd.errors import DataFileError, InvalidInputError, TrainingError
 from lfd.learn import SEDSModel, choose_k, fit_seds, fit_seds_trials
 from lfd.learn.seds import _Layout, _objective
-
-LASA = Path(__file__).resolve().parents[1] / ".." / "shared" / "lasa"
 
 
 def _linear_demos(A, starts, T=4.0, n=200):
