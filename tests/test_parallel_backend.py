@@ -64,7 +64,8 @@ def local_ray():
     """One local Ray with 2 CPUs for the module (WorkerPool reuses an initialised Ray and leaves it running)."""
     if ray is None:
         pytest.skip('ray not installed (pip install -e ".[cluster]")')
-    ray.init(address="local", num_cpus=2, include_dashboard=False, logging_level="warning", object_store_memory=128 * 1024**2)
+    ray.init(address="local", num_cpus=2, include_dashboard=False, logging_level="warning",
+             object_store_memory=128 * 1024**2)
     ray.cloudpickle.register_pickle_by_value(sys.modules[__name__])  # the toy workers above, by value
     yield ray
     ray.shutdown()
@@ -168,3 +169,15 @@ def test_a_lost_episode_resumes_exactly_as_a_resumed_file_would():
     done = {i: {"next_pose": json.dumps(pose), "end_pose": "[]"} for i in range(13)}
     assert rest == pending_tasks(30, 10, done)[0] == EpisodeTask(1, tuple(range(13, 20)), pose)
     assert spec.resume(task, 10, last) is None  # nothing left
+
+
+@pytest.mark.slow  # about 15 s on a free machine, 40 s under load: the collection test above covers CI
+@needs_ray
+def test_reachability_map_is_the_same_on_ray(local_ray):
+    from lfd.tasks.reachability import ReachabilityConfig, compute_reachability
+
+    config = ReachabilityConfig("brick", step=0.45, n_directions=2, workers=2)
+    local = compute_reachability(ReachabilityConfig("brick", step=0.45, n_directions=2))
+    on_ray = compute_reachability(config, backend="ray")
+    assert local.computed.sum() == 5
+    np.testing.assert_array_equal(local.code, on_ray.code)

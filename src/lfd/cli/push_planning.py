@@ -96,7 +96,11 @@ def push_to_cmd(
 def reachability_cmd(
     object_name: str = typer.Option(..., "--object", help="ball, duck or brick."),
     step: float = typer.Option(0.05, "--step", help="Grid step [m]."),
-    workers: int = typer.Option(1, "--workers", min=1, help="Parallel processes."),
+    workers: int = typer.Option(1, "--workers", min=1, help="Parallel workers (each loads its own cell)."),
+    backend: str = typer.Option("local", "--backend", help="local (processes on this machine) or ray (Ray actors; "
+                                "needs pip install -e \".[cluster]\")."),
+    ray_address: str | None = typer.Option(None, "--ray-address", help="Ray cluster to join with --backend ray "
+                                           "[default: $RAY_ADDRESS, else a local Ray with --workers CPUs]."),
     distance: float = typer.Option(0.10, "--distance", help="Push length [m] planned at every point."),
     seed: int = typer.Option(0, "--seed", help="Recorded; the planning itself is deterministic."),
     out: Path | None = typer.Option(None, "--out", help="Output folder [default: data/reachability/<object>]."),
@@ -108,18 +112,21 @@ def reachability_cmd(
     from rich.console import Console
     from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
 
+    from lfd.parallel import BackendOptions
     from lfd.paths import default_data_dir
     from lfd.tasks.reachability import ReachabilityConfig, compute_reachability, write_reachability
     from lfd.validation import check_out_folder
 
     config = ReachabilityConfig(object_name, step=step, workers=workers, distance=distance, seed=seed).validate()
+    BackendOptions(backend, workers, ray_address).validate()
     out_dir = check_out_folder(out or default_data_dir() / "reachability" / object_name)
     console = Console()
     t0 = time.perf_counter()
     with Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TimeRemainingColumn(),
                   console=console, transient=True) as progress:
         bar = progress.add_task(f"{object_name}: grid points", total=None)
-        rmap = compute_reachability(config, progress=lambda d, t: progress.update(bar, completed=d, total=t))
+        rmap = compute_reachability(config, progress=lambda d, t: progress.update(bar, completed=d, total=t),
+                                    backend=backend, ray_address=ray_address)
     files, metrics = write_reachability(rmap, config, out_dir, wall_s=time.perf_counter() - t0)
     console.print(f"[green]{metrics['points_computed']} points x {metrics['directions']} directions[/] in "
                   f"{metrics['wall_s']:.0f} s: {metrics['pushable_share'] * 100:.1f} % of the pushes can be executed; "

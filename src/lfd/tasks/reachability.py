@@ -5,15 +5,15 @@ as the collection and ``push-to`` plan it) and why the others cannot.
 Grid: every ``step`` [m] over the table (inside the walls); pushes are planned at the points within
 ``PUSHABLE_RADIUS + radius_margin`` (default 0) of the table centre (the rest, beyond where any push is wanted,
 is stored as not computed). The object is not in the scene while planning (planning does not look
-at it; the approach dome is measured from the commanded position). Parallel workers (spawn
-processes, each with its own cell) plan disjoint points; the result does not depend on their number.
+at it; the approach dome is measured from the commanded position). Parallel workers (local processes
+or Ray actors, :mod:`lfd.parallel`, each with its own cell) plan disjoint points; the result does not
+depend on their number or the backend.
 """
 
 from __future__ import annotations
 
-import multiprocessing as mp
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any
@@ -22,6 +22,7 @@ import numpy as np
 
 from lfd.errors import InvalidInputError
 from lfd.io.reachability_map import ReachabilityMap, save_reachability
+from lfd.parallel import BackendOptions, WorkerPool, WorkerSpec
 from lfd.plan.push_graph import push_directions
 from lfd.sim import ur10_scene
 from lfd.tasks.push_collection import OBJECT_NAMES
@@ -99,26 +100,18 @@ class _Planner:
         self.ctx.close()
 
 
-_WORKER: _Planner | None = None
-
-
-def _init_worker(config: ReachabilityConfig) -> None:
-    import lfd  # noqa: F401  (MUJOCO_GL default before MuJoCo loads)
-
-    global _WORKER
-    _WORKER = _Planner(config)
-
-
-def _work(item: tuple[int, float, float]) -> tuple[int, np.ndarray]:
-    assert _WORKER is not None
+def _plan_point(planner: _Planner, item: tuple[int, float, float]) -> Iterator[tuple[int, np.ndarray]]:
+    """Worker task (:mod:`lfd.parallel`): the codes of grid point ``item = (i, x, y)``."""
     i, x, y = item
-    return i, _WORKER.codes((x, y))
+    yield i, planner.codes((x, y))
 
 
-def compute_reachability(config: ReachabilityConfig, *, progress: Callable[[int, int], None] | None = None
-                         ) -> ReachabilityMap:
-    """Plan every direction at every grid point (see the module doc); ``progress(done, total)`` per point."""
+def compute_reachability(config: ReachabilityConfig, *, progress: Callable[[int, int], None] | None = None,
+                         backend: str = "local", ray_address: str | None = None) -> ReachabilityMap:
+    """Plan every direction at every grid point (see the module doc); ``progress(done, total)`` per point.
+    ``backend``: local processes or Ray actors (:mod:`lfd.parallel`); the map does not depend on it."""
     config.validate()
+    BackendOptions(backend, config.workers, ray_address).validate()
     xs, ys, cells = planned_points(config)
     thetas = push_directions(config.n_directions)
     code = np.full((len(ys), len(xs), len(thetas)), -1, dtype=np.int8)
@@ -126,24 +119,14 @@ def compute_reachability(config: ReachabilityConfig, *, progress: Callable[[int,
     total = len(items)
     if progress:
         progress(0, total)
-    if config.workers == 1:
-        planner = _Planner(config)
-        try:
-            for n, (i, x, y) in enumerate(items, start=1):
-                iy, ix = cells[i]
-                code[iy, ix] = planner.codes((x, y))
-                if progress:
-                    progress(n, total)
-        finally:
-            planner.close()
-    else:
-        ctx = mp.get_context("spawn")
-        with ctx.Pool(config.workers, initializer=_init_worker, initargs=(config,)) as pool:
-            for n, (i, codes) in enumerate(pool.imap_unordered(_work, items, chunksize=2), start=1):
-                iy, ix = cells[i]
-                code[iy, ix] = codes
-                if progress:
-                    progress(n, total)
+    # one _Planner (cell + IK) per worker, kept for all its points; local with 1 worker: in this process
+    spec = WorkerSpec(setup=_Planner, work=_plan_point, arg=config, teardown=_Planner.close)
+    with WorkerPool(spec, BackendOptions(backend, config.workers, ray_address)) as pool:
+        for n, (_, (i, codes)) in enumerate(pool.imap(items), start=1):
+            iy, ix = cells[i]
+            code[iy, ix] = codes
+            if progress:
+                progress(n, total)
     meta = {"object": config.object, "step": config.step, "distance": config.distance, "seed": config.seed}
     return ReachabilityMap(xs, ys, thetas, code, REASONS, meta)
 
