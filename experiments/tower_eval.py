@@ -21,7 +21,9 @@ import argparse
 import os
 import statistics
 import time
+from collections.abc import Iterator
 from pathlib import Path
+from typing import Any
 
 from lfd.io.metrics import write_metrics
 from lfd.paths import default_data_dir
@@ -57,24 +59,44 @@ def summarise(runs: list[dict], n_objects: int) -> dict:
     }
 
 
+def _load_models(paths: dict) -> dict:
+    """Worker state (:mod:`lfd.parallel`): the four models, loaded once per worker."""
+    from lfd.io.calibration_file import load_calibration
+    from lfd.learn.seds import SEDSModel
+    from lfd.tasks.block_recognition import load_recognition
+
+    return {"calibration": load_calibration(paths["calibration"]), "recognition": load_recognition(paths["pca"]),
+            "pick": SEDSModel.load(paths["pick"]), "place": SEDSModel.load(paths["place"])}
+
+
+def _build(models: dict, cfg: Any) -> Iterator[dict]:
+    """Worker task: one build (a ``TowerConfig``); yields its metrics."""
+    from lfd.tasks.tower import build_tower
+
+    yield build_tower(cfg, models=models).metrics()
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--seeds", type=int, nargs=2, default=(0, 19), metavar=("FIRST", "LAST"))
     ap.add_argument("--strategies", nargs="+", default=["height", "given", "random"])
     ap.add_argument("--out", type=Path, default=None)
+    ap.add_argument("--backend", default="local", help="local or ray (lfd.parallel); runs' folders are written "
+                    "by the worker, results.json and table.md by this process")
+    ap.add_argument("--workers", type=int, default=1, help="parallel builds (1: in this process)")
+    ap.add_argument("--ray-address", default=None, help="Ray cluster [default: $RAY_ADDRESS, else a local Ray]")
     args = ap.parse_args()
+    from lfd.parallel import BackendOptions, WorkerPool, WorkerSpec
+
+    backend = BackendOptions(args.backend, args.workers, args.ray_address).validate()
 
     from lfd.cli.tower import model_paths
-    from lfd.io.calibration_file import load_calibration
-    from lfd.learn.seds import SEDSModel
-    from lfd.tasks.block_recognition import load_recognition
-    from lfd.tasks.tower import TowerConfig, build_tower
+    from lfd.tasks.tower import TowerConfig
 
     data = default_data_dir()
     out = args.out or data / "experiments" / "tower_eval"
     paths = model_paths(data)
-    models = {"calibration": load_calibration(paths["calibration"]), "recognition": load_recognition(paths["pca"]),
-              "pick": SEDSModel.load(paths["pick"]), "place": SEDSModel.load(paths["place"])}
+    pool = WorkerPool(WorkerSpec(setup=_load_models, work=_build, arg=paths), backend)
     load_start = os.getloadavg()
     results: dict = {"models": {k: str(v) for k, v in paths.items()}, "objects": list(OBJECTS),
                      "load_avg_start": load_start, "runs": {}, "summary": {}}
@@ -86,17 +108,19 @@ def main() -> None:
                   "| seed | recognised | stacked | height [cm] | stood 5 s | failure | sim [s] | wall [s] | CPU [s] |",
                   "|---|---|---|---|---|---|---|---|---|"]
         print(lines[-3].strip(), flush=True)
-        for seed in range(args.seeds[0], args.seeds[1] + 1):
-            cfg = TowerConfig(seed=seed, objects=OBJECTS, strategy=strategy, calibration=paths["calibration"],
-                              pca=paths["pca"], pick_model=paths["pick"], place_model=paths["place"],
-                              out=out / "runs" / f"{strategy}_seed{seed}")
-            m = build_tower(cfg, models=models).metrics()
+        cfgs = [TowerConfig(seed=seed, objects=OBJECTS, strategy=strategy, calibration=paths["calibration"],
+                            pca=paths["pca"], pick_model=paths["pick"], place_model=paths["place"],
+                            out=out / "runs" / f"{strategy}_seed{seed}")
+                for seed in range(args.seeds[0], args.seeds[1] + 1)]
+        for _, m in pool.imap(cfgs):  # in seed order with 1 local worker, else as builds finish
             runs.append(m)
-            lines.append(_row(m))
-            print(lines[-1], flush=True)
+            print(_row(m), flush=True)
+        runs.sort(key=lambda m: m["seed"])
+        lines += [_row(m) for m in runs]
         results["runs"][strategy] = runs
         results["summary"][strategy] = summarise(runs, len(OBJECTS))
         write_metrics(out / "results.json", results)
+    pool.close()
     results["load_avg_end"] = os.getloadavg()
     results["wall_s"] = time.perf_counter() - t_all
     lines += ["\n| strategy | full towers stood 5 s | stood | mean stacked | mean height [cm] | recognised | "
