@@ -4,7 +4,9 @@ For every ``*.mat`` shape in the folder given by ``--lasa`` (or env ``LFD_LASA``
 5-7 test, every 2nd sample. ``--method seds``: K by GMM-BIC (up to 15), SEDS with the ``mse`` objective;
 ``--method lpvds``: LPV-DS with a learned P (``lfd.learn.lpvds.fit_lpvds``, its K by BIC inside);
 ``--method both`` (default): both on the same split. Per learner: RMSE, e_dot and DTWD on train and test
-demos; training time of one fit (for SEDS at the chosen K; for LPV-DS including the K selection); the stable
+demos; training time of one fit, wall and CPU (``time.process_time``; for SEDS at the chosen K; for LPV-DS
+including the K selection), with the machine's load average in the results (wall times measured next to other
+jobs are inflated, CPU times much less); the stable
 fraction: rollouts from the test demos' starts and from 100 random starts in the 20%-enlarged bounding box
 that end within 1.0 of the target within 20,000 forward-Euler steps of 0.01 s; and the speed multiple: the
 largest speed of the field over a 101 x 101 grid of that box divided by the fastest training speed (for
@@ -40,6 +42,7 @@ from lfd.learn.dynamical_system import speed_ratio  # noqa: E402
 from lfd.learn.lpvds import (  # noqa: E402
     DEFAULT_BIC_SUBSAMPLE,
     DEFAULT_DIRECTION_WEIGHT,
+    DEFAULT_GATING_INITS,
     DEFAULT_MAX_RATE,
     DEFAULT_SPEED_FACTOR,
     DEFAULT_TUBE,
@@ -69,18 +72,23 @@ BASELINE = {
 
 
 def _fit(method: str, X: np.ndarray, Xd: np.ndarray, att: np.ndarray, args: argparse.Namespace):
-    """One fit: (model, K, train time [s], extra row entries)."""
+    """One fit: (model, K, train wall time [s], extra row entries incl. ``train_cpu_s``)."""
     if method == "seds":
         K = args.K or choose_k(X, Xd, k_max=15, seed=args.seed, subsample=args.bic_subsample)
+        cpu0 = time.process_time()
         best, runs = fit_seds_trials(X, Xd, K, trials=args.trials, seed=args.seed, objective=args.objective,
                                      max_iter=args.max_iter, attractor=att, margin=args.margin, init=args.init,
                                      gating_iter=args.gating_iter, speed_factor=args.seds_speed_factor)
+        cpu = (time.process_time() - cpu0) / len(runs)
         return best.model, K, statistics.median(r.time_s for r in runs), {
-            "max_eig": best.max_eig, "final_error": best.final_error, "iterations": best.iterations}
+            "train_cpu_s": cpu, "max_eig": best.max_eig, "final_error": best.final_error,
+            "iterations": best.iterations}
+    cpu0 = time.process_time()
     r = fit_lpvds(X, Xd, args.K, gating=args.gating, seed=args.seed, margin=args.margin,
                   max_rate=args.max_rate, speed_factor=args.speed_factor, direction_weight=args.direction_weight,
-                  bic_subsample=args.lpv_bic_subsample, tube=args.tube, attractor=att)
-    return r.model, r.K, r.time_s, {"max_eig": r.max_eig, "p_violation": r.p_violation,
+                  bic_subsample=args.lpv_bic_subsample, tube=args.tube, n_init=args.lpv_inits, attractor=att)
+    cpu = time.process_time() - cpu0
+    return r.model, r.K, r.time_s, {"train_cpu_s": cpu, "max_eig": r.max_eig, "p_violation": r.p_violation,
                                     "stiffness_bound": r.stiffness_bound, "iterations": r.iterations}
 
 
@@ -114,6 +122,7 @@ def _summary(rows: list[dict]) -> dict:
         "mean_dtwd_test": float(np.mean([r["dtwd_test"] for r in rows])),
         "median_dtwd_test": float(np.median([r["dtwd_test"] for r in rows])),
         "median_train_s": float(np.median([r["train_s"] for r in rows])),
+        "median_train_cpu_s": float(np.median([r["train_cpu_s"] for r in rows])),
         "stable_models": int(sum(r["max_eig"] < 0 for r in rows)),
         "min_stable_fraction": float(min(r["stable_fraction"] for r in rows)),
         "max_speed_multiple": float(max(r["speed_multiple"] for r in rows)),
@@ -145,6 +154,8 @@ def main() -> int:
                     help="SEDS speed cap, multiple of the fastest training speed (default: none)")
     ap.add_argument("--lpv-bic-subsample", type=int, default=DEFAULT_BIC_SUBSAMPLE,
                     help="LPV-DS: gating EM and BIC on every n-th sample")
+    ap.add_argument("--lpv-inits", type=int, default=DEFAULT_GATING_INITS,
+                    help="LPV-DS: EM initialisations per K of the gating (most likely kept; 1: one EM per K)")
     ap.add_argument("--tube", type=float, default=DEFAULT_TUBE,
                     help="LPV-DS: width of the tube of virtual samples (relative to rms|x|; 0: none)")
     ap.add_argument("--init", default="ls", choices=["ls", "em"],
@@ -163,6 +174,7 @@ def main() -> int:
         files = [f for f in files if f.stem in args.shapes]
     methods = list(METHODS) if args.method == "both" else [args.method]
     rows: dict[str, list[dict]] = {m: [] for m in methods}
+    load_start = os.getloadavg()[0]  # wall times depend on other jobs: record the machine's load with them
     t0 = time.perf_counter()
     for f in files:
         for m in methods:
@@ -170,8 +182,9 @@ def main() -> int:
             rows[m].append(row)
             print(f"{row['shape']:>17s} {m:>5s} K={row['K']:2d} rmse {row['rmse_train']:.2f}/{row['rmse_test']:.2f} "
                   f"edot {row['edot_test']:.3f} dtwd {row['dtwd_test']:.0f} train {row['train_s']:.2f}s "
+                  f"(cpu {row['train_cpu_s']:.2f}s) "
                   f"stable {row['stable_fraction']:.2f} speed x{row['speed_multiple']:.2f}", flush=True)
-    cols = "K | RMSE test | e_dot test | DTWD test | train s | stable | speed x"
+    cols = "K | RMSE test | e_dot test | DTWD test | train s | train cpu s | stable | speed x"
     def mcols(m: str) -> list[str]:
         return cols.split(" | ") + (["speed x (no cap)"] if m == "lpvds" else [])
 
@@ -185,7 +198,8 @@ def main() -> int:
         for m in methods:
             r = rows[m][i]
             cells += [f"{r['K']}", f"{r['rmse_test']:.2f}", f"{r['edot_test']:.3f}", f"{r['dtwd_test']:.0f}",
-                      f"{r['train_s']:.2f}", f"{r['stable_fraction']:.2f}", f"{r['speed_multiple']:.2f}"]
+                      f"{r['train_s']:.2f}", f"{r['train_cpu_s']:.2f}", f"{r['stable_fraction']:.2f}",
+                      f"{r['speed_multiple']:.2f}"]
             if m == "lpvds":
                 cells.append(f"{r['speed_multiple_uncapped']:.2f}")
         lines.append("| " + " | ".join(cells) + " |")
@@ -200,6 +214,8 @@ def main() -> int:
         "published_seds_26_shapes": dict(zip(("rmse_test", "edot_test", "dtwd_test"), PUBLISHED_SEDS_26,
                                              strict=True)),
         "wall_s": time.perf_counter() - t0,
+        "load_average_1min": {"start": load_start, "end": os.getloadavg()[0]},
+        "cpu_count": os.cpu_count(),
         "settings": {"methods": methods, "seed": args.seed, "K": args.K or "bic",
                      "seds": {"objective": args.objective, "max_iter": args.max_iter, "trials": args.trials,
                               "margin": args.margin, "init": args.init,
@@ -207,19 +223,23 @@ def main() -> int:
                               "bic_subsample": args.bic_subsample},
                      "lpvds": {"gating": args.gating, "margin": args.margin, "max_rate": args.max_rate,
                                "speed_factor": args.speed_factor, "direction_weight": args.direction_weight,
-                               "bic_subsample": args.lpv_bic_subsample, "tube": args.tube}},
+                               "bic_subsample": args.lpv_bic_subsample, "tube": args.tube,
+                               "gating_inits": args.lpv_inits}},
     })
     cells = ["**mean**", "", f"{summary['baseline_mean_rmse_test'] or 0:.2f}",
              f"{summary['baseline_mean_edot_test'] or 0:.3f}", f"{summary['baseline_mean_dtwd_test'] or 0:.0f}"]
     for m in methods:
         sm = summary[m]
         cells += ["", f"{sm['mean_rmse_test']:.2f}", f"{sm['mean_edot_test']:.3f}", f"{sm['mean_dtwd_test']:.0f}",
-                  f"{sm['median_train_s']:.2f} (median)", f"{sm['min_stable_fraction']:.2f} (min)",
+                  f"{sm['median_train_s']:.2f} (median)", f"{sm['median_train_cpu_s']:.2f} (median)",
+                  f"{sm['min_stable_fraction']:.2f} (min)",
                   f"{sm['max_speed_multiple']:.2f} (max)"]
         if m == "lpvds":
             cells.append(f"{sm['max_speed_multiple_uncapped']:.2f} (max)")
     lines.append("| " + " | ".join(cells) + " |")
     lines.append("")
+    lines.append(f"Fit times: wall and CPU (`time.process_time`) per fit; 1-min load average {load_start:.1f} at the "
+                 f"start, {os.getloadavg()[0]:.1f} at the end, {os.cpu_count()} CPUs.")
     lines.append(f"Published (26 shapes, same protocol): P-QLF LPV-DS RMSE {PUBLISHED_LPVDS[0]} / e_dot "
                  f"{PUBLISHED_LPVDS[1]} / DTWD {PUBLISHED_LPVDS[2]}; SEDS {PUBLISHED_SEDS_26[0]} / "
                  f"{PUBLISHED_SEDS_26[1]} / {PUBLISHED_SEDS_26[2]}.")

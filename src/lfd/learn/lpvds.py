@@ -53,7 +53,7 @@ import numpy.typing as npt
 
 from lfd.errors import InvalidInputError, TrainingError
 from lfd.learn.dynamical_system import Rollout, cap_speed, cap_speed_one, euler_rollout
-from lfd.learn.gmm import GaussianMixture, select_k
+from lfd.learn.gmm import GaussianMixture
 from lfd.learn.gmr import GMR
 from lfd.validation import check_array, check_positive
 
@@ -71,6 +71,10 @@ DEFAULT_DIRECTION_WEIGHT = 0.5
 DEFAULT_BIC_SUBSAMPLE = 10
 #: Default width of the tube of virtual samples around the demonstrations (relative to rms|x|).
 DEFAULT_TUBE = 0.05
+#: Default EM initialisations per K of the gating (the most likely is kept).
+DEFAULT_GATING_INITS = 3
+#: Default relative EM tolerance of the gating (mean log-likelihood gain).
+DEFAULT_GATING_TOL = 1e-4
 
 
 # ----------------------------------------------------------------------------------------------------
@@ -297,28 +301,43 @@ def fit_gating(
     seed: int = 0,
     direction_weight: float = DEFAULT_DIRECTION_WEIGHT,
     bic_subsample: int = DEFAULT_BIC_SUBSAMPLE,
+    n_init: int = DEFAULT_GATING_INITS,
+    em_tol: float = DEFAULT_GATING_TOL,
 ) -> GaussianMixture:
     """The position GMM of the gating (normalised units), then its position marginal.
 
     EM on :func:`gating_features` of every n-th sample, ``n = min(bic_subsample, max(1, N // 200))``
     (consecutive samples of a trajectory are nearly identical: the subsample keeps the shape and makes BIC
     count roughly independent samples); K by BIC over 1..``k_max`` unless given, the mixture of the chosen K
-    is the gating.
+    is the gating. Every K is fitted from ``n_init`` k-means++ initialisations (one seeded stream) and the
+    most likely fit is kept: EM stops in local optima, and BIC compares the K fairly only when each K's
+    likelihood is near its best. ``em_tol``: EM stops when the mean log-likelihood gains less than this
+    (relative).
     """
     if gating not in GATINGS:
         raise InvalidInputError(f"gating: expected one of {list(GATINGS)}, got {gating!r}")
+    if int(n_init) < 1:
+        raise InvalidInputError(f"n_init: expected >= 1, got {n_init}")
     Z = gating_features(Xn, Vn, gating, direction_weight)
     d = Xn.shape[1]
     step = min(max(int(bic_subsample), 1), max(1, len(Xn) // 200))
     Zs = Z[::step]
     n_max = len(Zs) // 2
     if K is None:
-        gmm = select_k(Zs, range(1, max(1, min(int(k_max), len(Zs) // 4)) + 1), "bic", seed=seed,
-                       reg_covar=1e-4).model
+        ks = range(1, max(1, min(int(k_max), len(Zs) // 4)) + 1)
     else:
         if not 1 <= int(K) <= n_max:
             raise InvalidInputError(f"K: expected 1..{n_max}, got {K}")
-        gmm = GaussianMixture().fit(Zs, int(K), seed=seed, reg_covar=1e-4)
+        ks = range(int(K), int(K) + 1)
+    rng = np.random.default_rng(seed)
+    best_bic, gmm = np.inf, None
+    for k in ks:
+        fits = [GaussianMixture().fit(Zs, k, rng=rng, reg_covar=1e-4, tol=em_tol) for _ in range(int(n_init))]
+        g = max(fits, key=lambda f: f.log_likelihood(Zs))
+        b = g.bic(Zs)
+        if gmm is None or b < best_bic:
+            best_bic, gmm = b, g
+    assert gmm is not None
     cov = gmm.covariances[:, :d, :d] + 1e-6 * np.eye(d)
     return GaussianMixture(gmm.priors, gmm.means[:, :d], cov)
 
@@ -344,6 +363,36 @@ def p_objective(P: np.ndarray, Xn: np.ndarray, Vn: np.ndarray, rate: float = 0.0
                                                                                     1e-300))
 
 
+def _p_loss(theta: np.ndarray, X: np.ndarray, V: np.ndarray, rate: float, reg: float) -> tuple[float, np.ndarray]:
+    """:func:`fit_p`'s objective ``p_objective(P) + reg mean(log eig P)^2`` at ``P = P(theta)``
+    (:func:`_p_from_params`) and its analytic gradient over theta."""
+    d = X.shape[1]
+    rows, cols = np.tril_indices(d)
+    diag = rows == cols
+    t = theta.copy()
+    t[diag] -= t[diag].mean()
+    L = np.zeros((d, d))
+    L[rows, cols] = np.where(diag, np.exp(t), t)
+    P = L @ L.T
+    PX = X @ P
+    r = np.maximum((PX * V).sum(axis=1) + rate * (PX * X).sum(axis=1), 0.0)
+    q = np.maximum((PX * PX).sum(axis=1), 1e-300)
+    v2 = max(float((V * V).sum(axis=1).mean()), 1e-300)
+    lam, E = np.linalg.eigh(P)
+    loglam = np.log(lam)
+    f = float((r * r / q).mean() / v2 + reg * (loglam ** 2).mean())
+    # d(r^2/q) = 2 r/q dr - r^2/q^2 dq with dr = x^T dP (v + rate x), dq = 2 x^T P dP x (dP symmetric)
+    a, b = 2.0 * r / q, r * r / (q * q)
+    Wr = (a[:, None] * X).T @ (V + rate * X)
+    Wq = (b[:, None] * PX).T @ X
+    GP = (0.5 * (Wr + Wr.T) - (Wq + Wq.T)) / (len(X) * v2) + (E * (2.0 * reg * loglam / (lam * d))) @ E.T
+    GL = 2.0 * GP @ L  # dP = dL L^T + L dL^T
+    g = GL[rows, cols]
+    g[diag] *= np.exp(t[diag])
+    g[diag] -= g[diag].mean()  # through the centring of the log diagonal
+    return f, g
+
+
 def fit_p(Xn: np.ndarray, Vn: np.ndarray, rate: float = 0.0, reg: float = 1e-3, n_starts: int = 24,
           seed: int = 0) -> np.ndarray:
     """Lyapunov matrix P (``det P = 1``) that forces the least velocity error on the demonstrations.
@@ -361,19 +410,17 @@ def fit_p(Xn: np.ndarray, Vn: np.ndarray, rate: float = 0.0, reg: float = 1e-3, 
         return np.eye(d)
     Xk, Vk = Xn[keep], Vn[keep]
 
-    def J(theta: np.ndarray) -> float:
-        P = _p_from_params(theta, d)
-        lam = np.linalg.eigvalsh(P)
-        return p_objective(P, Xk, Vk, rate) + reg * float((np.log(lam) ** 2).mean())
+    def J(theta: np.ndarray) -> tuple[float, np.ndarray]:
+        return _p_loss(theta, Xk, Vk, rate, reg)
 
     n = d * (d + 1) // 2
     rng = np.random.default_rng(seed)
     starts = [np.zeros(n)] + [rng.uniform(-1.5, 1.5, n) for _ in range(int(n_starts))]
     # Screen every start, refine the best few.
-    scored = sorted(starts, key=J)[:4]
-    best, best_J = np.zeros(n), J(np.zeros(n))
+    scored = sorted(starts, key=lambda th: J(th)[0])[:4]
+    best, best_J = np.zeros(n), J(np.zeros(n))[0]
     for t0 in scored:
-        res = minimize(J, t0, method="L-BFGS-B", bounds=[(-3.0, 3.0)] * n, options={"maxiter": 200})
+        res = minimize(J, t0, jac=True, method="L-BFGS-B", bounds=[(-3.0, 3.0)] * n, options={"maxiter": 200})
         if np.isfinite(res.fun) and res.fun < best_J - 1e-12:
             best, best_J = res.x, float(res.fun)
     return _p_from_params(best, d)
@@ -488,6 +535,8 @@ def fit_lpvds(
     tube: float = DEFAULT_TUBE,
     tube_gain: float = 1.0,
     n_tube: int = 2,
+    n_init: int = DEFAULT_GATING_INITS,
+    em_tol: float = DEFAULT_GATING_TOL,
 ) -> LPVDSResult:
     """Fit an LPV-DS with a learned quadratic Lyapunov function.
 
@@ -505,6 +554,8 @@ def fit_lpvds(
         learn_p: learn P (else ``P = I``: the SEDS condition ``A_k + A_k^T < 0``).
         direction_weight: weight ``w`` of the heading in the ``pc`` gating features (positions have rms 1).
         bic_subsample: gating EM and BIC on every n-th sample (see :func:`fit_gating`).
+        n_init: EM initialisations per K of the gating, the most likely kept (see :func:`fit_gating`).
+        em_tol: relative EM tolerance of the gating.
         attractor: target in the data frame, shape (d,) (stored in the model; default origin).
         max_iter: FISTA iterations at most.
         tube: the A_k are fitted to the samples and to ``n_tube`` copies displaced by Gaussian noise ``e`` of
@@ -538,7 +589,7 @@ def fit_lpvds(
                                     "raise max_rate or lower margin/min_rate")
     Xn, Vn = X / sx, Xd / sv
     gmm = fit_gating(Xn, Vn, K, gating=gating, k_max=k_max, seed=seed, direction_weight=direction_weight,
-                     bic_subsample=bic_subsample)
+                     bic_subsample=bic_subsample, n_init=n_init, em_tol=em_tol)
     P = fit_p(Xn, Vn, eps) if learn_p else np.eye(d)
     Xs, Vs = Xn, Vn
     if tube < 0:
@@ -580,6 +631,8 @@ def fit_lpvds(
 __all__ = [
     "DEFAULT_BIC_SUBSAMPLE",
     "DEFAULT_DIRECTION_WEIGHT",
+    "DEFAULT_GATING_INITS",
+    "DEFAULT_GATING_TOL",
     "DEFAULT_MARGIN",
     "DEFAULT_MAX_RATE",
     "DEFAULT_SPEED_FACTOR",
