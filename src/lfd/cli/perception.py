@@ -404,10 +404,18 @@ def localize_cmd(
     Path(output).mkdir(parents=True, exist_ok=True)
     cv2.imwrite(str(Path(output) / "overlay.png"), cv2.cvtColor(draw_overlay(img, loc, labels), cv2.COLOR_RGB2BGR))
     err_mm = dist * 1000
+    missed = [n for n, i in zip(names, idx, strict=True) if i < 0]
+    # a missed block has no error to average, so it fails the figures instead of vanishing from them:
+    # max/mean are over every block (NaN as soon as one is missed), n_missed says how many
+    found_err = err_mm[np.isfinite(err_mm)]
+    max_err = float(err_mm.max()) if len(err_mm) and not missed else float("nan")
+    mean_err = float(err_mm.mean()) if len(err_mm) and not missed else float("nan")
     write_metrics(output, {"command": "localize", "n_blocks": len(names), "n_found": len(loc.blobs),
+                           "n_missed": len(missed), "missed": missed,
                            "errors_mm": {n: e for n, e in zip(names, err_mm.tolist(), strict=True)},
-                           "max_error_mm": float(np.nanmax(err_mm)) if len(err_mm) else float("nan"),
-                           "mean_error_mm": float(np.nanmean(err_mm)) if len(err_mm) else float("nan"),
+                           "max_error_mm": max_err, "mean_error_mm": mean_err,
+                           "max_error_found_mm": float(found_err.max()) if len(found_err) else float("nan"),
                            "positions_robot": found.tolist(), "mode": mode, "seed": seed})
-    typer.echo(f"found {len(loc.blobs)} of {len(names)} blocks; error mean {np.nanmean(err_mm):.2f} mm, "
-               f"max {np.nanmax(err_mm):.2f} mm (robot frame) -> {output}")
+    typer.echo(f"found {len(loc.blobs)} of {len(names)} blocks"
+               + (f"; MISSED {', '.join(missed)} (max/mean error undefined: NaN)" if missed else "")
+               + f"; error mean {mean_err:.2f} mm, max {max_err:.2f} mm (robot frame) -> {output}")
