@@ -2,7 +2,9 @@
 
 Fits one GMM (EM, seeded) to a synthetic 6-D data set, then times on the same parameters:
 a batch of 100,000 queries (best of several repeats) and a single query (mean over many calls).
-Prints a table and checks that both libraries give the same conditional means.
+Prints a table, checks that both libraries give the same conditional means, and writes the figures (wall
+times, and the process's CPU time and load average so that a run under load is recognisable) to
+``--out``/results.json (default ``data/benchmarks/gmr``).
 
     python benchmarks/gmr_benchmark.py [--n 100000] [--seed 0]
 """
@@ -10,7 +12,10 @@ Prints a table and checks that both libraries give the same conditional means.
 from __future__ import annotations
 
 import argparse
+import json
+import os
 import time
+from pathlib import Path
 
 import numpy as np
 
@@ -39,7 +44,9 @@ def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--n", type=int, default=100_000)
     ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--out", type=Path, default=None, help="folder of results.json [default: data/benchmarks/gmr]")
     args = ap.parse_args()
+    cpu0 = time.process_time()
     rng = np.random.default_rng(args.seed)
     X = rng.standard_normal((5000, 3))
     Y = np.column_stack([np.sin(X[:, 0]) + X[:, 1], np.cos(X[:, 1]) * X[:, 2], X[:, 0] * X[:, 2]])
@@ -66,9 +73,19 @@ def main() -> int:
     for name, t in rows:
         unit = f"{t * 1e3:.2f} ms" if "batch" in name else f"{t * 1e6:.1f} us"
         print(f"| {name} | {unit} | |")
+    err = None
     if ref_mean is not None:
         err = float(np.abs(ours.predict(Q[:1000]) - ref_mean).max())
         print(f"max |lfd - gmr| over 1000 queries: {err:.2e}")
+    from lfd.paths import default_data_dir
+
+    out = args.out or default_data_dir() / "benchmarks" / "gmr"
+    out.mkdir(parents=True, exist_ok=True)
+    res = {"command": f"python benchmarks/gmr_benchmark.py --n {args.n} --seed {args.seed}", "n": args.n, "K": 6,
+           "seconds": {name: t for name, t in rows}, "max_abs_diff": err, "cpu_s": time.process_time() - cpu0,
+           "load_average_1min": os.getloadavg()[0]}
+    (out / "results.json").write_text(json.dumps(res, indent=2) + "\n")
+    print(f"load average {res['load_average_1min']:.1f} -> {out / 'results.json'}")
     return 0
 
 
