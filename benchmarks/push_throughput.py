@@ -24,6 +24,7 @@ file of that label, so runs with 1 and 2 workers may be made separately), and wi
         --workers 1 --profile-n 0
     python benchmarks/push_throughput.py --label after_ep1 --episode-len 1 --workers 1 --profile-n 0
     python benchmarks/push_throughput.py --compare before_ep1 after_ep1
+    python benchmarks/push_throughput.py --plans 80      # plan_push closed form vs iterative, 80 random pushes
     # ablation: the new code with the old iterative planner and the old stillness wait
     python benchmarks/push_throughput.py --label ablation_ep1 --episode-len 1 --workers 1 --profile-n 0 \
         --variant iterative-ik+old-still
@@ -161,6 +162,38 @@ def profile_run(args: argparse.Namespace) -> dict[str, Any]:
             "renders_per_trial": renders / n, "top_self_time_s": top}
 
 
+def compare_planners(args: argparse.Namespace) -> dict[str, Any]:
+    """``plan_push`` in closed form vs iterative (mink) on ``args.plans`` seeded random pushes from home."""
+    from collections import Counter
+
+    from lfd.tasks.push_collection import TrialContext
+    from lfd.tasks.push_primitive import PushCommand, plan_push
+
+    ctx = TrialContext(_config(args, Path(tempfile.gettempdir()) / "unused.h5", 1, 1))
+    rng = np.random.default_rng(args.seed)
+    pairs: Counter[str] = Counter()
+    cpu = {"closed_form": 0.0, "iterative": 0.0}
+    try:
+        for _ in range(args.plans):
+            xy = ctx.scene.random_object_position(rng, args.object)[:2]
+            cmd = PushCommand(np.array([xy[0], xy[1], ctx.catalogue.push_z]), float(rng.uniform(-np.pi, np.pi)), 0.10,
+                              speed=0.25)
+            out = {}
+            for method in cpu:
+                t0 = time.process_time()
+                out[method] = plan_push(ctx.arm, ctx.ik, cmd, q_start=ctx.home, seeds=ctx.push_seeds(cmd.start),
+                                        method=method)
+                cpu[method] += time.process_time() - t0
+            pairs[f"{out['closed_form'].reason or 'ok'} / {out['iterative'].reason or 'ok'}"] += 1
+    finally:
+        ctx.close()
+    res = {"plans": args.plans, "seed": args.seed, "closed_form / iterative": dict(pairs),
+           "cpu_ms_per_plan": {k: 1000 * v / args.plans for k, v in cpu.items()}}
+    (OUT_DIR / "planners.json").write_text(json.dumps(res, indent=2) + "\n")
+    print(json.dumps(res, indent=2))
+    return res
+
+
 def _md_label(label: str, doc: dict[str, Any]) -> str:
     lines = [f"# Push throughput: {label}", "", f"lfd imported from `{doc['lfd_file']}` (git {doc.get('git', '?')}); "
              f"{doc['object']} on {doc['surface']}, seed {doc['seed']}, episodes of {doc.get('episode_len', 10)}", "",
@@ -244,11 +277,16 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--profile-n", type=int, default=10, help="trials of the cProfile pass (0: skip)")
     p.add_argument("--variant", choices=list(VARIANTS), default="as-is",
                    help="undo some of the issue-13 changes (ablation; needs --workers 1, runs in this process)")
+    p.add_argument("--plans", type=int, default=0,
+                   help="only compare plan_push closed form vs iterative on this many random pushes (planners.json)")
     p.add_argument("--compare", nargs=2, metavar=("A", "B"), help="only compare two stored labels")
     args = p.parse_args(argv)
     OUT_DIR.mkdir(parents=True, exist_ok=True)
     if args.compare:
         compare(*args.compare)
+        return 0
+    if args.plans:
+        compare_planners(args)
         return 0
     if args.n < 1 or args.profile_n < 0 or any(w < 1 for w in args.workers):
         p.error("--n must be >= 1, --profile-n >= 0, --workers >= 1")
