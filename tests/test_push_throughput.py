@@ -63,6 +63,9 @@ def test_rgbd_renderer_matches_mujoco_renderer(samples):
     cell.set_object_pose("box", [0.3, 0.0, 0.05])
     rgb2, _ = r.render(cell.data, cam)
     assert r.renders > n and not np.array_equal(rgb2, rgb)
+    cell.model.geom_rgba[0] = [0.2, 0.6, 0.2, 1.0]  # a recoloured table at the same state
+    rgb3, _ = r.render(cell.data, cam)
+    assert not np.array_equal(rgb3, rgb2)
     r.close()
     cell.close()
 

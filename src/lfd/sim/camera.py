@@ -77,10 +77,10 @@ class RGBDRenderer:
     buffers allocated once; with multisampling depth takes its own pass (see :attr:`single_pass`).
 
     Shadows and reflections are off by default (software GL: about 3 ms instead of 50 ms a frame).
-    :meth:`render` keeps the last frame of every camera, keyed by the simulation state (time and
-    ``qpos``), so asking again for an unchanged scene costs nothing: e.g. the detection and the
-    recorded cloud taken at the same instant share one render. Call :meth:`invalidate` after editing
-    the model's appearance (colours, materials) between renders of the same state.
+    :meth:`render` keeps the last frame of every camera, keyed by the simulation state (time, ``qpos``,
+    mocap poses, geom and material colours), so asking again for an unchanged scene costs nothing: e.g.
+    the detection and the recorded cloud taken at the same instant share one render. Call
+    :meth:`invalidate` after any other change of the model's appearance between renders of one state.
     """
 
     def __init__(self, model: mujoco.MjModel, width: int, height: int, *, shadows: bool = False,
@@ -113,8 +113,9 @@ class RGBDRenderer:
         self.single_pass = int(model.vis.quality.offsamples) == 0
 
     def _state_key(self, data: mujoco.MjData) -> bytes:
+        m = self.model  # appearance edited at run time (e.g. the table's colour) counts as a new state
         return np.float64(data.time).tobytes() + data.qpos.tobytes() + data.mocap_pos.tobytes() \
-            + data.mocap_quat.tobytes()
+            + data.mocap_quat.tobytes() + m.geom_rgba.tobytes() + m.mat_rgba.tobytes() + m.geom_matid.tobytes()
 
     def invalidate(self) -> None:
         """Forget the kept frames (the next :meth:`render` of every camera renders anew)."""
