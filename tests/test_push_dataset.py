@@ -67,6 +67,18 @@ def test_leftovers_of_a_kill_are_cleaned_and_finished_parts_kept(tmp_path):
     assert PushDataset.open(tmp_path / "moved.h5").read_trial(1)["attrs"]["index"] == 1
 
 
+def test_a_new_dataset_never_adopts_parts_whose_index_was_deleted(tmp_path):
+    from lfd.io.push_dataset import parts_dir
+
+    path = tmp_path / "d.h5"
+    PushDataset.open(path, create=ATTRS).write_trial(_record(0))
+    path.unlink()  # "start over": the old trials must not come back
+    ds = PushDataset.open(path, create=ATTRS)
+    assert ds.indices() == []
+    (kept,) = [p for p in tmp_path.iterdir() if p.name.startswith("d.h5.parts.orphaned-")]
+    assert (kept / "trial_00000.h5").is_file() and not parts_dir(path).exists()
+
+
 def test_single_file_layout_is_read_and_moved_into_parts_on_resume(tmp_path):
     from lfd.io.push_dataset import parts_dir
 

@@ -153,6 +153,8 @@ class PushDataset:
             attrs.update({"lfd_version": lfd.__version__, "schema_version": SCHEMA_VERSION,
                           "created": time.strftime("%Y-%m-%dT%H:%M:%S")})
             ds = cls(path, {k: _plain_attr(v) for k, v in attrs.items()})
+            if ds.parts_dir.exists():  # parts whose index was deleted: never adopted into a new dataset
+                ds.parts_dir.rename(ds.parts_dir.with_name(f"{ds.parts_dir.name}.orphaned-{time.strftime('%Y%m%dT%H%M%S')}"))
             ds._rebuild_index()
             return ds
         if path.is_dir():
