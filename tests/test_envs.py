@@ -214,3 +214,24 @@ def test_planner_policy_reaches_a_goal_in_the_cell():
         assert info["error_true_m"] < 0.05 + 0.01  # vision and truth agree within 1 cm
     finally:
         e.close()
+
+
+@pytest.mark.slow
+def test_env_travels_to_a_ray_worker(env):
+    ray = pytest.importorskip("ray")
+
+    @ray.remote
+    def first_observation(e, seed):
+        try:
+            return e.reset(seed=seed)[0]
+        finally:
+            e.close()
+
+    ray.init(num_cpus=1, include_dashboard=False, log_to_driver=False)
+    try:
+        remote = ray.get(first_observation.remote(UR10PushEnv("brick", "wood", max_pushes=3), 41))
+    finally:
+        ray.shutdown()
+    local, _ = env.reset(seed=41)
+    for k in local:
+        np.testing.assert_array_equal(remote[k], local[k])
