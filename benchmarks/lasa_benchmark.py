@@ -43,6 +43,7 @@ from lfd.learn.lpvds import (  # noqa: E402
     DEFAULT_BIC_SUBSAMPLE,
     DEFAULT_DIRECTION_WEIGHT,
     DEFAULT_GATING_INITS,
+    DEFAULT_GATING_TOL,
     DEFAULT_MAX_RATE,
     DEFAULT_SPEED_FACTOR,
     DEFAULT_TUBE,
@@ -86,7 +87,8 @@ def _fit(method: str, X: np.ndarray, Xd: np.ndarray, att: np.ndarray, args: argp
     cpu0 = time.process_time()
     r = fit_lpvds(X, Xd, args.K, gating=args.gating, seed=args.seed, margin=args.margin,
                   max_rate=args.max_rate, speed_factor=args.speed_factor, direction_weight=args.direction_weight,
-                  bic_subsample=args.lpv_bic_subsample, tube=args.tube, n_init=args.lpv_inits, attractor=att)
+                  bic_subsample=args.lpv_bic_subsample, tube=args.tube, n_init=args.lpv_inits,
+                  em_tol=args.lpv_em_tol, attractor=att)
     cpu = time.process_time() - cpu0
     return r.model, r.K, r.time_s, {"train_cpu_s": cpu, "max_eig": r.max_eig, "p_violation": r.p_violation,
                                     "stiffness_bound": r.stiffness_bound, "iterations": r.iterations}
@@ -156,6 +158,8 @@ def main() -> int:
                     help="LPV-DS: gating EM and BIC on every n-th sample")
     ap.add_argument("--lpv-inits", type=int, default=DEFAULT_GATING_INITS,
                     help="LPV-DS: EM initialisations per K of the gating (most likely kept; 1: one EM per K)")
+    ap.add_argument("--lpv-em-tol", type=float, default=DEFAULT_GATING_TOL,
+                    help="LPV-DS: relative EM tolerance of the gating (before: 1e-6 with --lpv-inits 1)")
     ap.add_argument("--tube", type=float, default=DEFAULT_TUBE,
                     help="LPV-DS: width of the tube of virtual samples (relative to rms|x|; 0: none)")
     ap.add_argument("--init", default="ls", choices=["ls", "em"],
@@ -224,7 +228,7 @@ def main() -> int:
                      "lpvds": {"gating": args.gating, "margin": args.margin, "max_rate": args.max_rate,
                                "speed_factor": args.speed_factor, "direction_weight": args.direction_weight,
                                "bic_subsample": args.lpv_bic_subsample, "tube": args.tube,
-                               "gating_inits": args.lpv_inits}},
+                               "gating_inits": args.lpv_inits, "gating_em_tol": args.lpv_em_tol}},
     })
     cells = ["**mean**", "", f"{summary['baseline_mean_rmse_test'] or 0:.2f}",
              f"{summary['baseline_mean_edot_test'] or 0:.3f}", f"{summary['baseline_mean_dtwd_test'] or 0:.0f}"]

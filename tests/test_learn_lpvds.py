@@ -17,7 +17,7 @@ from lfd.cli import app
 from lfd.errors import DataFileError, InvalidInputError, TrainingError
 from lfd.learn import SEDSModel, fit_seds
 from lfd.learn.dynamical_system import DynamicalSystem, box_grid, load_ds
-from lfd.learn.lpvds import LPVDSModel, fit_lpvds, fit_p, p_objective, solve_dynamics
+from lfd.learn.lpvds import LPVDSModel, _p_from_params, _p_loss, fit_lpvds, fit_p, p_objective, solve_dynamics
 
 
 def _linear_demos(A, starts, T=4.0, n=200):
@@ -178,6 +178,46 @@ def test_fista_matches_the_unconstrained_optimum_when_inactive():
     A, _ = solve_dynamics(X, Xd, H, np.eye(2), 0.01, 100.0, 100.0, ridge=0.0, tol=1e-12, max_iter=20_000)
     W, *_ = np.linalg.lstsq(X, Xd, rcond=None)
     np.testing.assert_allclose(A[0], W.T, atol=1e-6)
+
+
+@pytest.mark.parametrize("d", [2, 3])
+def test_p_objective_gradient_matches_finite_differences(d):
+    from scipy.optimize import approx_fprime
+
+    rng = np.random.default_rng(d)
+    X = rng.standard_normal((150, d))
+    Xd = -X @ rng.standard_normal((d, d)) + 0.3 * rng.standard_normal((150, d))  # partly outward: active terms
+
+    def plain(theta):  # the objective written from its definition
+        P = _p_from_params(theta, d)
+        return p_objective(P, X, Xd, 0.1) + 1e-3 * float((np.log(np.linalg.eigvalsh(P)) ** 2).mean())
+
+    for _ in range(3):
+        theta = rng.uniform(-1.0, 1.0, d * (d + 1) // 2)
+        f, g = _p_loss(theta, X, Xd, 0.1, 1e-3)
+        assert f == pytest.approx(plain(theta), rel=1e-12)
+        np.testing.assert_allclose(g, approx_fprime(theta, plain, 1e-7), atol=1e-6)
+
+
+def test_gating_keeps_the_most_likely_of_its_initialisations():
+    from lfd.learn.gmm import GaussianMixture, select_k
+    from lfd.learn.lpvds import fit_gating, gating_features
+
+    t = np.linspace(0, 1, 300)[:, None]
+    X = np.vstack([np.hstack([np.cos(4 * t + p) * (1 - t), np.sin(4 * t + p) * (1 - t)]) for p in (0, 2)])
+    V = np.vstack([np.gradient(X[i * 300:(i + 1) * 300], t[:, 0], axis=0) for i in range(2)])
+    Zs = gating_features(X, V, "pc", 0.5)[::3]  # every 3rd sample: min(10, 600 // 200)
+    # one EM per K at tolerance 1e-6 is plain BIC model selection (the setting before the restarts)
+    ref = select_k(Zs, range(1, 16), "bic", seed=4, reg_covar=1e-4).model
+    np.testing.assert_array_equal(fit_gating(X, V, None, seed=4, n_init=1, em_tol=1e-6).means, ref.means[:, :2])
+    # with restarts: the most likely of the n_init fits from one seeded stream
+    rng = np.random.default_rng(4)
+    fits = [GaussianMixture().fit(Zs, 4, rng=rng, reg_covar=1e-4, tol=1e-4) for _ in range(3)]
+    best = max(fits, key=lambda f: f.log_likelihood(Zs))
+    assert best.log_likelihood(Zs) >= fits[0].log_likelihood(Zs)
+    np.testing.assert_array_equal(fit_gating(X, V, 4, seed=4, n_init=3, em_tol=1e-4).means, best.means[:, :2])
+    with pytest.raises(InvalidInputError):
+        fit_gating(X, V, None, n_init=0)
 
 
 def test_p_is_scale_free_and_validated():
