@@ -30,6 +30,7 @@ import argparse
 import json
 import sys
 import time
+from collections.abc import Iterator
 from pathlib import Path
 
 import numpy as np
@@ -118,6 +119,16 @@ def run_object(spec: str, args: argparse.Namespace) -> list[dict]:
     return done
 
 
+def _same(args: argparse.Namespace) -> argparse.Namespace:
+    """Worker state (:mod:`lfd.parallel`): the options."""
+    return args
+
+
+def _object_rows(args: argparse.Namespace, spec: str) -> Iterator[list[dict]]:
+    """Worker task: every run of one ``object:surface`` (:func:`run_object`); yields its rows."""
+    yield run_object(spec, args)
+
+
 def summarize(out: Path, tolerance: float = 0.03) -> dict:
     """Per object and planner: the headline numbers (see the module doc)."""
     rows = []
@@ -200,13 +211,20 @@ def main(argv: list[str] | None = None) -> int:
                     help="the planners' goal tolerance [m] (default: the 3 cm of the evaluation)")
     ap.add_argument("--out", default="data/experiments/push_to_eval")
     ap.add_argument("--report", action="store_true", help="only rebuild summary.md/json from the results")
+    ap.add_argument("--backend", default="local", help="local or ray (lfd.parallel): objects in parallel")
+    ap.add_argument("--workers", type=int, default=1, help="objects run at once (1: one after another, here)")
+    ap.add_argument("--ray-address", default=None, help="Ray cluster [default: $RAY_ADDRESS, else a local Ray]")
     args = ap.parse_args(argv)
     args.planners = [p for p in args.planners.split(",") if p]
     import lfd  # noqa: F401
+    from lfd.parallel import BackendOptions, WorkerPool, WorkerSpec
 
+    backend = BackendOptions(args.backend, args.workers, args.ray_address).validate()
     if not args.report:
-        for spec in [s for s in args.objects.split(",") if s]:
-            run_object(spec, args)
+        specs = [s for s in args.objects.split(",") if s]
+        with WorkerPool(WorkerSpec(setup=_same, work=_object_rows, arg=args), backend) as pool:
+            for k, rows in pool.imap(specs):  # the worker wrote them as it went; on a cluster: here too
+                (Path(args.out) / f"results_{specs[k].split(':')[0]}.json").write_text(json.dumps(rows, indent=1))
     summary = summarize(Path(args.out))
     print((Path(args.out) / "summary.md").read_text())
     return 0 if summary["overall"].get("runs") else 1
