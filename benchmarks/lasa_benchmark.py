@@ -26,6 +26,7 @@ import os
 import statistics
 import sys
 import time
+from collections.abc import Iterator
 from pathlib import Path
 
 # One fit is many small (K, N, d) products: multithreaded BLAS only adds synchronisation, and on the shared
@@ -92,6 +93,16 @@ def _fit(method: str, X: np.ndarray, Xd: np.ndarray, att: np.ndarray, args: argp
     cpu = time.process_time() - cpu0
     return r.model, r.K, r.time_s, {"train_cpu_s": cpu, "max_eig": r.max_eig, "p_violation": r.p_violation,
                                     "stiffness_bound": r.stiffness_bound, "iterations": r.iterations}
+
+
+def _same(args: argparse.Namespace) -> argparse.Namespace:
+    """Worker state (:mod:`lfd.parallel`): the options."""
+    return args
+
+
+def _shape_row(args: argparse.Namespace, task: tuple[Path, str]) -> Iterator[dict]:
+    """Worker task: one (shape file, method) fit and evaluation (:func:`run_shape`)."""
+    yield run_shape(task[0], task[1], args)
 
 
 def run_shape(path: Path, method: str, args: argparse.Namespace) -> dict:
@@ -169,7 +180,14 @@ def main() -> int:
     ap.add_argument("--bic-subsample", type=int, default=20, help="BIC on every n-th training sample")
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--shapes", nargs="*", default=None, help="subset of shape names")
+    ap.add_argument("--backend", default="local", help="local or ray (lfd.parallel; on a cluster every node needs "
+                    "the --lasa folder at the same path); parallel fits share the cores, which lengthens train s")
+    ap.add_argument("--workers", type=int, default=1, help="fits at once (1: one after another, here)")
+    ap.add_argument("--ray-address", default=None, help="Ray cluster [default: $RAY_ADDRESS, else a local Ray]")
     args = ap.parse_args()
+    from lfd.parallel import BackendOptions, WorkerPool, WorkerSpec
+
+    backend = BackendOptions(args.backend, args.workers, args.ray_address).validate()
     if not args.lasa or not Path(args.lasa).is_dir():
         print("error: give the LASA folder with --lasa DIR or LFD_LASA", file=sys.stderr)
         return 2
@@ -180,14 +198,18 @@ def main() -> int:
     rows: dict[str, list[dict]] = {m: [] for m in methods}
     load_start = os.getloadavg()[0]  # wall times depend on other jobs: record the machine's load with them
     t0 = time.perf_counter()
-    for f in files:
-        for m in methods:
-            row = run_shape(f, m, args)
-            rows[m].append(row)
+    tasks = [(f, m) for f in files for m in methods]
+    done: dict[int, dict] = {}
+    with WorkerPool(WorkerSpec(setup=_same, work=_shape_row, arg=args), backend) as pool:
+        for k, row in pool.imap(tasks):  # in order with 1 local worker, else as fits finish
+            done[k] = row
+            m = tasks[k][1]
             print(f"{row['shape']:>17s} {m:>5s} K={row['K']:2d} rmse {row['rmse_train']:.2f}/{row['rmse_test']:.2f} "
                   f"edot {row['edot_test']:.3f} dtwd {row['dtwd_test']:.0f} train {row['train_s']:.2f}s "
                   f"(cpu {row['train_cpu_s']:.2f}s) "
                   f"stable {row['stable_fraction']:.2f} speed x{row['speed_multiple']:.2f}", flush=True)
+    for k, (_, m) in enumerate(tasks):
+        rows[m].append(done[k])
     cols = "K | RMSE test | e_dot test | DTWD test | train s | train cpu s | stable | speed x"
     def mcols(m: str) -> list[str]:
         return cols.split(" | ") + (["speed x (no cap)"] if m == "lpvds" else [])
