@@ -181,3 +181,18 @@ def test_reachability_map_is_the_same_on_ray(local_ray):
     on_ray = compute_reachability(config, backend="ray")
     assert local.computed.sum() == 5
     np.testing.assert_array_equal(local.code, on_ray.code)
+
+
+@needs_ray
+def test_an_unreachable_ray_address_is_refused_before_any_work(monkeypatch, tmp_path):
+    from lfd.cli import app
+
+    with pytest.raises(BackendError, match="no Ray cluster answers at 127.0.0.1:1"):
+        BackendOptions("ray", workers=1, ray_address="127.0.0.1:1").validate()
+    monkeypatch.setenv("RAY_ADDRESS", "no-port")
+    with pytest.raises(InvalidInputError, match="expected HOST:PORT"):
+        BackendOptions("ray").validate()
+    out = tmp_path / "p.h5"
+    res = CliRunner().invoke(app, ["collect", "pushes", "--object", "ball", "--surface", "wood", "--n", "1",
+                                   "--backend", "ray", "--ray-address", "127.0.0.1:1", "--out", str(out)])
+    assert res.exit_code == 2 and "no Ray cluster answers" in res.output and not out.exists()

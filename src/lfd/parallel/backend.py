@@ -52,6 +52,9 @@ class BackendOptions:
             raise InvalidInputError("--ray-address needs --backend ray")
         if self.backend == "ray":
             require_ray()
+            address = self.address()
+            if address:
+                check_reachable(address)
         return self
 
     def address(self) -> str | None:
@@ -62,6 +65,23 @@ class BackendOptions:
         """The options as recorded in a ``metrics.json``."""
         return {"backend": self.backend, "workers": self.workers,
                 "ray_address": self.address() if self.backend == "ray" else None}
+
+
+def check_reachable(address: str, timeout_s: float = 5.0) -> None:
+    """Refuse a Ray address ``host:port`` (or ``ray://host:port``) nothing answers on within ``timeout_s``
+    (``ray.init`` would wait for minutes); ``auto`` / ``local`` are left to Ray."""
+    import socket
+
+    if address in ("auto", "local"):
+        return
+    host, sep, port = address.removeprefix("ray://").rpartition(":")
+    if not sep or not port.isdigit():
+        raise InvalidInputError(f"Ray address '{address}': expected HOST:PORT (e.g. 10.0.0.1:6379), auto or local")
+    try:
+        socket.create_connection((host, int(port)), timeout=timeout_s).close()
+    except OSError as exc:
+        raise BackendError(f"no Ray cluster answers at {address} ({exc}); start one with `ray start --head` "
+                           "or check --ray-address / $RAY_ADDRESS") from None
 
 
 def require_ray() -> Any:
@@ -192,6 +212,7 @@ __all__ = [
     "TaskRun",
     "WorkerPool",
     "WorkerSpec",
+    "check_reachable",
     "require_ray",
     "run_tasks",
 ]
