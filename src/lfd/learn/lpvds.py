@@ -8,6 +8,7 @@ Three steps, each a small problem of its own:
    demonstrations' heading ``w xdot / |xdot|``, then the position marginal. Points close in space but moving
    in different directions fall into different components, so the components lie along the
    trajectories instead of being placed by density alone. ``gating="em"``: EM + BIC on positions only.
+   Every K is fitted from several k-means++ initialisations and the most likely fit enters the BIC comparison.
 2. **P** (symmetric positive definite, ``det P = 1``): the metric in which the demonstrations move towards
    the target. Any admissible field has ``x^T P f(x) < 0``, so at a sample ``(x_n, xdot_n)`` it errs by at
    least the distance from ``xdot_n`` to that half-space (moved in by the contraction rate ``c``); P minimises
