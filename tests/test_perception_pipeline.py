@@ -99,6 +99,14 @@ def test_calibrate_and_localize_end_to_end(tmp_path):
     loc = read_metrics(tmp_path / "loc")
     assert loc["n_found"] == 3 and loc["max_error_mm"] < 6.0
     assert (tmp_path / "loc" / "overlay.png").is_file()
+    # a missed block is not hidden: with room for one blob, two of the three are missed and max/mean are undefined
+    # (NaN, stored as null)
+    out = _ok(["localize", "--calibration", str(tmp_path / "cal" / "calibration.json"), "--output",
+               str(tmp_path / "loc1"), "--blocks", "block_cube,block_brick,block_prism", "--seed", "3",
+               "--max-obj", "1"])
+    one = read_metrics(tmp_path / "loc1")
+    assert one["n_missed"] == 2 and len(one["missed"]) == 2 and "MISSED" in out
+    assert one["max_error_mm"] is None and one["mean_error_mm"] is None and one["max_error_found_mm"] < 6.0
 
 
 def test_missing_and_corrupt_inputs_exit_2(tmp_path):
