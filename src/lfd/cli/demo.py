@@ -78,7 +78,7 @@ def headline(out: Path) -> dict[str, object]:
     figures = {
         "pca_accuracy": pca.get("accuracy"), "pca_reject_rate": pca.get("reject_rate"),
         "calibration_validation_rms_mm": cal.get("validation_rms_mm"),
-        "localization_max_error_mm": loc.get("max_error_mm"),
+        "localization_max_error_mm": loc.get("max_error_mm"), "localization_missed_blocks": loc.get("n_missed"),
         "seds_final_error": seds.get("final_error"),
         "ds_pick_final_error_mm": run.get("final_error_mm"), "ds_pick_duration_s": run.get("duration_s"),
         "tower_blocks_stacked": tower.get("stacked"), "tower_height_cm": None if tower.get("height_m") is None
