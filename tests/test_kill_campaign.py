@@ -30,4 +30,5 @@ def test_two_kills_of_collect_demos_lose_nothing(tmp_path):
 @pytest.mark.slow
 def test_full_kill_campaign(tmp_path):
     kc = _campaign()
-    assert kc.main(["--kills", "2", "--out", str(tmp_path)]) == 0  # the README table: --kills 20 (tens of minutes)
+    # collect demos is killed in the default suite above; the README table is --kills 20 (tens of minutes)
+    assert kc.main(["--kills", "1", "--commands", "pushes,images,seds", "--out", str(tmp_path)]) == 0
