@@ -1,18 +1,22 @@
 """The local backend: one worker in this process, or spawned processes on this machine.
 
-Each process builds its state once (``spec.setup``), takes tasks from a queue, and sends every
-result back as soon as it exists; the driver yields them. A process that dies (killed, crashed)
-without reporting is replaced and its task rerun from where it stopped (:meth:`TaskRun.rerun`);
-a Python exception in a task is reported, the other workers finish their tasks, and the driver
-then raises :class:`BackendError`. A worker whose driver is gone stops by itself.
+Each process builds its state once (``spec.setup``), takes tasks from a queue of its own, and sends
+every result back as soon as it exists through a pipe of its own; the driver yields them. (A pipe per
+worker, not one shared result queue: a worker killed while sending holds the shared queue's writer
+lock forever and blocks every other worker; a broken pipe only loses that worker's message.) A process
+that dies (killed, crashed) without reporting is replaced and its task rerun from where it stopped
+(:meth:`TaskRun.rerun`); a Python exception in a task is reported, the other workers finish their
+tasks, and the driver then raises :class:`BackendError`. A worker whose driver is gone stops by itself.
 """
 
 from __future__ import annotations
 
+import contextlib
 import multiprocessing as mp
 import os
 import queue as queue_mod
 from collections.abc import Iterator, Sequence
+from multiprocessing.connection import Connection, wait
 from typing import Any
 
 from lfd.parallel.backend import BackendError, BackendOptions, TaskRun, WorkerSpec
@@ -38,10 +42,16 @@ class InProcessWorker:
         self.state = None
 
 
-def _process_main(spec: WorkerSpec, slot: int, inbox: Any, results: Any, parent: int) -> None:
+def _process_main(spec: WorkerSpec, slot: int, inbox: Any, results: Connection, parent: int) -> None:
     """Worker process ``slot``: build the state, run tasks ``(key, task)`` from its ``inbox`` until
-    ``None``, sending ``(kind, slot, key, payload)`` messages: result, done, error, exit."""
+    ``None``, sending ``(kind, slot, key, payload)`` messages through ``results``: result, done, error, exit."""
     import lfd  # noqa: F401  (MUJOCO_GL default before MuJoCo loads)
+
+    def send(message: tuple) -> None:
+        try:
+            results.send(message)
+        except (BrokenPipeError, EOFError, OSError):  # the driver is gone: nobody to tell
+            raise SystemExit(0) from None
 
     state = None
     try:
@@ -57,27 +67,53 @@ def _process_main(spec: WorkerSpec, slot: int, inbox: Any, results: Any, parent:
                 break
             key, task = item
             for result in spec.work(state, task):
-                results.put(("result", slot, key, result))
-            results.put(("done", slot, key, None))
+                send(("result", slot, key, result))
+            send(("done", slot, key, None))
+    except SystemExit:
+        raise
     except BaseException as exc:  # report and stop
-        results.put(("error", slot, None, f"{type(exc).__name__}: {exc}"))
+        send(("error", slot, None, f"{type(exc).__name__}: {exc}"))
         raise
     finally:
-        results.put(("exit", slot, None, None))
+        with contextlib.suppress(BrokenPipeError, EOFError, OSError):
+            results.send(("exit", slot, None, None))
+        results.close()
         if state is not None and spec.teardown is not None:
             spec.teardown(state)
 
 
 class _Slot:
-    """One worker process, its own task queue, and the task it runs (the driver assigns tasks)."""
+    """One worker process, its own task queue and result pipe, and the task it runs (the driver assigns
+    tasks)."""
 
-    def __init__(self, ctx: Any, spec: WorkerSpec, slot: int, results: Any) -> None:
+    def __init__(self, ctx: Any, spec: WorkerSpec, slot: int) -> None:
         self.inbox = ctx.Queue()
-        self.proc = ctx.Process(target=_process_main, args=(spec, slot, self.inbox, results, os.getpid()),
+        self.results, sender = ctx.Pipe(duplex=False)
+        self.proc = ctx.Process(target=_process_main, args=(spec, slot, self.inbox, sender, os.getpid()),
                                 daemon=True)
         self.proc.start()
+        sender.close()  # the worker holds the only write end: its death closes the pipe
         self.current: int | None = None
         self.exited = False  # reported its exit (after an error, or at the end)
+        self.broken = False  # its pipe closed or broke: nothing more will come from it
+
+    def close(self) -> None:
+        self.inbox.close()
+        self.results.close()
+
+
+def _receive(slots: list[_Slot], timeout: float) -> list[tuple]:
+    """The messages waiting on the slots' pipes (at most ``timeout`` s of waiting). A pipe whose worker
+    died (possibly mid-message) is marked broken; the dead process is replaced by the caller."""
+    readers = {id(s.results): s for s in slots if not s.broken}
+    messages: list[tuple] = []
+    for ready in wait([s.results for s in readers.values()], timeout=timeout):
+        s = readers[id(ready)]
+        try:
+            messages.append(s.results.recv())
+        except (EOFError, OSError, ValueError, TypeError, AttributeError, ImportError):
+            s.broken = True  # closed, or a message cut short by the worker's death
+    return messages
 
 
 class ProcessWorkers:
@@ -87,8 +123,7 @@ class ProcessWorkers:
     def __init__(self, spec: WorkerSpec, options: BackendOptions, n: int) -> None:
         self.spec, self.options = spec, options
         self._mp = mp.get_context("spawn")
-        self.results = self._mp.Queue()
-        self.slots = [_Slot(self._mp, spec, k, self.results) for k in range(n)]
+        self.slots = [_Slot(self._mp, spec, k) for k in range(n)]
         self.restarts = 0
         self.batch = 0
         self.clean = True
@@ -111,15 +146,17 @@ class ProcessWorkers:
         for k in range(len(self.slots)):
             assign(k)
         error: str | None = None
+        pending: list[tuple] = []
         while runs:
-            try:
-                kind, k, key, payload = self.results.get(timeout=1.0)
-            except queue_mod.Empty:
+            if not pending:
+                pending = _receive(self.slots, timeout=1.0)
+            if not pending:
                 for k in self._replace_lost(runs, attempt, todo):
                     assign(k)
                 if all(s.exited for s in self.slots):
                     break  # every worker failed: nothing can finish the remaining tasks
                 continue
+            kind, k, key, payload = pending.pop(0)
             slot = self.slots[k]
             if kind == "error":
                 error = payload
@@ -150,6 +187,9 @@ class ProcessWorkers:
         Returns the restarted slots (idle, to be assigned)."""
         restarted = []
         for k, s in enumerate(self.slots):
+            if s.broken and not s.exited and s.proc.is_alive():  # its messages can no longer be read
+                s.proc.terminate()
+                s.proc.join(timeout=5)
             if s.exited or s.proc.is_alive():
                 continue
             why = f"worker process {s.proc.pid} died (exit code {s.proc.exitcode})"
@@ -157,7 +197,8 @@ class ProcessWorkers:
             if self.restarts > self.options.max_retries * len(self.slots):
                 raise BackendError(f"{why}; {self.restarts} worker processes lost, giving up")
             i = s.current
-            self.slots[k] = _Slot(self._mp, self.spec, k, self.results)
+            s.close()
+            self.slots[k] = _Slot(self._mp, self.spec, k)
             restarted.append(k)
             if i is None or i not in runs:
                 continue
@@ -180,8 +221,7 @@ class ProcessWorkers:
                 s.proc.terminate()
                 s.proc.join(timeout=5)
         for s in self.slots:
-            s.inbox.close()
-        self.results.close()
+            s.close()
 
 
 __all__ = ["InProcessWorker", "ProcessWorkers"]
