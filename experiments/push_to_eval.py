@@ -225,6 +225,9 @@ def main(argv: list[str] | None = None) -> int:
         with WorkerPool(WorkerSpec(setup=_same, work=_object_rows, arg=args), backend) as pool:
             for k, rows in pool.imap(specs):  # the worker wrote them as it went; on a cluster: here too
                 (Path(args.out) / f"results_{specs[k].split(':')[0]}.json").write_text(json.dumps(rows, indent=1))
+    if args.report and not list(Path(args.out).glob("results_*.json")):
+        print(f"no results_<object>.json in {args.out}: run the evaluation first (without --report)", file=sys.stderr)
+        return 2
     summary = summarize(Path(args.out))
     print((Path(args.out) / "summary.md").read_text())
     return 0 if summary["overall"].get("runs") else 1
