@@ -87,14 +87,15 @@ def run_object(spec: str, args: argparse.Namespace) -> list[dict]:
                 cfg = PushToConfig(obj, surf, tuple(p["goal"]), start=tuple(p["start"]), start_yaw=p["yaw"],
                                    planner=planner, max_pushes=args.max_pushes, seed=args.seed * 1000 + p["pair"],
                                    region_margin=args.region_margin, arm_margin=args.arm_margin,
-                                   plan_tolerance=args.plan_tolerance)
+                                   plan_tolerance=args.plan_tolerance, revisit_radius=args.revisit_radius)
                 rng = np.random.default_rng(cfg.seed)
                 place_start(ctx, cfg, rng)
                 t0 = time.perf_counter()
                 row = {"object": obj, "surface": surf, "planner": planner, "pair": p["pair"], "start": p["start"],
                        "goal": p["goal"], "model": str(mpath), "seed": args.seed,
                        "region_margin": args.region_margin, "arm_margin": args.arm_margin,
-                       "plan_tolerance": args.plan_tolerance, "map": str(mfile) if rmap is not None else None}
+                       "plan_tolerance": args.plan_tolerance, "revisit_radius": args.revisit_radius,
+                       "map": str(mfile) if rmap is not None else None}
                 try:
                     res = run_push_to(ctx, model, cfg, rng, feasible=feas)
                     m = res.metrics()
@@ -204,6 +205,8 @@ def main(argv: list[str] | None = None) -> int:
                     help="planned positions keep this far inside the pushable region [m]")
     ap.add_argument("--arm-margin", type=float, default=0.10,
                     help="planned positions keep this far outside the arm's disc [m]")
+    ap.add_argument("--revisit-radius", type=float, default=0.03,
+                    help="back within this of a position a push was taken from, take another first push [m]; 0: off")
     ap.add_argument("--maps", default="",
                     help="reachability maps <maps>/<object>/reachability.h5 (e.g. data/reachability) as the "
                          "planners' feasibility where present (default: none, the pushable region only)")

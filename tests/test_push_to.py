@@ -11,7 +11,14 @@ from lfd.errors import GroundTruthAccessError, UnreachableError
 from lfd.learn.push_baselines import MeanTravelBaseline
 from lfd.learn.push_regression import LinearPushModel
 from lfd.plan.push_planner import PlannerConfig
-from lfd.tasks.push_to import PushToConfig, direct_line_count, make_context, place_start, run_push_to
+from lfd.tasks.push_to import (
+    PushToConfig,
+    direct_line_count,
+    make_context,
+    place_start,
+    pushes_taken_near,
+    run_push_to,
+)
 
 
 def _law(start, theta, distance):
@@ -152,3 +159,13 @@ def test_margin_feasibility_keeps_planned_positions_off_the_rim_and_the_arm():
         r_arm = np.linalg.norm(mid - ur10_scene.ARM_AXIS_XY, axis=1)
         assert np.all(r_arm >= ur10_scene.MIN_ARM_DISTANCE + 0.10 - 1e-9)
         assert np.all(np.linalg.norm(mid, axis=1) <= ur10_scene.PUSHABLE_RADIUS - 0.05 + 1e-9)
+
+
+def test_pushes_taken_near_a_revisited_position_are_the_ones_to_avoid():
+    history = [(np.array([0.10, -0.40]), (0.0, 0.05)), (np.array([0.30, -0.40]), (3.14, 0.05)),
+               (np.array([0.11, -0.41]), (1.57, 0.02))]
+    assert pushes_taken_near(history, [0.105, -0.405], 0.03) == [(0.0, 0.05), (1.57, 0.02)]
+    assert pushes_taken_near(history, [0.20, -0.40], 0.03) == []  # nowhere near: nothing excluded
+    assert pushes_taken_near(history, [0.10, -0.40], 0.0) == []  # radius 0: the rule is off
+    with pytest.raises(Exception, match="revisit_radius"):
+        PushToConfig("brick", "wood", (0.1, -0.4), revisit_radius=-0.01).validate()

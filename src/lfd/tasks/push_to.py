@@ -13,7 +13,9 @@ Loop, until the object is within ``tolerance`` of the goal by vision or ``max_pu
    (:func:`lfd.tasks.push_cycle.run_cycle`: push, wait until still by vision); if it cannot be
    planned, or its approach collides (nothing pushed; a knocked object is observed where it is),
    take the best plan that starts with a different push (up to ``max_first_tries`` times).
-   Only executed pushes count.
+   Only executed pushes count. Back within ``revisit_radius`` of a position a push was already taken
+   from, that push is not taken again as the first one (it led back here: a cycle), unless no other
+   plan exists.
 
 An object outside the pushable region (or from where no plan exists) gets a push back: the
 executable push whose predicted end lies inside the region and nearest the goal. The first plan
@@ -30,6 +32,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+import numpy.typing as npt
 
 from lfd.errors import InvalidInputError, UnreachableError
 from lfd.learn.push_effect import DEFAULT_PUSH_DISTANCE, PushEffectModel
@@ -140,6 +143,7 @@ class PushToConfig:
     arm_margin: float = 0.10
     push_back_tries: int = 96
     plan_tolerance: float | None = None
+    revisit_radius: float = 0.03
     match: float = 0.02
     merge: float = 0.01
     max_expansions: int = 5000
@@ -160,6 +164,8 @@ class PushToConfig:
         if not (0.0 <= self.region_margin <= 0.2 and 0.0 <= self.arm_margin <= 0.2):
             raise InvalidInputError(f"region_margin and arm_margin must be in [0, 0.2] m, got "
                                     f"{self.region_margin}, {self.arm_margin}")
+        if not 0.0 <= self.revisit_radius <= 0.2:
+            raise InvalidInputError(f"revisit_radius must be in [0, 0.2] m, got {self.revisit_radius}")
         if self.plan_tolerance is not None and not 0.0 < self.plan_tolerance <= self.tolerance:
             raise InvalidInputError(f"plan_tolerance must be in (0, tolerance] m, got {self.plan_tolerance}")
         goal = np.asarray(self.goal, dtype=float)
@@ -257,6 +263,17 @@ def _excluded_by(key: tuple[float, float], reason: str, cfg: PlannerConfig) -> l
     return [(th, float(x)) for x in cfg.distances if x >= d - 1e-9] or [key]
 
 
+def pushes_taken_near(history: list[tuple[np.ndarray, tuple[float, float]]], xy: npt.ArrayLike,
+                      radius: float) -> list[tuple[float, float]]:
+    """The planner keys (theta, distance) of the pushes already executed from within ``radius`` [m] of
+    ``xy`` (world, vision): coming back there means that push did not work, so the loop's next first push
+    from there must differ (this breaks the two-plan cycles near the rim). ``radius`` 0: none."""
+    if radius <= 0 or not history:
+        return []
+    here = np.asarray(xy, dtype=float).reshape(2)
+    return [key for start, key in history if float(np.linalg.norm(start - here)) <= radius]
+
+
 def _push_back_candidates(ctx: Any, model: PushEffectModel, det: Any, goal: np.ndarray, cfg: PlannerConfig,
                           settings: Any, tries: int, rejected: list[str], arm_margin: float = 0.05
                           ) -> Iterator[tuple[Any, float, float]]:
@@ -307,6 +324,7 @@ def run_push_to(ctx: Any, model: PushEffectModel, config: PushToConfig, rng: np.
     true_path: list[list[float]] = []
     planning_s = 0.0
     stop = ""
+    history: list[tuple[np.ndarray, tuple[float, float]]] = []  # (start xy by vision, planner key) per push
 
     def replan(xy: np.ndarray, exclude: list[tuple[float, float]] | None = None) -> Any:
         """A plan whose intermediate positions keep ``region_margin`` inside the region; without the
@@ -351,8 +369,12 @@ def run_push_to(ctx: Any, model: PushEffectModel, config: PushToConfig, rng: np.
             exclude: list[tuple[float, float]] = []
             cyc, theta, dist, n_plan, push_back, tries = None, float("nan"), float("nan"), 0, False, 0
             start_det = det
-            if steps:  # replan from the new observation
-                plan = replan(det.position[:2])
+            if steps:  # replan from the new observation, not repeating a push already taken from here
+                taken = pushes_taken_near(history, det.position[:2], config.revisit_radius)
+                plan = replan(det.position[:2], taken)
+                if taken and not plan.success:
+                    plan = replan(det.position[:2])
+                exclude = list(taken) if plan.success and taken else []
             while plan.success and plan.pushes and tries < config.max_first_tries:
                 tries += 1
                 first = plan.pushes[0]
@@ -364,6 +386,7 @@ def run_push_to(ctx: Any, model: PushEffectModel, config: PushToConfig, rng: np.
                     if c.executed:
                         cyc, theta, dist, n_plan = c, first.theta, first.distance, plan.n_pushes
                         planned.append(plan.path.tolist())
+                        history.append((det.position[:2].copy(), first.key))
                         break
                     # the approach collided: nothing pushed; whatever it knocked is observed, not undone
                     rejected.append(c.reason)
