@@ -57,7 +57,7 @@ from lfd.tasks.push_training import (  # noqa: E402
     predict_arrays,
     score,
     split_all,
-    split_indices,
+    split_arrays,
 )
 from lfd.viz.push_model_plots import plot_arrows, plot_learning_curves, plot_residuals  # noqa: E402
 
@@ -100,8 +100,7 @@ def per_dataset(parts: dict[str, PushArrays], seed: int, log: Any) -> dict[str, 
     out: dict[str, Any] = {}
     for key, arr in parts.items():
         t0 = time.perf_counter()
-        tr_i, te_i = split_indices(len(arr), seed)
-        tr, te = arr.subset(tr_i), arr.subset(te_i)
+        tr, te = split_arrays(arr, seed)
         res: dict[str, Any] = {"n_train": len(tr), "n_test": len(te), "counts": arr.counts}
         for kind in MODEL_KINDS:
             for feat in (*FEATURE_SETS, *YAW_SETS):
@@ -146,8 +145,7 @@ def curves(full: dict[str, PushArrays], seed: int, log: Any) -> dict[str, Any]:
         if key not in full:
             continue
         arr = full[key]
-        tr_i, te_i = split_indices(len(arr), seed)
-        tr, te = arr.subset(tr_i), arr.subset(te_i)
+        tr, te = split_arrays(arr, seed)
         res: dict[str, Any] = {"n": len(arr), "n_test": len(te)}
         for kind, feat in CURVE_MODELS:
             def fit(a: PushArrays, kind: str = kind, feat: str = feat) -> Any:
@@ -164,8 +162,7 @@ def variable_length(path: Path, seed: int) -> dict[str, Any] | None:
     if not path.is_file():
         return None
     arr = stack_pushes(path, min_trials=10)
-    tr_i, te_i = split_indices(len(arr), seed)
-    tr, te = arr.subset(tr_i), arr.subset(te_i)
+    tr, te = split_arrays(arr, seed)
     out: dict[str, Any] = {"n": len(arr), "distance_range_m": [float(arr.distance.min()), float(arr.distance.max())],
                            "counts": arr.counts}
     for kind in MODEL_KINDS:
@@ -212,8 +209,7 @@ def full_data(full: dict[str, PushArrays], seed: int, log: Any) -> dict[str, Any
         if key not in full:
             continue
         arr = full[key]
-        tr_i, te_i = split_indices(len(arr), seed)
-        tr, te = arr.subset(tr_i), arr.subset(te_i)
+        tr, te = split_arrays(arr, seed)
         res: dict[str, Any] = {"n": len(arr), "n_train": len(tr), "n_test": len(te)}
         for kind, feat in configs:
             def fit(a: PushArrays, kind: str = kind, feat: str = feat) -> Any:
@@ -383,8 +379,7 @@ def main() -> None:
     for d in HEADLINE:
         if d not in parts:
             continue
-        tr_i, te_i = split_indices(len(parts[d]), args.seed)
-        tr, te = parts[d].subset(tr_i), parts[d].subset(te_i)
+        tr, te = split_arrays(parts[d], args.seed)
         kind, feat = declared.split("-", 1)
         m = fit_model(kind, feat, tr, seed=args.seed)
         base = fit_baselines(tr, args.seed)

@@ -102,6 +102,12 @@ def split_indices(n: int, seed: int, test_frac: float = 0.2) -> tuple[np.ndarray
     return np.sort(perm[: n - n_test]), np.sort(perm[n - n_test:])
 
 
+def split_arrays(arrays: PushArrays, seed: int, test_frac: float = 0.2) -> tuple[PushArrays, PushArrays]:
+    """Train and test rows of ``arrays`` by :func:`split_indices`."""
+    tr_i, te_i = split_indices(len(arrays), seed, test_frac)
+    return arrays.subset(tr_i), arrays.subset(te_i)
+
+
 def fold_indices(n: int, seed: int, folds: int) -> list[np.ndarray]:
     """Seeded k-fold test folds (row indices) of ``n`` rows."""
     perm = np.random.default_rng(seed + 1).permutation(n)
@@ -204,12 +210,8 @@ def _per_dataset(arrays: PushArrays) -> dict[str, np.ndarray]:
 
 def split_all(parts: list[PushArrays], seed: int, test_frac: float) -> tuple[PushArrays, PushArrays]:
     """Train and test arrays over several datasets, each split with :func:`split_indices`."""
-    tr, te = [], []
-    for p in parts:
-        a, b = split_indices(len(p), seed, test_frac)
-        tr.append(p.subset(a))
-        te.append(p.subset(b))
-    return PushArrays.concat(tr), PushArrays.concat(te)
+    splits = [split_arrays(p, seed, test_frac) for p in parts]
+    return PushArrays.concat([tr for tr, _ in splits]), PushArrays.concat([te for _, te in splits])
 
 
 def cross_validate(parts: list[PushArrays], fit: Callable[[PushArrays], PushEffectModel], *, seed: int = 0,
@@ -313,8 +315,7 @@ def train_push(config: TrainPushConfig, *, progress: Callable[[str], None] | Non
                              "uses_distance": use_d, "model": model.name}
         base: dict[str, Any] = {}
         for sub in group:
-            tr_i, te_i = split_indices(len(sub), config.seed, config.test_frac)
-            tr, te = sub.subset(tr_i), sub.subset(te_i)
+            tr, te = split_arrays(sub, config.seed, config.test_frac)
             for name, b in fit_baselines(tr, config.seed).items():
                 entry = {"train": score(b, tr), "test": score(b, te)}
                 if name == "mean-travel":
@@ -380,6 +381,7 @@ __all__ = [
     "pushable_region_baseline",
     "score",
     "split_all",
+    "split_arrays",
     "split_indices",
     "train_push",
     "uses_distance_for",
