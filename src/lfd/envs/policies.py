@@ -24,8 +24,6 @@ import numpy as np
 
 from lfd.envs.ur10_push import UR10PushEnv
 
-#: Skip reasons of the pre-push pose or the approach: every length of that direction fails too.
-APPROACH_FAILURES = ("approach_ik", "approach_dome", "descent_line")
 #: What :class:`PlannerPolicy` excludes after an unexecutable push.
 AFTER_FAILURE = ("push-to", "direction")
 
@@ -92,12 +90,11 @@ class PlannerPolicy:
         self.last_plan: Any = None
 
     def _exclude(self, key: tuple[float, float], reason: str) -> None:
-        th, d = key
+        from lfd.tasks.push_to import excluded_after_failure
+
         self._failed_here = True
-        if reason in APPROACH_FAILURES or self.after_failure == "direction":
-            self._excluded += [(th, float(x)) for x in self.config.distances]
-        else:
-            self._excluded += [(th, float(x)) for x in self.config.distances if x >= d - 1e-9] or [key]
+        self._excluded += excluded_after_failure(key, reason, self.config.distances,
+                                                 every_length=self.after_failure == "direction")
 
     def _fallback(self, xy: np.ndarray, goal: np.ndarray) -> tuple[float, float]:
         """The not excluded push whose predicted end is nearest the goal (ends inside the region first)."""
@@ -142,4 +139,4 @@ class PlannerPolicy:
         return self.env.encode_action(theta, dist)
 
 
-__all__ = ["AFTER_FAILURE", "APPROACH_FAILURES", "PlannerPolicy", "RandomPolicy"]
+__all__ = ["AFTER_FAILURE", "PlannerPolicy", "RandomPolicy"]

@@ -53,6 +53,8 @@ SKIP_APPROACH_COLLISION = "approach_collision"
 SKIP_NOT_FOUND = "object_not_found"
 SKIP_REASONS = (SKIP_APPROACH_IK, SKIP_APPROACH_DOME, SKIP_DESCENT, SKIP_PUSH_LINE, SKIP_RETREAT,
                 SKIP_APPROACH_COLLISION, SKIP_NOT_FOUND)
+#: Failures of the pre-push pose or the approach: they do not depend on the push length.
+LENGTH_INDEPENDENT_SKIPS = (SKIP_APPROACH_IK, SKIP_APPROACH_DOME, SKIP_DESCENT)
 #: How :func:`plan_push` solves poses: ``auto`` (closed form when the arm is the UR-10, else
 #: iterative), ``closed_form`` (required), ``iterative`` (mink at every waypoint, as before issue 13).
 IK_METHODS = ("auto", "closed_form", "iterative")
@@ -412,6 +414,7 @@ __all__ = [
     "IK_METHODS",
     "PUSH_PITCH",
     "PUSH_ROLL",
+    "LENGTH_INDEPENDENT_SKIPS",
     "SKIP_REASONS",
     "PushCommand",
     "PushPlan",

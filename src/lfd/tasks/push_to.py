@@ -26,7 +26,7 @@ from __future__ import annotations
 
 import math
 import time
-from collections.abc import Callable, Iterator
+from collections.abc import Callable, Iterator, Sequence
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
@@ -40,6 +40,7 @@ from lfd.plan.push_graph import Feasibility, push_directions
 from lfd.plan.push_planner import PLANNERS, PlannerConfig, plan_pushes
 from lfd.sim import ur10_scene
 from lfd.tasks.push_collection import OBJECT_NAMES, SURFACE_NAMES
+from lfd.tasks.push_primitive import LENGTH_INDEPENDENT_SKIPS
 
 #: Push lengths the planners try when the model takes the length as an input [m] (the first push is
 #: re-aimed on a finer grid between the extremes). 5 mm past the centre is the shortest push: it still
@@ -250,17 +251,15 @@ def planner_config(config: PushToConfig, model: PushEffectModel) -> PlannerConfi
                          region_points=region_grid())
 
 
-#: Failures of the pre-push pose or the approach: they do not depend on the push length.
-_APPROACH_FAILURES = ("approach_ik", "approach_dome", "descent_line")
-
-
-def _excluded_by(key: tuple[float, float], reason: str, cfg: PlannerConfig) -> list[tuple[float, float]]:
+def excluded_after_failure(key: tuple[float, float], reason: str, distances: Sequence[float], *,
+                           every_length: bool = False) -> list[tuple[float, float]]:
     """First pushes to exclude after ``key`` (theta, distance) failed for ``reason``: every length of that
-    direction when the pre-push pose or approach failed, else the push itself and its longer versions."""
+    direction when the pre-push pose or approach failed (or ``every_length``), else the push itself and
+    its longer versions."""
     th, d = key
-    if reason in _APPROACH_FAILURES:
-        return [(th, float(x)) for x in cfg.distances]
-    return [(th, float(x)) for x in cfg.distances if x >= d - 1e-9] or [key]
+    if every_length or reason in LENGTH_INDEPENDENT_SKIPS:
+        return [(th, float(x)) for x in distances]
+    return [(th, float(x)) for x in distances if x >= d - 1e-9] or [key]
 
 
 def pushes_taken_near(history: list[tuple[np.ndarray, tuple[float, float]]], xy: npt.ArrayLike,
@@ -300,7 +299,7 @@ def _push_back_candidates(ctx: Any, model: PushEffectModel, det: Any, goal: np.n
             yield plan, float(th[k]), float(d[k])
         else:
             rejected.append(plan.reason)
-            if plan.reason in _APPROACH_FAILURES:
+            if plan.reason in LENGTH_INDEPENDENT_SKIPS:
                 dead.add(round(float(th[k]), 6))
 
 
@@ -396,7 +395,7 @@ def run_push_to(ctx: Any, model: PushEffectModel, config: PushToConfig, rng: np.
                         det = c.end_detection
                 else:
                     rejected.append(cand.reason)
-                exclude += _excluded_by(first.key, cand.reason if not cand.success else "", pcfg)
+                exclude += excluded_after_failure(first.key, cand.reason if not cand.success else "", pcfg.distances)
                 plan = replan(det.position[:2], exclude)
             if cyc is None:  # outside the region, or no executable plan: push back toward the goal
                 push_back = True
@@ -521,12 +520,14 @@ __all__ = [
     "PushToConfig",
     "PushToResult",
     "direct_line_count",
+    "excluded_after_failure",
     "in_region",
     "in_region_margins",
     "make_context",
     "make_feasibility",
     "mean_travel",
     "place_start",
+    "pushes_taken_near",
     "planner_config",
     "push_to",
     "region_grid",
