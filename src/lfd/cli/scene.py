@@ -44,13 +44,11 @@ def scene(
     from lfd.errors import InvalidInputError
     from lfd.io.metrics import write_metrics
     from lfd.sim.cell import CELL_FILES
+    from lfd.validation import check_out_file
 
     if cell not in CELL_FILES:
         raise InvalidInputError(f"unknown cell '{cell}'. Available cells: {sorted(CELL_FILES)}")
-    if out.suffix.lower() != ".png":
-        raise InvalidInputError(f"--out must be a .png file, got '{out}'")
-    if out.is_dir():
-        raise InvalidInputError(f"--out '{out}' is a folder; give a .png file path")
+    check_out_file(out, (".png",))
     info = render_snapshot(cell, out, camera, seed, width, height)
     write_metrics(out.with_name(out.stem + "_metrics.json"), info)
     typer.echo(f"{cell}: camera '{info['camera']}' -> {out} ({width}x{height})")

@@ -161,10 +161,9 @@ def _check_common(*, step: int, max_iter: int = 1, margin: float = DEFAULT_MARGI
 
 def _check_out(out: Path) -> None:
     """The model file must be an ``.h5`` path that is not a folder and not another kind of file."""
-    if out.is_dir():
-        raise InvalidInputError(f"--out '{out}' is a folder; give the model file path, e.g. {out / 'model.h5'}")
-    if out.suffix.lower() not in (".h5", ".hdf5"):
-        raise InvalidInputError(f"--out '{out}': expected an HDF5 model file ending in .h5")
+    from lfd.validation import check_out_file
+
+    check_out_file(out, (".h5", ".hdf5"))
     if out.exists() and not _is_seds_model(out):
         raise InvalidInputError(f"--out '{out}' exists and is not a DS model file; refusing to overwrite it")
 

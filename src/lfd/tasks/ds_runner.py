@@ -24,7 +24,7 @@ import numpy.typing as npt
 from lfd.control.motion import Observer
 from lfd.errors import DataFileError, InvalidInputError, MotionError
 from lfd.tasks.ds_execution import DSRun, katana_keep_out, reach_check, run_ds, table_floor
-from lfd.validation import check_array
+from lfd.validation import check_array, check_out_folder
 
 
 def run_ds_to(cell, ik, model, target_world: npt.ArrayLike, yaw: float, *,  # noqa: ANN001
@@ -160,9 +160,7 @@ def run_ds_session(config: DSRunConfig, *, data: Path, status: Any = None,
     if model.d != 3:
         raise InvalidInputError(f"{model_file}: the model is {model.d}-D; run-ds needs a 3-D model of tool "
                                 "positions in the arm's base frame (trained on `lfd collect demos` files)")
-    out_dir = cfg.out_dir(data)
-    if out_dir.exists() and not out_dir.is_dir():
-        raise InvalidInputError(f"--out '{out_dir}' is a file; give a folder for the run's outputs")
+    out_dir = check_out_folder(cfg.out_dir(data))
     demos_file = cfg.demos_path or data / "demos" / f"{cfg.task}.h5"
     if cfg.demos_path is not None and not demos_file.is_file():
         raise DataFileError(f"{demos_file}: demonstration file not found")
