@@ -62,16 +62,3 @@ def check_out_file(path: str | Path, suffixes: Sequence[str], option: str = "--o
         raise InvalidInputError(f"{option} '{p}': expected a file ending in {' or '.join(suffixes)}")
     return p
 
-
-def json_format(path: str | Path) -> str | None:
-    """The ``"format"`` tag of an existing JSON document (``None``: missing file; ``""``: not an lfd JSON)."""
-    import json
-
-    p = Path(path)
-    if not p.is_file():
-        return None
-    try:
-        doc = json.loads(p.read_text())
-    except (OSError, UnicodeDecodeError, ValueError):
-        return ""
-    return str(doc.get("format", "")) if isinstance(doc, dict) else ""

@@ -257,7 +257,8 @@ def _plot_pca(rec, folder: Path) -> None:  # noqa: ANN001
 # ---------------------------------------------------------------- calibration
 def _check_json_target(path: Path, fmt: str, kind: str) -> None:
     """An output JSON must end in .json, not be a folder, and if it exists be an lfd ``kind`` (``fmt``)."""
-    from lfd.validation import check_out_file, json_format
+    from lfd.io.json_document import json_format
+    from lfd.validation import check_out_file
 
     check_out_file(path, (".json",))
     found = json_format(path)

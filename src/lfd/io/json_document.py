@@ -27,4 +27,16 @@ def load_json_document(path: str | Path, fmt: str, kind: str, produced_by: str) 
     return doc
 
 
-__all__ = ["load_json_document"]
+def json_format(path: str | Path) -> str | None:
+    """The ``"format"`` tag of an existing JSON document (``None``: missing file; ``""``: not an lfd JSON)."""
+    p = Path(path)
+    if not p.is_file():
+        return None
+    try:
+        doc = json.loads(p.read_text())
+    except (OSError, UnicodeDecodeError, ValueError):
+        return ""
+    return str(doc.get("format", "")) if isinstance(doc, dict) else ""
+
+
+__all__ = ["json_format", "load_json_document"]
