@@ -61,4 +61,3 @@ def check_out_file(path: str | Path, suffixes: Sequence[str], option: str = "--o
     if p.suffix.lower() not in suffixes:
         raise InvalidInputError(f"{option} '{p}': expected a file ending in {' or '.join(suffixes)}")
     return p
-

@@ -131,11 +131,7 @@ def move_to_joints(
                             f"joint target outside limits: {np.round(q_target, 3).tolist()}")
     t0 = arm.cell.time
     q_start = arm.command
-    vmax = arm.max_velocity * speed_scale
-    duration = float(np.max(MIN_JERK_PEAK * np.abs(q_target - q_start) / vmax))
-    n = max(1, int(np.ceil(duration / control_dt)))
-    s = min_jerk(np.arange(1, n + 1) / n)[:, None]
-    path = q_start + s * (q_target - q_start)
+    path = joint_waypoints(arm, q_start, q_target, speed_scale, control_dt)
     collisions, reason = follow_joint_path(arm, path, control_dt=control_dt, observer=observer,
                                            check_collisions=check_collisions)
     if collisions:
@@ -176,6 +172,29 @@ class CartesianPlan:
     reason: str = ""
 
 
+def joint_waypoints(arm: Arm, q_from: np.ndarray, q_to: np.ndarray, speed_scale: float,
+                    control_dt: float) -> np.ndarray:
+    """The control-step joint set-points (n, dof) [rad] of a minimum-jerk joint move from ``q_from`` to
+    ``q_to``, every joint's peak speed at most ``speed_scale`` times its velocity limit; the last is ``q_to``."""
+    vmax = arm.max_velocity * speed_scale
+    duration = float(np.max(MIN_JERK_PEAK * np.abs(q_to - q_from) / vmax))
+    n = max(1, int(np.ceil(duration / control_dt)))
+    s = min_jerk(np.arange(1, n + 1) / n)[:, None]
+    return q_from + s * (q_to - q_from)
+
+
+def line_waypoints(p0: np.ndarray, target: np.ndarray, turn: float, speed: float,
+                   control_dt: float) -> tuple[np.ndarray, np.ndarray]:
+    """The control-step waypoints of a straight tool line from ``p0`` to ``target`` [m] on a minimum-jerk
+    profile of peak speed ``speed`` [m/s] (and at most 1 rad/s for a ``turn`` [rad] of the tool): the path
+    fractions ``s`` (n,) and positions (n, 3), one per ``control_dt`` [s], the last at the target."""
+    length = float(np.linalg.norm(target - p0))
+    duration = max(MIN_JERK_PEAK * length / speed, MIN_JERK_PEAK * turn / 1.0, control_dt)
+    n = max(1, int(np.ceil(duration / control_dt)))
+    s = min_jerk(np.arange(1, n + 1) / n)
+    return s, p0 + s[:, None] * (target - p0)
+
+
 def plan_straight(
     arm: Arm,
     ik: IKSolver,
@@ -204,12 +223,9 @@ def plan_straight(
     ax = None if axis is None else check_array(axis, "axis", (3,))
     if rot_goal is None and ax is None and not position_only:
         rot_goal = r0
-    length = float(np.linalg.norm(target - p0))
     turn = rotation_angle(r0, rot_goal) if rot_goal is not None else 0.0
-    duration = max(MIN_JERK_PEAK * length / speed, MIN_JERK_PEAK * turn / 1.0, control_dt)
-    n = max(1, int(np.ceil(duration / control_dt)))
-    s = min_jerk(np.arange(1, n + 1) / n)
-    positions = p0 + s[:, None] * (target - p0)
+    s, positions = line_waypoints(p0, target, turn, speed, control_dt)
+    n = len(s)
     rotations = slerp_matrices(r0, rot_goal, s) if rot_goal is not None else None
     q_path = np.empty((n, arm.spec.dof))
     q_prev = q0
@@ -271,6 +287,8 @@ __all__ = [
     "Observer",
     "actuate_gripper",
     "follow_joint_path",
+    "joint_waypoints",
+    "line_waypoints",
     "min_jerk",
     "move_straight",
     "move_to_joints",

@@ -23,12 +23,12 @@ from dataclasses import dataclass
 import numpy as np
 
 from lfd.control.motion import (
-    MIN_JERK_PEAK,
     CartesianPlan,
     MotionResult,
     Observer,
     follow_joint_path,
-    min_jerk,
+    joint_waypoints,
+    line_waypoints,
     plan_straight,
     slerp_matrices,
     wait,
@@ -152,15 +152,6 @@ class PushResult:
     push_motion: MotionResult | None = None
 
 
-def _joint_path(arm: Arm, q_from: np.ndarray, q_to: np.ndarray, speed_scale: float,
-                control_dt: float) -> np.ndarray:
-    vmax = arm.max_velocity * speed_scale
-    duration = float(np.max(MIN_JERK_PEAK * np.abs(q_to - q_from) / vmax))
-    n = max(1, int(np.ceil(duration / control_dt)))
-    s = min_jerk(np.arange(1, n + 1) / n)[:, None]
-    return q_from + s * (q_to - q_from)
-
-
 def _dome_clearance(ik: IKSolver, path: np.ndarray, center: np.ndarray, samples: int = 25) -> float:
     """Smallest distance [m] of the sampled tool path to the dome centre (object position)."""
     idx = np.unique(np.linspace(0, len(path) - 1, min(samples, len(path))).astype(int))
@@ -252,11 +243,8 @@ def _line_closed_form(cf: UR10ClosedForm, arm: Arm, ik: IKSolver, target: np.nda
     waypoint solved in closed form on ``q_start``'s branch instead of by warm-started mink."""
     p0, r0 = ik.fk(q_start)
     turn = rotation_angle(r0, rotation)
-    length = float(np.linalg.norm(target - p0))
-    duration = max(MIN_JERK_PEAK * length / speed, MIN_JERK_PEAK * turn / 1.0, control_dt)
-    n = max(1, int(np.ceil(duration / control_dt)))
-    s = min_jerk(np.arange(1, n + 1) / n)
-    positions = p0 + s[:, None] * (target - p0)
+    s, positions = line_waypoints(p0, target, turn, speed, control_dt)
+    n = len(s)
     rotations = rotation if turn < 1e-6 else slerp_matrices(r0, rotation, s)
 
     def fail(i: int, why: str) -> CartesianPlan:
@@ -327,7 +315,7 @@ def _plan_lines(arm: Arm, ik: IKSolver, command: PushCommand, q0: np.ndarray, lo
         if not up.success:
             return PushPlan(False, command, reason=SKIP_DESCENT, detail=up.reason)
         q_above = up.q_path[-1]
-        path = _joint_path(arm, q0, q_above, speed_scale, control_dt)
+        path = joint_waypoints(arm, q0, q_above, speed_scale, control_dt)
         clearance = _dome_clearance(ik, path, command.position)
         if clearance > command.dome_radius:
             break
