@@ -191,7 +191,7 @@ def render_cloud(cell: Cell, camera: str, width: int = 320, height: int = 240, *
     pts = z[:, None] * world_rays(k, t[:3, :3])[v, u]
     pts += t[:3, 3]
     if box is not None:
-        keep = np.all((pts >= box[0]) & (pts <= box[1]), axis=1)
+        keep = in_box(pts, box[0], box[1])
         pts, v, u = pts[keep], v[keep], u[keep]
     return PointCloud(pts.astype(np.float32), rgb[v, u])
 
@@ -207,9 +207,12 @@ def passthrough(cloud: PointCloud, lower: npt.ArrayLike, upper: npt.ArrayLike) -
     """Keep the points inside the world-frame box ``lower`` (3,) .. ``upper`` (3,) [m]."""
     lo = check_array(lower, "lower", (3,))
     hi = check_array(upper, "upper", (3,))
-    p = cloud.points
-    keep = np.all((p >= lo) & (p <= hi), axis=1)
-    return cloud.select(keep)
+    return cloud.select(in_box(cloud.points, lo, hi))
+
+
+def in_box(points: np.ndarray, lower: np.ndarray, upper: np.ndarray) -> np.ndarray:
+    """(N,) bool: the points (N, 3) inside the axis-aligned box ``lower`` .. ``upper`` [m], bounds included."""
+    return np.all((points >= lower) & (points <= upper), axis=1)
 
 
 def remove_statistical_outliers(cloud: PointCloud, k: int = 8, std_ratio: float = 2.0) -> PointCloud:
@@ -386,6 +389,7 @@ __all__ = [
     "PointCloud",
     "VisionSystem",
     "estimate_position",
+    "in_box",
     "merge_clouds",
     "passthrough",
     "perturb_extrinsics",
