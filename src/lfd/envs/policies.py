@@ -98,19 +98,16 @@ class PlannerPolicy:
 
     def _fallback(self, xy: np.ndarray, goal: np.ndarray) -> tuple[float, float]:
         """The not excluded push whose predicted end is nearest the goal (ends inside the region first)."""
-        from lfd.tasks.push_to import in_region
+        from lfd.tasks.push_to import in_region, pushes_by_predicted_end
 
         cfg = self.config
-        th = np.repeat(cfg.thetas, len(cfg.distances))
-        d = np.tile(np.asarray(cfg.distances, dtype=float), len(cfg.thetas))
-        end = np.asarray(self.model.predict(np.tile(xy, (len(th), 1)), th, d if self.model.uses_distance else None),
-                         dtype=float).reshape(-1, 2)
-        cost = np.linalg.norm(end - goal, axis=1) + np.where(in_region(end, 0.05), 0.0, 10.0)
+        th, d, order = pushes_by_predicted_end(self.model, xy, goal, cfg.thetas, cfg.distances,
+                                               lambda end: in_region(end, 0.05))
         bad = {(round(float(a) % (2 * np.pi), 6), round(float(b), 6)) for a, b in self._excluded}
-        for k in np.argsort(cost):
+        for k in order:
             if (round(float(th[k]) % (2 * np.pi), 6), round(float(d[k]), 6)) not in bad:
                 return float(th[k]), float(d[k])
-        return float(th[int(np.argmin(cost))]), float(d[int(np.argmin(cost))])
+        return float(th[order[0]]), float(d[order[0]])
 
     def __call__(self, obs: dict[str, np.ndarray], info: dict[str, Any]) -> Any:
         from lfd.plan.push_planner import plan_pushes

@@ -273,6 +273,20 @@ def pushes_taken_near(history: list[tuple[np.ndarray, tuple[float, float]]], xy:
     return [key for start, key in history if float(np.linalg.norm(start - here)) <= radius]
 
 
+def pushes_by_predicted_end(model: PushEffectModel, xy: npt.ArrayLike, goal: np.ndarray, thetas: npt.ArrayLike,
+                            distances: Sequence[float], inside: Callable[[np.ndarray], np.ndarray]
+                            ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Every push (theta [rad], distance [m]) from ``xy`` ranked by where the model predicts it ends: those
+    ending ``inside`` (a mask over (N, 2) end points) first, then nearest the goal. Returns theta (N,),
+    distance (N,) and the ranking (N,) (indices, best first)."""
+    thetas, dists = np.asarray(thetas, dtype=float), np.asarray(distances, dtype=float)
+    th, d = np.repeat(thetas, len(dists)), np.tile(dists, len(thetas))
+    end = np.asarray(model.predict(np.tile(np.asarray(xy, dtype=float).reshape(2), (len(th), 1)), th,
+                                   d if model.uses_distance else None), dtype=float).reshape(-1, 2)
+    cost = np.linalg.norm(end - goal, axis=1) + np.where(inside(end), 0.0, 10.0)
+    return th, d, np.argsort(cost)
+
+
 def _push_back_candidates(ctx: Any, model: PushEffectModel, det: Any, goal: np.ndarray, cfg: PlannerConfig,
                           settings: Any, tries: int, rejected: list[str], arm_margin: float = 0.05
                           ) -> Iterator[tuple[Any, float, float]]:
@@ -281,14 +295,11 @@ def _push_back_candidates(ctx: Any, model: PushEffectModel, det: Any, goal: np.n
     ones go to ``rejected``."""
     from lfd.tasks.push_cycle import plan_cycle_push
 
-    th = np.repeat(cfg.thetas, len(cfg.distances))
-    d = np.tile(np.asarray(cfg.distances, dtype=float), len(cfg.thetas))
-    end = np.asarray(model.predict(np.tile(det.position[:2], (len(th), 1)), th,
-                                   d if model.uses_distance else None)).reshape(-1, 2)
-    cost = np.linalg.norm(end - goal, axis=1) + np.where(in_region_margins(end, 0.05, arm_margin), 0.0, 10.0)
+    th, d, order = pushes_by_predicted_end(model, det.position[:2], goal, cfg.thetas, cfg.distances,
+                                           lambda end: in_region_margins(end, 0.05, arm_margin))
     dead: set[float] = set()  # directions whose pre-push pose or approach failed (any length fails)
     n = 0
-    for k in np.argsort(cost):
+    for k in order:
         if n >= tries:
             return
         if round(float(th[k]), 6) in dead:
@@ -527,6 +538,7 @@ __all__ = [
     "make_feasibility",
     "mean_travel",
     "place_start",
+    "pushes_by_predicted_end",
     "pushes_taken_near",
     "planner_config",
     "push_to",
