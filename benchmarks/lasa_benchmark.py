@@ -2,7 +2,8 @@
 
 For every ``*.mat`` shape in the folder given by ``--lasa`` (or env ``LFD_LASA``): demos 1-4 train,
 5-7 test, every 2nd sample. ``--method seds``: K by GMM-BIC (up to 15), SEDS with the ``mse`` objective;
-``--method lpvds``: LPV-DS with a learned P (``lfd.learn.lpvds.fit_lpvds``, its K by BIC inside);
+``--method lpvds``: LPV-DS with a learned P (``lfd.learn.lpvds.fit_lpvds``, its K by BIC inside, library defaults
+incl. one round of rollout refinement; ``--refine 0``: without it);
 ``--method both`` (default): both on the same split. Per learner: RMSE, e_dot and DTWD on train and test
 demos; training time of one fit, wall and CPU (``time.process_time``; for SEDS at the chosen K; for LPV-DS
 including the K selection), with the machine's load average in the results (wall times measured next to other
@@ -46,6 +47,8 @@ from lfd.learn.lpvds import (  # noqa: E402
     DEFAULT_GATING_INITS,
     DEFAULT_GATING_TOL,
     DEFAULT_MAX_RATE,
+    DEFAULT_REFINE,
+    DEFAULT_REFINE_WEIGHT,
     DEFAULT_SPEED_FACTOR,
     DEFAULT_TUBE,
     LPVDSModel,
@@ -89,7 +92,7 @@ def _fit(method: str, X: np.ndarray, Xd: np.ndarray, att: np.ndarray, args: argp
     r = fit_lpvds(X, Xd, args.K, gating=args.gating, seed=args.seed, margin=args.margin,
                   max_rate=args.max_rate, speed_factor=args.speed_factor, direction_weight=args.direction_weight,
                   bic_subsample=args.lpv_bic_subsample, tube=args.tube, n_init=args.lpv_inits,
-                  em_tol=args.lpv_em_tol, attractor=att)
+                  em_tol=args.lpv_em_tol, refine=args.refine, refine_weight=args.refine_weight, attractor=att)
     cpu = time.process_time() - cpu0
     return r.model, r.K, r.time_s, {"train_cpu_s": cpu, "max_eig": r.max_eig, "p_violation": r.p_violation,
                                     "stiffness_bound": r.stiffness_bound, "iterations": r.iterations}
@@ -173,6 +176,10 @@ def main() -> int:
                     help="LPV-DS: relative EM tolerance of the gating (before: 1e-6 with --lpv-inits 1)")
     ap.add_argument("--tube", type=float, default=DEFAULT_TUBE,
                     help="LPV-DS: width of the tube of virtual samples (relative to rms|x|; 0: none)")
+    ap.add_argument("--refine", type=int, default=DEFAULT_REFINE,
+                    help="LPV-DS: rounds of the rollout refinement of the A_k (0: none, the fit before it)")
+    ap.add_argument("--refine-weight", type=float, default=DEFAULT_REFINE_WEIGHT,
+                    help="LPV-DS: weight of the rollout corrections relative to the samples")
     ap.add_argument("--init", default="ls", choices=["ls", "em"],
                     help="A_k initialisation: least squares under the EM gating (ls) or EM's own (em)")
     ap.add_argument("--gating-iter", type=int, default=None,
@@ -250,7 +257,8 @@ def main() -> int:
                      "lpvds": {"gating": args.gating, "margin": args.margin, "max_rate": args.max_rate,
                                "speed_factor": args.speed_factor, "direction_weight": args.direction_weight,
                                "bic_subsample": args.lpv_bic_subsample, "tube": args.tube,
-                               "gating_inits": args.lpv_inits, "gating_em_tol": args.lpv_em_tol}},
+                               "gating_inits": args.lpv_inits, "gating_em_tol": args.lpv_em_tol,
+                               "refine": args.refine, "refine_weight": args.refine_weight}},
     })
     cells = ["**mean**", "", f"{summary['baseline_mean_rmse_test'] or 0:.2f}",
              f"{summary['baseline_mean_edot_test'] or 0:.3f}", f"{summary['baseline_mean_dtwd_test'] or 0:.0f}"]

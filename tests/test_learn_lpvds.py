@@ -17,7 +17,17 @@ from lfd.cli import app
 from lfd.errors import DataFileError, InvalidInputError, TrainingError
 from lfd.learn import SEDSModel, fit_seds
 from lfd.learn.dynamical_system import DynamicalSystem, box_grid, load_ds
-from lfd.learn.lpvds import LPVDSModel, _p_from_params, _p_loss, fit_lpvds, fit_p, p_objective, solve_dynamics
+from lfd.learn.gmm import GaussianMixture
+from lfd.learn.lpvds import (
+    LPVDSModel,
+    _p_from_params,
+    _p_loss,
+    fit_lpvds,
+    fit_p,
+    p_objective,
+    rollout_corrections,
+    solve_dynamics,
+)
 
 
 def _linear_demos(A, starts, T=4.0, n=200):
@@ -53,7 +63,7 @@ def test_recovers_known_linear_system_1d():
     a = -0.7
     t = np.linspace(0, 5, 300)
     X = np.concatenate([3.0 * np.exp(a * t), -2.0 * np.exp(a * t)])[:, None]
-    res = fit_lpvds(X, a * X, K=1, speed_factor=None, tube=0.0)
+    res = fit_lpvds(X, a * X, K=1, speed_factor=None, tube=0.0, refine=0)
     np.testing.assert_allclose(res.model.A[0], [[a]], atol=1e-4)
     np.testing.assert_allclose(res.model.P, [[1.0]])
     assert res.rmse < 1e-3
@@ -62,12 +72,17 @@ def test_recovers_known_linear_system_1d():
 def test_recovers_known_linear_system_2d_seds_stable():
     A = np.array([[-1.0, 2.0], [-2.5, -1.5]])
     X, Xd = _linear_demos(A, [np.array([3.0, 1.0]), np.array([-2.0, 2.5]), np.array([0.5, -3.0])])
-    res = fit_lpvds(X, Xd, K=1, speed_factor=None, tube=0.0)
+    res = fit_lpvds(X, Xd, K=1, speed_factor=None, tube=0.0, refine=0)
     np.testing.assert_allclose(res.model.A[0], A, atol=2e-3)
     assert res.rmse < 1e-2 and res.max_eig < 0 and res.p_violation == 0.0
     # the default tube of virtual samples (width 0.05 rms|x|) biases a linear fit by O(tube^2) only
-    tubed = fit_lpvds(X, Xd, K=1, speed_factor=None)
+    tubed = fit_lpvds(X, Xd, K=1, speed_factor=None, refine=0)
     np.testing.assert_allclose(tubed.model.A[0], A, atol=2e-2)
+    # the rollout corrections pull back at the data's rate, not the system's: a bias of (A + I)(x_j - x) on
+    # each correction, small at their weight (default: tube and one refinement round)
+    default = fit_lpvds(X, Xd, K=1, speed_factor=None)
+    np.testing.assert_allclose(default.model.A[0], A, atol=4e-2)
+    assert default.max_eig < 0
 
 
 def test_learned_p_recovers_a_system_that_needs_it():
@@ -76,12 +91,13 @@ def test_learned_p_recovers_a_system_that_needs_it():
     assert np.linalg.eigvalsh(A + A.T).max() > 0
     starts = [np.array([np.cos(a), np.sin(a)]) * 3 for a in np.linspace(0, 2 * np.pi, 6, endpoint=False)]
     X, Xd = _linear_demos(A, starts, T=5.0)
-    res = fit_lpvds(X, Xd, K=1, speed_factor=None, max_rate=100.0, margin=0.01, tube=0.0)
+    res = fit_lpvds(X, Xd, K=1, speed_factor=None, max_rate=100.0, margin=0.01, tube=0.0, refine=0)
     P = res.model.P
     assert np.linalg.eigvalsh(A.T @ P + P @ A).max() < 0  # the true system is stable under the learned V
     assert p_objective(P, X, Xd) < 1e-8
     np.testing.assert_allclose(res.model.A[0], A, atol=2e-2)
-    identity = fit_lpvds(X, Xd, K=1, speed_factor=None, max_rate=100.0, margin=0.01, learn_p=False, tube=0.0)
+    identity = fit_lpvds(X, Xd, K=1, speed_factor=None, max_rate=100.0, margin=0.01, learn_p=False, tube=0.0,
+                         refine=0)
     assert identity.rmse > 10 * res.rmse
 
 
@@ -167,6 +183,63 @@ def test_contraction_rate_and_speed_bounds():
     Vc = capped.velocity(Q)
     assert np.all(np.einsum("ni,ij,nj->n", Q, capped.P, Vc) < 0)
     assert capped.rollout(Q[:50], max_steps=20_000, tol=0.1, keep_paths=False).converged.all()
+
+
+def test_rollout_corrections_follow_each_demo_in_order():
+    # Two L-shaped demos stacked (along x, then down y to the origin), and a field that cuts every corner
+    # (A = -I, straight to the target): the matched sample of each rollout only moves forward, by at most
+    # the arc length the state can travel per step, and never into the other demo; each target is the
+    # matched demo velocity plus the pull back onto it.
+    t = np.linspace(0.0, 1.0, 100)
+    leg1 = np.stack([3.0 - 2.0 * t, np.full_like(t, 2.0)], axis=1)
+    leg2 = np.stack([np.full_like(t, 1.0), 2.0 - 2.0 * t], axis=1)
+    demo = np.vstack([leg1, leg2[1:]]) - [1.0, 0.0]
+    vel = np.gradient(demo, 0.01, axis=0)
+    Xn = np.vstack([demo, demo * [1.0, -1.0]])
+    Vn = np.vstack([vel, vel * [1.0, -1.0]])
+    n1 = len(demo)
+    gmm = GaussianMixture(np.ones(1), np.zeros((1, 2)), np.eye(2)[None] * 4.0)
+    An = -np.eye(2)[None]
+    S, T, J = rollout_corrections(gmm, An, Xn, Vn, np.random.default_rng(0), n_starts=60, n_steps=20,
+                                  horizon=0.5, width=0.1, gain=0.7)
+    Jr = J.reshape(20, 60)
+    assert (np.diff(Jr, axis=0) >= 0).all()
+    first = Jr[0] < n1
+    assert ((Jr < n1) == first).all()  # every rollout stays on its own demo
+    arc = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(Xn, axis=0), axis=1))])
+    reach = 3.0 * (0.5 / 20) * np.linalg.norm(Vn, axis=1).max()
+    assert (np.diff(arc[Jr], axis=0) <= reach + 1e-12).all()
+    np.testing.assert_allclose(T, Vn[J] + 0.7 * (Xn[J] - S))
+    # the states are the field's own forward-Euler rollout: each step moves by dt * (-x)
+    Sr = S.reshape(20, 60, 2)
+    np.testing.assert_allclose(Sr[1:], Sr[:-1] * (1.0 - 0.5 / 20), atol=1e-12)
+
+
+def test_sample_weight_equals_repeating_samples():
+    # weight sqrt(3) on a sample's residual is the same problem as that sample three times (the objective only
+    # scales, the ridge with it)
+    rng = np.random.default_rng(4)
+    X = rng.standard_normal((40, 2))
+    V = -X + 0.3 * rng.standard_normal((40, 2))
+    H = rng.dirichlet([1.0, 1.0], size=40)
+    w = np.ones(40)
+    w[:5] = np.sqrt(3.0)
+    rep = np.concatenate([np.arange(40), np.arange(5), np.arange(5)])
+    Aw, _ = solve_dynamics(X, V, H, np.eye(2), 0.05, 10.0, 10.0, sample_weight=w, tol=1e-10, max_iter=20000)
+    Ar, _ = solve_dynamics(X[rep], V[rep], H[rep], np.eye(2), 0.05, 10.0, 10.0, tol=1e-10, max_iter=20000)
+    np.testing.assert_allclose(Aw, Ar, atol=1e-6)
+
+
+def test_refinement_is_optional_and_validated():
+    A = np.array([[-1.0, 2.0], [-2.5, -1.5]])
+    X, Xd = _linear_demos(A, [np.array([3.0, 1.0]), np.array([-2.0, 2.5])])
+    plain = fit_lpvds(X, Xd, K=2, refine=0)
+    zero_weight = fit_lpvds(X, Xd, K=2, refine_weight=0.0)
+    np.testing.assert_array_equal(plain.model.A, zero_weight.model.A)
+    refined = fit_lpvds(X, Xd, K=2)
+    assert refined.model.metadata["refine"] == 1 and refined.max_eig < 0
+    with pytest.raises(InvalidInputError):
+        fit_lpvds(X, Xd, K=2, refine=-1)
 
 
 def test_fista_matches_the_unconstrained_optimum_when_inactive():

@@ -25,6 +25,12 @@ Three steps, each a small problem of its own:
    accelerated projected gradient (FISTA) to its global optimum. The fit also sees virtual samples in a
    thin tube around the demonstrations whose velocity points back to them (``tube``), so that the field
    beside the data follows the demonstrations instead of extrapolating one component.
+4. **Rollout refinement** (``refine``, one round by default): the field is rolled out for a short time from
+   displaced training samples, every visited state gets the velocity of the demonstration sample it has
+   progressed to plus a pull back onto it (:func:`rollout_corrections`), and step 3 is solved again on the
+   samples plus these corrections. Trajectory error comes from where the field's *own* rollouts go (corner
+   cutting, starts outside the demonstrations), which the velocity error at the demonstrated states does not
+   see; the refit stays the same convex problem over the same set, so the guarantees below are unchanged.
 
 Guarantees of every fitted model (checked by :meth:`LPVDSModel.check_stability`):
 
@@ -76,6 +82,14 @@ DEFAULT_TUBE = 0.05
 DEFAULT_GATING_INITS = 3
 #: Default relative EM tolerance of the gating (mean log-likelihood gain).
 DEFAULT_GATING_TOL = 1e-4
+#: Default rounds of the rollout refinement of the A_k (:func:`rollout_corrections`; 0: none).
+DEFAULT_REFINE = 1
+#: Default total weight of the rollout corrections, relative to the (tube-augmented) samples' weight.
+DEFAULT_REFINE_WEIGHT = 0.25
+#: Default displacement of the refinement rollouts' starts (relative to rms|x|).
+DEFAULT_REFINE_WIDTH = 0.15
+#: Default duration of the refinement rollouts (in units of rms|x| / rms|xdot|).
+DEFAULT_REFINE_HORIZON = 0.5
 
 
 # ----------------------------------------------------------------------------------------------------
@@ -454,6 +468,7 @@ def solve_dynamics(
     ridge: float = 1e-4,
     max_iter: int = 3000,
     tol: float = 1e-6,
+    sample_weight: np.ndarray | None = None,
 ) -> tuple[np.ndarray, int]:
     """The A_k (normalised units) minimising ``1/(2N) sum_n |sum_k h_nk A_k x_n - xdot_n|^2 +
     ridge/2 sum_k |A'_k + I|^2`` subject to the constraints of the module docstring, by FISTA with restarts.
@@ -465,6 +480,8 @@ def solve_dynamics(
         c, m, s: rate, stiffness and skew bounds (normalised units, 0 < c <= m).
         ridge: pull towards ``A'_k = -I`` (the data's own rate), relative to the features' scale; it only
             matters for components with little data.
+        sample_weight: per-sample factors (N,) on the residuals (the squared error of sample n counts
+            ``sample_weight[n]^2`` times); None: all 1.
 
     Returns:
         A (K, d, d) in x coordinates, and the iterations used.
@@ -474,8 +491,12 @@ def solve_dynamics(
     R, Ri = _sqrtm_spd(P)
     Y = Xn @ R
     Z = (H[:, :, None] * Y[:, None, :]).reshape(N, K * d)
+    Vw = Vn
+    if sample_weight is not None:
+        Z = Z * sample_weight[:, None]
+        Vw = Vn * sample_weight[:, None]
     G = Z.T @ Z / N
-    C = Z.T @ Vn / N
+    C = Z.T @ Vw / N
     lam_r = float(ridge * np.trace(G) / (K * d))
     W0 = np.tile(-np.eye(d), (K, 1))
     Ri2 = Ri @ Ri
@@ -516,6 +537,74 @@ def solve_dynamics(
     return Ri @ Ap @ R, it
 
 
+def _field_n(gmm: GaussianMixture, An: np.ndarray, X: np.ndarray, vmax: float | None) -> np.ndarray:
+    """``sum_k h_k(x) A_k x`` (normalised units), capped at ``vmax``: the fitted field before it is a model."""
+    V = np.einsum("nk,kij,nj->ni", gmm.predict_proba(X), An, X)
+    return V if vmax is None else cap_speed(V, vmax)
+
+
+def rollout_corrections(
+    gmm: GaussianMixture,
+    An: np.ndarray,
+    Xn: np.ndarray,
+    Vn: np.ndarray,
+    rng: np.random.Generator,
+    *,
+    max_speed: float | None = None,
+    width: float = 0.15,
+    horizon: float = 0.5,
+    n_starts: int = 200,
+    n_steps: int = 20,
+    gain: float = 1.0,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Corrective samples on the field's own rollouts (data aggregation in the manner of DAgger, Ross et al.
+    2011): where the fitted field actually takes the state near the demonstrations, which velocity leads
+    back onto them.
+
+    ``n_starts`` training samples are drawn (seeded ``rng``), displaced by Gaussian noise of standard deviation
+    ``width``, and rolled out by forward Euler for ``horizon`` (``n_steps`` steps). Each visited state ``x`` is
+    matched to a demonstration sample ``j`` by *monotone progress* along the stacked samples: from the
+    rollout's origin sample, each step moves ``j`` forward to the nearest sample within the arc length the
+    state can travel in that step (3 x the fastest speed times the step, at most 64 samples; never backwards,
+    and never across the jump from one demonstration's end to the next one's start), so a rollout that cuts a
+    corner or drifts towards a neighbouring stroke keeps its own stroke's correspondence (nearest-sample
+    matching in space taught such fields to cut the corner). Its target velocity is ``xdot_j + gain (x_j - x)``:
+    the demonstration's velocity plus the tube's pull back onto it.
+
+    Args:
+        gmm: the gating (normalised positions).
+        An: the current linear systems (K, d, d), normalised units.
+        Xn, Vn: training positions and velocities in their stacked order (N, d), normalised.
+        max_speed: the field's speed cap (normalised; None: none).
+        width, horizon: start displacement (relative to rms|x|) and rollout duration (in units of
+            ``rms|x| / rms|xdot|``).
+
+    Returns:
+        states (n_starts n_steps, d), their target velocities (same shape), and the matched sample indices.
+    """
+    N, d = Xn.shape
+    M = min(int(n_starts), N)
+    idx = rng.choice(N, size=M, replace=False)
+    x = Xn[idx] + float(width) * rng.standard_normal((M, d))
+    dt = float(horizon) / int(n_steps)
+    arc = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(Xn, axis=0), axis=1))])
+    vtop = float(np.linalg.norm(Vn, axis=1).max()) if max_speed is None else float(max_speed)
+    reach = 3.0 * dt * vtop
+    offsets = np.arange(64)
+    j = idx.copy()
+    states, matches = [], []
+    for _ in range(int(n_steps)):
+        x = x + dt * _field_n(gmm, An, x, max_speed)
+        cand = np.minimum(j[:, None] + offsets[None, :], N - 1)
+        dist = np.linalg.norm(Xn[cand] - x[:, None, :], axis=2)
+        dist[(arc[cand] - arc[j][:, None]) > reach] = np.inf
+        j = cand[np.arange(M), dist.argmin(axis=1)]
+        states.append(x)
+        matches.append(j)
+    S, J = np.vstack(states), np.concatenate(matches)
+    return S, Vn[J] + float(gain) * (Xn[J] - S), J
+
+
 def fit_lpvds(
     X: npt.ArrayLike,
     Xd: npt.ArrayLike,
@@ -538,6 +627,11 @@ def fit_lpvds(
     n_tube: int = 2,
     n_init: int = DEFAULT_GATING_INITS,
     em_tol: float = DEFAULT_GATING_TOL,
+    refine: int = DEFAULT_REFINE,
+    refine_weight: float = DEFAULT_REFINE_WEIGHT,
+    refine_width: float = DEFAULT_REFINE_WIDTH,
+    refine_horizon: float = DEFAULT_REFINE_HORIZON,
+    refine_starts: int = 200,
 ) -> LPVDSResult:
     """Fit an LPV-DS with a learned quadratic Lyapunov function.
 
@@ -565,6 +659,14 @@ def fit_lpvds(
             and back towards them at ``tube_gain`` times the data's rate, instead of whatever the nearest
             component extrapolates. 0: the samples alone. Costs a bias of order ``tube^2`` on exactly linear
             data. The noise is seeded by ``seed``.
+        refine: rounds of rollout refinement: the A_k are refitted (same convex problem, same constraints, so
+            stability still holds by construction) to the samples plus corrective samples on the current
+            field's own rollouts (:func:`rollout_corrections`: ``refine_starts`` rollouts of ``refine_horizon``
+            from training samples displaced by ``refine_width``; each state's target is the velocity of the
+            demonstration sample it has progressed to plus ``tube_gain`` times the pull back onto it). The tube
+            teaches the field beside the demonstrations where noise puts the state; this teaches it where the
+            field itself goes (cutting corners, drifting off at starts outside the demonstrations). 0: none.
+        refine_weight: total weight of the corrections relative to the samples'.
 
     Returns:
         an :class:`LPVDSResult` whose model has passed :meth:`LPVDSModel.check_stability`.
@@ -602,6 +704,19 @@ def fit_lpvds(
         Vs = np.vstack([Vn, *(Vn - tube_gain * e for e in E)])
     H = gmm.predict_proba(Xs)
     An, iters = solve_dynamics(Xs, Vs, H, P, eps, m, s, max_iter=max_iter)
+    if refine < 0 or refine_weight < 0:
+        raise InvalidInputError(f"refine and refine_weight: expected >= 0, got {refine}, {refine_weight}")
+    if refine > 0 and refine_weight > 0:
+        vmax_n = None if speed_factor is None else check_positive(speed_factor, "speed_factor") * float(
+            np.linalg.norm(Vn, axis=1).max())
+        rng_r = np.random.default_rng(seed + 1)
+        for _ in range(int(refine)):
+            Xr, Vr, _ = rollout_corrections(gmm, An, Xn, Vn, rng_r, max_speed=vmax_n, width=refine_width,
+                                            horizon=refine_horizon, n_starts=refine_starts, gain=tube_gain)
+            w = np.concatenate([np.ones(len(Xs)), np.full(len(Xr), np.sqrt(refine_weight * len(Xs) / len(Xr)))])
+            Xa = np.vstack([Xs, Xr])
+            An, iters = solve_dynamics(Xa, np.vstack([Vs, Vr]), gmm.predict_proba(Xa), P, eps, m, s,
+                                       max_iter=max_iter, sample_weight=w)
     A = (sv / sx) * An
     vmax = None
     if speed_factor is not None:
@@ -616,7 +731,8 @@ def fit_lpvds(
                             "max_rate": -1.0 if max_rate is None else float(max_rate),
                             "stiffness_bound": stiff, "speed_factor": -1.0 if speed_factor is None else
                             float(speed_factor), "direction_weight": float(direction_weight),
-                            "learn_p": bool(learn_p), "p_violation": viol, "iterations": iters}
+                            "learn_p": bool(learn_p), "p_violation": viol, "iterations": iters,
+                            "refine": int(refine), "refine_weight": float(refine_weight)}
     if min_rate is not None:
         meta["min_rate"] = float(min_rate)
     model = LPVDSModel(gmm.priors, sx * gmm.means, sx * sx * gmm.covariances, A, P, att, vmax, meta)
@@ -636,6 +752,10 @@ __all__ = [
     "DEFAULT_GATING_TOL",
     "DEFAULT_MARGIN",
     "DEFAULT_MAX_RATE",
+    "DEFAULT_REFINE",
+    "DEFAULT_REFINE_HORIZON",
+    "DEFAULT_REFINE_WEIGHT",
+    "DEFAULT_REFINE_WIDTH",
     "DEFAULT_SPEED_FACTOR",
     "DEFAULT_TUBE",
     "GATINGS",
@@ -646,5 +766,6 @@ __all__ = [
     "fit_lpvds",
     "fit_p",
     "p_objective",
+    "rollout_corrections",
     "solve_dynamics",
 ]
