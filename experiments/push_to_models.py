@@ -1,13 +1,17 @@
-"""The push-to models (issue 11): one push-frame linear model per object over the full and the short pushes.
+"""The push-to models (issue 11): one push-frame linear model per object over the full, short and nudge pushes.
 
-The push datasets of ``data/push_planning/pushes/<object>_<surface>/`` cover commanded lengths of 2-12 cm;
-``data/push_planning/pushes_short/<object>_<surface>/`` adds 0.5-4 cm pushes (the last, corrective push of a
-plan: the shortest push still moves the object by its radius plus its slide, 5-8 cm). ``lfd train-push``
-trains one model per file, so this script fits the same model (``--features push-frame --model linear
---distance yes``) on both files of an object together, scores it by 5-fold cross-validation (all rows and
-per band of commanded length) and writes ``<out>/<object>_<surface>/model.h5`` and ``<out>/metrics.json``.
+The push datasets of ``data/push_planning/pushes/<object>_<surface>/`` cover commanded lengths of 2-12 cm past
+the object's centre; ``pushes_short/`` adds 0.5-4 cm pushes (the shortest push through the centre still moves
+the object by its radius plus its slide, 5-8 cm) and ``pushes_nudge/`` -5 to 0.5 cm ones (the tool stops before
+the centre: the last, corrective push of a plan, 1-5 cm). ``lfd train-push`` trains one model per file, so this
+script fits the same model (``--features push-frame --model linear --distance yes``) on the files of an object
+together, scores it by 5-fold cross-validation (all rows and per band of commanded length) and writes
+``<out>/<object>_<surface>/model.h5`` (its metadata records the length range, which bounds the push lengths
+``push-to`` plans with) and ``<out>/metrics.json``.
 
-    python experiments/push_to_models.py          # -> data/push_planning/models/push-frame_linear_short/
+    python experiments/push_to_models.py     # -> data/push_planning/models/push-frame_linear_nudge/
+    python experiments/push_to_models.py --sets pushes pushes_short \
+        --out data/push_planning/models/push-frame_linear_short   # the previous models (lengths >= 0.5 cm)
 """
 
 from __future__ import annotations
@@ -20,27 +24,31 @@ from pathlib import Path
 import numpy as np
 
 SETS = ("brick_wood", "duck_rubber", "ball_rubber")
-BANDS = ((0.0, 0.02), (0.02, 0.045), (0.045, 0.07), (0.07, 0.095), (0.095, 0.121))
+BANDS = ((-0.06, -0.01), (-0.01, 0.0), (0.0, 0.02), (0.02, 0.045), (0.045, 0.07), (0.07, 0.095), (0.095, 0.121))
 
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--data", default="data/push_planning")
-    ap.add_argument("--out", default="data/push_planning/models/push-frame_linear_short")
+    ap.add_argument("--sets", nargs="+", default=["pushes", "pushes_short", "pushes_nudge"],
+                    help="dataset folders under --data, each with <object>_<surface>/pushes.h5")
+    ap.add_argument("--out", default="data/push_planning/models/push-frame_linear_nudge")
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--folds", type=int, default=5)
     args = ap.parse_args(argv)
 
     from lfd.io.push_dataset import PushArrays, stack_pushes
     from lfd.io.push_models import save_push_model
+    from lfd.learn.push_effect import DISTANCE_RANGE_META
     from lfd.learn.push_regression import PushRegressorBase
     from lfd.tasks.push_training import fit_model, fold_indices, score
 
     out = Path(args.out)
     summary: dict = {"seed": args.seed, "folds": args.folds, "model": "push-frame linear, distance as input",
+                     "sets": list(args.sets),
                      "objects": {}}
     for key in SETS:
-        files = [Path(args.data) / "pushes" / key / "pushes.h5", Path(args.data) / "pushes_short" / key / "pushes.h5"]
+        files = [Path(args.data) / name / key / "pushes.h5" for name in args.sets]
         parts = [stack_pushes(f) for f in files]
         allr = PushArrays.concat(parts)
 
@@ -64,7 +72,8 @@ def main(argv: list[str] | None = None) -> int:
                 bands[f"{lo:.3f}-{hi:.3f}"] = {"n": int(k.sum()), "cv_rmse_m": float(np.sqrt(np.mean(err[k] ** 2))),
                                                "mean_travel_m": float(travel.mean())}
         model = fit(allr)
-        meta = {"datasets": [str(f) for f in files], "counts": allr.counts, "n_train": len(allr)}
+        meta = {"datasets": [str(f) for f in files], "counts": allr.counts, "n_train": len(allr),
+                DISTANCE_RANGE_META: [float(allr.distance.min()), float(allr.distance.max())]}
         path = save_push_model(out / key / "model.h5", model, seed=args.seed, meta=meta)
         summary["objects"][key] = {"rows": len(allr), "cv_rmse_m": float(np.sqrt(np.mean(err ** 2))),
                                    "in_sample": score(model, allr), "bands": bands, "model_file": str(path),

@@ -22,7 +22,7 @@ def test_trial_distance_is_seeded_and_inside_the_range():
     assert CollectionConfig("brick", "wood", 5, "x.h5").trial_distance(7) == 0.10  # fixed without a range
 
 
-@pytest.mark.parametrize("bad", [(0.0, 0.1), (0.12, 0.04), (0.05, 0.5)])
+@pytest.mark.parametrize("bad", [(-0.1, 0.1), (0.12, 0.04), (0.05, 0.5)])
 def test_bad_distance_ranges_are_refused(bad):
     with pytest.raises(InvalidInputError, match="distance range"):
         CollectionConfig("brick", "wood", 5, "x.h5", distance_range=bad).validate()

@@ -3,7 +3,8 @@
 Every baseline, regressor and the planners meet here. Frames and units: positions are on the table in
 the **world** frame [m]; ``theta`` is the push direction about the vertical [rad] (0 = world +x);
 ``distance`` is the commanded push length [m] (the tool's travel past the object's start centre; the
-study's 10 cm). A model that does not use the push length ignores it.
+study's 10 cm; negative: the tool stops that far *before* the centre, so it moves the object by less than
+its radius). A model that does not use the push length ignores it.
 """
 
 from __future__ import annotations
@@ -15,6 +16,11 @@ import numpy.typing as npt
 
 #: The study's push length [m].
 DEFAULT_PUSH_DISTANCE = 0.10
+#: The shortest commanded push [m]: the tool stops 6 cm before the object's centre (it meets an object of
+#: radius r at about -r; shorter commands only nudge it). The push line from 10 cm behind stays >= 4 cm.
+MIN_PUSH_DISTANCE = -0.06
+#: key of a trained model's metadata (``model.extra``) holding the [min, max] push length of its training data [m]
+DISTANCE_RANGE_META = "distance_range_m"
 
 
 @runtime_checkable
@@ -42,4 +48,16 @@ class PushEffectModel(Protocol):
         ...
 
 
-__all__ = ["DEFAULT_PUSH_DISTANCE", "PushEffectModel"]
+def trained_distance_range(model: object) -> tuple[float, float] | None:
+    """The [min, max] commanded push length [m] of ``model``'s training data, if its metadata records it
+    (:data:`DISTANCE_RANGE_META` in ``model.extra``), else None."""
+    extra = getattr(model, "extra", None)
+    rng = extra.get(DISTANCE_RANGE_META) if isinstance(extra, dict) else None
+    if rng is None:
+        return None
+    lo, hi = (float(v) for v in rng)
+    return (lo, hi) if np.isfinite(lo) and np.isfinite(hi) and lo <= hi else None
+
+
+__all__ = ["DEFAULT_PUSH_DISTANCE", "DISTANCE_RANGE_META", "MIN_PUSH_DISTANCE", "PushEffectModel",
+           "trained_distance_range"]

@@ -40,7 +40,7 @@ import numpy as np
 import numpy.typing as npt
 
 from lfd.errors import InvalidInputError, TrainingError
-from lfd.learn.push_effect import DEFAULT_PUSH_DISTANCE
+from lfd.learn.push_effect import DEFAULT_PUSH_DISTANCE, MIN_PUSH_DISTANCE
 
 PHI_SETS = ("phi0", "phi1", "phi2", "phi3")
 FEATURE_SETS = (*PHI_SETS, "push-frame", "push-frame-yaw")
@@ -73,7 +73,8 @@ def check_inputs(start_xy: npt.ArrayLike, theta: npt.ArrayLike, distance: npt.Ar
     input was a single push (start (2,), scalar theta).
 
     Raises:
-        InvalidInputError: wrong shapes, mismatched lengths, NaN/inf, or a negative distance.
+        InvalidInputError: wrong shapes, mismatched lengths, NaN/inf, or a distance below
+            :data:`~lfd.learn.push_effect.MIN_PUSH_DISTANCE`.
     """
     s = np.asarray(start_xy, dtype=float)
     single = s.ndim == 1
@@ -94,8 +95,9 @@ def check_inputs(start_xy: npt.ArrayLike, theta: npt.ArrayLike, distance: npt.Ar
             d = np.full(len(s), d[0])
         if len(d) != len(s):
             raise InvalidInputError(f"distance: expected {len(s)} push lengths, got {len(d)}")
-        if np.any(d < 0):
-            raise InvalidInputError("distance: push lengths must be >= 0 [m]")
+        if np.any(d < MIN_PUSH_DISTANCE - 1e-12):
+            raise InvalidInputError(f"distance: push lengths must be >= {MIN_PUSH_DISTANCE} m (the tool stopping "
+                                    f"{-MIN_PUSH_DISTANCE * 100:.0f} cm before the object's centre)")
     for name, a in (("start_xy", s), ("theta", t), ("distance", d)):
         if not np.all(np.isfinite(a)):
             raise InvalidInputError(f"{name}: contains NaN or inf")

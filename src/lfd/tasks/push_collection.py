@@ -35,6 +35,7 @@ import numpy as np
 
 from lfd.errors import DataFileError, InvalidInputError
 from lfd.io.push_dataset import PushDataset, TrialRecord
+from lfd.learn.push_effect import MIN_PUSH_DISTANCE
 from lfd.parallel import BackendOptions, WorkerPool, WorkerSpec
 
 OBJECT_NAMES = ("ball", "duck", "brick")
@@ -45,6 +46,8 @@ IMAGE_CAMERAS = ("ur10_wrist", "side")
 CONTROL_DT = 0.01
 #: Longest push length accepted [m] (the tool must stay on the table and in the arm's reach).
 MAX_PUSH_DISTANCE = 0.20
+#: the push IK seeds' wrist changes from the arm's seed pose: (wrist 1 offset, wrist 3 angle) [rad]
+PUSH_SEED_WRISTS = ((0.0, 0.0), (0.0, np.pi / 2), (0.8, 0.0), (0.0, -np.pi / 2))
 
 
 @dataclass(frozen=True)
@@ -92,9 +95,10 @@ class CollectionConfig:
             raise InvalidInputError("vision_hz must be > 0 and image_hz >= 0")
         if self.distance_range is not None:
             lo, hi = (float(v) for v in self.distance_range)
-            if not 0.0 < lo <= hi <= MAX_PUSH_DISTANCE:
-                raise InvalidInputError(f"distance range {lo} .. {hi} m: expected 0 < min <= max <= "
-                                        f"{MAX_PUSH_DISTANCE} m")
+            if not MIN_PUSH_DISTANCE <= lo <= hi <= MAX_PUSH_DISTANCE:
+                raise InvalidInputError(f"distance range {lo} .. {hi} m: expected {MIN_PUSH_DISTANCE} <= min <= "
+                                        f"max <= {MAX_PUSH_DISTANCE} m (negative: the tool stops before the "
+                                        "object's centre)")
         return self
 
     def trial_distance(self, index: int) -> float:
@@ -195,14 +199,19 @@ class TrialContext:
 
     def push_seeds(self, target: np.ndarray) -> list[np.ndarray]:
         """IK seeds for a UR-10 push at ``target``: the seed pose turned about the pan joint to face it."""
+        return list(self.push_seeds_batch(np.asarray(target, dtype=float)[None])[0])
+
+    def push_seeds_batch(self, targets: np.ndarray) -> np.ndarray:
+        """:meth:`push_seeds` of many targets (N, 3) [m, world]: (N, 4, 6) [rad]."""
+        t = np.atleast_2d(np.asarray(targets, dtype=float))
         axis = self.scene.ARM_AXIS_XY
-        phi = float(np.arctan2(target[1] - axis[1], target[0] - axis[0]))
+        phi = np.arctan2(t[:, 1] - axis[1], t[:, 0] - axis[0])
         pan = (self._seed_azimuth - phi + np.pi) % (2 * np.pi) - np.pi
-        seeds = []
-        for dw1, w3 in ((0.0, 0.0), (0.0, np.pi / 2), (0.8, 0.0), (0.0, -np.pi / 2)):
-            q = np.array(self.arm.spec.ik_seed, dtype=float)
-            q[0], q[3], q[5] = pan, q[3] + dw1, w3
-            seeds.append(q)
+        seeds = np.tile(np.asarray(self.arm.spec.ik_seed, dtype=float), (len(t), len(PUSH_SEED_WRISTS), 1))
+        seeds[:, :, 0] = pan[:, None]
+        for j, (dw1, w3) in enumerate(PUSH_SEED_WRISTS):
+            seeds[:, j, 3] += dw1
+            seeds[:, j, 5] = w3
         return seeds
 
     def camera_info(self) -> dict[str, dict[str, Any]]:

@@ -7,7 +7,9 @@ Given the object at (X, Y, Z) [m, world], a direction ``theta`` [rad] and a dist
    5 cm dome around the object out of the approach planning; here the arm first makes a joint move
    to a point ``safe_height`` above the pre-push point (the sampled tool path of that move is
    checked against the dome and the height raised if it enters it), then descends straight down.
-2. **Push**: a straight tool line through the object to (X + D cos theta, Y + D sin theta, Z).
+2. **Push**: a straight tool line through the object to (X + D cos theta, Y + D sin theta, Z). A negative
+   D (down to :data:`~lfd.learn.push_effect.MIN_PUSH_DISTANCE`) stops the tool before the object's centre:
+   a short, corrective push that moves the object by less than its radius.
 3. **Retreat**: straight up by ``safe_height``.
 
 Everything is planned before anything moves (:func:`plan_push`, inspectable on its own); a push
@@ -33,11 +35,13 @@ from lfd.control.motion import (
     slerp_matrices,
     wait,
 )
+from lfd.errors import InvalidInputError
+from lfd.learn.push_effect import MIN_PUSH_DISTANCE
 from lfd.robots.arm import Arm
 from lfd.robots.ik import IKSolver
 from lfd.robots.ur10 import BRANCH_WEIGHTS, UR10ClosedForm, wrap_toward
 from lfd.sim.transforms import rotation_angle, rpy_to_matrix
-from lfd.validation import check_array, check_positive
+from lfd.validation import check_array
 
 #: The study's push orientation: roll pi, pitch pi/4 (tool tilted 45 deg down), yaw = direction.
 PUSH_ROLL = np.pi
@@ -58,6 +62,8 @@ LENGTH_INDEPENDENT_SKIPS = (SKIP_APPROACH_IK, SKIP_APPROACH_DOME, SKIP_DESCENT)
 #: How :func:`plan_push` solves poses: ``auto`` (closed form when the arm is the UR-10, else
 #: iterative), ``closed_form`` (required), ``iterative`` (mink at every waypoint, as before issue 13).
 IK_METHODS = ("auto", "closed_form", "iterative")
+#: shortest push line [m] from the pre-push point (a shorter one does not reach speed before contact)
+MIN_PUSH_LINE = 0.02
 
 
 def push_rotation(theta: float) -> np.ndarray:
@@ -72,7 +78,8 @@ class PushCommand:
     Attributes:
         position: object position (3,) [m, world] (the push height is its z).
         theta: push direction [rad] about the world z axis.
-        distance: how far past the object's centre the tool goes [m] (the study: 0.10).
+        distance: how far past the object's centre the tool goes [m] (the study: 0.10); negative: the tool
+            stops that far before the centre (>= ``MIN_PUSH_DISTANCE``, and the line stays >= 2 cm long).
         approach_offset: pre-push distance behind the object [m] (the study: 0.10).
         safe_height: approach/retreat height above the push line [m].
         dome_radius: radius of the keep-out dome around the object during the approach [m].
@@ -168,6 +175,17 @@ def closed_form_for(ik: IKSolver) -> UR10ClosedForm | None:
     return _CLOSED_FORMS[ik]
 
 
+def check_push_distance(command: PushCommand) -> float:
+    """The command's push length [m] if it is finite, >= :data:`MIN_PUSH_DISTANCE` and leaves a push line of
+    at least 2 cm from the pre-push point; else :class:`~lfd.errors.InvalidInputError`."""
+    d = float(command.distance)
+    if not np.isfinite(d) or d < MIN_PUSH_DISTANCE - 1e-12 or command.approach_offset + d < MIN_PUSH_LINE - 1e-12:
+        raise InvalidInputError(f"distance: expected a push length >= {MIN_PUSH_DISTANCE} m past the object's "
+                                f"centre with a push line >= {MIN_PUSH_LINE} m from {command.approach_offset} m "
+                                f"behind it, got {command.distance}")
+    return d
+
+
 def plan_push(arm: Arm, ik: IKSolver, command: PushCommand, *, q_start: np.ndarray | None = None,
               seeds: list[np.ndarray] | None = None, speed_scale: float = 0.5,
               control_dt: float = 0.01, method: str = "auto") -> PushPlan:
@@ -183,7 +201,7 @@ def plan_push(arm: Arm, ik: IKSolver, command: PushCommand, *, q_start: np.ndarr
     line solved at once; each joint vector is verified by forward kinematics and refined by mink
     only if it misses the solver's tolerances. ``iterative`` solves every waypoint with mink.
     """
-    check_positive(command.distance, "distance")
+    check_push_distance(command)
     if method not in IK_METHODS:
         raise ValueError(f"unknown IK method '{method}'. Available methods: {list(IK_METHODS)}")
     q0 = arm.command if q_start is None else check_array(q_start, "q_start", (arm.spec.dof,))

@@ -35,17 +35,23 @@ import numpy as np
 import numpy.typing as npt
 
 from lfd.errors import InvalidInputError, UnreachableError
-from lfd.learn.push_effect import DEFAULT_PUSH_DISTANCE, PushEffectModel
+from lfd.learn.push_effect import (
+    DEFAULT_PUSH_DISTANCE,
+    MIN_PUSH_DISTANCE,
+    PushEffectModel,
+    trained_distance_range,
+)
 from lfd.plan.push_graph import Feasibility, push_directions
 from lfd.plan.push_planner import PLANNERS, PlannerConfig, plan_pushes
 from lfd.sim import ur10_scene
 from lfd.tasks.push_collection import OBJECT_NAMES, SURFACE_NAMES
 from lfd.tasks.push_primitive import LENGTH_INDEPENDENT_SKIPS
 
-#: Push lengths the planners try when the model takes the length as an input [m] (the first push is
-#: re-aimed on a finer grid between the extremes). 5 mm past the centre is the shortest push: it still
-#: moves the object by its radius plus its slide (5-8 cm); the push-to models are trained on 0.5-12 cm.
-PLAN_DISTANCES = (0.005, 0.02, 0.04, 0.06, 0.08, 0.10, 0.12)
+#: Push lengths the planners try when the model takes the length as an input [m] past the object's centre
+#: (the first push is re-aimed on a finer grid between the extremes); only those inside the model's training
+#: range are used (:func:`plan_distances`). A push through the centre moves the object by at least its radius
+#: plus its slide (5-8 cm); the negative ones stop the tool before the centre, nudges of 1-5 cm.
+PLAN_DISTANCES = (-0.04, -0.02, 0.005, 0.02, 0.04, 0.06, 0.08, 0.10, 0.12)
 
 
 def in_region(xy: np.ndarray, margin: float = 0.0) -> np.ndarray:
@@ -66,13 +72,41 @@ def region_grid(step: float = 0.1) -> np.ndarray:
     return pts[in_region(pts)]
 
 
-def make_feasibility(rmap: Any | None = None) -> Feasibility:
-    """The planners' feasibility: the push starts in the pushable region (and the map allows it)."""
+def make_feasibility(rmap: Any | None = None, kinematic: Feasibility | None = None) -> Feasibility:
+    """The planners' feasibility: the push starts in the pushable region, and the map (if any) and the
+    ``kinematic`` screen (if any, :func:`kinematic_feasibility`) allow it."""
     def feasible(start_xy: np.ndarray, theta: np.ndarray, distance: np.ndarray) -> np.ndarray:
         ok = in_region(start_xy)
         if rmap is not None and ok.any():
             ok[ok] = rmap.feasible(np.asarray(start_xy)[ok], np.asarray(theta)[ok])
+        if kinematic is not None and ok.any():
+            ok[ok] = kinematic(np.asarray(start_xy)[ok], np.asarray(theta)[ok], np.asarray(distance)[ok])
         return ok
+    return feasible
+
+
+def kinematic_feasibility(ctx: Any, *, approach_offset: float = 0.10, speed: float = 0.25) -> Feasibility:
+    """A fast, exact-position screen of pushes with the UR-10's closed-form IK
+    (:func:`~lfd.robots.ur10.push_lines_feasible`): the pre-push pose and the push line from
+    ``approach_offset`` [m] behind the object to ``distance`` past it, from the planner's own IK seeds, at
+    exact positions (no grid). It agrees with the motion planner on 99.6-99.7 % of the reachability maps'
+    pushes (``experiments/push_feasibility_screen.py``) at about 0.1 ms per push. A context whose arm has no
+    UR-10 closed form gets no screen (everything passes)."""
+    from lfd.robots.ur10 import UR10ClosedForm, push_lines_feasible
+
+    cf = UR10ClosedForm.from_ik(ctx.ik)
+    z = float(ctx.catalogue.push_z)
+
+    def feasible(start_xy: np.ndarray, theta: np.ndarray, distance: np.ndarray) -> np.ndarray:
+        s = np.atleast_2d(np.asarray(start_xy, dtype=float))[:, :2]
+        th = np.broadcast_to(np.asarray(theta, dtype=float), (len(s),))
+        d = np.broadcast_to(np.asarray(distance, dtype=float), (len(s),))
+        if cf is None or len(s) == 0:
+            return np.ones(len(s), dtype=bool)
+        u = np.stack([np.cos(th), np.sin(th), np.zeros(len(s))], axis=1)
+        centre = np.column_stack([s, np.full(len(s), z)])
+        starts, ends = centre - approach_offset * u, centre + d[:, None] * u
+        return push_lines_feasible(cf, starts, ends, th, ctx.push_seeds_batch(starts), speed=speed)
     return feasible
 
 
@@ -179,8 +213,8 @@ class PushToConfig:
                 f"from the arm's axis at {tuple(ur10_scene.ARM_AXIS_XY)}): no push can end there")
         if self.start is not None and not in_region(np.asarray(self.start, dtype=float))[0]:
             raise InvalidInputError(f"start {self.start} is outside the pushable region")
-        if self.distances is not None and not all(0.0 < d <= 0.2 for d in self.distances):
-            raise InvalidInputError(f"distances must be in (0, 0.2] m, got {self.distances}")
+        if self.distances is not None and not all(MIN_PUSH_DISTANCE <= d <= 0.2 for d in self.distances):
+            raise InvalidInputError(f"distances must be in [{MIN_PUSH_DISTANCE}, 0.2] m, got {self.distances}")
         return self
 
 
@@ -238,12 +272,24 @@ class PushToResult:
         return d
 
 
+def plan_distances(model: PushEffectModel, candidates: Sequence[float] = PLAN_DISTANCES) -> tuple[float, ...]:
+    """The push lengths [m] to plan with for ``model``: the study's 10 cm for a model without the length as
+    an input; else the ``candidates`` inside the length range of its training data (1 cm of slack), and
+    without a recorded range the non-negative ones (a model never shown a nudge is not trusted with one)."""
+    if not model.uses_distance:
+        return (DEFAULT_PUSH_DISTANCE,)
+    rng = trained_distance_range(model)
+    lo, hi = (0.0, np.inf) if rng is None else (rng[0] - 0.01, rng[1] + 0.01)
+    keep = tuple(float(d) for d in candidates if lo <= d <= hi)
+    if not keep:
+        raise InvalidInputError(f"{model.name}: no planning push length inside its training range "
+                                f"{lo:.3f} .. {hi:.3f} m")
+    return keep
+
+
 def planner_config(config: PushToConfig, model: PushEffectModel) -> PlannerConfig:
     """The planners' settings for ``config`` and ``model`` (push lengths only if the model takes them)."""
-    if config.distances is not None:
-        dists = tuple(config.distances)
-    else:
-        dists = PLAN_DISTANCES if model.uses_distance else (DEFAULT_PUSH_DISTANCE,)
+    dists = tuple(config.distances) if config.distances is not None else plan_distances(model)
     bounds = (min(dists), max(dists)) if model.uses_distance else (DEFAULT_PUSH_DISTANCE, DEFAULT_PUSH_DISTANCE)
     tol = config.tolerance if config.plan_tolerance is None else config.plan_tolerance
     return PlannerConfig(distances=dists, tolerance=tol, match=config.match, merge=config.merge,
@@ -533,8 +579,10 @@ __all__ = [
     "direct_line_count",
     "excluded_after_failure",
     "in_region",
+    "plan_distances",
     "in_region_margins",
     "make_context",
+    "kinematic_feasibility",
     "make_feasibility",
     "mean_travel",
     "place_start",

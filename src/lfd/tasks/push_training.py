@@ -25,7 +25,7 @@ import numpy as np
 from lfd.errors import InvalidInputError, TrainingError
 from lfd.io.push_dataset import PushArrays, stack_pushes
 from lfd.learn.push_baselines import ExtrapolationBaseline, MeanTravelBaseline, NoMotionBaseline, RandomBaseline
-from lfd.learn.push_effect import PushEffectModel
+from lfd.learn.push_effect import DISTANCE_RANGE_META, PushEffectModel
 from lfd.learn.push_regression import FEATURE_SETS, YAW_SETS, LinearPushModel, PushRegressorBase
 from lfd.learn.push_regressors import MODEL_KINDS, SklearnPushModel
 
@@ -344,7 +344,8 @@ def write_outputs(results: list[TrainPushResult], config: TrainPushConfig, out: 
     for r in results:
         d = out / r.key
         d.mkdir(parents=True, exist_ok=True)
-        meta = {"datasets": list(config.datasets), "counts": r.metrics["counts"], "n_train": len(r.train)}
+        meta = {"datasets": list(config.datasets), "counts": r.metrics["counts"], "n_train": len(r.train),
+                DISTANCE_RANGE_META: [float(r.train.distance.min()), float(r.train.distance.max())]}
         model_path = save_push_model(d / "model.h5", r.model, seed=config.seed, meta=meta)
         pred, _ = predict_arrays(r.model, r.test)
         ext = np.atleast_2d(ExtrapolationBaseline().predict(r.test.start_xy, r.test.theta, r.test.distance))
