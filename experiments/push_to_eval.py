@@ -60,7 +60,7 @@ def run_object(spec: str, args: argparse.Namespace) -> list[dict]:
 
     from lfd.errors import LfdError
     from lfd.io.push_models import load_push_model
-    from lfd.tasks.push_to import PushToConfig, make_context, make_feasibility, place_start, run_push_to
+    from lfd.tasks.push_to import PushToConfig, make_context, place_start, planner_feasibility, run_push_to
 
     obj, surf = spec.split(":")
     out = Path(args.out)
@@ -76,9 +76,9 @@ def run_object(spec: str, args: argparse.Namespace) -> list[dict]:
         from lfd.io.reachability_map import load_reachability
 
         rmap = load_reachability(mfile)
-    feas = make_feasibility(rmap)
     todo = [(p, pl) for p in pairs(obj, args.pairs, args.seed) for pl in args.planners if (pl, p["pair"]) not in have]
     ctx = make_context(PushToConfig(obj, surf, (0.3, 0.3), seed=args.seed))
+    feas = planner_feasibility(ctx, PushToConfig(obj, surf, (0.3, 0.3), kinematic_screen=not args.no_screen), rmap)
     try:
         with Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TimeRemainingColumn(),
                       transient=False) as progress:
@@ -87,7 +87,8 @@ def run_object(spec: str, args: argparse.Namespace) -> list[dict]:
                 cfg = PushToConfig(obj, surf, tuple(p["goal"]), start=tuple(p["start"]), start_yaw=p["yaw"],
                                    planner=planner, max_pushes=args.max_pushes, seed=args.seed * 1000 + p["pair"],
                                    region_margin=args.region_margin, arm_margin=args.arm_margin,
-                                   plan_tolerance=args.plan_tolerance, revisit_radius=args.revisit_radius)
+                                   plan_tolerance=args.plan_tolerance, revisit_radius=args.revisit_radius,
+                                   kinematic_screen=not args.no_screen)
                 rng = np.random.default_rng(cfg.seed)
                 place_start(ctx, cfg, rng)
                 t0 = time.perf_counter()
@@ -95,7 +96,7 @@ def run_object(spec: str, args: argparse.Namespace) -> list[dict]:
                        "goal": p["goal"], "model": str(mpath), "seed": args.seed,
                        "region_margin": args.region_margin, "arm_margin": args.arm_margin,
                        "plan_tolerance": args.plan_tolerance, "revisit_radius": args.revisit_radius,
-                       "map": str(mfile) if rmap is not None else None}
+                       "map": str(mfile) if rmap is not None else None, "kinematic_screen": not args.no_screen}
                 try:
                     res = run_push_to(ctx, model, cfg, rng, feasible=feas)
                     m = res.metrics()
@@ -210,6 +211,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--maps", default="",
                     help="reachability maps <maps>/<object>/reachability.h5 (e.g. data/reachability) as the "
                          "planners' feasibility where present (default: none, the pushable region only)")
+    ap.add_argument("--no-screen", action="store_true",
+                    help="plan without the kinematic screen (only the pushable region, and --maps, bound the pushes)")
     ap.add_argument("--plan-tolerance", type=float, default=None,
                     help="the planners' goal tolerance [m] (default: the 3 cm of the evaluation)")
     ap.add_argument("--out", default="data/experiments/push_to_eval")

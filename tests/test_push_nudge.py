@@ -81,6 +81,19 @@ def test_the_kinematic_screen_agrees_with_the_motion_planner(brick_ctx):
     assert not any(s for s, p in zip(screen, plans, strict=True) if p.reason == "approach_ik")
 
 
+def test_the_cached_screen_matches_the_exact_one_and_is_monotone_in_length(brick_ctx):
+    rng = np.random.default_rng(8)
+    xy = np.round(rng.uniform(-0.55, 0.55, (200, 2)), 2)  # on the cache's 1 cm cells
+    th = np.deg2rad(rng.integers(0, 360, 200).astype(float))  # and its 1 deg directions
+    exact, cached = kinematic_feasibility(brick_ctx), kinematic_feasibility(brick_ctx, cache_m=0.01)
+    for d in (-0.04, 0.05, 0.12):
+        dd = np.full(200, d)
+        np.testing.assert_array_equal(cached(xy, th, dd), exact(xy, th, dd))
+        np.testing.assert_array_equal(cached(xy, th, dd), exact(xy, th, dd))  # from the memo now
+    short, long = exact(xy, th, np.full(200, -0.04)), exact(xy, th, np.full(200, 0.12))
+    assert np.all(short[long]) and short.sum() > long.sum() > 0  # a line that goes farther goes less far too
+
+
 def test_a_nudge_moves_the_brick_less_than_a_push_through_its_centre(brick_ctx):
     ctx = brick_ctx
     moved = {}

@@ -527,48 +527,53 @@ def push_rotations(theta: npt.ArrayLike) -> np.ndarray:
     return rz @ push_rotation(0.0)  # R = Rz(yaw) Ry(pitch) Rx(roll): the yaw is the outer factor
 
 
-def push_lines_feasible(cf: UR10ClosedForm, starts: npt.ArrayLike, ends: npt.ArrayLike, theta: npt.ArrayLike,
-                        seeds: npt.ArrayLike, *, speed: float = 0.25, n: int = 12,
-                        velocity_factor: float = 1.5) -> np.ndarray:
-    """Which straight push lines the closed form can follow, all at once: a fast kinematic screen of
-    :func:`lfd.tasks.push_primitive.plan_push`, without its approach move, collisions or refinement.
+def push_line_reach(cf: UR10ClosedForm, centres: npt.ArrayLike, theta: npt.ArrayLike, seeds: npt.ArrayLike, *,
+                    behind: float = 0.10, ahead: float = 0.12, n: int = 12, speed: float = 0.25,
+                    velocity_factor: float = 1.5) -> np.ndarray:
+    """How far past the object the study's push line can go, for many pushes at once: a fast kinematic
+    screen of :func:`lfd.tasks.push_primitive.plan_push` (no approach move, collisions or refinement).
 
-    Push ``k`` runs from ``starts[k]`` to ``ends[k]`` ((N, 3) [m, world]) at the push orientation of
-    ``theta[k]`` [rad]. For each seed ``seeds[k, j]`` ((N, S, 6) [rad], the planner's IK seeds) the
-    pre-push pose takes the closed-form branch nearest the seed (weighted joint distance, as the planner
-    does); the push is feasible if, for some seed, that branch has a solution at ``n`` points along the
-    line, stays inside the joint limits unwrapped from the seed, and needs no joint faster than
-    ``velocity_factor`` x its velocity limit at the peak tool ``speed`` [m/s]. Returns (N,) bool.
+    Push ``k`` goes through ``centres[k]`` ((N, 3) [m, world], at push height) along ``theta[k]`` [rad]
+    from the pre-push point ``behind`` [m] before it; ``n`` points sample the line out to ``ahead`` [m]
+    past it. For each seed ``seeds[k, j]`` ((N, S, 6) [rad], the planner's IK seeds for the pre-push
+    point) the pre-push pose takes the closed-form branch nearest the seed (weighted joint distance, as
+    the planner does); the line is followed on that branch while it has a solution, stays inside the
+    joint limits unwrapped from the seed and needs no joint faster than ``velocity_factor`` x its limit
+    at the peak tool ``speed`` [m/s]. Returns (N,) the farthest sample reached past the centre [m] over
+    the seeds, ``-inf`` where no seed gives the pre-push pose: a push of length d is feasible when
+    ``d <= reach``.
     """
-    a = np.atleast_2d(np.asarray(starts, dtype=float))
-    b = np.atleast_2d(np.asarray(ends, dtype=float))
-    sd = np.asarray(seeds, dtype=float)
-    sd = sd.reshape(len(a), -1, 6)
-    m = len(a)
+    c = np.atleast_2d(np.asarray(centres, dtype=float))
+    m = len(c)
     if m == 0:
-        return np.zeros(0, dtype=bool)
-    frac = np.linspace(0.0, 1.0, n)
-    pts = a[:, None, :] + frac[None, :, None] * (b - a)[:, None, :]  # (N, n, 3)
-    q, valid = cf.ik_batch(pts.reshape(-1, 3), np.repeat(push_rotations(theta), n, axis=0))
+        return np.zeros(0)
+    th = np.broadcast_to(np.asarray(theta, dtype=float), (m,))
+    sd = np.asarray(seeds, dtype=float).reshape(m, -1, 6)
+    u = np.stack([np.cos(th), np.sin(th), np.zeros(m)], axis=1)
+    s = np.linspace(-behind, ahead, n)
+    pts = c[:, None, :] + s[None, :, None] * u[:, None, :]  # (N, n, 3)
+    q, valid = cf.ik_batch(pts.reshape(-1, 3), np.repeat(push_rotations(th), n, axis=0))
     q, valid = q.reshape(m, n, len(BRANCHES), 6), valid.reshape(m, n, len(BRANCHES))
-    step_m = np.maximum(np.linalg.norm(b - a, axis=1) / (n - 1), 1e-9)  # (N,)
     vmax = velocity_factor * np.asarray(UR10_MAX_VELOCITY)
-    ok = np.zeros(m, dtype=bool)
     rows = np.arange(m)
+    reach = np.full(m, -np.inf)
     for j in range(sd.shape[1]):
         seed = sd[:, j, :]
-        dist = (np.abs((q[:, 0] - seed[:, None, :] + np.pi) % (2 * np.pi) - np.pi) @ BRANCH_WEIGHTS)
+        dist = np.abs((q[:, 0] - seed[:, None, :] + np.pi) % (2 * np.pi) - np.pi) @ BRANCH_WEIGHTS
         dist[~valid[:, 0]] = np.inf
         br = np.argmin(dist, axis=1)
-        has = np.isfinite(dist[rows, br])
         col, vcol = q[rows, :, br], valid[rows, :, br]  # (N, n, 6), (N, n)
         steps = (np.diff(col, axis=1) + np.pi) % (2 * np.pi) - np.pi
         q0 = col[:, 0] + 2 * np.pi * np.round((seed - col[:, 0]) / (2 * np.pi))
         path = q0[:, None, :] + np.concatenate([np.zeros((m, 1, 6)), np.cumsum(steps, axis=1)], axis=1)
-        inside = np.all((path >= UR10_LOWER - 1e-6) & (path <= UR10_UPPER + 1e-6), axis=(1, 2))
-        slow = np.all(np.abs(steps) / step_m[:, None, None] * speed <= vmax, axis=(1, 2))
-        ok |= has & vcol.all(axis=1) & inside & slow
-    return ok
+        good = vcol & np.all((path >= UR10_LOWER - 1e-6) & (path <= UR10_UPPER + 1e-6), axis=2)
+        fast = np.any(np.abs(steps) / (s[1] - s[0]) * speed > vmax, axis=2)  # (N, n-1): segment i -> i+1
+        good[:, 1:] &= ~fast
+        good[~np.isfinite(dist[rows, br])] = False
+        run = np.cumprod(good, axis=1).astype(bool)  # the prefix the line follows
+        last = run.sum(axis=1) - 1
+        reach = np.maximum(reach, np.where(last >= 0, s[np.maximum(last, 0)], -np.inf))
+    return reach
 
 
 __all__ = [
@@ -601,7 +606,7 @@ __all__ = [
     "wrap_toward",
     "base2world",
     "push_line_reachable",
-    "push_lines_feasible",
+    "push_line_reach",
     "push_pose",
     "push_rotation",
     "push_rotations",

@@ -85,17 +85,41 @@ def make_feasibility(rmap: Any | None = None, kinematic: Feasibility | None = No
     return feasible
 
 
-def kinematic_feasibility(ctx: Any, *, approach_offset: float = 0.10, speed: float = 0.25) -> Feasibility:
-    """A fast, exact-position screen of pushes with the UR-10's closed-form IK
-    (:func:`~lfd.robots.ur10.push_lines_feasible`): the pre-push pose and the push line from
-    ``approach_offset`` [m] behind the object to ``distance`` past it, from the planner's own IK seeds, at
-    exact positions (no grid). It agrees with the motion planner on 99.6-99.7 % of the reachability maps'
-    pushes (``experiments/push_feasibility_screen.py``) at about 0.1 ms per push. A context whose arm has no
-    UR-10 closed form gets no screen (everything passes)."""
-    from lfd.robots.ur10 import UR10ClosedForm, push_lines_feasible
+#: cell [m] of the planners' kinematic-screen cache (one reach per cell and degree of direction)
+SCREEN_CELL_M = 0.01
+
+
+def planner_feasibility(ctx: Any, config: PushToConfig, rmap: Any | None = None) -> Feasibility:
+    """The planners' feasibility for ``config`` in the cell ``ctx``: the pushable region, the reachability
+    map ``rmap`` if given, and the kinematic screen (cached per :data:`SCREEN_CELL_M`) unless
+    ``config.kinematic_screen`` is off. Build it once per cell and reuse it: the cache is its memory."""
+    screen = kinematic_feasibility(ctx, cache_m=SCREEN_CELL_M) if config.kinematic_screen else None
+    return make_feasibility(rmap, screen)
+
+
+def kinematic_feasibility(ctx: Any, *, approach_offset: float = 0.10, speed: float = 0.25,
+                          cache_m: float = 0.0) -> Feasibility:
+    """The UR-10's closed-form IK as a fast screen of pushes (:func:`~lfd.robots.ur10.push_line_reach`): the
+    pre-push pose ``approach_offset`` [m] behind the object and the push line to ``distance`` past it, from
+    the planner's own IK seeds. Exact positions (``cache_m`` 0) agree with the motion planner on 99.6-99.7 %
+    of the reachability maps' pushes (``experiments/push_feasibility_screen.py``), at about 0.1 ms per push.
+    With ``cache_m`` > 0 the reach is computed once per cell of that size [m] and degree of direction and
+    remembered (the planners ask about the same places many times). A context whose arm has no UR-10
+    closed form gets no screen (everything passes)."""
+    from lfd.robots.ur10 import UR10ClosedForm, push_line_reach
 
     cf = UR10ClosedForm.from_ik(ctx.ik)
     z = float(ctx.catalogue.push_z)
+    ahead = max(PLAN_DISTANCES)
+    memo: dict[tuple[int, int, int], float] = {}
+    deg = np.pi / 180.0
+
+    def reach_of(xy: np.ndarray, th: np.ndarray) -> np.ndarray:
+        assert cf is not None
+        u = np.stack([np.cos(th), np.sin(th)], axis=1)
+        centre = np.column_stack([xy, np.full(len(xy), z)])
+        seeds = ctx.push_seeds_batch(np.column_stack([xy - approach_offset * u, centre[:, 2]]))
+        return push_line_reach(cf, centre, th, seeds, behind=approach_offset, ahead=ahead, speed=speed)
 
     def feasible(start_xy: np.ndarray, theta: np.ndarray, distance: np.ndarray) -> np.ndarray:
         s = np.atleast_2d(np.asarray(start_xy, dtype=float))[:, :2]
@@ -103,10 +127,17 @@ def kinematic_feasibility(ctx: Any, *, approach_offset: float = 0.10, speed: flo
         d = np.broadcast_to(np.asarray(distance, dtype=float), (len(s),))
         if cf is None or len(s) == 0:
             return np.ones(len(s), dtype=bool)
-        u = np.stack([np.cos(th), np.sin(th), np.zeros(len(s))], axis=1)
-        centre = np.column_stack([s, np.full(len(s), z)])
-        starts, ends = centre - approach_offset * u, centre + d[:, None] * u
-        return push_lines_feasible(cf, starts, ends, th, ctx.push_seeds_batch(starts), speed=speed)
+        if cache_m <= 0:
+            return np.asarray(d <= reach_of(s, th) + 1e-9)
+        cell = np.round(s / cache_m).astype(int)
+        ang = np.round(np.mod(th, 2 * np.pi) / deg).astype(int) % 360
+        keys = list(zip(cell[:, 0].tolist(), cell[:, 1].tolist(), ang.tolist(), strict=True))
+        todo = {k: i for i, k in enumerate(keys) if k not in memo}
+        if todo:
+            kk = np.array(list(todo), dtype=float)
+            for k, r in zip(todo, reach_of(kk[:, :2] * cache_m, kk[:, 2] * deg), strict=True):
+                memo[k] = float(r)
+        return np.array([memo[k] for k in keys]) >= d - 1e-9
     return feasible
 
 
@@ -159,7 +190,9 @@ class PushToConfig:
         goal: (x, y) [m, world]; start: where the object is placed first (None: a random placement
             from ``seed``, at least ``min_start_distance`` from the goal).
         planner: ``inverse`` or ``forward``; distances: push lengths the planner tries (None: the
-            study's 10 cm, or :data:`PLAN_DISTANCES` if the model uses the length).
+            study's 10 cm, or :func:`plan_distances` if the model uses the length).
+        kinematic_screen: the planners only use pushes the UR-10's closed-form IK can execute
+            (:func:`kinematic_feasibility`); off: only the pushable region (and a map) bound them.
     """
 
     object: str
@@ -179,6 +212,7 @@ class PushToConfig:
     push_back_tries: int = 96
     plan_tolerance: float | None = None
     revisit_radius: float = 0.03
+    kinematic_screen: bool = True
     match: float = 0.02
     merge: float = 0.01
     max_expansions: int = 5000
@@ -370,7 +404,7 @@ def run_push_to(ctx: Any, model: PushEffectModel, config: PushToConfig, rng: np.
 
     wall0 = time.perf_counter()
     goal = np.asarray(config.goal, dtype=float)
-    feas = feasible or make_feasibility()
+    feas = feasible or planner_feasibility(ctx, config)
     pcfg = planner_config(config, model)
     settings = CycleSettings()
     cell = ctx.cell
@@ -561,8 +595,8 @@ def push_to(config: PushToConfig, model: PushEffectModel, out_dir: str | Path, *
 
             recorder = VideoRecorder(ctx.cell, "side", width=480, height=360, fps=20.0, control_dt=0.01)
             recorder.snapshot()
-        result = run_push_to(ctx, model, config, rng, feasible=make_feasibility(reachability), observer=recorder,
-                             on_push=on_push)
+        result = run_push_to(ctx, model, config, rng, feasible=planner_feasibility(ctx, config, reachability),
+                             observer=recorder, on_push=on_push)
         if recorder is not None:
             recorder.snapshot()
         files = write_outputs(result, out_dir, video_frames=recorder.frames if recorder is not None else None)
@@ -584,6 +618,7 @@ __all__ = [
     "make_context",
     "kinematic_feasibility",
     "make_feasibility",
+    "planner_feasibility",
     "mean_travel",
     "place_start",
     "pushes_by_predicted_end",
