@@ -1,8 +1,8 @@
 """``lfd push-to`` (closed-loop pushing to a goal) and ``lfd reachability`` (the push heat map).
 
 Defaults (under ``$LFD_DATA`` or ``./data``): the model ``models/push/push-frame_linear/<object>_<surface>/model.h5``
-(``lfd train-push``), the reachability map ``reachability/<object>/reachability.h5`` (used by
-``push-to`` when it exists), outputs ``push_to/<object>_<surface>/`` and ``reachability/<object>/``.
+(``lfd train-push``), outputs ``push_to/<object>_<surface>/`` and ``reachability/<object>/``. ``push-to`` plans with
+the kinematic screen (``--no-screen``: off) and a reachability map only when given one (``--reachability``).
 """
 
 from __future__ import annotations
@@ -21,12 +21,6 @@ def default_model_path(object_name: str, surface: str) -> Path:
     return default_data_dir() / "models" / "push" / "push-frame_linear" / f"{object_name}_{surface}" / "model.h5"
 
 
-def default_reachability_path(object_name: str) -> Path:
-    from lfd.paths import default_data_dir
-
-    return default_data_dir() / "reachability" / object_name / "reachability.h5"
-
-
 @app.command("push-to")
 def push_to_cmd(
     x: float = typer.Argument(..., help="Goal x [m, world]."),
@@ -40,8 +34,11 @@ def push_to_cmd(
         "[default: data/models/push/push-frame_linear/<object>_<surface>/model.h5]."),
     planner: str = typer.Option("inverse", "--planner", help="inverse (the study's A* over the inverted model) "
                                 "or forward (A* with the forward model)."),
-    reachability: Path | None = typer.Option(None, "--reachability", help="Reachability map [default: "
-                                             "data/reachability/<object>/reachability.h5 if it exists]."),
+    reachability: Path | None = typer.Option(None, "--reachability", help="Also bound the plans by this "
+                                             "reachability map (lfd reachability) [default: none; the kinematic "
+                                             "screen judges every push exactly]."),
+    screen: bool = typer.Option(True, "--screen/--no-screen", help="Plan only with pushes the UR-10's closed-form "
+                                "IK can execute (the kinematic screen)."),
     start: tuple[float, float] | None = typer.Option(None, "--start", help="Place the object at X Y first "
                                                      "[default: a random placement from --seed]."),
     video: bool = typer.Option(False, "--video", help="Also write push_to.mp4 (side camera)."),
@@ -61,7 +58,7 @@ def push_to_cmd(
 
     config = PushToConfig(object_name, surface, (x, y), tolerance=tolerance, max_pushes=max_pushes,
                           planner=planner, seed=seed, start=tuple(start) if start else None,  # type: ignore[arg-type]
-                          video=video).validate()
+                          video=video, kinematic_screen=screen).validate()
     if out is not None:
         from lfd.validation import check_out_folder
 
@@ -74,11 +71,10 @@ def push_to_cmd(
 
     model = load_push_model(mpath, object_name=object_name, surface=surface)
     rmap = None
-    rpath = reachability or default_reachability_path(object_name)
-    if reachability is not None or rpath.exists():
+    if reachability is not None:
         from lfd.io.reachability_map import load_reachability
 
-        rmap = load_reachability(rpath)
+        rmap = load_reachability(reachability)
     out_dir = out or default_data_dir() / "push_to" / f"{object_name}_{surface}"
     console = Console()
     with console.status(f"pushing the {object_name} to ({x:.3f}, {y:.3f})") as status:

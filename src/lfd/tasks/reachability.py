@@ -179,11 +179,11 @@ def planner_coverage(rmap: ReachabilityMap, model: Any, goals: np.ndarray, *, pl
     """The share of the region's ``step`` grid points from which the planner finds a plan to each goal,
     with the map as its feasibility test (pure planning, nothing simulated)."""
     from lfd.plan.push_planner import PlannerConfig, plan_pushes
-    from lfd.tasks.push_to import PLAN_DISTANCES, make_feasibility, region_grid
+    from lfd.tasks.push_to import make_feasibility, plan_distances, region_grid
 
     feas = make_feasibility(rmap)
     starts = region_grid(step)
-    dists = PLAN_DISTANCES if model.uses_distance else (0.10,)
+    dists = plan_distances(model)
     cfg = PlannerConfig(tolerance=tolerance, max_expansions=max_expansions, region_points=region_grid(),
                         distances=dists, distance_bounds=(min(dists), max(dists)))
     out: dict[str, Any] = {"starts": len(starts), "goals": []}
