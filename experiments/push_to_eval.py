@@ -17,11 +17,13 @@ error, and the stop reasons.
     python experiments/push_to_eval.py --report               # only rebuild the summary from the results
 
 Models: ``--model-dir DIR`` holds ``<object>_<surface>/model.h5`` (``lfd train-push ... --out DIR``);
-the default is ``data/push_planning/models/push-frame_linear_short`` (``experiments/push_to_models.py``:
-the 2-12 cm and the 0.5-4 cm pushes together). ``--region-margin`` and ``--plan-tolerance`` are the loop's
-settings (:class:`lfd.tasks.push_to.PushToConfig`), ``--arm-margin`` too; with a map at
-``--maps/<object>/reachability.h5`` (``lfd reachability``) the planners use it as their feasibility test
-(as ``lfd push-to`` does; default none); all are recorded in every row.
+the default is ``data/push_planning/models/push-frame_linear_nudge`` (``experiments/push_to_models.py``:
+the 2-12 cm, 0.5-4 cm and -5 to 0.5 cm pushes together; the previous session's models without the nudges are
+``.../push-frame_linear_short``). ``--region-margin`` and ``--plan-tolerance`` are the loop's settings
+(:class:`lfd.tasks.push_to.PushToConfig`), ``--arm-margin``, ``--no-screen`` (plan without the kinematic screen)
+and ``--adapt`` (the online residual correction) too; with a map at ``--maps/<object>/reachability.h5``
+(``lfd reachability``) the planners also use it (default none); all are recorded in every row.
+``--pool DIR...`` only summarises several output folders (e.g. seeds) together into ``--out``.
 """
 
 from __future__ import annotations
@@ -88,7 +90,7 @@ def run_object(spec: str, args: argparse.Namespace) -> list[dict]:
                                    planner=planner, max_pushes=args.max_pushes, seed=args.seed * 1000 + p["pair"],
                                    region_margin=args.region_margin, arm_margin=args.arm_margin,
                                    plan_tolerance=args.plan_tolerance, revisit_radius=args.revisit_radius,
-                                   kinematic_screen=not args.no_screen)
+                                   kinematic_screen=not args.no_screen, adapt_model=args.adapt)
                 rng = np.random.default_rng(cfg.seed)
                 place_start(ctx, cfg, rng)
                 t0 = time.perf_counter()
@@ -96,7 +98,8 @@ def run_object(spec: str, args: argparse.Namespace) -> list[dict]:
                        "goal": p["goal"], "model": str(mpath), "seed": args.seed,
                        "region_margin": args.region_margin, "arm_margin": args.arm_margin,
                        "plan_tolerance": args.plan_tolerance, "revisit_radius": args.revisit_radius,
-                       "map": str(mfile) if rmap is not None else None, "kinematic_screen": not args.no_screen}
+                       "map": str(mfile) if rmap is not None else None, "kinematic_screen": not args.no_screen,
+                       "adapt_model": args.adapt}
                 try:
                     res = run_push_to(ctx, model, cfg, rng, feasible=feas)
                     m = res.metrics()
@@ -131,11 +134,13 @@ def _object_rows(args: argparse.Namespace, spec: str) -> Iterator[list[dict]]:
     yield run_object(spec, args)
 
 
-def summarize(out: Path, tolerance: float = 0.03) -> dict:
-    """Per object and planner: the headline numbers (see the module doc)."""
+def summarize(out: Path, tolerance: float = 0.03, sources: list[Path] | None = None) -> dict:
+    """Per object and planner: the headline numbers (see the module doc), from the results files in ``out`` or,
+    pooled, in every folder of ``sources`` (written to ``out``)."""
     rows = []
-    for f in sorted(out.glob("results_*.json")):
-        rows += json.loads(f.read_text())
+    for folder in sources or [out]:
+        for f in sorted(Path(folder).glob("results_*.json")):
+            rows += json.loads(f.read_text())
     table: dict = {}
     for (obj, surf, planner) in sorted({(r["object"], r["surface"], r["planner"]) for r in rows}):
         rs = [r for r in rows if (r["object"], r["surface"], r["planner"]) == (obj, surf, planner)]
@@ -201,7 +206,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--pairs", type=int, default=20)
     ap.add_argument("--max-pushes", type=int, default=10)
     ap.add_argument("--seed", type=int, default=0)
-    ap.add_argument("--model-dir", default="data/push_planning/models/push-frame_linear_short")
+    ap.add_argument("--model-dir", default="data/push_planning/models/push-frame_linear_nudge")
     ap.add_argument("--region-margin", type=float, default=0.05,
                     help="planned positions keep this far inside the pushable region [m]")
     ap.add_argument("--arm-margin", type=float, default=0.10,
@@ -213,10 +218,14 @@ def main(argv: list[str] | None = None) -> int:
                          "planners' feasibility where present (default: none, the pushable region only)")
     ap.add_argument("--no-screen", action="store_true",
                     help="plan without the kinematic screen (only the pushable region, and --maps, bound the pushes)")
+    ap.add_argument("--adapt", action="store_true",
+                    help="plan with the model corrected by each run's own push residuals (PushToConfig.adapt_model)")
     ap.add_argument("--plan-tolerance", type=float, default=None,
                     help="the planners' goal tolerance [m] (default: the 3 cm of the evaluation)")
     ap.add_argument("--out", default="data/experiments/push_to_eval")
     ap.add_argument("--report", action="store_true", help="only rebuild summary.md/json from the results")
+    ap.add_argument("--pool", nargs="+", default=None, metavar="DIR",
+                    help="only summarise the results of these output folders together into --out (e.g. all seeds)")
     ap.add_argument("--backend", default="local", help="local or ray (lfd.parallel): objects in parallel")
     ap.add_argument("--workers", type=int, default=1, help="objects run at once (1: one after another, here)")
     ap.add_argument("--ray-address", default=None, help="Ray cluster [default: $RAY_ADDRESS, else a local Ray]")
@@ -226,6 +235,15 @@ def main(argv: list[str] | None = None) -> int:
     from lfd.parallel import BackendOptions, WorkerPool, WorkerSpec
 
     backend = BackendOptions(args.backend, args.workers, args.ray_address).validate()
+    if args.pool:
+        missing = [d for d in args.pool if not list(Path(d).glob("results_*.json"))]
+        if missing:
+            print(f"no results_<object>.json in {', '.join(missing)}", file=sys.stderr)
+            return 2
+        Path(args.out).mkdir(parents=True, exist_ok=True)
+        summary = summarize(Path(args.out), sources=[Path(d) for d in args.pool])
+        print((Path(args.out) / "summary.md").read_text())
+        return 0
     if not args.report:
         specs = [s for s in args.objects.split(",") if s]
         with WorkerPool(WorkerSpec(setup=_same, work=_object_rows, arg=args), backend) as pool:

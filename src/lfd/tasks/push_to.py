@@ -35,6 +35,7 @@ import numpy as np
 import numpy.typing as npt
 
 from lfd.errors import InvalidInputError, UnreachableError
+from lfd.learn.push_adaptation import CorrectedPushModel
 from lfd.learn.push_effect import (
     DEFAULT_PUSH_DISTANCE,
     MIN_PUSH_DISTANCE,
@@ -193,6 +194,8 @@ class PushToConfig:
             study's 10 cm, or :func:`plan_distances` if the model uses the length).
         kinematic_screen: the planners only use pushes the UR-10's closed-form IK can execute
             (:func:`kinematic_feasibility`); off: only the pushable region (and a map) bound them.
+        adapt_model: plan with the model corrected by the residuals of this run's own executed pushes
+            (:class:`~lfd.learn.push_adaptation.CorrectedPushModel`); off: the trained model as it is.
     """
 
     object: str
@@ -213,6 +216,7 @@ class PushToConfig:
     plan_tolerance: float | None = None
     revisit_radius: float = 0.03
     kinematic_screen: bool = True
+    adapt_model: bool = False
     match: float = 0.02
     merge: float = 0.01
     max_expansions: int = 5000
@@ -406,6 +410,8 @@ def run_push_to(ctx: Any, model: PushEffectModel, config: PushToConfig, rng: np.
     goal = np.asarray(config.goal, dtype=float)
     feas = feasible or planner_feasibility(ctx, config)
     pcfg = planner_config(config, model)
+    adapted = CorrectedPushModel(model) if config.adapt_model else None  # learns from this run's own pushes
+    plan_model: PushEffectModel = adapted if adapted is not None else model
     settings = CycleSettings()
     cell = ctx.cell
     steps: list[PushStepRecord] = []
@@ -421,11 +427,11 @@ def run_push_to(ctx: Any, model: PushEffectModel, config: PushToConfig, rng: np.
         margin if there is none."""
         ex = exclude or []
         if config.region_margin > 0 or config.arm_margin > 0:
-            p = plan_pushes(config.planner, model, xy, goal, config=pcfg, exclude_first=ex,
+            p = plan_pushes(config.planner, plan_model, xy, goal, config=pcfg, exclude_first=ex,
                             feasible=with_margin(feas, xy, config.region_margin, arm_margin=config.arm_margin))
             if p.success:
                 return p
-        return plan_pushes(config.planner, model, xy, goal, config=pcfg, feasible=feas, exclude_first=ex)
+        return plan_pushes(config.planner, plan_model, xy, goal, config=pcfg, feasible=feas, exclude_first=ex)
 
     with cell.ground_truth_fence():
         det = ctx.vision.locate_now(ctx.threshold, rng)
@@ -490,7 +496,7 @@ def run_push_to(ctx: Any, model: PushEffectModel, config: PushToConfig, rng: np.
                 plan = replan(det.position[:2], exclude)
             if cyc is None:  # outside the region, or no executable plan: push back toward the goal
                 push_back = True
-                for cand, th_b, d_b in _push_back_candidates(ctx, model, det, goal, pcfg, settings,
+                for cand, th_b, d_b in _push_back_candidates(ctx, plan_model, det, goal, pcfg, settings,
                                                                config.push_back_tries, rejected,
                                                                config.arm_margin):
                     start_det = det
@@ -505,8 +511,11 @@ def run_push_to(ctx: Any, model: PushEffectModel, config: PushToConfig, rng: np.
                     planning_s += time.perf_counter() - t
                     stop = "no_executable_push"
                     break
-            predicted = np.asarray(model.predict(start_det.position[:2], theta,
-                                                 dist if model.uses_distance else None), dtype=float).reshape(2)
+            d_in = dist if model.uses_distance else None
+            predicted = np.asarray(plan_model.predict(start_det.position[:2], theta, d_in), dtype=float).reshape(2)
+            if adapted is not None and cyc.end_detection is not None and cyc.end_detection.found:
+                adapted.residual.add(start_det.position[:2], theta, dist, model.predict(start_det.position[:2],
+                                                                                        theta, d_in), cyc.end[:2])
             dt_plan = time.perf_counter() - t
             planning_s += dt_plan
             for tt, p in zip(cyc.track_time, cyc.track_pos, strict=True):
