@@ -679,6 +679,10 @@ def fit_lpvds(
     if gating not in GATINGS:
         raise InvalidInputError(f"gating: expected one of {list(GATINGS)}, got {gating!r}")
     eps = check_positive(margin, "margin")
+    if tube < 0:
+        raise InvalidInputError(f"tube: expected >= 0, got {tube}")
+    if refine < 0 or refine_weight < 0:
+        raise InvalidInputError(f"refine and refine_weight: expected >= 0, got {refine}, {refine_weight}")
     t0 = time.perf_counter()
     sx, sv = _scales(X, Xd)
     if min_rate is not None:
@@ -695,8 +699,6 @@ def fit_lpvds(
                      bic_subsample=bic_subsample, n_init=n_init, em_tol=em_tol)
     P = fit_p(Xn, Vn, eps) if learn_p else np.eye(d)
     Xs, Vs = Xn, Vn
-    if tube < 0:
-        raise InvalidInputError(f"tube: expected >= 0, got {tube}")
     if tube > 0:
         rng = np.random.default_rng(seed)
         E = rng.standard_normal((int(n_tube), n_samples, d)) * tube
@@ -704,8 +706,6 @@ def fit_lpvds(
         Vs = np.vstack([Vn, *(Vn - tube_gain * e for e in E)])
     H = gmm.predict_proba(Xs)
     An, iters = solve_dynamics(Xs, Vs, H, P, eps, m, s, max_iter=max_iter)
-    if refine < 0 or refine_weight < 0:
-        raise InvalidInputError(f"refine and refine_weight: expected >= 0, got {refine}, {refine_weight}")
     if refine > 0 and refine_weight > 0:
         vmax_n = None if speed_factor is None else check_positive(speed_factor, "speed_factor") * float(
             np.linalg.norm(Vn, axis=1).max())
