@@ -94,16 +94,18 @@ def planner_feasibility(ctx: Any, config: PushToConfig, rmap: Any | None = None)
     """The planners' feasibility for ``config`` in the cell ``ctx``: the pushable region, the reachability
     map ``rmap`` if given, and the kinematic screen (cached per :data:`SCREEN_CELL_M`) unless
     ``config.kinematic_screen`` is off. Build it once per cell and reuse it: the cache is its memory."""
-    screen = kinematic_feasibility(ctx, cache_m=SCREEN_CELL_M) if config.kinematic_screen else None
+    ahead = max((*PLAN_DISTANCES, *(config.distances or ())))
+    screen = kinematic_feasibility(ctx, cache_m=SCREEN_CELL_M, ahead=ahead) if config.kinematic_screen else None
     return make_feasibility(rmap, screen)
 
 
 def kinematic_feasibility(ctx: Any, *, approach_offset: float = 0.10, speed: float = 0.25,
-                          cache_m: float = 0.0) -> Feasibility:
+                          cache_m: float = 0.0, ahead: float = max(PLAN_DISTANCES)) -> Feasibility:
     """The UR-10's closed-form IK as a fast screen of pushes (:func:`~lfd.robots.ur10.push_line_reach`): the
     pre-push pose ``approach_offset`` [m] behind the object and the push line to ``distance`` past it, from
-    the planner's own IK seeds. Exact positions (``cache_m`` 0) agree with the motion planner on 99.6-99.7 %
-    of the reachability maps' pushes (``experiments/push_feasibility_screen.py``), at about 0.1 ms per push.
+    the planner's own IK seeds; lines are sampled out to ``ahead`` [m] past the object (a longer push is
+    refused). Exact positions (``cache_m`` 0) agree with the motion planner on 99.6-99.7 % of the reachability
+    maps' pushes (``experiments/push_feasibility_screen.py``), at 0.13-0.19 ms of CPU per push.
     With ``cache_m`` > 0 the reach is computed once per cell of that size [m] and degree of direction and
     remembered (the planners ask about the same places many times). A context whose arm has no UR-10
     closed form gets no screen (everything passes)."""
@@ -111,7 +113,6 @@ def kinematic_feasibility(ctx: Any, *, approach_offset: float = 0.10, speed: flo
 
     cf = UR10ClosedForm.from_ik(ctx.ik)
     z = float(ctx.catalogue.push_z)
-    ahead = max(PLAN_DISTANCES)
     memo: dict[tuple[int, int, int], float] = {}
     deg = np.pi / 180.0
 
@@ -133,7 +134,7 @@ def kinematic_feasibility(ctx: Any, *, approach_offset: float = 0.10, speed: flo
         cell = np.round(s / cache_m).astype(int)
         ang = np.round(np.mod(th, 2 * np.pi) / deg).astype(int) % 360
         keys = list(zip(cell[:, 0].tolist(), cell[:, 1].tolist(), ang.tolist(), strict=True))
-        todo = {k: i for i, k in enumerate(keys) if k not in memo}
+        todo = list(dict.fromkeys(k for k in keys if k not in memo))  # new keys, in order, once each
         if todo:
             kk = np.array(list(todo), dtype=float)
             for k, r in zip(todo, reach_of(kk[:, :2] * cache_m, kk[:, 2] * deg), strict=True):
