@@ -107,3 +107,12 @@ def test_a_nudge_moves_the_brick_less_than_a_push_through_its_centre(brick_ctx):
         assert c.executed, c.reason
         moved[d] = float(np.linalg.norm(c.end[:2] - det.position[:2]))
     assert 0.005 < moved[-0.03] < 0.035 < moved[0.05]
+
+
+def test_the_screen_judges_pushes_up_to_its_sampled_length(brick_ctx):
+    rng = np.random.default_rng(9)
+    xy, th = rng.uniform(-0.5, 0.5, (100, 2)), rng.uniform(0.0, 2 * np.pi, 100)
+    d = np.full(100, 0.15)
+    assert not kinematic_feasibility(brick_ctx)(xy, th, d).any()  # beyond the default 12 cm: never passed
+    longer = kinematic_feasibility(brick_ctx, ahead=0.2)(xy, th, d)
+    assert longer.any() and np.all(kinematic_feasibility(brick_ctx, ahead=0.2)(xy, th, np.full(100, 0.05))[longer])
