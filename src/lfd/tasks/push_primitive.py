@@ -39,13 +39,9 @@ from lfd.errors import InvalidInputError
 from lfd.learn.push_effect import MIN_PUSH_DISTANCE
 from lfd.robots.arm import Arm
 from lfd.robots.ik import IKSolver
-from lfd.robots.ur10 import BRANCH_WEIGHTS, UR10ClosedForm, wrap_toward
-from lfd.sim.transforms import rotation_angle, rpy_to_matrix
+from lfd.robots.ur10 import BRANCH_WEIGHTS, PUSH_PITCH, PUSH_ROLL, UR10ClosedForm, push_rotation, wrap_toward
+from lfd.sim.transforms import rotation_angle
 from lfd.validation import check_array
-
-#: The study's push orientation: roll pi, pitch pi/4 (tool tilted 45 deg down), yaw = direction.
-PUSH_ROLL = np.pi
-PUSH_PITCH = np.pi / 4
 
 #: Skip reasons (the keys of the "skipped by reason" summary).
 SKIP_APPROACH_IK = "approach_ik"
@@ -64,11 +60,6 @@ LENGTH_INDEPENDENT_SKIPS = (SKIP_APPROACH_IK, SKIP_APPROACH_DOME, SKIP_DESCENT)
 IK_METHODS = ("auto", "closed_form", "iterative")
 #: shortest push line [m] from the pre-push point (a shorter one does not reach speed before contact)
 MIN_PUSH_LINE = 0.02
-
-
-def push_rotation(theta: float) -> np.ndarray:
-    """Tool rotation (3, 3, world) of a push along ``theta`` [rad]: RPY (pi, pi/4, theta)."""
-    return rpy_to_matrix(PUSH_ROLL, PUSH_PITCH, float(theta))
 
 
 @dataclass(frozen=True)
