@@ -79,8 +79,9 @@ def run_object(spec: str, args: argparse.Namespace) -> list[dict]:
 
         rmap = load_reachability(mfile)
     todo = [(p, pl) for p in pairs(obj, args.pairs, args.seed) for pl in args.planners if (pl, p["pair"]) not in have]
-    ctx = make_context(PushToConfig(obj, surf, (0.3, 0.3), seed=args.seed))
-    feas = planner_feasibility(ctx, PushToConfig(obj, surf, (0.3, 0.3), kinematic_screen=not args.no_screen), rmap)
+    cell_config = PushToConfig(obj, surf, (0.3, 0.3), seed=args.seed, kinematic_screen=not args.no_screen)
+    ctx = make_context(cell_config)
+    feas = planner_feasibility(ctx, cell_config, rmap)  # one per cell: its screen cache serves every run
     try:
         with Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TimeRemainingColumn(),
                       transient=False) as progress:

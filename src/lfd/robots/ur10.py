@@ -517,7 +517,6 @@ def push_line_reachable(ik: UR10IKSolver, x: float, y: float, z: float, theta: f
     return all(ik.closed_form_seeds(centre + s * d, rot) for s in np.linspace(-before, after, n))
 
 
-
 def push_rotations(theta: npt.ArrayLike) -> np.ndarray:
     """:func:`push_rotation` for many directions ``theta`` (N,) [rad]: (N, 3, 3, world)."""
     t = np.atleast_1d(np.asarray(theta, dtype=float))
@@ -568,8 +567,7 @@ def push_line_reach(cf: UR10ClosedForm, centres: npt.ArrayLike, theta: npt.Array
         path = q0[:, None, :] + np.concatenate([np.zeros((m, 1, 6)), np.cumsum(steps, axis=1)], axis=1)
         good = vcol & np.all((path >= UR10_LOWER - 1e-6) & (path <= UR10_UPPER + 1e-6), axis=2)
         fast = np.any(np.abs(steps) / (s[1] - s[0]) * speed > vmax, axis=2)  # (N, n-1): segment i -> i+1
-        good[:, 1:] &= ~fast
-        good[~np.isfinite(dist[rows, br])] = False
+        good[:, 1:] &= ~fast  # (no valid pre-push branch: vcol[:, 0] is already False)
         run = np.cumprod(good, axis=1).astype(bool)  # the prefix the line follows
         last = run.sum(axis=1) - 1
         reach = np.maximum(reach, np.where(last >= 0, s[np.maximum(last, 0)], -np.inf))

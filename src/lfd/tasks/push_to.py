@@ -99,18 +99,24 @@ def planner_feasibility(ctx: Any, config: PushToConfig, rmap: Any | None = None)
     return make_feasibility(rmap, screen)
 
 
-def kinematic_feasibility(ctx: Any, *, approach_offset: float = 0.10, speed: float = 0.25,
+def kinematic_feasibility(ctx: Any, *, approach_offset: float | None = None, speed: float | None = None,
                           cache_m: float = 0.0, ahead: float = max(PLAN_DISTANCES)) -> Feasibility:
     """The UR-10's closed-form IK as a fast screen of pushes (:func:`~lfd.robots.ur10.push_line_reach`): the
     pre-push pose ``approach_offset`` [m] behind the object and the push line to ``distance`` past it, from
-    the planner's own IK seeds; lines are sampled out to ``ahead`` [m] past the object (a longer push is
-    refused). Exact positions (``cache_m`` 0) agree with the motion planner on 99.6-99.7 % of the reachability
-    maps' pushes (``experiments/push_feasibility_screen.py``), at 0.13-0.19 ms of CPU per push.
+    the planner's own IK seeds, at the push ``speed`` [m/s] (defaults: those of
+    :class:`~lfd.tasks.push_primitive.PushCommand` and :class:`~lfd.tasks.push_cycle.CycleSettings`); lines
+    are sampled out to ``ahead`` [m] past the object (a longer push is refused). Exact positions
+    (``cache_m`` 0) agree with the motion planner on 99.6-99.7 % of the reachability maps' pushes
+    (``experiments/push_feasibility_screen.py``), at 0.13-0.19 ms of CPU per push.
     With ``cache_m`` > 0 the reach is computed once per cell of that size [m] and degree of direction and
     remembered (the planners ask about the same places many times). A context whose arm has no UR-10
     closed form gets no screen (everything passes)."""
     from lfd.robots.ur10 import UR10ClosedForm, push_line_reach
+    from lfd.tasks.push_cycle import CycleSettings
+    from lfd.tasks.push_primitive import PushCommand
 
+    behind = float(PushCommand.approach_offset if approach_offset is None else approach_offset)
+    push_speed = float(CycleSettings.push_speed if speed is None else speed)
     cf = UR10ClosedForm.from_ik(ctx.ik)
     z = float(ctx.catalogue.push_z)
     memo: dict[tuple[int, int, int], float] = {}
@@ -120,8 +126,8 @@ def kinematic_feasibility(ctx: Any, *, approach_offset: float = 0.10, speed: flo
         assert cf is not None
         u = np.stack([np.cos(th), np.sin(th)], axis=1)
         centre = np.column_stack([xy, np.full(len(xy), z)])
-        seeds = ctx.push_seeds_batch(np.column_stack([xy - approach_offset * u, centre[:, 2]]))
-        return push_line_reach(cf, centre, th, seeds, behind=approach_offset, ahead=ahead, speed=speed)
+        seeds = ctx.push_seeds_batch(np.column_stack([xy - behind * u, centre[:, 2]]))
+        return push_line_reach(cf, centre, th, seeds, behind=behind, ahead=ahead, speed=push_speed)
 
     def feasible(start_xy: np.ndarray, theta: np.ndarray, distance: np.ndarray) -> np.ndarray:
         s = np.atleast_2d(np.asarray(start_xy, dtype=float))[:, :2]
