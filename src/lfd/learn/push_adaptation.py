@@ -83,12 +83,12 @@ class CorrectedPushModel:
 
     base: PushEffectModel
     residual: LocalResidualCorrection = field(default_factory=LocalResidualCorrection)
-    name: str = ""
-    uses_distance: bool = False
-    extra: dict = field(default_factory=dict)
+    name: str = field(init=False)
+    uses_distance: bool = field(init=False)
+    extra: dict = field(init=False)
 
-    def __post_init__(self) -> None:
-        self.name = self.name or str(self.base.name)
+    def __post_init__(self) -> None:  # the base model's, as the planners read them
+        self.name = str(self.base.name)
         self.uses_distance = bool(self.base.uses_distance)
         self.extra = dict(getattr(self.base, "extra", {}) or {})  # e.g. the training length range
 
