@@ -683,6 +683,7 @@ def fit_lpvds(
         raise InvalidInputError(f"tube: expected >= 0, got {tube}")
     if refine < 0 or refine_weight < 0:
         raise InvalidInputError(f"refine and refine_weight: expected >= 0, got {refine}, {refine_weight}")
+    cap = None if speed_factor is None else check_positive(speed_factor, "speed_factor")
     t0 = time.perf_counter()
     sx, sv = _scales(X, Xd)
     if min_rate is not None:
@@ -707,8 +708,7 @@ def fit_lpvds(
     H = gmm.predict_proba(Xs)
     An, iters = solve_dynamics(Xs, Vs, H, P, eps, m, s, max_iter=max_iter)
     if refine > 0 and refine_weight > 0:
-        vmax_n = None if speed_factor is None else check_positive(speed_factor, "speed_factor") * float(
-            np.linalg.norm(Vn, axis=1).max())
+        vmax_n = None if cap is None else cap * float(np.linalg.norm(Vn, axis=1).max())
         rng_r = np.random.default_rng(seed + 1)
         for _ in range(int(refine)):
             Xr, Vr, _ = rollout_corrections(gmm, An, Xn, Vn, rng_r, max_speed=vmax_n, width=refine_width,
@@ -718,9 +718,7 @@ def fit_lpvds(
             An, iters = solve_dynamics(Xa, np.vstack([Vs, Vr]), gmm.predict_proba(Xa), P, eps, m, s,
                                        max_iter=max_iter, sample_weight=w)
     A = (sv / sx) * An
-    vmax = None
-    if speed_factor is not None:
-        vmax = check_positive(speed_factor, "speed_factor") * float(np.linalg.norm(Xd, axis=1).max())
+    vmax = None if cap is None else cap * float(np.linalg.norm(Xd, axis=1).max())
     att = np.zeros(d) if attractor is None else check_array(attractor, "attractor", (d,))
     elapsed = time.perf_counter() - t0
     lam_p = np.linalg.eigvalsh(P)
