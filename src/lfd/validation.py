@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Iterable, Sequence
 from pathlib import Path
 
 import numpy as np
@@ -61,3 +61,18 @@ def check_out_file(path: str | Path, suffixes: Sequence[str], option: str = "--o
     if p.suffix.lower() not in suffixes:
         raise InvalidInputError(f"{option} '{p}': expected a file ending in {' or '.join(suffixes)}")
     return p
+
+
+def check_choice(value: str, choices: Iterable[str], what: str, *, plural: str | None = None) -> str:
+    """Return ``value`` if it is one of ``choices``, else raise naming every valid choice.
+
+    ``what`` names the option or thing (``"strategy"``, ``"--gating"``); ``plural`` its plural where adding an
+    "s" is wrong (``"strategies"``). The message reads ``unknown strategy 'x'. Available strategies: [...]``.
+
+    Raises:
+        InvalidInputError: ``value`` is not among ``choices``.
+    """
+    options = list(choices)
+    if value not in options:
+        raise InvalidInputError(f"unknown {what} {value!r}. Available {plural or what + 's'}: {options}")
+    return value

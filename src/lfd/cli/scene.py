@@ -7,6 +7,7 @@ from pathlib import Path
 import typer
 
 from lfd.cli.app import app
+from lfd.validation import check_choice
 
 #: Camera used when ``--camera`` is not given, per cell.
 DEFAULT_CAMERA = {"katana": "front", "ur10": "side"}
@@ -41,13 +42,11 @@ def scene(
     height: int = typer.Option(480, "--height", min=16, max=960),
 ) -> None:
     """Render a snapshot of a cell (objects placed from --seed) to a PNG."""
-    from lfd.errors import InvalidInputError
     from lfd.io.metrics import write_metrics
     from lfd.sim.cell import CELL_FILES
     from lfd.validation import check_out_file
 
-    if cell not in CELL_FILES:
-        raise InvalidInputError(f"unknown cell '{cell}'. Available cells: {sorted(CELL_FILES)}")
+    check_choice(cell, sorted(CELL_FILES), "cell")
     check_out_file(out, (".png",))
     info = render_snapshot(cell, out, camera, seed, width, height)
     write_metrics(out.with_name(out.stem + "_metrics.json"), info)

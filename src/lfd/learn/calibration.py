@@ -40,7 +40,7 @@ import numpy.typing as npt
 from scipy.optimize import least_squares
 
 from lfd.errors import InvalidInputError, TrainingError
-from lfd.validation import check_array
+from lfd.validation import check_array, check_choice
 
 #: The fitting methods, by name (CLI ``--method``).
 METHODS = ("two-stage", "umeyama", "ransac", "soft-l1")
@@ -351,15 +351,14 @@ def fit_calibration(uv: npt.ArrayLike, xy_robot: npt.ArrayLike, method: str = "t
                     flip_v: bool | None = None, rng: np.random.Generator | None = None,
                     threshold_m: float = 0.005) -> Calibration:
     """Fit by method name (one of :data:`METHODS`)."""
+    method = check_choice(method, METHODS, "calibration method", plural="methods")
     if method == "two-stage":
         return fit_two_stage(uv, xy_robot, flip_v=flip_v)
     if method == "umeyama":
         return fit_umeyama(uv, xy_robot, flip_v=flip_v)
     if method == "ransac":
         return fit_ransac(uv, xy_robot, flip_v=flip_v, rng=rng, threshold_m=threshold_m)
-    if method == "soft-l1":
-        return fit_soft_l1(uv, xy_robot, flip_v=flip_v, f_scale_m=threshold_m)
-    raise InvalidInputError(f"unknown calibration method '{method}'. Available methods: {list(METHODS)}")
+    return fit_soft_l1(uv, xy_robot, flip_v=flip_v, f_scale_m=threshold_m)
 
 
 __all__ = [

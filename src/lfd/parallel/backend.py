@@ -17,6 +17,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from lfd.errors import InvalidInputError, LfdError
+from lfd.validation import check_choice
 
 #: The backends every ``--backend`` option accepts.
 BACKENDS = ("local", "ray")
@@ -42,8 +43,7 @@ class BackendOptions:
 
     def validate(self) -> BackendOptions:
         """Check the options before any work (and that Ray can be imported, for ``ray``)."""
-        if self.backend not in BACKENDS:
-            raise InvalidInputError(f"unknown backend '{self.backend}'. Available backends: {list(BACKENDS)}")
+        check_choice(self.backend, BACKENDS, "backend")
         if self.workers < 1:
             raise InvalidInputError(f"workers must be >= 1, got {self.workers}")
         if self.max_retries < 0:

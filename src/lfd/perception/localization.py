@@ -24,6 +24,7 @@ import numpy.typing as npt
 
 from lfd.errors import InvalidInputError
 from lfd.learn.calibration import Calibration
+from lfd.validation import check_choice
 
 #: The practical's defaults: ``MAX_OBJ`` and ``LOCALIZATION_THRESHOLD``.
 MAX_OBJ = 10
@@ -84,15 +85,13 @@ def difference_image(image: npt.ArrayLike, background: npt.ArrayLike, mode: str 
     bg = _check_image(background, "background").astype(np.float32)
     if img.shape != bg.shape:
         raise InvalidInputError(f"image {img.shape} and background {bg.shape} differ in size")
-    if mode == "grey":
+    if check_choice(mode, MODES, "localisation mode", plural="modes") == "grey":
         w = np.array([0.299, 0.587, 0.114], dtype=np.float32)
         return np.abs(img @ w - bg @ w)
-    if mode == "chroma":
-        norm = np.linalg.norm(bg, axis=2, keepdims=True)
-        b = np.where(norm > 1e-3, bg / np.maximum(norm, 1e-3), np.float32(1.0 / np.sqrt(3.0)))
-        along = np.sum(img * b, axis=2, keepdims=True)
-        return np.linalg.norm(img - along * b, axis=2)
-    raise InvalidInputError(f"unknown localisation mode '{mode}'. Available modes: {list(MODES)}")
+    norm = np.linalg.norm(bg, axis=2, keepdims=True)  # chroma
+    b = np.where(norm > 1e-3, bg / np.maximum(norm, 1e-3), np.float32(1.0 / np.sqrt(3.0)))
+    along = np.sum(img * b, axis=2, keepdims=True)
+    return np.linalg.norm(img - along * b, axis=2)
 
 
 def localize_blobs(

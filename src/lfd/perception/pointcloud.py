@@ -37,7 +37,7 @@ from lfd.perception.color_filter import RGBThreshold
 from lfd.sim.camera import CameraIntrinsics
 from lfd.sim.cell import Cell
 from lfd.sim.transforms import make_transform
-from lfd.validation import check_array
+from lfd.validation import check_array, check_choice
 
 POSITION_METHODS = ("extent", "mean")
 
@@ -260,14 +260,12 @@ def estimate_position(points: npt.ArrayLike, *, table_z: float, method: str = "e
     p = np.asarray(points, dtype=np.float64)
     if p.ndim != 2 or p.shape[1] != 3 or p.shape[0] == 0:
         raise InvalidInputError(f"points: expected a non-empty (*, 3) array, got {p.shape}")
-    if method == "mean":
+    if check_choice(method, POSITION_METHODS, "position method", plural="methods") == "mean":
         return p.mean(axis=0)
-    if method == "extent":
-        lo = np.percentile(p[:, :2], 2.0, axis=0)
-        hi = np.percentile(p[:, :2], 98.0, axis=0)
-        top = float(np.percentile(p[:, 2], 98.0))
-        return np.array([(lo[0] + hi[0]) / 2.0, (lo[1] + hi[1]) / 2.0, (table_z + top) / 2.0])
-    raise InvalidInputError(f"unknown position method '{method}'. Available methods: {list(POSITION_METHODS)}")
+    lo = np.percentile(p[:, :2], 2.0, axis=0)  # extent
+    hi = np.percentile(p[:, :2], 98.0, axis=0)
+    top = float(np.percentile(p[:, 2], 98.0))
+    return np.array([(lo[0] + hi[0]) / 2.0, (lo[1] + hi[1]) / 2.0, (table_z + top) / 2.0])
 
 
 @dataclass(frozen=True)
@@ -322,9 +320,7 @@ class VisionSystem:
         self._renderer = FastRenderer(self.cell, self.width, self.height) if self.fast else None
         for cam in self.cameras:
             self.cell.camera_id(cam)
-        if self.method not in POSITION_METHODS:
-            raise InvalidInputError(f"unknown position method '{self.method}'. "
-                                    f"Available methods: {list(POSITION_METHODS)}")
+        check_choice(self.method, POSITION_METHODS, "position method", plural="methods")
         self.table_lower = check_array(self.table_lower, "table_lower", (3,))
         self.table_upper = check_array(self.table_upper, "table_upper", (3,))
 

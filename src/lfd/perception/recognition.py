@@ -28,6 +28,7 @@ import numpy as np
 import numpy.typing as npt
 
 from lfd.errors import DataFileError, InvalidInputError, TrainingError
+from lfd.validation import check_choice
 
 UNKNOWN_NAME = "unknown"
 NORMALIZE = ("none", "unit", "table")
@@ -74,14 +75,12 @@ class Preprocessing:
     channels: str = "grey"
 
     def __post_init__(self) -> None:
-        if self.channels not in CHANNELS:
-            raise InvalidInputError(f"channels: unknown '{self.channels}'. Available: {list(CHANNELS)}")
+        check_choice(self.channels, CHANNELS, "channels", plural="channels")
         if self.channels != "grey" and not self.align:
             raise InvalidInputError(f"channels '{self.channels}' needs align")
         if self.width < 4 or self.height < 4:
             raise InvalidInputError(f"preprocessing size: expected >= 4 x 4, got {self.width} x {self.height}")
-        if self.normalize not in NORMALIZE:
-            raise InvalidInputError(f"normalize: unknown '{self.normalize}'. Available: {list(NORMALIZE)}")
+        check_choice(self.normalize, NORMALIZE, "normalize", plural="normalize modes")
 
 
 def to_grey(images: npt.ArrayLike) -> np.ndarray:

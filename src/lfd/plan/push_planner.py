@@ -36,6 +36,7 @@ from lfd.plan.push_graph import (
     longest_push,
     push_directions,
 )
+from lfd.validation import check_choice
 
 PLANNERS = ("inverse", "forward")
 
@@ -319,12 +320,9 @@ def plan_forward(model: PushEffectModel, object_xy: npt.ArrayLike, goal_xy: npt.
 def plan_pushes(planner: str, model: PushEffectModel, object_xy: npt.ArrayLike, goal_xy: npt.ArrayLike, *,
                 config: PlannerConfig | None = None, feasible: Feasibility | None = None,
                 exclude_first: Iterable[tuple[float, float]] = ()) -> PushPlanResult:
-    """Dispatch to :func:`plan_inverse` or :func:`plan_forward` by name."""
-    if planner == "inverse":
-        return plan_inverse(model, object_xy, goal_xy, config=config, feasible=feasible, exclude_first=exclude_first)
-    if planner == "forward":
-        return plan_forward(model, object_xy, goal_xy, config=config, feasible=feasible, exclude_first=exclude_first)
-    raise ValueError(f"unknown planner '{planner}'. Available planners: {list(PLANNERS)}")
+    """Dispatch to :func:`plan_inverse` or :func:`plan_forward` by name (one of :data:`PLANNERS`)."""
+    plan = {"inverse": plan_inverse, "forward": plan_forward}[check_choice(planner, PLANNERS, "planner")]
+    return plan(model, object_xy, goal_xy, config=config, feasible=feasible, exclude_first=exclude_first)
 
 
 __all__ = [

@@ -30,6 +30,7 @@ from itertools import permutations
 import numpy as np
 
 from lfd.errors import InvalidInputError
+from lfd.validation import check_choice
 
 STRATEGIES = ("height", "given", "random")
 
@@ -172,8 +173,7 @@ def plan_stack(blocks: list[BlockGeometry] | tuple[BlockGeometry, ...], strategy
         rng: seeded generator for ``random``.
         base: blocks already standing in the tower, bottom first (a re-plan continues on them).
     """
-    if strategy not in STRATEGIES:
-        raise InvalidInputError(f"unknown strategy '{strategy}'. Available strategies: {list(STRATEGIES)}")
+    check_choice(strategy, STRATEGIES, "strategy", plural="strategies")
     if margin < 0 or placement_error < 0:
         raise InvalidInputError("margin and placement_error must be >= 0")
     names = [b.name for b in blocks]

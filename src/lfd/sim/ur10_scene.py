@@ -15,6 +15,7 @@ import numpy.typing as npt
 from lfd.errors import InvalidInputError
 from lfd.sim.cell import Cell
 from lfd.sim.transforms import quat_to_matrix
+from lfd.validation import check_choice
 
 # ---------------------------------------------------------------- colour filters and objects
 
@@ -80,9 +81,7 @@ OBJECTS: dict[str, PushObject] = {
 
 def get_object(name: str) -> PushObject:
     """Catalogue entry of an object; raises :class:`InvalidInputError` listing the valid names."""
-    if name not in OBJECTS:
-        raise InvalidInputError(f"unknown object '{name}'. Available objects: {sorted(OBJECTS)}")
-    return OBJECTS[name]
+    return OBJECTS[check_choice(name, sorted(OBJECTS), "object")]
 
 
 # ---------------------------------------------------------------- table surfaces
@@ -110,9 +109,7 @@ TABLE_HALVES = ("table_half_a", "table_half_b")
 
 
 def _surface(name: str) -> Surface:
-    if name not in SURFACES:
-        raise InvalidInputError(f"unknown surface '{name}'. Available surfaces: {sorted(SURFACES)}")
-    return SURFACES[name]
+    return SURFACES[check_choice(name, sorted(SURFACES), "surface")]
 
 
 def set_table_halves(cell: Cell, half_a: str, half_b: str) -> None:
