@@ -14,17 +14,13 @@ from lfd.cli.app import app
 from lfd.errors import InvalidInputError
 
 if TYPE_CHECKING:
-    import numpy as np
 
-    from lfd.io.demos import Demo
+    pass
 
 #: ``lfd.learn.seds.DEFAULT_MARGIN`` (not imported here: ``lfd --help`` must not load scipy; a test checks).
 DEFAULT_MARGIN = 0.05
 #: ``lfd.learn.lpvds`` defaults (same reason): stiffness bound, speed cap, heading weight.
 DEFAULT_MAX_RATE, DEFAULT_SPEED_FACTOR, DEFAULT_DIRECTION_WEIGHT = 10.0, 1.5, 0.5
-METHODS = ("seds", "lpvds")
-#: Schema tags of the DS model files (``lfd.learn.seds.SCHEMA``, ``lfd.learn.lpvds.SCHEMA``).
-DS_SCHEMAS = ("lfd.seds/1", "lfd.lpvds/1")
 
 
 @app.command("train-seds")
@@ -73,72 +69,33 @@ def train_seds(
 
     from lfd.io.demos import load_demos, stack_demos
     from lfd.io.metrics import write_metrics
-    from lfd.learn.seds import OBJECTIVES, choose_k, fit_seds
+    from lfd.learn.learners import DSTrainOptions, get_learner
     from lfd.viz.learn_plots import plot_seds
 
-    if method not in METHODS:
-        raise InvalidInputError(f"--method: expected one of {list(METHODS)}, got {method!r}")
-    if method == "lpvds":
-        if select_k != "bic":
-            raise InvalidInputError(f"--select-k: --method lpvds chooses K by bic only, got {select_k!r}")
-        if gating not in ("pc", "em"):
-            raise InvalidInputError(f"--gating: expected one of ['em', 'pc'], got {gating!r}")
-        for name, val in (("--max-rate", max_rate), ("--direction-weight", direction_weight)):
-            if not val > 0:
-                raise InvalidInputError(f"{name}: expected a positive number, got {val}")
-
-    if objective not in OBJECTIVES:
-        raise InvalidInputError(f"--objective: expected one of {list(OBJECTIVES)}, got {objective!r}")
-    if select_k not in ("bic", "aic"):
-        raise InvalidInputError(f"--select-k: expected one of ['aic', 'bic'], got {select_k!r}")
-    if trials < 1:
-        raise InvalidInputError(f"--trials: expected >= 1, got {trials}")
-    if speed_factor is not None and not (speed_factor >= 0 and math.isfinite(speed_factor)):
-        raise InvalidInputError(f"--speed-factor: expected >= 0 (0: no cap), got {speed_factor}")
-    if speed_factor is None:
-        speed_factor = DEFAULT_SPEED_FACTOR if method == "lpvds" else 0.0
+    learner = get_learner(method)
+    options = DSTrainOptions(K=K, seed=seed, margin=margin, min_rate=min_rate, speed_factor=speed_factor,
+                             select_k=select_k, objective=objective, max_iter=max_iter, trials=trials, gating=gating,
+                             max_rate=max_rate, direction_weight=direction_weight)
+    learner.check(options)
     _check_common(step=step, max_iter=max_iter, margin=margin, min_rate=min_rate, trim_rest=trim_rest,
                   K=K)
     _check_out(out)
     loaded = load_demos(demos)
     X, Xd, att = stack_demos(loaded, step=step, trim_rest=trim_rest)
     units, frame = _units_and_frame(demos)
-    if method == "lpvds":
-        _train_lpvds(X, Xd, att, loaded, K=K, seed=seed, margin=margin, min_rate=min_rate, gating=gating,
-                     max_rate=max_rate, speed_factor=speed_factor, direction_weight=direction_weight,
-                     trim_rest=trim_rest, out=out, units=units, frame=frame)
-        return
-    if K is None:
-        K = choose_k(X, Xd, k_max=15, criterion=select_k, seed=seed)
-        typer.echo(f"K = {K} (GMM-{select_k.upper()})")
-    runs = []
     with Progress(transient=True) as progress:
-        task = progress.add_task(f"SEDS K={K} {objective}", total=trials)
-        for i in range(trials):
-            r = fit_seds(X, Xd, K, objective=objective, max_iter=max_iter, seed=seed + i, margin=margin,
-                         attractor=att, min_rate=min_rate, speed_factor=speed_factor or None)
-            runs.append(r)
-            progress.console.print(f"trial {i + 1}/{trials} (seed {seed + i}): final error {r.final_error:.6g} "
-                                   f"rmse {r.rmse:.4g} iterations {r.iterations} time {r.time_s:.2f}s")
-            progress.advance(task)
-    best = min(runs, key=lambda r: r.final_error)
-    model = best.model
-    model.metadata["trials"] = trials
+        progress.add_task(f"{learner.label} K={'auto' if K is None else K}", total=None)
+        fit = learner.fit(X, Xd, att, options, report=progress.console.print)
+    model = fit.model
     if trim_rest is not None:
         model.metadata["trim_rest"] = float(trim_rest)
     out.parent.mkdir(parents=True, exist_ok=True)
     model.save(out)
-    png = plot_seds(model, loaded, out.with_suffix(".png"), units=units, frame=frame)
-    metrics = {"method": "seds", "K": K, "objective": objective, "seed": best.seed, "final_error": best.final_error,
-               "rmse_train": best.rmse, "iterations": best.iterations, "time_s": best.time_s,
-               "max_eig": best.max_eig, "margin": margin, "min_rate": min_rate,
-               "contraction_rate_per_s": best.contraction_rate, "trim_rest": trim_rest,
-               "speed_factor": speed_factor, "max_speed": model.max_speed,
-               "trial_errors": [r.final_error for r in runs],
-               "n_demos": len(loaded), "n_samples": len(X), "model": out, "plot": png}
+    png = plot_seds(model, loaded, out.with_suffix(".png"), units=units, frame=frame, label=learner.label)
+    metrics = {**fit.metrics, "trim_rest": trim_rest, "n_demos": len(loaded), "n_samples": len(X), "model": out,
+               "plot": png}
     mpath = write_metrics(metrics_path(out), metrics)
-    typer.echo(f"best trial seed {best.seed}: final error {best.final_error:.6g}, max eig {best.max_eig:.4g}, "
-               f"guaranteed contraction rate {best.contraction_rate:.4g} /s")
+    typer.echo(fit.summary)
     typer.echo(f"wrote {out}, {png}, {mpath}")
 
 
@@ -168,39 +125,6 @@ def _check_out(out: Path) -> None:
         raise InvalidInputError(f"--out '{out}' exists and is not a DS model file; refusing to overwrite it")
 
 
-def _train_lpvds(X: np.ndarray, Xd: np.ndarray, att: np.ndarray, loaded: list[Demo], *, K: int | None, seed: int,
-                 margin: float, min_rate: float | None, gating: str, max_rate: float, speed_factor: float,
-                 direction_weight: float, trim_rest: float | None, out: Path, units: str, frame: str) -> None:
-    """``train-seds --method lpvds``: one LPV-DS fit, its model file, plot and metrics."""
-    from rich.progress import Progress
-
-    from lfd.io.metrics import write_metrics
-    from lfd.learn.lpvds import fit_lpvds
-    from lfd.viz.learn_plots import plot_seds
-
-    with Progress(transient=True) as progress:
-        progress.add_task(f"LPV-DS K={'bic' if K is None else K} {gating}", total=None)
-        r = fit_lpvds(X, Xd, K, gating=gating, seed=seed, margin=margin, min_rate=min_rate, max_rate=max_rate,
-                      speed_factor=speed_factor or None, direction_weight=direction_weight, attractor=att)
-    model = r.model
-    if trim_rest is not None:
-        model.metadata["trim_rest"] = float(trim_rest)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    model.save(out)
-    png = plot_seds(model, loaded, out.with_suffix(".png"), units=units, frame=frame)
-    metrics = {"method": "lpvds", "K": r.K, "gating": gating, "seed": seed, "rmse_train": r.rmse,
-               "time_s": r.time_s, "max_eig": r.max_eig, "margin": margin, "min_rate": min_rate,
-               "contraction_rate_per_s": r.contraction_rate, "max_rate": max_rate,
-               "stiffness_bound_per_s": r.stiffness_bound, "speed_factor": speed_factor,
-               "max_speed": model.max_speed, "p_violation": r.p_violation, "P": model.P.tolist(),
-               "direction_weight": direction_weight, "trim_rest": trim_rest, "n_demos": len(loaded),
-               "n_samples": len(X), "model": out, "plot": png}
-    mpath = write_metrics(metrics_path(out), metrics)
-    typer.echo(f"LPV-DS K = {r.K}: rmse {r.rmse:.4g}, max eig {r.max_eig:.4g}, guaranteed contraction rate "
-               f"{r.contraction_rate:.4g} /s, |f(x)| <= {r.stiffness_bound:.4g} /s * |x - x*|, time {r.time_s:.2f}s")
-    typer.echo(f"wrote {out}, {png}, {mpath}")
-
-
 def _units_and_frame(paths: list[Path]) -> tuple[str, str]:
     """``units`` and ``frame`` attrs of the first HDF5 demonstration file among ``paths`` ("" if none)."""
     import h5py
@@ -220,17 +144,10 @@ def _units_and_frame(paths: list[Path]) -> tuple[str, str]:
 
 
 def _is_seds_model(path: Path) -> bool:
-    """Whether ``path`` is a DS model file (SEDS or LPV-DS) by its ``model`` schema tag (an untagged file
-    with SEDS datasets counts: the layout older files have)."""
-    import h5py
+    """Whether ``path`` is a DS model file of any registered kind (SEDS, LPV-DS, ...)."""
+    from lfd.learn.dynamical_system import is_ds_file
 
-    try:
-        with h5py.File(path, "r") as f:
-            schema = f.attrs.get("model", "")  # the model's save() schema tag
-            untagged_seds = not schema and all(k in f for k in ("priors", "means", "covariances"))
-    except OSError:
-        return False
-    return (schema.decode() if isinstance(schema, bytes) else str(schema)) in DS_SCHEMAS or untagged_seds
+    return is_ds_file(path)
 
 
 def _other_kind_of_hdf5(path: Path) -> bool:

@@ -10,7 +10,7 @@ from __future__ import annotations
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Protocol, runtime_checkable
+from typing import Any, Protocol, TypeVar, runtime_checkable
 
 import numpy as np
 import numpy.typing as npt
@@ -168,6 +168,36 @@ def speed_ratio(model: DynamicalSystem, points: npt.ArrayLike, demo_speeds: npt.
     return float(np.linalg.norm(v, axis=1).max() / check_positive(vmax, "fastest demonstrated speed"))
 
 
+#: The modules that define the shipped DS model kinds; each registers its classes with :func:`register_ds`
+#: when imported. A new kind adds its module here (and decorates its class).
+BUILTIN_DS_MODULES = ("lfd.learn.seds", "lfd.learn.lpvds")
+#: The kind of a model file without a ``model`` tag (the layout older SEDS files have).
+UNTAGGED_DS_TAG = "lfd.seds/1"
+
+_DS_KINDS: dict[str, type[Any]] = {}
+
+_T = TypeVar("_T", bound=type)
+
+
+def register_ds(tag: str) -> Callable[[_T], _T]:
+    """Class decorator: files whose ``model`` attribute is ``tag`` open with ``cls.load(path)``."""
+
+    def register(cls: _T) -> _T:
+        _DS_KINDS[tag] = cls
+        return cls
+
+    return register
+
+
+def ds_kinds() -> dict[str, type[Any]]:
+    """Every registered DS model class by its file tag (imports the shipped kinds' modules)."""
+    import importlib
+
+    for module in BUILTIN_DS_MODULES:
+        importlib.import_module(module)
+    return dict(_DS_KINDS)
+
+
 def model_kind(path: str | Path) -> str:
     """The ``model`` schema tag of a model file ("" when the file is missing, not HDF5, or untagged)."""
     import h5py
@@ -180,31 +210,41 @@ def model_kind(path: str | Path) -> str:
     return tag.decode() if isinstance(tag, bytes) else str(tag)
 
 
-def load_ds(path: str | Path) -> DynamicalSystem:
-    """Open a SEDS (``lfd.seds/1``) or LPV-DS (``lfd.lpvds/1``) model file, stability checked.
+def is_ds_file(path: str | Path) -> bool:
+    """Whether ``path`` is a DS model file: a registered tag, or untagged with the SEDS datasets."""
+    import h5py
 
-    Files without a tag are read as SEDS (the layout older files have).
+    tag = model_kind(path)
+    if tag:
+        return tag in ds_kinds()
+    try:
+        with h5py.File(path, "r") as f:
+            return all(k in f for k in ("priors", "means", "covariances"))
+    except OSError:
+        return False
+
+
+def load_ds(path: str | Path) -> DynamicalSystem:
+    """Open any registered DS model file (SEDS ``lfd.seds/1``, LPV-DS ``lfd.lpvds/1``, ...), stability checked.
+
+    Files without a tag are read as :data:`UNTAGGED_DS_TAG` (the layout older files have).
 
     Raises:
         DataFileError: missing/unreadable file, an unknown tag, or a bad layout.
         TrainingError: the stored model violates its stability condition.
     """
     from lfd.errors import DataFileError
-    from lfd.learn.lpvds import SCHEMA as LPV_SCHEMA
-    from lfd.learn.lpvds import LPVDSModel
-    from lfd.learn.seds import SCHEMA as SEDS_SCHEMA
-    from lfd.learn.seds import SEDSModel
 
     path = Path(path)
     if not path.is_file():
         raise DataFileError(f"{path}: model file not found")
-    kind = model_kind(path)
-    if kind == LPV_SCHEMA:
-        return LPVDSModel.load(path)
-    if kind in (SEDS_SCHEMA, ""):
-        return SEDSModel.load(path)
-    raise DataFileError(f"{path}: model {kind!r} is not a dynamical system; expected one of "
-                        f"{[SEDS_SCHEMA, LPV_SCHEMA]}")
+    kinds = ds_kinds()
+    tag = model_kind(path) or UNTAGGED_DS_TAG
+    if tag not in kinds:
+        raise DataFileError(f"{path}: model {tag!r} is not a dynamical system; expected one of {sorted(kinds)}")
+    model: DynamicalSystem = kinds[tag].load(path)
+    return model
 
 
-__all__ = ["DynamicalSystem", "Rollout", "box_grid", "euler_rollout", "load_ds", "model_kind", "speed_ratio"]
+__all__ = ["BUILTIN_DS_MODULES", "UNTAGGED_DS_TAG", "DynamicalSystem", "Rollout", "box_grid", "ds_kinds",
+           "euler_rollout", "is_ds_file", "load_ds", "model_kind", "register_ds", "speed_ratio"]

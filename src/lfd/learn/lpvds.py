@@ -59,7 +59,7 @@ import numpy as np
 import numpy.typing as npt
 
 from lfd.errors import InvalidInputError, TrainingError
-from lfd.learn.dynamical_system import Rollout, cap_speed, cap_speed_one, euler_rollout
+from lfd.learn.dynamical_system import Rollout, cap_speed, cap_speed_one, euler_rollout, register_ds
 from lfd.learn.gmm import GaussianMixture
 from lfd.learn.gmr import GMR
 from lfd.validation import check_array, check_positive
@@ -105,6 +105,7 @@ def _sqrtm_spd(P: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return (V * np.sqrt(lam)) @ V.T, (V / np.sqrt(lam)) @ V.T
 
 
+@register_ds(SCHEMA)
 class LPVDSModel:
     """An LPV-DS ``xdot = c(x) sum_k h_k(x) A_k (x - attractor)`` with Lyapunov function
     ``(x - attractor)^T P (x - attractor)``; ``c(x) = min(1, max_speed / |sum_k ...|)`` (1 without a cap).

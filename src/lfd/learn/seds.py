@@ -37,7 +37,7 @@ import numpy as np
 import numpy.typing as npt
 
 from lfd.errors import InvalidInputError, TrainingError
-from lfd.learn.dynamical_system import Rollout, cap_speed, cap_speed_one, euler_rollout
+from lfd.learn.dynamical_system import Rollout, cap_speed, cap_speed_one, euler_rollout, register_ds
 from lfd.learn.gmm import GaussianMixture, select_k
 from lfd.learn.gmr import GMR
 from lfd.validation import check_array, check_positive
@@ -55,6 +55,7 @@ SCHEMA = "lfd.seds/1"
 # ----------------------------------------------------------------------------------------------------
 
 
+@register_ds(SCHEMA)
 class SEDSModel:
     """A SEDS dynamical system ``xdot = f(x)``, stored as a GMM over ``[x - attractor; xdot]``.
 

@@ -41,6 +41,7 @@ def plot_seds(
     *,
     units: str = "",
     frame: str = "",
+    label: str = "SEDS",
 ) -> Path:
     """Demonstrations (dots), streamlines of the learned field and reproductions from the demo starts,
     all **relative to each demonstration's own target** (the DS's frame: the target is the origin).
@@ -50,12 +51,13 @@ def plot_seds(
     then drawn where the DS sees them instead of scattered around their absolute targets.
 
     Args:
-        model: a :class:`~lfd.learn.seds.SEDSModel` (its ``attractor`` is the data frame's target).
+        model: a DS with ``n_components`` (SEDS, LPV-DS; its ``attractor`` is the data frame's target).
         demos: demonstrations with ``pos`` (T, d) and ``target`` (d,).
         dt: reproduction time step [s]; max_steps: its length limit.
         tol: a reproduction stops this close to the target (data units); default 0.1 % of the largest
             start distance, so it does not depend on the units.
         units: position units for the axis labels (e.g. ``m``, ``mm``); frame: the data's frame name.
+        label: the learner's name in the title (``SEDS``, ``LPV-DS``).
 
     2-D: one panel with streamlines; d > 2: the three axis-pair projections (no streamlines).
     """
@@ -101,7 +103,7 @@ def plot_seds(
         ax.grid(alpha=0.3)
     panels[0][0].legend(loc="best", fontsize=8)
     frame_txt = f", {frame} frame axes" if frame else ""
-    fig.suptitle(f"SEDS (K = {model.n_components}): positions relative to each demonstration's target{frame_txt}",
+    fig.suptitle(f"{label} (K = {model.n_components}): positions relative to each demonstration's target{frame_txt}",
                  fontsize=10)
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
