@@ -1,5 +1,5 @@
 """Where parallel work runs: ``--backend local`` (processes on this machine) or ``ray`` (Ray actors,
-on this machine or a cluster), behind one interface (:class:`WorkerPool`).
+on this machine or a cluster), behind one interface (:class:`WorkerPool` over a backend's :class:`Workers`).
 
 Workers keep their expensive state (a MuJoCo cell) alive between tasks; results come back to the
 driver as they finish, and the driver alone writes the output file. A lost worker's task is rerun
@@ -15,7 +15,9 @@ from lfd.parallel.backend import (
     BackendOptions,
     TaskRun,
     WorkerPool,
+    Workers,
     WorkerSpec,
+    make_workers,
     require_ray,
     run_tasks,
 )
@@ -28,6 +30,8 @@ __all__ = [
     "TaskRun",
     "WorkerPool",
     "WorkerSpec",
+    "Workers",
+    "make_workers",
     "require_ray",
     "run_tasks",
 ]

@@ -14,7 +14,7 @@ from __future__ import annotations
 import os
 from collections.abc import Callable, Iterable, Iterator, Sequence
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, Protocol
 
 from lfd.errors import InvalidInputError, LfdError
 from lfd.validation import check_choice
@@ -148,6 +148,43 @@ class TaskRun:
         return self.task
 
 
+class Workers(Protocol):
+    """The interface every backend implements (:class:`~lfd.parallel.local.InProcessWorker`,
+    :class:`~lfd.parallel.local.ProcessWorkers`, :class:`~lfd.parallel.ray_backend.RayWorkers`).
+
+    A backend is built with ``(spec, options, n)``: ``n`` workers of one :class:`WorkerSpec`, each running
+    ``spec.setup(spec.arg)`` once. It must keep these promises, which :class:`WorkerPool` relies on:
+
+    - :meth:`imap` runs every task once and yields ``(index into tasks, result)`` as results arrive, a task's
+      results in their order; several calls may follow on the same workers (their state kept).
+    - A task whose worker is lost is rerun through :meth:`TaskRun.rerun` (resumed, or rerun with the results
+      already yielded skipped), at most ``options.max_retries`` times, then :class:`BackendError`.
+    - An exception raised by ``spec.work`` ends :meth:`imap`: in the driver's process as itself, from another
+      process or node as :class:`BackendError` carrying its type and message.
+    - :meth:`close` stops the workers (running ``spec.teardown``) and may be called more than once.
+    """
+
+    def imap(self, tasks: Sequence[Any]) -> Iterator[tuple[int, Any]]:
+        """Run ``tasks``; yield ``(task index, result)`` as results arrive."""
+        ...
+
+    def close(self) -> None:
+        """Stop the workers."""
+        ...
+
+
+def make_workers(spec: WorkerSpec, options: BackendOptions, n: int) -> Workers:
+    """``n`` workers of ``spec`` on ``options.backend``: ``local`` runs one worker in this process and more as
+    spawned processes; ``ray`` runs Ray actors (a local Ray, or the cluster at ``options.address()``)."""
+    if options.backend == "ray":
+        from lfd.parallel.ray_backend import RayWorkers
+
+        return RayWorkers(spec, options, n)
+    from lfd.parallel.local import InProcessWorker, ProcessWorkers
+
+    return InProcessWorker(spec) if n == 1 else ProcessWorkers(spec, options, n)
+
+
 class WorkerPool:
     """Workers of one :class:`WorkerSpec` on one backend; use as a context manager::
 
@@ -162,7 +199,7 @@ class WorkerPool:
     def __init__(self, spec: WorkerSpec, options: BackendOptions) -> None:
         self.spec = spec
         self.options = options.validate()
-        self._impl: Any = None
+        self._impl: Workers | None = None
 
     def imap(self, tasks: Sequence[Any]) -> Iterator[tuple[int, Any]]:
         """Run ``tasks``; yield ``(index into tasks, result)`` as results arrive (in order within a task).
@@ -170,19 +207,7 @@ class WorkerPool:
         if not tasks:
             return
         if self._impl is None:
-            n = min(self.options.workers, len(tasks))
-            if self.options.backend == "ray":
-                from lfd.parallel.ray_backend import RayWorkers
-
-                self._impl = RayWorkers(self.spec, self.options, n)
-            elif n == 1:
-                from lfd.parallel.local import InProcessWorker
-
-                self._impl = InProcessWorker(self.spec)
-            else:
-                from lfd.parallel.local import ProcessWorkers
-
-                self._impl = ProcessWorkers(self.spec, self.options, n)
+            self._impl = make_workers(self.spec, self.options, min(self.options.workers, len(tasks)))
         yield from self._impl.imap(tasks)
 
     def close(self) -> None:
@@ -212,7 +237,9 @@ __all__ = [
     "TaskRun",
     "WorkerPool",
     "WorkerSpec",
+    "Workers",
     "check_reachable",
+    "make_workers",
     "require_ray",
     "run_tasks",
 ]
