@@ -53,10 +53,28 @@ app = LfdTyper(
     name="lfd",
     help="Teach simulated robots (Katana tabletop, UR-10 push cell) from demonstration and experience.",
     no_args_is_help=True,
-    add_completion=False,
+    add_completion=True,  # --install-completion / --show-completion for bash, zsh, fish, PowerShell
     pretty_exceptions_enable=False,
     rich_markup_mode=None,  # help texts are plain: units like [m] must not be read as rich style tags
 )
+
+
+def _print_version(value: bool) -> None:
+    if value:
+        from lfd import __version__
+
+        typer.echo(f"lfd {__version__}")
+        raise typer.Exit()
+
+
+@app.callback()
+def _main_options(
+    version: bool = typer.Option(False, "--version", help="Print the lfd version and exit.", is_eager=True,
+                                 callback=_print_version),
+) -> None:
+    """Teach simulated robots (Katana tabletop, UR-10 push cell) from demonstration and experience."""
+
+
 collect_app = LfdTyper(help="Collect data in simulation: images, calibration points, demonstrations, pushes.",
                        no_args_is_help=True, rich_markup_mode=None)
 app.add_typer(collect_app, name="collect")
