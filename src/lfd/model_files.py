@@ -2,7 +2,7 @@
 
 The learners in :mod:`lfd.learn` (GMM, SEDS, LPV-DS, PCA) save and load through these two functions (a top-level
 module: below both :mod:`lfd.learn` and :mod:`lfd.io`), so every
-model file is readable with plain ``h5py`` (see the README for the layout of each model).
+model file is readable with plain ``h5py`` (``docs/reference/file-formats.md`` gives the layout of each model).
 """
 
 from __future__ import annotations

@@ -1,6 +1,6 @@
 """The camera-to-robot calibration file (JSON), written by ``lfd calibrate``, read by localisation.
 
-Layout (all lengths in metres, angles in radians; see the README)::
+Layout (all lengths in metres, angles in radians; see ``docs/reference/file-formats.md``)::
 
     {
       "format": "lfd-calibration", "version": 1,

@@ -213,7 +213,7 @@ class LPVDSModel:
         return euler_rollout(self._field, self.attractor, x0, dt, max_steps, tol, keep_paths)
 
     def save(self, path: str | Path) -> Path:
-        """Write the model (HDF5, ``model = "lfd.lpvds/1"``; layout in the README). Refuses an unstable model."""
+        """Write the model (HDF5, ``model = "lfd.lpvds/1"``; layout in ``docs/reference/file-formats.md``). Refuses an unstable model."""
         from lfd.model_files import write_model_h5
 
         max_eig = self.check_stability()
@@ -266,7 +266,7 @@ class LPVDSResult:
         K: number of components.
         seed: seed of the gating EM.
         gating: "pc" or "em".
-        rmse: training velocity RMSE (PROTOCOL.md definition), data units per second.
+        rmse: training velocity RMSE (``docs/reference/protocol.md``), data units per second.
         time_s: wall time of the whole fit (K selection included) in [s].
         max_eig: :meth:`LPVDSModel.check_stability` value (< 0).
         contraction_rate: guaranteed rate ``c`` of ``|x|_P`` [1/s].

@@ -1,4 +1,4 @@
-"""Benchmark metrics of the LASA protocol (``../shared/lasa/PROTOCOL.md``): RMSE, e_dot, DTW distance."""
+"""Benchmark metrics of the LASA protocol (``docs/reference/protocol.md``): RMSE, e_dot, DTW distance."""
 
 from __future__ import annotations
 
@@ -68,7 +68,7 @@ def dtw_distance(a: npt.ArrayLike, b: npt.ArrayLike) -> float:
 
 @dataclass(frozen=True)
 class DSEvaluation:
-    """PROTOCOL.md metrics of a dynamical system on a set of demonstrations (means over the demos).
+    """Protocol metrics (``docs/reference/protocol.md``) of a dynamical system on a set of demonstrations (means over the demos).
 
     Attributes:
         rmse: velocity RMSE (data units / s).

@@ -148,7 +148,7 @@ class SEDSModel:
         return euler_rollout(self._field, self.attractor, x0, dt, max_steps, tol, keep_paths)
 
     def save(self, path: str | Path) -> Path:
-        """Write the model (HDF5; layout in the README). Refuses an unstable model."""
+        """Write the model (HDF5; layout in ``docs/reference/file-formats.md``). Refuses an unstable model."""
         from lfd.model_files import write_model_h5
 
         max_eig = self.check_stability()
@@ -200,7 +200,7 @@ class TrainResult:
         final_error: objective value at the end (normalised units): the "final error" of the practical.
         initial_error: objective value of the initialisation (see ``init`` of :func:`fit_seds`), after
             projection onto the stable set.
-        rmse: training velocity RMSE (PROTOCOL.md definition) in data units per second.
+        rmse: training velocity RMSE (``docs/reference/protocol.md``) in data units per second.
         iterations: L-BFGS iterations (both stages).
         n_evals: objective/gradient evaluations.
         time_s: wall time of EM initialisation + optimisation in [s].

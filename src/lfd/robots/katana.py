@@ -7,7 +7,7 @@ Frames:
   ``katana_base``. The practical's calibration maps camera pixels to this frame; use
   :func:`world_to_base` / :func:`base_to_world` (or :func:`base_pose`) to convert.
 
-The chain (every joint about its local z; ROBOTS.md / ``katana_description``)::
+The chain (every joint about its local z; ``docs/reference/robots.md``, ``katana_description``)::
 
     J1  (0, 0, 0.2015)              J2  rpy (pi/2, 0, 0)     J3  (0.19, 0, 0)
     J4  (0.139, 0, 0) rpy (pi,0,0)  J5  (0.1523, 0, 0) rpy (pi/2, 0, -pi/2)
