@@ -193,8 +193,8 @@ def eval_seds(
     dtw_tol: Annotated[float, typer.Option(
         "--dtw-tol", help="DTWD rollouts stop within this fraction of the data's scale")] = 0.002,
 ) -> None:
-    """RMSE, e_dot, DTWD (docs/reference/protocol.md), max eigenvalue, converged fraction and speed multiple (largest speed
-    over the 20%-enlarged box / fastest demonstrated speed) of a SEDS or LPV-DS model on demos.
+    """RMSE, e_dot, DTWD (docs/reference/protocol.md), max eigenvalue, converged fraction and speed multiple
+    (largest speed over the 20%-enlarged box / fastest demonstrated speed) of a SEDS or LPV-DS model on demos.
 
     Tolerances are relative to the data's scale (the largest start distance to the target over the demos),
     so the same options judge data in metres and in millimetres alike."""

@@ -213,7 +213,8 @@ class LPVDSModel:
         return euler_rollout(self._field, self.attractor, x0, dt, max_steps, tol, keep_paths)
 
     def save(self, path: str | Path) -> Path:
-        """Write the model (HDF5, ``model = "lfd.lpvds/1"``; layout in ``docs/reference/file-formats.md``). Refuses an unstable model."""
+        """Write the model (HDF5, ``model = "lfd.lpvds/1"``; layout in
+        ``docs/reference/file-formats.md``). Refuses an unstable model."""
         from lfd.model_files import write_model_h5
 
         max_eig = self.check_stability()

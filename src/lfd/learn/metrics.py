@@ -68,7 +68,7 @@ def dtw_distance(a: npt.ArrayLike, b: npt.ArrayLike) -> float:
 
 @dataclass(frozen=True)
 class DSEvaluation:
-    """Protocol metrics (``docs/reference/protocol.md``) of a dynamical system on a set of demonstrations (means over the demos).
+    """Protocol metrics (``docs/reference/protocol.md``) of a DS on a set of demonstrations (means over the demos).
 
     Attributes:
         rmse: velocity RMSE (data units / s).
