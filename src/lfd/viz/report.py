@@ -67,7 +67,8 @@ _SCRIPT = """
   Promise.all([Promise.all(imgs.map(img)), Promise.all(vids.map(vid))]).then(([a, b]) => {
     const n = xs => xs.filter(Boolean).length;
     document.getElementById('media-status').textContent =
-      `images ${n(a)}/${imgs.length}, videos ${n(b)}/${vids.length}` + (failed.length ? ` failed: ${failed.join(' ')}` : '');
+      `images ${n(a)}/${imgs.length}, videos ${n(b)}/${vids.length}` +
+      (failed.length ? ` failed: ${failed.join(' ')}` : '');
   });
 })();
 """
