@@ -8,7 +8,9 @@ bodies so ``lfd --help`` stays fast.
 from __future__ import annotations
 
 import functools
+import os
 from collections.abc import Callable
+from pathlib import Path
 from typing import Any
 
 import typer
@@ -71,8 +73,13 @@ def _print_version(value: bool) -> None:
 def _main_options(
     version: bool = typer.Option(False, "--version", help="Print the lfd version and exit.", is_eager=True,
                                  callback=_print_version),
+    data_dir: Path | None = typer.Option(
+        None, "--data-dir", envvar="LFD_DATA", file_okay=False,
+        help="Root of every default input and output (models, datasets, runs) [default: ./data]."),
 ) -> None:
     """Teach simulated robots (Katana tabletop, UR-10 push cell) from demonstration and experience."""
+    if data_dir is not None:
+        os.environ["LFD_DATA"] = str(data_dir)  # read by lfd.paths.default_data_dir in every command
 
 
 collect_app = LfdTyper(help="Collect data in simulation: images, calibration points, demonstrations, pushes.",

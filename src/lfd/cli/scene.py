@@ -35,19 +35,22 @@ def render_snapshot(cell_name: str, out: Path, camera: str | None, seed: int, wi
 @app.command("scene")
 def scene(
     cell: str = typer.Argument(..., help="Cell to render: katana or ur10."),
-    out: Path = typer.Option(Path("data/scenes/scene.png"), "--out", help="PNG file to write."),
+    out: Path | None = typer.Option(None, "--out", help="PNG file to write [default: <data>/scenes/scene.png]."),
     camera: str | None = typer.Option(None, "--camera", help="Camera name (default: the cell's overview)."),
     seed: int = typer.Option(0, "--seed", help="Seed of the random object layout."),
     width: int = typer.Option(640, "--width", min=16, max=1280),
     height: int = typer.Option(480, "--height", min=16, max=960),
 ) -> None:
     """Render a snapshot of a cell (objects placed from --seed) to a PNG."""
+    from lfd.cli.progress import print_wrote
     from lfd.io.metrics import write_metrics
+    from lfd.paths import default_data_dir
     from lfd.sim.cell import CELL_FILES
     from lfd.validation import check_out_file
 
     check_choice(cell, sorted(CELL_FILES), "cell")
-    check_out_file(out, (".png",))
+    out = check_out_file(out or default_data_dir() / "scenes" / "scene.png", (".png",))
     info = render_snapshot(cell, out, camera, seed, width, height)
-    write_metrics(out.with_name(out.stem + "_metrics.json"), info)
-    typer.echo(f"{cell}: camera '{info['camera']}' -> {out} ({width}x{height})")
+    mpath = write_metrics(out.with_name(out.stem + "_metrics.json"), info)
+    typer.echo(f"{cell}: camera '{info['camera']}' ({width}x{height})")
+    print_wrote([out, mpath])

@@ -65,8 +65,7 @@ def train_seds(
     in ``data/models/``); a ``metrics.json`` left there by another model is renamed to that model's
     ``<stem>_metrics.json``, so training one model never overwrites another's figures.
     """
-    from rich.progress import Progress
-
+    from lfd.cli.progress import print_wrote, progress
     from lfd.io.demos import load_demos, stack_demos
     from lfd.io.metrics import write_metrics
     from lfd.learn.learners import DSTrainOptions, get_learner
@@ -83,9 +82,8 @@ def train_seds(
     loaded = load_demos(demos)
     X, Xd, att = stack_demos(loaded, step=step, trim_rest=trim_rest)
     units, frame = _units_and_frame(demos)
-    with Progress(transient=True) as progress:
-        progress.add_task(f"{learner.label} K={'auto' if K is None else K}", total=None)
-        fit = learner.fit(X, Xd, att, options, report=progress.console.print)
+    with progress(f"{learner.label} K={'auto' if K is None else K}") as report:
+        fit = learner.fit(X, Xd, att, options, report=report.print)
     model = fit.model
     if trim_rest is not None:
         model.metadata["trim_rest"] = float(trim_rest)
@@ -96,7 +94,7 @@ def train_seds(
                "plot": png}
     mpath = write_metrics(metrics_path(out), metrics)
     typer.echo(fit.summary)
-    typer.echo(f"wrote {out}, {png}, {mpath}")
+    print_wrote([out, png, mpath])
 
 
 def _check_common(*, step: int, max_iter: int = 1, margin: float = DEFAULT_MARGIN, min_rate: float | None = None,
