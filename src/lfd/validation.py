@@ -45,11 +45,21 @@ def check_positive(value: float, name: str) -> float:
     return v
 
 
+def _check_parents(p: Path, option: str) -> None:
+    """Refuse an output path below an existing file (its folder could never be made)."""
+    for parent in p.parents:
+        if parent.exists():
+            if not parent.is_dir():
+                raise InvalidInputError(f"{option} '{p}': '{parent}' is a file, not a folder; choose another path")
+            return
+
+
 def check_out_folder(path: str | Path, option: str = "--out") -> Path:
-    """Refuse an output *folder* option that names an existing file (nothing is written into it)."""
+    """Refuse an output *folder* option that names an existing file or lies below one (nothing is written)."""
     p = Path(path)
     if p.exists() and not p.is_dir():
         raise InvalidInputError(f"{option} '{p}' is a file; give a folder for the outputs")
+    _check_parents(p, option)
     return p
 
 
@@ -58,6 +68,7 @@ def check_out_file(path: str | Path, suffixes: Sequence[str], option: str = "--o
     p = Path(path)
     if p.is_dir():
         raise InvalidInputError(f"{option} '{p}' is a folder; give a file path, e.g. {p / ('out' + suffixes[0])}")
+    _check_parents(p, option)
     if p.suffix.lower() not in suffixes:
         raise InvalidInputError(f"{option} '{p}': expected a file ending in {' or '.join(suffixes)}")
     return p

@@ -19,7 +19,8 @@ from lfd.errors import LfdError
 
 
 def _guard(func: Callable[..., Any]) -> Callable[..., Any]:
-    """Turn an :class:`LfdError` into a one-line red message and exit code 2; Ctrl-C into exit 130."""
+    """Turn an :class:`LfdError` (or a refused file-system path) into a one-line red message and exit code 2;
+    Ctrl-C into exit 130."""
 
     @functools.wraps(func)
     def wrapper(*args: Any, **kwargs: Any) -> Any:
@@ -27,6 +28,15 @@ def _guard(func: Callable[..., Any]) -> Callable[..., Any]:
             return func(*args, **kwargs)
         except LfdError as exc:
             typer.secho(f"error: {exc}", fg=typer.colors.RED, err=True)
+            raise typer.Exit(code=2) from None
+        except (FileExistsError, NotADirectoryError, IsADirectoryError, PermissionError) as exc:
+            # a safety net: commands check their output paths first; a path the file system refuses later
+            # (a folder where a file was expected, a file in the way of a folder) is still a clear error
+            where = f" '{exc.filename}'" if exc.filename else ""
+            hint = {FileExistsError: " (a file stands where a folder is needed)",
+                    NotADirectoryError: " (a file stands where a folder is needed)",
+                    IsADirectoryError: " (a folder stands where a file is needed)"}.get(type(exc), "")
+            typer.secho(f"error: cannot write{where}: {exc.strerror or exc}{hint}", fg=typer.colors.RED, err=True)
             raise typer.Exit(code=2) from None
         except KeyboardInterrupt:
             typer.secho("interrupted: finished work was saved; rerun the same command to resume.",
