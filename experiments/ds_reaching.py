@@ -47,7 +47,7 @@ R_MIN, R_MAX, AZ_MAX = 0.18, 0.27, 0.5
 
 def draw_targets(cell, spec, ik, task, n, rng):
     from lfd.errors import UnreachableError
-    from lfd.tasks.ds_execution import reach_check
+    from lfd.tasks.katana.ds.loop import reach_check
 
     out = []
     while len(out) < n:
@@ -63,7 +63,7 @@ def draw_targets(cell, spec, ik, task, n, rng):
 
 
 def draw_postures(cell, spec, ik, task, n, rng):
-    from lfd.tasks.teaching import to_world
+    from lfd.tasks.katana.demo_recording import to_world
 
     out = []
     down = np.array([0.0, 0.0, -1.0])
@@ -78,7 +78,8 @@ def draw_postures(cell, spec, ik, task, n, rng):
 
 def run_one(cell, spec, ik, model, q0, target, park, **kwargs):
     from lfd.robots.arm import Arm
-    from lfd.tasks.ds_execution import (
+    from lfd.tasks.katana.demo_recording import park_objects
+    from lfd.tasks.katana.ds.loop import (
         current_yaw,
         katana_keep_out,
         run_ds,
@@ -86,7 +87,6 @@ def run_one(cell, spec, ik, model, q0, target, park, **kwargs):
         table_floor,
         tracking_deviation,
     )
-    from lfd.tasks.teaching import park_objects
 
     cell.reset()
     park_objects(cell, park)
@@ -128,8 +128,8 @@ def main() -> None:
     from lfd.robots.ik import IKSolver
     from lfd.robots.katana import KATANA
     from lfd.sim.cell import Cell
-    from lfd.tasks.ds_execution import simulate_ds
-    from lfd.tasks.teaching import katana_setup, read_demo_file
+    from lfd.tasks.katana.demo_recording import katana_setup, read_demo_file
+    from lfd.tasks.katana.ds.loop import simulate_ds
 
     cell = Cell.load("katana")
     ik = IKSolver(cell, KATANA)
@@ -166,7 +166,7 @@ def main() -> None:
                 r_xy = float(np.hypot(new[0], new[1]))
                 if 0.16 <= r_xy <= 0.29:
                     from lfd.errors import UnreachableError
-                    from lfd.tasks.ds_execution import reach_check
+                    from lfd.tasks.katana.ds.loop import reach_check
 
                     try:
                         reach_check(cell, KATANA, ik, new, 0.0)

@@ -155,7 +155,7 @@ def _images_count(w: Path) -> int:
 
 
 def _demos_count(w: Path) -> int:
-    from lfd.tasks.teaching import read_demo_file
+    from lfd.tasks.katana.demo_recording import read_demo_file
 
     path = w / "pick.h5"
     return len(read_demo_file(path)[0]) if path.exists() else 0

@@ -1,7 +1,7 @@
 """PCA recognition accuracy: eigenvectors, energy threshold, images per object, unseen lighting/yaw.
 
 Answers the practical's exercise 1 questions in simulation. Collects (or reuses) two wrist-camera
-image sets with `lfd.tasks.image_collection` (5 blocks + an untrained block + the empty cross, random
+image sets with `lfd.tasks.katana.images` (5 blocks + an untrained block + the empty cross, random
 yaw and offset): one whose training images have lighting jitter and one whose training images are all
 under the nominal lights; every test image has lighting jitter not seen in training. Then prints and
 writes tables of
@@ -31,11 +31,11 @@ from lfd.io.image_sets import load_image_set
 from lfd.io.metrics import write_metrics
 from lfd.paths import default_data_dir
 from lfd.perception.recognition import Preprocessing, Recognition
-from lfd.tasks.pca_training import TrainSettings
+from lfd.tasks.katana.pca_training import TrainSettings
 
 
 def collect(path, seed: int, per_object: int, jitter_train: bool, w: int, h: int):  # noqa: ANN001
-    from lfd.tasks.image_collection import collect_images, load_katana_cell, plan_image_collection
+    from lfd.tasks.katana.images import collect_images, load_katana_cell, plan_image_collection
 
     cell = load_katana_cell()
     plan = plan_image_collection(cell.model, images_per_object=per_object, test_per_object=5, unknown_images=10,

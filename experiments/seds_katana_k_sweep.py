@@ -81,7 +81,7 @@ def main() -> None:
         if not path.is_file():
             from lfd.robots.katana import KATANA
             from lfd.sim.cell import Cell
-            from lfd.tasks.teaching import collect_demos, katana_setup
+            from lfd.tasks.katana.demo_recording import collect_demos, katana_setup
 
             print(f"recording {path} (6 demonstrations, seed 0)")
             collect_demos(Cell.load("katana"), KATANA, katana_setup(task), 6, path, seed=0)

@@ -31,7 +31,7 @@ def _build_workspace(root: Path) -> None:
     from lfd.io.push_dataset import PushDataset
     from lfd.learn.calibration import fit_calibration
     from lfd.learn.seds import fit_seds
-    from lfd.tasks.calibration_collection import CalibrationPoints, save_points
+    from lfd.tasks.katana.calibration import CalibrationPoints, save_points
     from lfd.tasks.push_collection import CollectionConfig
 
     root.mkdir(parents=True, exist_ok=True)

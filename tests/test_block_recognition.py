@@ -8,9 +8,9 @@ import pytest
 
 from lfd.perception.recognition import UNKNOWN_NAME
 from lfd.robots.katana import tool_yaw
-from lfd.tasks.block_recognition import VIEW_HEIGHT, BlockView, load_recognition, recognize_at
-from lfd.tasks.image_collection import collect_images, plan_image_collection
-from lfd.tasks.katana_setup import KATANA_BLOCKS, katana_cell
+from lfd.tasks.katana.images import collect_images, plan_image_collection
+from lfd.tasks.katana.recognition import VIEW_HEIGHT, BlockView, load_recognition, recognize_at
+from lfd.tasks.katana.setup import KATANA_BLOCKS, katana_cell
 
 OBJECTS = ("block_cube", "block_brick", "block_cylinder")
 
@@ -19,7 +19,7 @@ OBJECTS = ("block_cube", "block_brick", "block_cylinder")
 def model(tmp_path_factory):
     """A small model trained as ``lfd train-pca`` trains (its defaults), on cross and table shots."""
     from lfd.io.image_sets import load_image_set
-    from lfd.tasks.pca_training import train_on_image_set
+    from lfd.tasks.katana.pca_training import train_on_image_set
 
     folder = tmp_path_factory.mktemp("rec")
     setup = katana_cell(with_unknown_block=False)
@@ -69,7 +69,7 @@ def test_cli_defaults_are_the_library_defaults():
     import typer.main
 
     from lfd.cli import app
-    from lfd.tasks.pca_training import TrainSettings
+    from lfd.tasks.katana.pca_training import TrainSettings
 
     root = typer.main.get_command(app)
     params = {p.name: p.default for p in root.get_command(None, "train-pca").params}  # type: ignore[union-attr]

@@ -14,8 +14,8 @@ from lfd.robots.arm import Arm
 from lfd.robots.ik import IKSolver
 from lfd.robots.katana import KATANA
 from lfd.sim.cell import Cell
-from lfd.tasks.ds_execution import initial_posture, run_ds, simulate_ds
-from lfd.tasks.teaching import katana_setup, park_objects
+from lfd.tasks.katana.demo_recording import katana_setup, park_objects
+from lfd.tasks.katana.ds.loop import initial_posture, run_ds, simulate_ds
 
 
 def linear_ds(rate: float = 2.0, spin: float = 0.0) -> SEDSModel:
@@ -106,7 +106,7 @@ def test_collect_train_run_cli_converges(tmp_path, monkeypatch):
 
 
 def test_halfspace_projection_is_exact_and_never_moves_away_from_a_member():
-    from lfd.tasks.ds_execution import project_halfspaces
+    from lfd.tasks.katana.ds.loop import project_halfspaces
 
     normals = np.array([[0.0, 0.0, 1.0], [1.0, 0.0, 0.0]])
     offsets = np.array([0.0, 0.1])
@@ -129,7 +129,7 @@ def test_halfspace_projection_is_exact_and_never_moves_away_from_a_member():
 
 
 def test_separating_halfspace():
-    from lfd.tasks.ds_execution import separating_halfspace
+    from lfd.tasks.katana.ds.loop import separating_halfspace
 
     rng = np.random.default_rng(1)
     ball = rng.normal(size=(400, 3))
@@ -150,7 +150,7 @@ def test_katana_keep_out_halfspace_is_top_down_reachable_and_clear_of_the_pedest
     import mujoco
 
     from lfd.robots.katana import top_down_candidates
-    from lfd.tasks.ds_execution import current_yaw, katana_keep_out, separating_halfspace, table_floor
+    from lfd.tasks.katana.ds.loop import current_yaw, katana_keep_out, separating_halfspace, table_floor
 
     cell, ik = katana
     setup = katana_setup("pick")
@@ -182,7 +182,7 @@ def test_katana_keep_out_halfspace_is_top_down_reachable_and_clear_of_the_pedest
 
 
 def test_reach_limit_projection_on_a_cylinder():
-    from lfd.tasks.ds_execution import ReachLimit
+    from lfd.tasks.katana.ds.loop import ReachLimit
 
     # r <= 1, -1 <= z <= 1 (independent truth: clip r and z separately)
     solid = ReachLimit(np.array([[-1.0, 0.0], [0.0, 1.0], [0.0, -1.0]]), np.array([-1.0, -1.0, -1.0]))
@@ -196,7 +196,7 @@ def test_keep_out_keeps_a_swirling_ds_convergent_and_off_the_pedestal(katana):
     """A DS that swirls about the vertical would sweep the gripper past the pedestal (as the learned pick
     DS did from far sideways starts); projected, the distance to the target never grows, the reference
     stays in the convex set, and the executed motion touches nothing and never drops the top-down pose."""
-    from lfd.tasks.ds_execution import current_yaw, katana_keep_out, separating_halfspace, table_floor
+    from lfd.tasks.katana.ds.loop import current_yaw, katana_keep_out, separating_halfspace, table_floor
 
     cell, ik = katana
     model = linear_ds(1.5, spin=-4.0)

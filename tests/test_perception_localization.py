@@ -56,7 +56,7 @@ def test_rendered_scene_finds_each_block():
     from lfd.robots.arm import Arm
     from lfd.robots.katana import KATANA
     from lfd.sim.katana_scene import apply_layout, random_block_layout
-    from lfd.tasks.image_collection import load_katana_cell, park_blocks, scene_blocks, set_home
+    from lfd.tasks.katana.images import load_katana_cell, park_blocks, scene_blocks, set_home
 
     cell = load_katana_cell(with_unknown_block=False)
     set_home(cell, Arm(cell, KATANA))

@@ -7,7 +7,7 @@ from lfd.cli import app
 from lfd.io.demos import load_h5
 from lfd.robots.katana import KATANA, fk_base
 from lfd.sim.cell import Cell
-from lfd.tasks.teaching import demo_rng, katana_setup, record_demonstration
+from lfd.tasks.katana.demo_recording import demo_rng, katana_setup, record_demonstration
 
 
 def test_katana_pick_demo_matches_fk_and_points_down():

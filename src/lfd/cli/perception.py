@@ -46,7 +46,7 @@ def _names(text: str) -> list[str]:
 def _blocks(text: str | None) -> list[str]:
     """Comma-separated block names, or (None) every catalogue block."""
     if text is None:
-        from lfd.tasks.katana_setup import KATANA_BLOCKS
+        from lfd.tasks.katana.setup import KATANA_BLOCKS
 
         return list(KATANA_BLOCKS)
     return _names(text)
@@ -87,7 +87,7 @@ def collect_images_cmd(
     random table spots, the arm above them as when it recognises a block on the table."""
     from lfd.io.image_sets import PLACEMENTS, check_target, export_pngs, load_image_set
     from lfd.io.metrics import write_metrics
-    from lfd.tasks.image_collection import collect_images, load_katana_cell, plan_image_collection
+    from lfd.tasks.katana.images import collect_images, load_katana_cell, plan_image_collection
 
     if test_placement not in PLACEMENTS:
         raise InvalidInputError(f"--test-placement: unknown '{test_placement}'. Available: {list(PLACEMENTS)}")
@@ -150,7 +150,7 @@ def train_pca_cmd(
     from lfd.io.image_sets import load_image_set
     from lfd.io.metrics import write_metrics
     from lfd.perception.recognition import Preprocessing
-    from lfd.tasks.pca_training import TrainSettings, evaluate_on_image_set, train_on_image_set
+    from lfd.tasks.katana.pca_training import TrainSettings, evaluate_on_image_set, train_on_image_set
 
     if reject_factor <= 0:
         raise InvalidInputError(f"--reject-factor: expected > 0, got {reject_factor}")
@@ -281,8 +281,8 @@ def collect_calibration_cmd(
 ) -> None:
     """Move the tool to table points (FK) and locate a block there in the overhead image."""
     from lfd.io.metrics import write_metrics
-    from lfd.tasks.calibration_collection import FORMAT as POINTS_FORMAT
-    from lfd.tasks.calibration_collection import collect_calibration_points, save_points
+    from lfd.tasks.katana.calibration import FORMAT as POINTS_FORMAT
+    from lfd.tasks.katana.calibration import collect_calibration_points, save_points
 
     _at_least(2, points=points)
     _at_least(0, validate=validate)
@@ -321,7 +321,7 @@ def calibrate_cmd(
     from lfd.io.calibration_file import save_calibration
     from lfd.io.metrics import write_metrics
     from lfd.learn.calibration import METHODS, fit_calibration
-    from lfd.tasks.calibration_collection import load_points
+    from lfd.tasks.katana.calibration import load_points
 
     if method not in METHODS:
         raise InvalidInputError(f"unknown method '{method}'. Available methods: {list(METHODS)}")
@@ -372,7 +372,7 @@ def localize_cmd(
     from lfd.perception.localization import MODES, draw_overlay, localize_blobs, match_to_truth
     from lfd.robots.katana import world_to_base
     from lfd.sim.katana_scene import apply_layout, random_block_layout
-    from lfd.tasks.katana_setup import OVERHEAD_CAMERA, katana_cell
+    from lfd.tasks.katana.setup import OVERHEAD_CAMERA, katana_cell
     from lfd.validation import check_out_folder
 
     _at_least(1, max_obj=max_obj)

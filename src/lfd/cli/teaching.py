@@ -46,7 +46,7 @@ def collect_demos_cmd(
     from lfd.paths import default_data_dir
     from lfd.robots.katana import KATANA
     from lfd.sim.cell import Cell
-    from lfd.tasks.teaching import collect_demos, katana_setup, plot_demos
+    from lfd.tasks.katana.demo_recording import collect_demos, katana_setup, plot_demos
 
     console = Console()
     path = out or default_data_dir() / "demos" / f"{task}.h5"
@@ -105,7 +105,7 @@ def run_ds_cmd(
     from lfd.cli.seds import _other_kind_of_hdf5
     from lfd.errors import DataFileError
     from lfd.paths import default_data_dir
-    from lfd.tasks.ds_runner import DSRunConfig, run_ds_session
+    from lfd.tasks.katana.ds.session import DSRunConfig, run_ds_session
 
     cfg = DSRunConfig(task=task, target=target, frame=frame, seed=seed, yaw=yaw, move_target_at=move_target_at,
                       new_target=new_target, model_path=model_path, demos_path=demos_path, out=out, video=video,
@@ -129,11 +129,11 @@ def run_ds_cmd(
 def _warn_if_rate_too_slow(model, cell, tool_world, target_base, max_time: float,  # noqa: ANN001
                            tol: float = 0.001) -> None:
     """Warn (stderr) when the model's guaranteed contraction cannot bring the tool within ``tol`` [m] of
-    the target in ``max_time`` [s] (see :func:`lfd.tasks.ds_runner.rate_warning`)."""
+    the target in ``max_time`` [s] (see :func:`lfd.tasks.katana.ds.session.rate_warning`)."""
     import numpy as np
 
     from lfd.robots.katana import world_to_base
-    from lfd.tasks.ds_runner import rate_warning
+    from lfd.tasks.katana.ds.session import rate_warning
 
     start = world_to_base(cell, np.asarray(tool_world)[None])[0]
     text = rate_warning(model, start, np.asarray(target_base, dtype=float), max_time, tol)

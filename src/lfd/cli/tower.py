@@ -1,4 +1,4 @@
-"""``lfd build-tower``: the Katana practical's section 4, end to end (see :mod:`lfd.tasks.tower`).
+"""``lfd build-tower``: the Katana practical's section 4, end to end (see :mod:`lfd.tasks.katana.tower.build`).
 
 Model files default to the stages' outputs under ``$LFD_DATA`` or ``./data``: ``calibration/calibration.json``,
 ``pca/``, ``models/seds_pick.h5``, ``models/seds_place.h5``. Missing ones are first produced by running
@@ -76,7 +76,7 @@ def build_tower_cmd(
     from lfd.errors import DataFileError, LfdError
     from lfd.io.calibration_file import load_calibration
     from lfd.paths import default_data_dir
-    from lfd.tasks.tower import TowerConfig, build_tower
+    from lfd.tasks.katana.tower.build import TowerConfig, build_tower
     from lfd.validation import check_out_folder
 
     console = Console()

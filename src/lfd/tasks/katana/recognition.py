@@ -28,7 +28,7 @@ import numpy.typing as npt
 from lfd.control.motion import Observer
 from lfd.perception.recognition import UNKNOWN_NAME, Recognition
 from lfd.sim.katana_scene import CAPTURE_HEIGHT
-from lfd.tasks.katana_setup import WRIST_CAMERA
+from lfd.tasks.katana.setup import WRIST_CAMERA
 from lfd.validation import check_array
 
 #: Default tool height above the table for a recognition view [m] (the capture height of the images).
@@ -139,7 +139,7 @@ def recognize_at(
     and classify it.
 
     Args:
-        cell, arm, ik: the Katana set-up (:class:`lfd.tasks.katana_setup.KatanaSetup` fields).
+        cell, arm, ik: the Katana set-up (:class:`lfd.tasks.katana.setup.KatanaSetup` fields).
         recognition: the PCA model (:func:`load_recognition`).
         xy_world: detected block position (2,) or (3,) [m, world]; z is ignored.
         height: tool height above the table for the view [m] (default :data:`VIEW_HEIGHT`, the height
@@ -158,7 +158,7 @@ def recognize_at(
         return BlockView(UNKNOWN_NAME, float("nan"), None, pos, yaw, reason)
     bg = recognition.background
     h_px, w_px = (480, 640) if bg is None else bg.shape[:2]
-    from lfd.tasks.image_collection import VIEW_POINT_Z, project_point
+    from lfd.tasks.katana.images import VIEW_POINT_Z, project_point
 
     image = cell.render_rgb(camera, w_px, h_px)
     uv = project_point(cell, camera, np.array([pos[0], pos[1], VIEW_POINT_Z]), w_px, h_px)

@@ -4,8 +4,8 @@ run as the practical's DSTest runs it.
 :func:`run_ds_to` takes a world-frame target and a tool yaw, converts the target to the Katana base
 frame (the frame of the demonstrations and the model), builds the reference's constraints — a floor
 (default: 2 cm above the table top; a target below it lowers it) and the keep-out region of
-:func:`~lfd.tasks.ds_execution.katana_keep_out` at that yaw — and calls
-:func:`~lfd.tasks.ds_execution.run_ds` (DS reference through IK to the servos; the reach is checked
+:func:`~lfd.tasks.katana.ds.loop.katana_keep_out` at that yaw — and calls
+:func:`~lfd.tasks.katana.ds.loop.run_ds` (DS reference through IK to the servos; the reach is checked
 before anything moves). :func:`run_ds_session` is the whole ``lfd run-ds`` job: cell set-up, random
 initial posture, the run, the model's own simulation, files and metrics.
 
@@ -23,7 +23,7 @@ import numpy.typing as npt
 
 from lfd.control.motion import Observer
 from lfd.errors import DataFileError, InvalidInputError, MotionError
-from lfd.tasks.ds_execution import DSRun, katana_keep_out, reach_check, run_ds, table_floor
+from lfd.tasks.katana.ds.loop import DSRun, katana_keep_out, reach_check, run_ds, table_floor
 from lfd.validation import check_array, check_out_folder
 
 
@@ -35,13 +35,13 @@ def run_ds_to(cell, ik, model, target_world: npt.ArrayLike, yaw: float, *,  # no
     Args:
         floor_world: lowest reference height [m, world] (None: 2 cm above the table top).
         keep_out: keep the reference out of the reach hole and the pedestal's surroundings.
-        kwargs: passed to :func:`~lfd.tasks.ds_execution.run_ds` (``stop_tol``, ``max_speed``...).
+        kwargs: passed to :func:`~lfd.tasks.katana.ds.loop.run_ds` (``stop_tol``, ``max_speed``...).
 
     Raises:
         UnreachableError: the target has no top-down IK solution (nothing moved).
     """
     from lfd.robots.katana import KATANA
-    from lfd.tasks.teaching import to_base
+    from lfd.tasks.katana.demo_recording import to_base
 
     tgt = to_base(cell, KATANA, check_array(target_world, "target_world", (3,)))
     if floor_world is None:
@@ -76,7 +76,7 @@ class DSRunConfig:
     max_time: float = 20.0
 
     def validate(self) -> DSRunConfig:
-        from lfd.tasks.teaching import TASKS
+        from lfd.tasks.katana.demo_recording import TASKS
 
         if self.task not in TASKS:
             raise InvalidInputError(f"unknown task '{self.task}'. Available tasks: {list(TASKS)}")
@@ -140,7 +140,8 @@ def run_ds_session(config: DSRunConfig, *, data: Path, status: Any = None,
     from lfd.robots.ik import IKSolver
     from lfd.robots.katana import KATANA, world_to_base
     from lfd.sim.cell import Cell
-    from lfd.tasks.ds_execution import (
+    from lfd.tasks.katana.demo_recording import katana_setup, park_objects, read_demo_file, to_base
+    from lfd.tasks.katana.ds.loop import (
         current_yaw,
         initial_posture,
         plot_run,
@@ -148,7 +149,6 @@ def run_ds_session(config: DSRunConfig, *, data: Path, status: Any = None,
         simulate_ds,
         tracking_deviation,
     )
-    from lfd.tasks.teaching import katana_setup, park_objects, read_demo_file, to_base
     from lfd.viz.video import VideoRecorder
 
     cfg = config.validate()

@@ -38,7 +38,7 @@ from lfd.robots.ik import IKResult, IKSolver, top_down_rotation
 from lfd.robots.spec import ArmSpec
 from lfd.sim.cell import Cell
 from lfd.sim.transforms import matrix_to_quat
-from lfd.tasks.teaching import TeachingSetup, base2world, to_world
+from lfd.tasks.katana.demo_recording import TeachingSetup, base2world, to_world
 from lfd.validation import check_array
 
 Observer = Callable[[Cell], None]

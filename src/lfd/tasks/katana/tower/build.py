@@ -6,13 +6,13 @@
 2. **Localise** with the overhead camera through the calibration file
    (:func:`~lfd.perception.block_pose.detect_blocks`: background subtraction, blobs, pixel -> robot).
 3. **Recognise** each blob with the wrist camera held above it
-   (:func:`~lfd.tasks.block_recognition.recognize_at`, PCA); the same wrist image gives a fine position
+   (:func:`~lfd.tasks.katana.recognition.recognize_at`, PCA); the same wrist image gives a fine position
    and the yaw (:func:`~lfd.perception.block_pose.wrist_block_pose`, the block's symmetry applied).
    Unknown objects are reported and left where they are.
 4. **Plan** the stacking order (:func:`~lfd.plan.stacking.plan_stack`) from the identities.
 5. **Execute** each block: the approach (to a hover point above the block) is run by the SEDS pick
    model and the transport (to a point above the tower) by the SEDS place model, both as ``lfd run-ds``
-   runs them (:mod:`lfd.tasks.ds_runner`: DS reference through IK to the servos, floor and keep-out);
+   runs them (:mod:`lfd.tasks.katana.ds.session`: DS reference through IK to the servos, floor and keep-out);
    the vertical descents and lifts are straight lines; grasps are friction only. The finger gap (a
    joint sensor) tells a missed or slipped grasp, which is re-localised and retried (bounded). After each
    placement the wrist camera looks down at the tower: the top block's position and (from its apparent
@@ -289,7 +289,7 @@ class TowerBuilder:
         return float(self.cell.data.ten_length[self._gap_tendon])
 
     def overhead(self) -> np.ndarray:
-        from lfd.tasks.katana_setup import OVERHEAD_CAMERA
+        from lfd.tasks.katana.setup import OVERHEAD_CAMERA
 
         w, h = self.cal.image_size
         s = self.cfg.overhead_supersample
@@ -310,14 +310,14 @@ class TowerBuilder:
         return out
 
     def wrist_footprint(self, image: np.ndarray, camera_pose: np.ndarray, plane_z: float) -> Footprint | None:
-        from lfd.tasks.katana_setup import WRIST_CAMERA
+        from lfd.tasks.katana.setup import WRIST_CAMERA
 
         h, w = image.shape[:2]
         return wrist_block_pose(image, camera_pose, self.cell.camera_intrinsics(WRIST_CAMERA, w, h), plane_z)
 
     def recognise(self, index: int, xy: np.ndarray) -> Estimate:
         """Wrist view above ``xy``: identity (PCA), then fine xy and yaw from the same image."""
-        from lfd.tasks.block_recognition import recognize_at
+        from lfd.tasks.katana.recognition import recognize_at
 
         view = recognize_at(self.cell, self.arm, self.ik, self.rec, xy, observer=self.observer)
         if not view.ok:  # no view there: the object counts as unknown (logged) and the build goes on
@@ -386,7 +386,7 @@ class TowerBuilder:
         for i, leg in enumerate(legs):
             last = i == len(legs) - 1
             if self.cfg.use_ds and model is not None:
-                from lfd.tasks.ds_runner import run_ds_to
+                from lfd.tasks.katana.ds.session import run_ds_to
 
                 kw: dict[str, Any] = {} if last else {"stop_tol": 0.01, "rest_speed": 10.0, "settle_s": 0.0}
                 try:
@@ -418,7 +418,7 @@ class TowerBuilder:
         from ``yaw``, move in joint space to the exact top-down pose at ``target`` [m, world]."""
         from lfd.control.motion import move_to_joints
         from lfd.robots.katana import solve_top_down
-        from lfd.tasks.ds_execution import current_yaw
+        from lfd.tasks.katana.ds.loop import current_yaw
 
         rot = self.arm.tool_pose()[1]
         tilt = float(np.arccos(np.clip(-rot[2, 0], -1.0, 1.0)))
@@ -445,7 +445,7 @@ class TowerBuilder:
         return max(TRANSIT_HEIGHT, self.tower_top + TOOL_TO_FINGERTIP + 0.03)
 
     def rise(self) -> None:
-        from lfd.tasks.ds_execution import current_yaw
+        from lfd.tasks.katana.ds.loop import current_yaw
 
         p = self.arm.tool_pose()[0]
         z = self.clear_height()
@@ -623,7 +623,7 @@ class TowerBuilder:
         the outline its top block would give there (its known size, scaled by the camera's distance) is
         compared with the measured one, and the best match is the number of blocks still standing.
         ``ok``: all of them stand and the top block is within 12 mm of the tower axis."""
-        from lfd.tasks.katana_setup import WRIST_CAMERA
+        from lfd.tasks.katana.setup import WRIST_CAMERA
 
         img = self.cell.render_rgb(WRIST_CAMERA, 640, 480)
         pose = self.cell.camera_pose(WRIST_CAMERA)
@@ -796,8 +796,8 @@ def build_tower(config: TowerConfig, *, progress: Progress | None = None, models
     from lfd.control.motion import move_to_joints, wait
     from lfd.io.calibration_file import load_calibration
     from lfd.learn.seds import SEDSModel
-    from lfd.tasks.block_recognition import load_recognition
-    from lfd.tasks.katana_setup import katana_cell
+    from lfd.tasks.katana.recognition import load_recognition
+    from lfd.tasks.katana.setup import katana_cell
 
     cfg = config.validate()
     models = dict(models or {})

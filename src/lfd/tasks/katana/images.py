@@ -11,7 +11,7 @@ intensity scaled) unless told otherwise, so the test set has lighting the traini
 
 *Table shots* (:class:`Shot` ``place="table"``) photograph a block where the tower finds it: at a random
 spot and yaw inside the reach annulus, the other blocks scattered around, and the arm sent above it as
-:func:`lfd.tasks.block_recognition.recognize_at` sends it (the commanded point carries the overhead
+:func:`lfd.tasks.katana.recognition.recognize_at` sends it (the commanded point carries the overhead
 localisation's error), so its shadow and the neighbours are in view. Each image records ``view_uv``, the
 pixel where the commanded point appears (the pixel the object should be at).
 
@@ -21,7 +21,7 @@ each image to the HDF5 file (:mod:`lfd.io.image_sets`) and flushes; rerunning th
 after the last saved image.
 
 The scene has five blocks; ``UNKNOWN_BLOCK`` is an extra, untrained-looking block (an orange hexagonal
-nut-like prism) added to the cell by :mod:`lfd.tasks.katana_setup` so that rejection of an untrained
+nut-like prism) added to the cell by :mod:`lfd.tasks.katana.setup` so that rejection of an untrained
 object can be measured while all five catalogue blocks are trained.
 """
 
@@ -37,7 +37,7 @@ import numpy as np
 
 from lfd.errors import InvalidInputError, MotionError, SceneError
 from lfd.io.image_sets import EMPTY_LABEL, PLACEMENTS, ImageRecord, ImageSetWriter
-from lfd.tasks.katana_setup import (  # noqa: F401  (re-exported: the long-standing import path)
+from lfd.tasks.katana.setup import (  # noqa: F401  (re-exported: the long-standing import path)
     CAPTURE_HEIGHT,
     KATANA_BLOCKS,
     UNKNOWN_BLOCK,
@@ -356,7 +356,7 @@ def collect_images(
         raise SceneError(f"objects {missing} are not in the cell. Available objects: {blocks}")
     from lfd.control.motion import move_to_joints
     from lfd.sim.katana_scene import radial_yaw
-    from lfd.tasks.block_recognition import move_to_view
+    from lfd.tasks.katana.recognition import move_to_view
 
     arm, ik = setup.arm, setup.ik
     q = move_to_capture_pose(cell, arm, ik, plan.capture_height)

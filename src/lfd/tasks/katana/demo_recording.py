@@ -4,10 +4,10 @@ One demonstration (the practical's section 3.2.1):
 
 1. the cell is reset and the arm moves (position servos, joint-space minimum-jerk) to an initial
    posture drawn at random around the task's target;
-2. its motors go "off" (:func:`~lfd.tasks.teacher.motors_off`: no servo torque; joint damping,
+2. its motors go "off" (:func:`~lfd.tasks.katana.teaching_hand.motors_off`: no servo torque; joint damping,
    friction and the MJCF's gravity compensation still act, as on the Katana whose firmware keeps the
    arm floating);
-3. the simulated teacher's hand (:class:`~lfd.tasks.teacher.TeacherHand`) pulls the tool along a
+3. the simulated teacher's hand (:class:`~lfd.tasks.katana.teaching_hand.TeacherHand`) pulls the tool along a
    human-like path to the target and holds it there until the arm is at rest;
 4. joints, tool position and orientation are recorded at 100 Hz (every control period).
 
@@ -37,7 +37,7 @@ from lfd.robots.ik import IKSolver
 from lfd.robots.spec import ArmSpec
 from lfd.sim.cell import Cell
 from lfd.sim.transforms import matrix_to_quat
-from lfd.tasks.teacher import HandGains, TeacherHand, Tremor, make_hand_path, motors_off
+from lfd.tasks.katana.teaching_hand import HandGains, TeacherHand, Tremor, make_hand_path, motors_off
 
 TASKS = ("pick", "place")
 SCHEMA = "lfd.demos/1"

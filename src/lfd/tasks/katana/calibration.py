@@ -27,7 +27,7 @@ import numpy as np
 from lfd.errors import DataFileError, InvalidInputError
 from lfd.io.json_document import load_json_document
 from lfd.perception.localization import LOCALIZATION_THRESHOLD, localize_blobs
-from lfd.tasks.katana_setup import OVERHEAD_CAMERA, block_rest_z, load_katana_cell, park_blocks, setup_for
+from lfd.tasks.katana.setup import OVERHEAD_CAMERA, block_rest_z, load_katana_cell, park_blocks, setup_for
 
 FORMAT = "lfd-calibration-points"
 #: Tool height above the table when pointing at a calibration point [m] (finger tips just clear it).

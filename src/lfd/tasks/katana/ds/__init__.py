@@ -1,0 +1,1 @@
+"""lfd.tasks.katana.ds"""
