@@ -63,14 +63,14 @@ def draw_targets(cell, spec, ik, task, n, rng):
 
 
 def draw_postures(cell, spec, ik, task, n, rng):
-    from lfd.tasks.katana.demo_recording import to_world
+    from lfd.sim.base_frame import base_to_world
 
     out = []
     down = np.array([0.0, 0.0, -1.0])
     while len(out) < n:
         r, az = rng.uniform(R_MIN, R_MAX), rng.uniform(-AZ_MAX, AZ_MAX)
         z = rng.uniform(-0.02, 0.04) if task == "pick" else rng.uniform(-0.098, -0.088)
-        res = ik.solve(to_world(cell, spec, [r * np.cos(az), r * np.sin(az), z]), axis=down, restarts=3)
+        res = ik.solve(base_to_world(cell, spec.base_body, [r * np.cos(az), r * np.sin(az), z]), axis=down, restarts=3)
         if res.success:
             out.append(res.q)
     return out
@@ -78,18 +78,12 @@ def draw_postures(cell, spec, ik, task, n, rng):
 
 def run_one(cell, spec, ik, model, q0, target, park, **kwargs):
     from lfd.robots.arm import Arm
-    from lfd.tasks.katana.demo_recording import park_objects
-    from lfd.tasks.katana.ds.loop import (
-        current_yaw,
-        katana_keep_out,
-        run_ds,
-        simulate_ds,
-        table_floor,
-        tracking_deviation,
-    )
+    from lfd.tasks.katana.ds.constraints import katana_keep_out, table_floor
+    from lfd.tasks.katana.ds.loop import current_yaw, run_ds, simulate_ds, tracking_deviation
+    from lfd.tasks.katana.setup import park_blocks
 
     cell.reset()
-    park_objects(cell, park)
+    park_blocks(cell, at_xy=park)
     arm = Arm(cell, spec)
     arm.teleport(q0)  # scene set-up: the arm waits at its initial posture
     floor = table_floor(cell, spec) if FLOOR else None
@@ -128,7 +122,7 @@ def main() -> None:
     from lfd.robots.ik import IKSolver
     from lfd.robots.katana import KATANA
     from lfd.sim.cell import Cell
-    from lfd.tasks.katana.demo_recording import katana_setup, read_demo_file
+    from lfd.tasks.katana.demo_recording import katana_teaching_setup, read_demo_file
     from lfd.tasks.katana.ds.loop import simulate_ds
 
     cell = Cell.load("katana")
@@ -137,7 +131,7 @@ def main() -> None:
     for ti, task in enumerate(args.tasks):
         model_file = default_data_dir() / "models" / f"seds_{task}.h5"
         model = load_ds(model_file)  # SEDS or LPV-DS, by the file's tag
-        park = katana_setup(task).park_xy
+        park = katana_teaching_setup(task).park_xy
         rng = np.random.default_rng([args.seed, ti])
         targets = draw_targets(cell, KATANA, ik, task, args.n_targets, rng)
         postures = draw_postures(cell, KATANA, ik, task, args.n_postures, rng)

@@ -81,10 +81,10 @@ def main() -> None:
         if not path.is_file():
             from lfd.robots.katana import KATANA
             from lfd.sim.cell import Cell
-            from lfd.tasks.katana.demo_recording import collect_demos, katana_setup
+            from lfd.tasks.katana.demo_recording import collect_demos, katana_teaching_setup
 
             print(f"recording {path} (6 demonstrations, seed 0)")
-            collect_demos(Cell.load("katana"), KATANA, katana_setup(task), 6, path, seed=0)
+            collect_demos(Cell.load("katana"), KATANA, katana_teaching_setup(task), 6, path, seed=0)
         demos, _ = load_h5(path)
         train, held = demos[: len(demos) - args.holdout], demos[len(demos) - args.holdout:]
         X, Xd, att = stack_demos(train, step=2)

@@ -14,8 +14,9 @@ from lfd.robots.arm import Arm
 from lfd.robots.ik import IKSolver
 from lfd.robots.katana import KATANA
 from lfd.sim.cell import Cell
-from lfd.tasks.katana.demo_recording import katana_setup, park_objects
-from lfd.tasks.katana.ds.loop import initial_posture, run_ds, simulate_ds
+from lfd.tasks.katana.demo_recording import katana_teaching_setup, sample_initial_posture
+from lfd.tasks.katana.ds.loop import run_ds, simulate_ds
+from lfd.tasks.katana.setup import park_blocks
 
 
 def linear_ds(rate: float = 2.0, spin: float = 0.0) -> SEDSModel:
@@ -47,10 +48,11 @@ def katana():
 
 
 def _start(cell, ik, target, seed):
-    setup = katana_setup("pick")
+    setup = katana_teaching_setup("pick")
     cell.reset()
-    park_objects(cell, setup.park_xy)
-    Arm(cell, KATANA).teleport(initial_posture(cell, KATANA, ik, setup, target, np.random.default_rng(seed)))
+    park_blocks(cell, at_xy=setup.park_xy)
+    rng = np.random.default_rng(seed)
+    Arm(cell, KATANA).teleport(sample_initial_posture(cell, KATANA, ik, setup, rng, target_base=target)[1])
 
 
 def test_linear_ds_reaches_the_target_and_a_moved_target(katana):
@@ -106,7 +108,7 @@ def test_collect_train_run_cli_converges(tmp_path, monkeypatch):
 
 
 def test_halfspace_projection_is_exact_and_never_moves_away_from_a_member():
-    from lfd.tasks.katana.ds.loop import project_halfspaces
+    from lfd.tasks.katana.ds.constraints import project_halfspaces
 
     normals = np.array([[0.0, 0.0, 1.0], [1.0, 0.0, 0.0]])
     offsets = np.array([0.0, 0.1])
@@ -129,7 +131,7 @@ def test_halfspace_projection_is_exact_and_never_moves_away_from_a_member():
 
 
 def test_separating_halfspace():
-    from lfd.tasks.katana.ds.loop import separating_halfspace
+    from lfd.tasks.katana.ds.constraints import separating_halfspace
 
     rng = np.random.default_rng(1)
     ball = rng.normal(size=(400, 3))
@@ -150,12 +152,13 @@ def test_katana_keep_out_halfspace_is_top_down_reachable_and_clear_of_the_pedest
     import mujoco
 
     from lfd.robots.katana import top_down_candidates
-    from lfd.tasks.katana.ds.loop import current_yaw, katana_keep_out, separating_halfspace, table_floor
+    from lfd.tasks.katana.ds.constraints import katana_keep_out, separating_halfspace, table_floor
+    from lfd.tasks.katana.ds.loop import current_yaw
 
     cell, ik = katana
-    setup = katana_setup("pick")
+    setup = katana_teaching_setup("pick")
     cell.reset()
-    park_objects(cell, setup.park_xy)
+    park_blocks(cell, at_xy=setup.park_xy)
     arm = Arm(cell, KATANA)
     start, target = np.array([0.198, -0.072, 0.007]), np.array([0.173, 0.056, -0.091])
     arm.teleport(ik.solve(arm.cell.data.xpos[cell.body_id("katana_base")] + start, axis=[0, 0, -1.0]).q)
@@ -182,7 +185,7 @@ def test_katana_keep_out_halfspace_is_top_down_reachable_and_clear_of_the_pedest
 
 
 def test_reach_limit_projection_on_a_cylinder():
-    from lfd.tasks.katana.ds.loop import ReachLimit
+    from lfd.tasks.katana.ds.constraints import ReachLimit
 
     # r <= 1, -1 <= z <= 1 (independent truth: clip r and z separately)
     solid = ReachLimit(np.array([[-1.0, 0.0], [0.0, 1.0], [0.0, -1.0]]), np.array([-1.0, -1.0, -1.0]))
@@ -196,13 +199,14 @@ def test_keep_out_keeps_a_swirling_ds_convergent_and_off_the_pedestal(katana):
     """A DS that swirls about the vertical would sweep the gripper past the pedestal (as the learned pick
     DS did from far sideways starts); projected, the distance to the target never grows, the reference
     stays in the convex set, and the executed motion touches nothing and never drops the top-down pose."""
-    from lfd.tasks.katana.ds.loop import current_yaw, katana_keep_out, separating_halfspace, table_floor
+    from lfd.tasks.katana.ds.constraints import katana_keep_out, separating_halfspace, table_floor
+    from lfd.tasks.katana.ds.loop import current_yaw
 
     cell, ik = katana
     model = linear_ds(1.5, spin=-4.0)
     target = np.array([0.17, 0.06, -0.09])
     cell.reset()
-    park_objects(cell, katana_setup("pick").park_xy)
+    park_blocks(cell, at_xy=katana_teaching_setup("pick").park_xy)
     arm = Arm(cell, KATANA)
     start = np.array([0.2, -0.07, 0.0])
     arm.teleport(ik.solve(cell.data.xpos[cell.body_id("katana_base")] + start, axis=[0, 0, -1.0]).q)

@@ -11,8 +11,9 @@ from lfd.io.demos import load_h5
 from lfd.robots.arm import Arm
 from lfd.robots.spec import ArmSpec
 from lfd.sim.cell import Cell
-from lfd.tasks.katana.demo_recording import TeachingSetup, collect_demos, demo_rng, plot_demos, record_demonstration
+from lfd.tasks.katana.demo_recording import TeachingSetup, collect_demos, demo_rng, record_demonstration
 from lfd.tasks.katana.teaching_hand import HandGains, TeacherHand, Tremor, make_hand_path, motors_off
+from lfd.viz.katana_plots import plot_demos
 
 SPEC = ArmSpec(name="tiny", joints=("j1", "j2", "j3"), actuators=("a1", "a2", "a3"), tool_site="tool",
                base_body="base", home=(0.0, 0.5, -1.0), ik_seed=(0.0, 0.5, -1.0), max_velocity=(1.0, 1.0, 1.0),

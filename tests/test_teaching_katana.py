@@ -7,12 +7,12 @@ from lfd.cli import app
 from lfd.io.demos import load_h5
 from lfd.robots.katana import KATANA, fk_base
 from lfd.sim.cell import Cell
-from lfd.tasks.katana.demo_recording import demo_rng, katana_setup, record_demonstration
+from lfd.tasks.katana.demo_recording import demo_rng, katana_teaching_setup, record_demonstration
 
 
 def test_katana_pick_demo_matches_fk_and_points_down():
     cell = Cell.load("katana")
-    demo = record_demonstration(cell, KATANA, katana_setup("pick"), demo_rng(0, 0))
+    demo = record_demonstration(cell, KATANA, katana_teaching_setup("pick"), demo_rng(0, 0))
     cell.close()
     assert demo.frame == "katana_base"
     tool2base = [fk_base(q) for q in demo.joints]  # the ROBOTS.md chain, numpy only

@@ -185,73 +185,22 @@ def train_pca_cmd(
     if sc.n_test:
         metrics.update({k: v for k, v in sc.as_dict().items() if k not in ("reject_rate", "n_reject_test",
                                                                             "reject_rate_by_label")})
-        _plot_confusion(sc.confusion, classes, Path(output) / "confusion_matrix.png")
+        from lfd.viz.katana_plots import plot_confusion
+
+        plot_confusion(sc.confusion, classes, Path(output) / "confusion_matrix.png")
     if sc.n_reject_test:
         metrics.update({"reject_rate": rej, "n_reject_test": sc.n_reject_test,
                         "reject_rate_by_label": sc.reject_rate_by_label})
     saving = rec.recognizer.storage_saving()
     metrics["storage"] = {"before": saving.before, "after": saving.after, "saving": saving.saving,
                           "bytes_before_int32": 4 * saving.before, "bytes_after_int32": 4 * saving.after}
-    _plot_pca(rec, Path(output))
+    from lfd.viz.katana_plots import plot_pca
+
+    plot_pca(rec, Path(output))
     write_metrics(output, metrics)
     typer.echo(f"PCA: {rec.recognizer.n_components} eigen-images for {energy:.0%} energy, {n_train} training "
                f"images; accuracy {acc:.1%} on {sc.n_test} test images; rejected {rej:.1%} of "
                f"{sc.n_reject_test} untrained/empty; memory saved {saving.saving:.0%} -> {output}")
-
-
-def _plot_confusion(cm, classes: list[str], path: Path) -> None:  # noqa: ANN001
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    cols = [*classes, "unknown"]
-    fig, ax = plt.subplots(figsize=(1.2 * len(cols) + 2, 0.9 * len(classes) + 2))
-    ax.imshow(cm, cmap="Blues")
-    for i in range(cm.shape[0]):
-        for j in range(cm.shape[1]):
-            ax.text(j, i, str(cm[i, j]), ha="center", va="center")
-    ax.set_xticks(range(len(cols)), [c.replace("block_", "") for c in cols], rotation=30)
-    ax.set_yticks(range(len(classes)), [c.replace("block_", "") for c in classes])
-    ax.set_xlabel("predicted")
-    ax.set_ylabel("true")
-    fig.tight_layout()
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=100)
-    plt.close(fig)
-
-
-def _plot_pca(rec, folder: Path) -> None:  # noqa: ANN001
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-    import numpy as np
-
-    try:
-        from lfd.viz.learn_plots import save_eigen_images
-
-        save_eigen_images(rec.recognizer, folder / "eigen_images.png")
-    except ImportError:
-        ev = rec.recognizer.eigen_images()
-        fig, axes = plt.subplots(1, len(ev), figsize=(2 * len(ev), 2), squeeze=False)
-        for a, e in zip(axes[0], ev, strict=True):
-            a.imshow(e, cmap="gray")
-            a.axis("off")
-        fig.savefig(folder / "eigen_images.png", dpi=100)
-        plt.close(fig)
-    lam = rec.recognizer.eigenvalues_
-    cum = np.cumsum(lam) / lam.sum()
-    fig, ax = plt.subplots(figsize=(5, 3.5))
-    ax.plot(np.arange(1, len(cum) + 1), cum, "o-", ms=3)
-    ax.axhline(rec.recognizer.energy, color="r", ls="--", label=f"threshold {rec.recognizer.energy:.2f}")
-    ax.axvline(rec.recognizer.n_components, color="g", ls=":", label=f"k = {rec.recognizer.n_components}")
-    ax.set_xlabel("number of eigen-images")
-    ax.set_ylabel("cumulative energy")
-    ax.legend()
-    fig.tight_layout()
-    fig.savefig(folder / "cumulative_energy.png", dpi=100)
-    plt.close(fig)
 
 
 # ---------------------------------------------------------------- calibration

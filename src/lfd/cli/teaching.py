@@ -46,7 +46,8 @@ def collect_demos_cmd(
     from lfd.paths import default_data_dir
     from lfd.robots.katana import KATANA
     from lfd.sim.cell import Cell
-    from lfd.tasks.katana.demo_recording import collect_demos, katana_setup, plot_demos
+    from lfd.tasks.katana.demo_recording import collect_demos, katana_teaching_setup
+    from lfd.viz.katana_plots import plot_demos
 
     console = Console()
     path = out or default_data_dir() / "demos" / f"{task}.h5"
@@ -57,7 +58,7 @@ def collect_demos_cmd(
         def on_demo(i: int, demo: object) -> None:
             progress.update(bar, completed=i + 1)
 
-        result = collect_demos(cell, KATANA, katana_setup(task), n, path, seed=seed, overwrite=overwrite,
+        result = collect_demos(cell, KATANA, katana_teaching_setup(task), n, path, seed=seed, overwrite=overwrite,
                                on_demo=on_demo)
     cell.close()
     errors_mm = [d.final_error_m * 1000 for d in result.demos]
@@ -87,7 +88,8 @@ def run_ds_cmd(
     move_target_at: float | None = typer.Option(None, "--move-target-at", help="Move the target at T [s]."),
     new_target: tuple[float, float, float] | None = typer.Option(None, "--new-target",
                                                                  help="The moved target X Y Z [m]."),
-    model_path: Path | None = typer.Option(None, "--model", help="SEDS model [default: data/models/seds_<task>.h5]."),
+    model_path: Path | None = typer.Option(None, "--model", help="DS model, SEDS or LPV-DS "
+                                           "[default: data/models/seds_<task>.h5]."),
     demos_path: Path | None = typer.Option(None, "--demos", help="Demonstrations for the plot "
                                            "[default: data/demos/<task>.h5 if present]."),
     out: Path | None = typer.Option(None, "--out", help="Output folder [default: data/runs/ds_<task>_seed<S>]."),

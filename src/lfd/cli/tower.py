@@ -62,12 +62,13 @@ def build_tower_cmd(
     out: Path | None = typer.Option(None, "--out", help="Output folder [default: data/tower/seed<S>]."),
     calibration: Path | None = typer.Option(None, "--calibration", help="Calibration file."),
     pca: Path | None = typer.Option(None, "--pca", help="PCA model folder."),
-    pick_model: Path | None = typer.Option(None, "--pick-model", help="SEDS pick model."),
-    place_model: Path | None = typer.Option(None, "--place-model", help="SEDS place model."),
+    pick_model: Path | None = typer.Option(None, "--pick-model", help="DS pick model (SEDS or LPV-DS)."),
+    place_model: Path | None = typer.Option(None, "--place-model", help="DS place model (SEDS or LPV-DS)."),
     wait_s: float = typer.Option(5.0, "--wait", help="Simulated wait before the stability check [s]."),
 ) -> None:
     """Scatter the blocks, find them (overhead camera), recognise them (wrist camera, PCA), plan the order,
-    stack them with the SEDS pick/place models, wait, and report the tower's height, stability and time."""
+    stack them with the DS (SEDS or LPV-DS) pick/place models, wait, and report the tower's height, stability
+    and time."""
     import typer.main
     from rich.console import Console
     from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn

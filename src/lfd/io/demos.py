@@ -13,7 +13,7 @@ When ``vel`` is absent it is ``np.gradient(pos, t)``. LASA and CSV demonstration
 
 from __future__ import annotations
 
-from collections.abc import Iterable, Sequence
+from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -268,18 +268,30 @@ def write_demos(
     task: str = "",
     frame: str = "world",
     units: str = "m",
+    attrs: Mapping[str, object] | None = None,
+    extra: Sequence[Mapping[str, npt.ArrayLike]] | None = None,
 ) -> Path:
-    """Write demonstrations in the ``lfd.demos/1`` HDF5 schema (see the module docstring)."""
+    """Write demonstrations in the ``lfd.demos/1`` HDF5 schema (see the module docstring), atomically.
+
+    Args:
+        attrs: further root attributes (e.g. ``generator``, ``lfd_seed``), written after ``units``.
+        extra: per demonstration, further datasets of its group (e.g. ``hand``, ``ref``), written after
+            ``quat``; one mapping per demo.
+    """
     import h5py
 
     from lfd.atomic import atomic_write
 
     path = Path(path)
+    if extra is not None and len(extra) != len(demos):
+        raise InvalidInputError(f"extra: one mapping per demonstration ({len(demos)}), got {len(extra)}")
     with atomic_write(path) as tmp, h5py.File(tmp, "w") as f:  # a kill leaves the old file or the new one
         f.attrs["lfd_schema"] = SCHEMA
         f.attrs["task"] = task
         f.attrs["frame"] = frame
         f.attrs["units"] = units
+        for k, v in (attrs or {}).items():
+            f.attrs[k] = v
         for i, d in enumerate(demos):
             g = f.create_group(f"demo_{i:03d}")
             g.create_dataset("t", data=np.asarray(d.t, float))
@@ -289,6 +301,8 @@ def write_demos(
                 g.create_dataset("joints", data=np.asarray(d.joints, float))
             if d.quat is not None:
                 g.create_dataset("quat", data=np.asarray(d.quat, float))
+            for k, v in (extra[i] if extra is not None else {}).items():
+                g.create_dataset(k, data=np.asarray(v, float))
             g.attrs["target"] = np.asarray(d.target, float)
     return path
 

@@ -8,6 +8,7 @@ import numpy.typing as npt
 
 from lfd.errors import SceneError
 from lfd.robots.spec import ArmSpec
+from lfd.sim.base_frame import base2world
 from lfd.sim.cell import Cell
 from lfd.validation import check_array
 
@@ -69,6 +70,18 @@ class Arm:
     def tool_pose(self) -> tuple[np.ndarray, np.ndarray]:
         """Tool site position (3,) [m] and rotation (3, 3) in the world frame, from the live state."""
         return self.cell.site_pose(self.spec.tool_site)
+
+    def base2world(self) -> tuple[np.ndarray, np.ndarray]:
+        """Position (3,) [m] and rotation (3, 3) of the arm's base frame (its base body) in the world."""
+        return base2world(self.cell, self.spec.base_body)
+
+    def forward(self) -> None:
+        """Recompute the derived state (poses, forces) of the current joint state: the sensors' refresh."""
+        mujoco.mj_forward(self.cell.model, self.cell.data)
+
+    def refresh_kinematics(self) -> None:
+        """Recompute poses only from the current joint state (after a step they lag it by one step)."""
+        mujoco.mj_kinematics(self.cell.model, self.cell.data)
 
     def within_limits(self, q: npt.ArrayLike, tol: float = 1e-6) -> bool:
         """True if every joint of ``q`` lies inside its range (+- ``tol`` rad)."""

@@ -10,8 +10,9 @@ from __future__ import annotations
 import numpy as np
 import numpy.typing as npt
 
+from lfd.sim import base_frame
 from lfd.sim.cell import Cell
-from lfd.sim.transforms import invert_transform, make_transform, rot_x, rot_y, rot_z, transform_points
+from lfd.sim.transforms import make_transform, rot_x, rot_y, rot_z
 from lfd.validation import check_array
 
 #: Body of the Katana's base frame (the ROS ``base_link``).
@@ -40,14 +41,12 @@ def base_pose(cell: Cell) -> np.ndarray:
 
 def world_to_base(cell: Cell, points_world: npt.ArrayLike) -> np.ndarray:
     """Points (3,) or (N, 3) [m] from the world frame to the Katana base frame."""
-    p = check_array(points_world, "points_world")
-    return transform_points(invert_transform(base_pose(cell)), p.reshape(-1, 3)).reshape(p.shape)
+    return base_frame.world_to_base(cell, BASE_BODY, check_array(points_world, "points_world"))
 
 
 def base_to_world(cell: Cell, points_base: npt.ArrayLike) -> np.ndarray:
     """Points (3,) or (N, 3) [m] from the Katana base frame to the world frame."""
-    p = check_array(points_base, "points_base")
-    return transform_points(base_pose(cell), p.reshape(-1, 3)).reshape(p.shape)
+    return base_frame.base_to_world(cell, BASE_BODY, check_array(points_base, "points_base"))
 
 
 # ---------------------------------------------------------------- kinematics (closed form)

@@ -21,26 +21,27 @@ crash never leaves a half-written file); re-running the same command resumes aft
 
 from __future__ import annotations
 
-import os
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 
-import mujoco
 import numpy as np
 import numpy.typing as npt
 
 from lfd.control.motion import move_to_joints, wait
-from lfd.errors import DataFileError, InvalidInputError, MotionError
+from lfd.errors import DataFileError, InvalidInputError, MotionError, UnreachableError
+from lfd.io.demos import SCHEMA, Demo, write_demos
 from lfd.robots.arm import Arm
 from lfd.robots.ik import IKSolver
 from lfd.robots.spec import ArmSpec
+from lfd.sim.base_frame import base_to_world
 from lfd.sim.cell import Cell
 from lfd.sim.transforms import matrix_to_quat
+from lfd.tasks.katana.setup import park_blocks
 from lfd.tasks.katana.teaching_hand import HandGains, TeacherHand, Tremor, make_hand_path, motors_off
+from lfd.validation import check_array
 
 TASKS = ("pick", "place")
-SCHEMA = "lfd.demos/1"
 
 
 @dataclass(frozen=True)
@@ -83,7 +84,7 @@ class TeachingSetup:
     park_xy: tuple[tuple[float, float], ...] = ()
 
 
-def katana_setup(task: str) -> TeachingSetup:
+def katana_teaching_setup(task: str) -> TeachingSetup:
     """The Katana's pick and place set-ups, in the Katana base frame (the table top is the plane
     z = -0.12 of that frame: the base sits on a 12 cm pedestal), inside the region where the gripper
     can point straight down (radius about 0.16-0.30 m from the base axis).
@@ -133,51 +134,45 @@ class Demonstration:
         return float(np.linalg.norm(self.pos[-1] - self.target))
 
 
-# ------------------------------------------------------------------ frames
-def base2world(cell: Cell, spec: ArmSpec) -> tuple[np.ndarray, np.ndarray]:
-    """Position (3,) and rotation (3, 3) of the arm's base frame (its base body) in the world."""
-    b = cell.body_id(spec.base_body)
-    return cell.data.xpos[b].copy(), cell.data.xmat[b].reshape(3, 3).copy()
+# ------------------------------------------------------------------ initial postures
+def sample_initial_posture(cell: Cell, spec: ArmSpec, ik: IKSolver, setup: TeachingSetup, rng: np.random.Generator,
+                           target_base: npt.ArrayLike | None = None,
+                           tries: int | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """A random reachable initial posture drawn as in the demonstrations: the setup's start box (relative
+    to the target or absolute), at least ``min_distance`` from the target, gripper down if ``point_down``.
 
+    Without ``target_base`` the target is drawn too (from the setup's target box, before the start, and
+    must be reachable the same way: a demonstration); with it the target is fixed [m, base frame] (a DS
+    run). ``tries`` draws at most (default 30 with a drawn target, 40 with a fixed one).
 
-def to_world(cell: Cell, spec: ArmSpec, p_base: npt.ArrayLike) -> np.ndarray:
-    t, r = base2world(cell, spec)
-    return np.asarray(p_base, dtype=float) @ r.T + t
+    Returns:
+        (target (3,) [m, base frame], joints (dof,) [rad]).
 
-
-def to_base(cell: Cell, spec: ArmSpec, p_world: npt.ArrayLike) -> np.ndarray:
-    t, r = base2world(cell, spec)
-    return (np.asarray(p_world, dtype=float) - t) @ r
-
-
-# ------------------------------------------------------------------ one demonstration
-def park_objects(cell: Cell, park_xy: tuple[tuple[float, float], ...]) -> None:
-    """Put the cell's free objects at ``park_xy`` (world x, y [m]; same height, at rest): set-up only."""
-    for name, xy in zip(cell.object_names, park_xy, strict=False):
-        pose = cell.body_pose(name)
-        cell.set_object_pose(name, (xy[0], xy[1], pose.position[2]), quat=pose.quat)
-
-
-def _initial_posture(arm: Arm, ik: IKSolver, setup: TeachingSetup, rng: np.random.Generator,
-                     tries: int = 30) -> tuple[np.ndarray, np.ndarray]:
-    """Draw a target and a reachable initial posture; returns (target in base frame, q_start)."""
-    cell, spec = arm.cell, arm.spec
+    Raises:
+        MotionError: no target/posture pair found (drawn target).
+        UnreachableError: no posture found for the fixed target.
+    """
+    fixed = None if target_base is None else check_array(target_base, "target", (3,))
+    n_tries = tries if tries is not None else (30 if fixed is None else 40)
     down = np.array([0.0, 0.0, -1.0])
-    for _ in range(tries):
-        target = rng.uniform(setup.target_low, setup.target_high)
+    for _ in range(n_tries):
+        target = rng.uniform(setup.target_low, setup.target_high) if fixed is None else fixed
         start = rng.uniform(setup.start_low, setup.start_high)
         if setup.start_relative:
             start = start + target
         if np.linalg.norm(start - target) < setup.min_distance:
             continue
-        # the target must be reachable the way the task ends (top-down for pointing arms)
-        for p in (target, start):
-            res = ik.solve(to_world(cell, spec, p), axis=down if setup.point_down else None, restarts=3)
+        # a drawn target must be reachable the way the task ends (top-down for pointing arms)
+        for p in ((start,) if fixed is not None else (target, start)):
+            res = ik.solve(base_to_world(cell, spec.base_body, p), axis=down if setup.point_down else None,
+                           restarts=3)
             if not res.success:
                 break
         else:
             return target, res.q
-    raise MotionError(f"no reachable initial posture/target found for '{setup.task}' in {tries} draws; "
+    if fixed is not None:
+        raise UnreachableError(f"no reachable initial posture found for target {np.round(fixed, 3).tolist()}")
+    raise MotionError(f"no reachable initial posture/target found for '{setup.task}' in {n_tries} draws; "
                       "check the set-up's boxes against the arm's reach")
 
 
@@ -187,11 +182,10 @@ def record_demonstration(cell: Cell, spec: ArmSpec, setup: TeachingSetup, rng: n
     the arm to a random target; returns the 100 Hz recording (base frame)."""
     arm = Arm(cell, spec)
     ik = ik or IKSolver(cell, spec)
-    m, d = cell.model, cell.data
     for _attempt in range(5):
         cell.reset()
-        park_objects(cell, setup.park_xy)
-        target_base, q_start = _initial_posture(arm, ik, setup, rng)
+        park_blocks(cell, at_xy=setup.park_xy)
+        target_base, q_start = sample_initial_posture(cell, spec, ik, setup, rng)
         if spec.gripper_actuator:  # pick: open to grasp; place: closed as if holding the block
             arm.set_gripper(spec.gripper_open if setup.task == "pick" else spec.gripper_closed)
         res = move_to_joints(arm, q_start, speed_scale=0.5)
@@ -200,25 +194,25 @@ def record_demonstration(cell: Cell, spec: ArmSpec, setup: TeachingSetup, rng: n
     else:
         raise MotionError(f"could not reach an initial posture: {res.reason}")
     wait(arm, 0.3)
-    target_w = to_world(cell, spec, target_base)
+    target_w = base_to_world(cell, spec.base_body, target_base)
     up = np.array([0.0, 0.0, 1.0])
-    b_pos, b_rot = base2world(cell, spec)
-    mujoco.mj_forward(m, d)
+    b_pos, b_rot = arm.base2world()
+    arm.forward()
     p0 = arm.tool_pose()[0]
     path = make_hand_path(p0, target_w, setup.task, rng, mean_speed=setup.mean_speed, up=up)
     tremor = Tremor.random(rng, setup.tremor_rms_m) if setup.tremor_rms_m > 0 else None
     hand = TeacherHand(arm, path, tremor, setup.gains, down=(0.0, 0.0, -1.0) if setup.point_down else None)
     n_sub = max(1, int(round(setup.control_dt / cell.timestep)))
     dt = cell.timestep
-    site = arm.tool_site_id
     ts, ps, qs, quats, hs = [], [], [], [], []
 
     def record(t: float) -> None:
-        mujoco.mj_kinematics(m, d)  # poses of the current qpos (after mj_step they lag one step)
+        arm.refresh_kinematics()  # poses of the current joints (after a step they lag one step)
+        tool_pos, tool_rot = arm.tool_pose()
         ts.append(t)
-        ps.append((d.site_xpos[site] - b_pos) @ b_rot)
-        quats.append(matrix_to_quat(b_rot.T @ d.site_xmat[site].reshape(3, 3)))
-        qs.append(d.qpos[arm.qpos_idx].copy())
+        ps.append((tool_pos - b_pos) @ b_rot)
+        quats.append(matrix_to_quat(b_rot.T @ tool_rot))
+        qs.append(arm.q)
         hs.append((path.position(t) - b_pos) @ b_rot)
 
     with motors_off(arm):
@@ -246,34 +240,12 @@ def record_demonstration(cell: Cell, spec: ArmSpec, setup: TeachingSetup, rng: n
 
 # ------------------------------------------------------------------ files
 def write_demo_file(path: str | Path, demos: list[Demonstration], attrs: dict[str, object] | None = None) -> Path:
-    """Write ``demos`` in the ``lfd.demos/1`` schema, atomically (temporary file + rename)."""
-    import h5py
-
-    path = Path(path)
+    """Write ``demos`` in the ``lfd.demos/1`` schema (:func:`lfd.io.demos.write_demos`, atomically), each
+    with its ``hand`` path as an extra dataset."""
     if not demos:
         raise InvalidInputError("no demonstrations to write")
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(path.name + ".tmp")
-    with h5py.File(tmp, "w") as f:
-        f.attrs["lfd_schema"] = SCHEMA
-        f.attrs["task"] = demos[0].task
-        f.attrs["frame"] = demos[0].frame
-        f.attrs["units"] = "m"
-        for k, v in (attrs or {}).items():
-            f.attrs[k] = v
-        for i, demo in enumerate(demos):
-            g = f.create_group(f"demo_{i:03d}")
-            g.create_dataset("t", data=demo.t)
-            g.create_dataset("pos", data=demo.pos)
-            g.create_dataset("vel", data=demo.vel)
-            g.create_dataset("joints", data=demo.joints)
-            g.create_dataset("quat", data=demo.quat)
-            g.create_dataset("hand", data=demo.hand)
-            g.attrs["target"] = demo.target
-    with open(tmp, "rb+") as fh:
-        os.fsync(fh.fileno())
-    os.replace(tmp, path)
-    return path
+    return write_demos(path, [Demo(d.t, d.pos, d.vel, d.target, joints=d.joints, quat=d.quat) for d in demos],
+                       task=demos[0].task, frame=demos[0].frame, attrs=attrs, extra=[{"hand": d.hand} for d in demos])
 
 
 def read_demo_file(path: str | Path) -> tuple[list[Demonstration], dict[str, object]]:
@@ -365,55 +337,16 @@ def collect_demos(cell: Cell, spec: ArmSpec, setup: TeachingSetup, n: int, path:
     return CollectResult(path, demos, n - resumed, resumed)
 
 
-# ------------------------------------------------------------------ plot
-def plot_demos(demos: list[Demonstration], path: str | Path, title: str = "") -> Path:
-    """PNG: the demonstrations in 3-D (tool position, base frame) and per axis against time, with
-    the hand's intended paths dashed and the targets marked."""
-    import matplotlib.pyplot as plt
-
-    from lfd.viz.trajectory import trajectory_figure
-
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig, ax3, axes = trajectory_figure()
-    colors = plt.cm.viridis(np.linspace(0, 0.9, max(len(demos), 1)))
-    for i, (demo, c) in enumerate(zip(demos, colors, strict=False)):
-        ax3.plot(*demo.pos.T, color=c, label=f"demo {i}")
-        ax3.plot(*demo.hand.T, color=c, ls="--", lw=0.8)
-        ax3.scatter(*demo.pos[0], color=c, marker="o", s=15)
-        ax3.scatter(*demo.target, color="r", marker="x", s=30)
-        for k, ax in enumerate(axes):
-            ax.plot(demo.t, demo.pos[:, k], color=c)
-            ax.plot(demo.t, demo.hand[:, k], color=c, ls="--", lw=0.8)
-    frame = demos[0].frame if demos else ""
-    ax3.set_xlabel("x [m]")
-    ax3.set_ylabel("y [m]")
-    ax3.set_zlabel("z [m]")
-    ax3.set_title(title or f"{demos[0].task if demos else ''} demonstrations ({frame} frame)")
-    ax3.legend(fontsize=7, loc="upper left")
-    for k, ax in enumerate(axes):
-        ax.set_ylabel(f"{'xyz'[k]} [m]")
-        ax.grid(alpha=0.3)
-    axes[-1].set_xlabel("t [s]  (solid: recorded tool, dashed: teacher's intended path)")
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
-
-
 __all__ = [
     "TASKS",
     "CollectResult",
     "Demonstration",
     "TeachingSetup",
-    "base2world",
     "collect_demos",
     "demo_rng",
-    "katana_setup",
-    "plot_demos",
+    "katana_teaching_setup",
     "read_demo_file",
     "record_demonstration",
-    "to_base",
-    "to_world",
+    "sample_initial_posture",
     "write_demo_file",
 ]

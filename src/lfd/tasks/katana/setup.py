@@ -127,10 +127,22 @@ def scene_blocks(cell: Cell) -> list[str]:
     return [n for n in cell.object_names if n.startswith("block_")]
 
 
-def park_blocks(cell: Cell, names: tuple[str, ...] | list[str]) -> None:
-    """Move the blocks ``names`` to their own waiting spots off the table."""
+def park_blocks(cell: Cell, names: tuple[str, ...] | list[str] | None = None, *,
+                at_xy: tuple[tuple[float, float], ...] | None = None) -> None:
+    """Park blocks out of the way (scene set-up only, at rest).
+
+    Without ``at_xy``: the blocks ``names`` (default: every block) go to their own waiting spots off the
+    table (:func:`park_position`). With ``at_xy`` (world x, y [m]): the objects ``names`` (default: every
+    free object, in :attr:`~lfd.sim.cell.Cell.object_names` order) go to those spots in turn, keeping
+    their height and orientation (the teaching set-ups' parking at the far edge of the table).
+    """
+    if at_xy is not None:
+        for name, xy in zip(cell.object_names if names is None else names, at_xy, strict=False):
+            pose = cell.body_pose(name)
+            cell.set_object_pose(name, (xy[0], xy[1], pose.position[2]), quat=pose.quat)
+        return
     order = scene_blocks(cell)
-    for n in names:
+    for n in (order if names is None else names):
         cell.set_object_pose(n, park_position(order.index(n) if n in order else len(order)), 0.0)
 
 

@@ -1,10 +1,12 @@
 """The DS-run set-up shared by ``lfd run-ds`` and ``lfd build-tower``: one learned motion to one target,
-run as the practical's DSTest runs it.
+run as the practical's DSTest runs it. Models are any
+:class:`~lfd.learn.dynamical_system.DynamicalSystem` (SEDS or LPV-DS files, opened by
+:func:`~lfd.learn.dynamical_system.load_ds`).
 
 :func:`run_ds_to` takes a world-frame target and a tool yaw, converts the target to the Katana base
 frame (the frame of the demonstrations and the model), builds the reference's constraints — a floor
 (default: 2 cm above the table top; a target below it lowers it) and the keep-out region of
-:func:`~lfd.tasks.katana.ds.loop.katana_keep_out` at that yaw — and calls
+:func:`~lfd.tasks.katana.ds.constraints.katana_keep_out` at that yaw — and calls
 :func:`~lfd.tasks.katana.ds.loop.run_ds` (DS reference through IK to the servos; the reach is checked
 before anything moves). :func:`run_ds_session` is the whole ``lfd run-ds`` job: cell set-up, random
 initial posture, the run, the model's own simulation, files and metrics.
@@ -14,6 +16,7 @@ Frames: ``_world`` names are in the world frame, the rest in the Katana base fra
 
 from __future__ import annotations
 
+from contextlib import nullcontext
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -21,13 +24,25 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
-from lfd.control.motion import Observer
+from lfd.control.motion import Observer, move_to_joints
 from lfd.errors import DataFileError, InvalidInputError, MotionError
-from lfd.tasks.katana.ds.loop import DSRun, katana_keep_out, reach_check, run_ds, table_floor
+from lfd.io.demos import Demo, write_demos
+from lfd.io.metrics import write_metrics
+from lfd.learn.dynamical_system import DynamicalSystem, load_ds
+from lfd.robots.arm import Arm
+from lfd.robots.ik import IKSolver
+from lfd.robots.katana import KATANA, world_to_base
+from lfd.sim.cell import Cell
+from lfd.tasks.katana.demo_recording import TASKS, katana_teaching_setup, read_demo_file, sample_initial_posture
+from lfd.tasks.katana.ds.constraints import katana_keep_out, table_floor
+from lfd.tasks.katana.ds.loop import DSRun, current_yaw, reach_check, run_ds, simulate_ds, tracking_deviation
+from lfd.tasks.katana.setup import park_blocks
 from lfd.validation import check_array, check_out_folder
+from lfd.viz.katana_plots import plot_ds_run
+from lfd.viz.video import VideoRecorder
 
 
-def run_ds_to(cell, ik, model, target_world: npt.ArrayLike, yaw: float, *,  # noqa: ANN001
+def run_ds_to(cell: Cell, ik: IKSolver, model: DynamicalSystem, target_world: npt.ArrayLike, yaw: float, *,
               floor_world: float | None = None, keep_out: bool = True, max_time: float = 20.0,
               observer: Observer | None = None, check_reach: bool = True, **kwargs: Any) -> DSRun:
     """Drive the Katana's tool to ``target_world`` (3,) [m, world] with the DS ``model`` at tool ``yaw``.
@@ -40,14 +55,11 @@ def run_ds_to(cell, ik, model, target_world: npt.ArrayLike, yaw: float, *,  # no
     Raises:
         UnreachableError: the target has no top-down IK solution (nothing moved).
     """
-    from lfd.robots.katana import KATANA
-    from lfd.tasks.katana.demo_recording import to_base
-
-    tgt = to_base(cell, KATANA, check_array(target_world, "target_world", (3,)))
+    tgt = world_to_base(cell, check_array(target_world, "target_world", (3,)))
     if floor_world is None:
         floor = table_floor(cell, KATANA)
     else:
-        floor = float(to_base(cell, KATANA, np.array([0.0, 0.0, floor_world]))[2])
+        floor = float(world_to_base(cell, np.array([0.0, 0.0, floor_world]))[2])
     ko = katana_keep_out(cell, KATANA, yaw) if keep_out else None
     return run_ds(cell, KATANA, model, tgt, ik=ik, yaw=yaw, floor_z=floor, keep_out=ko, max_time=max_time,
                   check_reach=check_reach, observer=observer, **kwargs)
@@ -76,8 +88,6 @@ class DSRunConfig:
     max_time: float = 20.0
 
     def validate(self) -> DSRunConfig:
-        from lfd.tasks.katana.demo_recording import TASKS
-
         if self.task not in TASKS:
             raise InvalidInputError(f"unknown task '{self.task}'. Available tasks: {list(TASKS)}")
         if self.frame not in ("base", "world"):
@@ -108,10 +118,11 @@ class DSSession:
     warning: str = ""
 
 
-def rate_warning(model, start_base: np.ndarray, target_base: np.ndarray, max_time: float,  # noqa: ANN001
+def rate_warning(model: DynamicalSystem, start_base: np.ndarray, target_base: np.ndarray, max_time: float,
                  tol: float = 0.001) -> str:
     """A warning when the model's guaranteed contraction cannot bring the tool within ``tol`` [m] of the
-    target in ``max_time`` [s]: ``|x(t)| <= |x0| exp(-r t)`` with ``r = -max eig(A_k + A_k^T) / 2``."""
+    target in ``max_time`` [s]: ``|x(t)| <= |x0| exp(-r t)`` with ``r = -check_stability() / 2`` (SEDS:
+    ``max eig(A_k + A_k^T)``; LPV-DS: the same in its Lyapunov metric ``P``)."""
     rate = -model.check_stability() / 2.0
     dist = float(np.linalg.norm(start_base - target_base))
     bound = np.log(max(dist, tol) / tol) / rate
@@ -120,6 +131,15 @@ def rate_warning(model, start_base: np.ndarray, target_base: np.ndarray, max_tim
     return (f"warning: this model only guarantees arriving within {bound:.0f} s from {dist * 1000:.0f} mm "
             f"(contraction rate {rate:.3f} /s) but --max-time is {max_time:.0f} s; it may stop short. "
             "Train with `lfd train-seds --min-rate 0.5` for a bounded arrival time.")
+
+
+def write_run_file(run: DSRun, path: str | Path, task: str = "") -> Path:
+    """The executed trajectory as an ``lfd.demos/1`` file (:func:`lfd.io.demos.write_demos`: one group
+    ``demo_000``; extra datasets ``ref`` (the DS reference) and ``target_t`` (target in force))."""
+    demo = Demo(run.t, run.pos, np.gradient(run.pos, run.t, axis=0), run.target, joints=run.joints, quat=run.quat)
+    return write_demos(path, [demo], task=task, frame=run.frame,
+                       attrs={"generator": "lfd run-ds (executed trajectory)"},
+                       extra=[{"ref": run.ref, "target_t": run.target_t}])
 
 
 def run_ds_session(config: DSRunConfig, *, data: Path, status: Any = None,
@@ -131,32 +151,13 @@ def run_ds_session(config: DSRunConfig, *, data: Path, status: Any = None,
     ``status(text)`` (optional) is a context manager factory shown while the DS runs; ``on_warning(text)``
     is called before the run when the model cannot guarantee arriving within ``max_time``.
     """
-    from contextlib import nullcontext
-
-    from lfd.control.motion import move_to_joints
-    from lfd.io.metrics import write_metrics
-    from lfd.learn.seds import SEDSModel
-    from lfd.robots.arm import Arm
-    from lfd.robots.ik import IKSolver
-    from lfd.robots.katana import KATANA, world_to_base
-    from lfd.sim.cell import Cell
-    from lfd.tasks.katana.demo_recording import katana_setup, park_objects, read_demo_file, to_base
-    from lfd.tasks.katana.ds.loop import (
-        current_yaw,
-        initial_posture,
-        plot_run,
-        save_run_h5,
-        simulate_ds,
-        tracking_deviation,
-    )
-    from lfd.viz.video import VideoRecorder
-
     cfg = config.validate()
     model_file = cfg.model_file(data)
     if not model_file.is_file():
-        raise DataFileError(f"{model_file}: no SEDS model; train one with `lfd train-seds --demos "
-                            f"{data / 'demos' / (cfg.task + '.h5')} --out {model_file}` or pass --model")
-    model = SEDSModel.load(model_file)
+        raise DataFileError(f"{model_file}: no DS model; train one with `lfd train-seds --demos "
+                            f"{data / 'demos' / (cfg.task + '.h5')} --out {model_file}` or pass --model "
+                            "(a SEDS or LPV-DS file)")
+    model = load_ds(model_file)
     if model.d != 3:
         raise InvalidInputError(f"{model_file}: the model is {model.d}-D; run-ds needs a 3-D model of tool "
                                 "positions in the arm's base frame (trained on `lfd collect demos` files)")
@@ -169,13 +170,13 @@ def run_ds_session(config: DSRunConfig, *, data: Path, status: Any = None,
         raise InvalidInputError(f"{demos_file}: the demonstrations are {demos_rel[0].shape[1]}-D but the model is "
                                 f"{model.d}-D")
     cell = Cell.load("katana")
-    setup = katana_setup(cfg.task)
-    park_objects(cell, setup.park_xy)
+    setup = katana_teaching_setup(cfg.task)
+    park_blocks(cell, at_xy=setup.park_xy)
     tgt = np.asarray(cfg.target, dtype=float)
     new_tgt = None if cfg.new_target is None else np.asarray(cfg.new_target, dtype=float)
     if cfg.frame == "world":
-        tgt = to_base(cell, KATANA, tgt)
-        new_tgt = None if new_tgt is None else to_base(cell, KATANA, new_tgt)
+        tgt = world_to_base(cell, tgt)
+        new_tgt = None if new_tgt is None else world_to_base(cell, new_tgt)
     ik = IKSolver(cell, KATANA)
     arm = Arm(cell, KATANA)
     # refuse unreachable targets before anything moves (checked again with the run's yaw below)
@@ -183,13 +184,13 @@ def run_ds_session(config: DSRunConfig, *, data: Path, status: Any = None,
     if new_tgt is not None:
         reach_check(cell, KATANA, ik, new_tgt, 0.0 if cfg.yaw is None else cfg.yaw)
     rng = np.random.default_rng(cfg.seed)
-    q0 = initial_posture(cell, KATANA, ik, setup, tgt, rng)
+    q0 = sample_initial_posture(cell, KATANA, ik, setup, rng, target_base=tgt)[1]
     yaw_run = cfg.yaw
     if yaw_run is None:
         arm.teleport(q0)  # probe only: read the initial posture's yaw, then back home
         yaw_run = current_yaw(arm)
         cell.reset()
-        park_objects(cell, setup.park_xy)
+        park_blocks(cell, at_xy=setup.park_xy)
         reach_check(cell, KATANA, ik, tgt, yaw_run)
         if new_tgt is not None:
             reach_check(cell, KATANA, ik, new_tgt, yaw_run)
@@ -211,8 +212,8 @@ def run_ds_session(config: DSRunConfig, *, data: Path, status: Any = None,
     sim = simulate_ds(model, run.pos[0], run.target_t[0], max_time=cfg.max_time, move_target_at=cfg.move_target_at,
                       new_target=new_tgt, floor_z=floor, keep_out=keep_out)
     out_dir.mkdir(parents=True, exist_ok=True)
-    traj = save_run_h5(run, out_dir / "trajectory.h5", cfg.task)
-    png = plot_run(run, demos_rel, sim, out_dir / "ds_run.png", title=f"{cfg.task}: executed vs DS simulation")
+    traj = write_run_file(run, out_dir / "trajectory.h5", cfg.task)
+    png = plot_ds_run(run, demos_rel, sim, out_dir / "ds_run.png", title=f"{cfg.task}: executed vs DS simulation")
     mp4 = rec.save(out_dir / "video.mp4") if rec is not None else None
     cell.close()
     metrics = {"task": cfg.task, "seed": cfg.seed, "model": model_file, **run.metrics(),
@@ -223,4 +224,4 @@ def run_ds_session(config: DSRunConfig, *, data: Path, status: Any = None,
     return DSSession(run, metrics, {"trajectory": traj, "plot": png, "video": mp4, "metrics": mpath}, warning)
 
 
-__all__ = ["DSRunConfig", "DSSession", "rate_warning", "run_ds_session", "run_ds_to"]
+__all__ = ["DSRunConfig", "DSSession", "rate_warning", "run_ds_session", "run_ds_to", "write_run_file"]
