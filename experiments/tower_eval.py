@@ -71,7 +71,7 @@ def _load_models(paths: dict) -> dict:
 
 def _build(models: dict, cfg: Any) -> Iterator[dict]:
     """Worker task: one build (a ``TowerConfig``); yields its metrics."""
-    from lfd.tasks.katana.tower.build import build_tower
+    from lfd.tasks.katana.tower import build_tower
 
     yield build_tower(cfg, models=models).metrics()
 
@@ -91,7 +91,7 @@ def main() -> None:
     backend = BackendOptions(args.backend, args.workers, args.ray_address).validate()
 
     from lfd.cli.tower import model_paths
-    from lfd.tasks.katana.tower.build import TowerConfig
+    from lfd.tasks.katana.tower import TowerConfig
 
     data = default_data_dir()
     out = args.out or data / "experiments" / "tower_eval"

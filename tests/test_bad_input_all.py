@@ -200,7 +200,7 @@ CASES: list[tuple[list[str], str]] = [
     ([*PICK, "--move-target-at", "1", "--model", "{w}/model3.h5"], "--new-target"),
     (["run-ds", "--task", "pick", "--target", "nan", "0.05", "-0.095", "--model", "{w}/model3.h5"], "--target"),
     ([*PICK, "--new-target", "0.2", "inf", "0", "--move-target-at", "1", "--model", "{w}/model3.h5"], "--new-target"),
-    ([*PICK, "--model", "{w}/missing.h5", "--out", "{w}/run"], "no SEDS model"),
+    ([*PICK, "--model", "{w}/missing.h5", "--out", "{w}/run"], "no DS model"),
     ([*PICK, "--model", "{w}/demos.h5", "--out", "{w}/run"], "DS model"),
     ([*PICK, "--model", "{w}/truncated.h5", "--out", "{w}/run"], "truncated.h5"),
     ([*PICK, "--model", "{w}/model2.h5", "--out", "{w}/run"], "2-D"),

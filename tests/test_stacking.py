@@ -8,7 +8,7 @@ import pytest
 from lfd.errors import InvalidInputError
 from lfd.plan.stacking import BlockGeometry, plan_stack
 from lfd.sim.katana_scene import BLOCKS, TOWER_ORDER
-from lfd.tasks.katana.tower.build import block_geometry
+from lfd.tasks.katana.tower import block_geometry
 
 CATALOGUE = [block_geometry(BLOCKS[n]) for n in BLOCKS]
 

@@ -57,7 +57,7 @@ def small_models():
 
 
 def test_fence_raises_on_a_truth_read_during_a_build(small_models, tmp_path):
-    from lfd.tasks.katana.tower.build import TowerConfig, build_tower
+    from lfd.tasks.katana.tower import TowerConfig, build_tower
 
     cfg = TowerConfig(objects=TWO, out=tmp_path, write_files=False)
     seen = {}
@@ -74,7 +74,7 @@ def test_fence_raises_on_a_truth_read_during_a_build(small_models, tmp_path):
 
 def test_short_tower_end_to_end_with_the_fence_on(small_models, tmp_path):
     from lfd.io.metrics import read_metrics
-    from lfd.tasks.katana.tower.build import TowerConfig, build_tower
+    from lfd.tasks.katana.tower import TowerConfig, build_tower
 
     probe = {}
     cfg = TowerConfig(seed=3, objects=TWO, out=tmp_path, overhead_supersample=1)
@@ -94,7 +94,7 @@ def test_short_tower_end_to_end_with_the_fence_on(small_models, tmp_path):
 
 
 def test_score_tower_counts_stacked_height_and_stability():
-    from lfd.tasks.katana.tower.build import score_tower
+    from lfd.tasks.katana.tower import score_tower
 
     spot = np.array([0.0, 0.0, 0.0])
     before = {"block_brick": np.array([0.0, 0.0, 0.015]), "block_cube": np.array([0.001, 0.0, 0.0525]),

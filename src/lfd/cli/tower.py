@@ -77,7 +77,7 @@ def build_tower_cmd(
     from lfd.errors import DataFileError, LfdError
     from lfd.io.calibration_file import load_calibration
     from lfd.paths import default_data_dir
-    from lfd.tasks.katana.tower.build import TowerConfig, build_tower
+    from lfd.tasks.katana.tower import TowerConfig, build_tower
     from lfd.validation import check_out_folder
 
     console = Console()

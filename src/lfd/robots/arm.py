@@ -101,6 +101,11 @@ class Arm:
     def close_gripper(self) -> None:
         self.set_gripper(self.spec.gripper_closed)
 
+    def tendon_length(self, name: str) -> float:
+        """Length [m] of the tendon ``name`` (e.g. a gripper's finger gap: its joint sensors)."""
+        t = self.cell._id(mujoco.mjtObj.mjOBJ_TENDON, name, "tendon", self.cell.model.ntendon)
+        return float(self.cell.data.ten_length[t])
+
     def arm_contacts(self) -> list[tuple[int, int, float]]:
         """Current contacts between the arm and its obstacle bodies (table, frame...)."""
         return self.cell.contacts_between(self.arm_geoms, self.obstacle_geoms)

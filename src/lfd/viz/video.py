@@ -1,8 +1,10 @@
-"""MP4 videos of episodes: an observer that grabs camera frames during a motion."""
+"""MP4 videos of episodes: observers that grab camera frames during a motion (kept in memory, or
+streamed straight into the file for long episodes)."""
 
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Any
 
 import cv2
 import numpy as np
@@ -43,6 +45,32 @@ class VideoRecorder:
         return write_mp4(path, self.frames, self.fps)
 
 
+class StreamingVideo:
+    """An observer that writes every ``1 / (fps * control_dt)``-th control step's front-camera frame straight
+    into an MP4 (a build is minutes of simulated time: keeping the frames in memory would take gigabytes)."""
+
+    def __init__(self, cell: Cell, path: str | Path, camera: str = "front", width: int = 480, height: int = 360,
+                 fps: float = 20.0, control_dt: float = 0.01) -> None:
+        self.cell, self.camera, self.width, self.height, self.path = cell, camera, width, height, Path(path)
+        self.every = max(1, int(round(1.0 / (fps * control_dt))))
+        self._count = 0
+        fourcc = cv2.VideoWriter.fourcc(*"mp4v")
+        self._writer: Any = cv2.VideoWriter(str(self.path), fourcc, fps, (width, height))
+
+    def __call__(self, cell: Cell) -> None:
+        if self._count % self.every == 0 and self._writer is not None:
+            frame = cell.render_rgb(self.camera, self.width, self.height)
+            self._writer.write(cv2.cvtColor(frame, cv2.COLOR_RGB2BGR))
+        self._count += 1
+
+    def close(self) -> Path:
+        """Finish the file and return its path."""
+        if self._writer is not None:
+            self._writer.release()
+            self._writer = None
+        return self.path
+
+
 def write_mp4(path: str | Path, frames: list[np.ndarray], fps: float) -> Path:
     """Write RGB frames (H, W, 3) uint8 to an MP4 file."""
     path = Path(path)
@@ -71,6 +99,7 @@ def save_png(path: str | Path, image: np.ndarray) -> Path:
 
 
 __all__ = [
+    "StreamingVideo",
     "VideoRecorder",
     "save_png",
     "write_mp4",

@@ -1,0 +1,173 @@
+"""A tower build's settings, failure classes, results and build log (see :mod:`lfd.tasks.katana.tower`).
+
+Frames: world [m] unless a name says ``_base``; yaws [rad] about +z.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from lfd.errors import InvalidInputError
+from lfd.plan.stacking import STRATEGIES
+from lfd.sim.katana_scene import BLOCKS
+from lfd.tasks.katana.setup import UNKNOWN_BLOCK
+
+FAIL_RECOGNITION = "recognition"
+FAIL_LOCALISATION = "localisation"
+FAIL_GRASP = "grasp"
+FAIL_REACH = "reach/IK"
+FAIL_COLLISION = "collision"
+FAIL_COLLAPSE = "collapse"
+FAILURE_CLASSES = (FAIL_RECOGNITION, FAIL_LOCALISATION, FAIL_GRASP, FAIL_REACH, FAIL_COLLISION, FAIL_COLLAPSE)
+
+Progress = Callable[[str, int, int], None]
+
+
+# ------------------------------------------------------------------ configuration
+@dataclass(frozen=True)
+class TowerConfig:
+    """Settings of one tower build (validated by :meth:`validate` before any work).
+
+    Attributes:
+        seed: seed of the scatter (and of the ``random`` strategy).
+        objects: blocks to scatter (catalogue names, or ``block_unknown`` for an untrained one).
+        strategy: stacking strategy, one of :data:`~lfd.plan.stacking.STRATEGIES`.
+        calibration, pca, pick_model, place_model: model files (calibration JSON, PCA folder, DS HDF5: SEDS or
+            LPV-DS, opened by :func:`~lfd.learn.dynamical_system.load_ds`).
+        out: output folder; video: record an MP4 from the front camera.
+        wait_s: simulated wait before the stability check [s]; moved_tol: "stood" threshold [m].
+        max_grasp_tries: attempts per block; max_replans: re-plans after a failed placement check;
+        release_clearance: the held block is let go this far [m] above its support (a block that slipped
+        a few mm down in the fingers then still lands without the arm pressing on the tower);
+        overhead_supersample: overhead render scale.
+        use_ds: drive approach and transport by the DS models (False: joint-space moves, for tests).
+        ds_max_time: give up a DS segment after this long [s].
+    """
+
+    seed: int = 0
+    objects: tuple[str, ...] = tuple(BLOCKS)
+    strategy: str = "height"
+    calibration: Path = Path("data/calibration/calibration.json")
+    pca: Path = Path("data/pca")
+    pick_model: Path = Path("data/models/seds_pick.h5")
+    place_model: Path = Path("data/models/seds_place.h5")
+    out: Path = Path("data/tower")
+    video: bool = False
+    wait_s: float = 5.0
+    moved_tol: float = 0.01
+    max_grasp_tries: int = 2
+    max_replans: int = 2
+    release_clearance: float = 0.008
+    overhead_supersample: int = 2
+    use_ds: bool = True
+    ds_max_time: float = 15.0
+    write_files: bool = True
+
+    def validate(self) -> TowerConfig:
+        known = set(BLOCKS) | {UNKNOWN_BLOCK}
+        bad = [o for o in self.objects if o not in known]
+        if bad:
+            raise InvalidInputError(f"unknown objects {bad}. Available objects: {sorted(known)}")
+        if not self.objects:
+            raise InvalidInputError("--objects: give at least one block")
+        if len(set(self.objects)) != len(self.objects):
+            raise InvalidInputError(f"--objects lists a block twice: {list(self.objects)}")
+        if self.strategy not in STRATEGIES:
+            raise InvalidInputError(f"unknown strategy '{self.strategy}'. Available strategies: {list(STRATEGIES)}")
+        if self.wait_s < 0 or self.moved_tol <= 0 or self.max_grasp_tries < 1 or self.overhead_supersample < 1:
+            raise InvalidInputError("wait_s >= 0, moved_tol > 0, max_grasp_tries >= 1, overhead_supersample >= 1")
+        return self
+
+
+# ------------------------------------------------------------------ log, result, estimates
+@dataclass
+class BuildLog:
+    """Every detection, recognition, grasp, placement and check, as JSON-ready dicts in time order."""
+
+    events: list[dict[str, Any]] = field(default_factory=list)
+
+    def add(self, kind: str, t: float, **info: Any) -> dict[str, Any]:
+        ev = {"kind": kind, "t": round(float(t), 3), **info}
+        self.events.append(ev)
+        return ev
+
+
+@dataclass(frozen=True)
+class TowerResult:
+    """Outcome of a build (the figures of ``metrics.json``)."""
+
+    seed: int
+    strategy: str
+    objects: tuple[str, ...]
+    plan: dict[str, Any]
+    stacked: int
+    planned: int
+    height_m: float
+    stood: bool
+    max_moved_m: float
+    sim_time_s: float
+    wall_time_s: float
+    cpu_time_s: float
+    failure: str
+    failure_reason: str
+    recognised: dict[str, str]
+    recognised_correctly: int
+    n_detections: int
+    grasp_attempts: int
+    replans: int
+    files: dict[str, str] = field(default_factory=dict)
+
+    @property
+    def full(self) -> bool:
+        """Every trained object stacked and the tower stood."""
+        return self.stood and self.stacked == self.planned and self.planned == sum(
+            o != UNKNOWN_BLOCK for o in self.objects)
+
+    def metrics(self) -> dict[str, Any]:
+        d = asdict(self)
+        d["full_tower"] = self.full
+        d["realtime_ratio"] = self.wall_time_s / self.sim_time_s if self.sim_time_s > 0 else float("nan")
+        return d
+
+
+class BuildFailure(Exception):
+    """Internal: a step failed with a named class."""
+
+    def __init__(self, cls: str, reason: str) -> None:
+        super().__init__(reason)
+        self.cls, self.reason = cls, reason
+
+
+@dataclass
+class Estimate:
+    """What the robot believes about one detected object (world frame)."""
+
+    index: int
+    label: str
+    xy: np.ndarray
+    yaw: float
+    distance: float = float("nan")
+    footprint: dict[str, Any] | None = None
+
+
+__all__ = [
+    "FAILURE_CLASSES",
+    "FAIL_COLLAPSE",
+    "FAIL_COLLISION",
+    "FAIL_GRASP",
+    "FAIL_LOCALISATION",
+    "FAIL_REACH",
+    "FAIL_RECOGNITION",
+    "UNKNOWN_BLOCK",
+    "BuildFailure",
+    "BuildLog",
+    "Estimate",
+    "Progress",
+    "TowerConfig",
+    "TowerResult",
+]
