@@ -1,4 +1,4 @@
-"""Execute a learned DS motion (SEDS or LPV-DS) on the arm through IK (the practical's DSTest, section 3.2.3).
+"""Execute a learned DS motion (SEDS or LPV-DS) on the arm through IK (the practical's DSTest, 3.2.3).
 
 At every 10 ms control step:
 
