@@ -12,7 +12,8 @@
 4. **Plan** the stacking order (:func:`~lfd.plan.stacking.plan_stack`) from the identities.
 5. **Execute** each block: the approach (to a hover point above the block) is run by the DS pick
    model and the transport (to a point above the tower) by the DS place model (SEDS or LPV-DS), both
-   as ``lfd run-ds`` runs them (:mod:`lfd.tasks.katana.ds.session`: DS reference through IK to the servos, floor and keep-out);
+   as ``lfd run-ds`` runs them (:mod:`lfd.tasks.katana.ds.session`: DS reference through IK to the
+   servos, floor and keep-out);
    the vertical descents and lifts are straight lines; grasps are friction only. The finger gap (a
    joint sensor) tells a missed or slipped grasp, which is re-localised and retried (bounded). After each
    placement the wrist camera looks down at the tower: the top block's position and (from its apparent
