@@ -1,4 +1,4 @@
-"""``lfd build-tower``: the Katana practical's section 4, end to end (see :mod:`lfd.tasks.tower`).
+"""``lfd build-tower``: the Katana practical's section 4, end to end (see :mod:`lfd.tasks.katana.tower.build`).
 
 Model files default to the stages' outputs under ``$LFD_DATA`` or ``./data``: ``calibration/calibration.json``,
 ``pca/``, ``models/seds_pick.h5``, ``models/seds_place.h5``. Missing ones are first produced by running
@@ -62,12 +62,13 @@ def build_tower_cmd(
     out: Path | None = typer.Option(None, "--out", help="Output folder [default: data/tower/seed<S>]."),
     calibration: Path | None = typer.Option(None, "--calibration", help="Calibration file."),
     pca: Path | None = typer.Option(None, "--pca", help="PCA model folder."),
-    pick_model: Path | None = typer.Option(None, "--pick-model", help="SEDS pick model."),
-    place_model: Path | None = typer.Option(None, "--place-model", help="SEDS place model."),
+    pick_model: Path | None = typer.Option(None, "--pick-model", help="DS pick model (SEDS or LPV-DS)."),
+    place_model: Path | None = typer.Option(None, "--place-model", help="DS place model (SEDS or LPV-DS)."),
     wait_s: float = typer.Option(5.0, "--wait", help="Simulated wait before the stability check [s]."),
 ) -> None:
     """Scatter the blocks, find them (overhead camera), recognise them (wrist camera, PCA), plan the order,
-    stack them with the SEDS pick/place models, wait, and report the tower's height, stability and time."""
+    stack them with the DS (SEDS or LPV-DS) pick/place models, wait, and report the tower's height, stability
+    and time."""
     import typer.main
     from rich.console import Console
     from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn
@@ -76,7 +77,7 @@ def build_tower_cmd(
     from lfd.errors import DataFileError, LfdError
     from lfd.io.calibration_file import load_calibration
     from lfd.paths import default_data_dir
-    from lfd.tasks.tower import TowerConfig, build_tower
+    from lfd.tasks.katana.tower import TowerConfig, build_tower
     from lfd.validation import check_out_folder
 
     console = Console()

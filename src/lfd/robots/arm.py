@@ -8,6 +8,7 @@ import numpy.typing as npt
 
 from lfd.errors import SceneError
 from lfd.robots.spec import ArmSpec
+from lfd.sim.base_frame import base2world
 from lfd.sim.cell import Cell
 from lfd.validation import check_array
 
@@ -70,6 +71,18 @@ class Arm:
         """Tool site position (3,) [m] and rotation (3, 3) in the world frame, from the live state."""
         return self.cell.site_pose(self.spec.tool_site)
 
+    def base2world(self) -> tuple[np.ndarray, np.ndarray]:
+        """Position (3,) [m] and rotation (3, 3) of the arm's base frame (its base body) in the world."""
+        return base2world(self.cell, self.spec.base_body)
+
+    def forward(self) -> None:
+        """Recompute the derived state (poses, forces) of the current joint state: the sensors' refresh."""
+        mujoco.mj_forward(self.cell.model, self.cell.data)
+
+    def refresh_kinematics(self) -> None:
+        """Recompute poses only from the current joint state (after a step they lag it by one step)."""
+        mujoco.mj_kinematics(self.cell.model, self.cell.data)
+
     def within_limits(self, q: npt.ArrayLike, tol: float = 1e-6) -> bool:
         """True if every joint of ``q`` lies inside its range (+- ``tol`` rad)."""
         q = np.asarray(q, dtype=float)
@@ -87,6 +100,11 @@ class Arm:
 
     def close_gripper(self) -> None:
         self.set_gripper(self.spec.gripper_closed)
+
+    def tendon_length(self, name: str) -> float:
+        """Length [m] of the tendon ``name`` (e.g. a gripper's finger gap: its joint sensors)."""
+        t = self.cell._id(mujoco.mjtObj.mjOBJ_TENDON, name, "tendon", self.cell.model.ntendon)
+        return float(self.cell.data.ten_length[t])
 
     def arm_contacts(self) -> list[tuple[int, int, float]]:
         """Current contacts between the arm and its obstacle bodies (table, frame...)."""

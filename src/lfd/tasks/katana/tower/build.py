@@ -1,0 +1,353 @@
+"""``lfd build-tower``: find, recognise, pick and stack the Katana's blocks by itself (practical section 4).
+
+1. **Scatter** (:func:`scatter`): the blocks are put at seeded random, non-overlapping, reachable poses
+   away from the tower spot. This is the only ground-truth write; everything after it runs inside
+   :meth:`~lfd.sim.cell.Cell.ground_truth_fence` and uses the robot's sensing only.
+2. **Localise** with the overhead camera through the calibration file
+   (:func:`~lfd.perception.block_pose.detect_blocks`: background subtraction, blobs, pixel -> robot).
+3. **Recognise** each blob with the wrist camera held above it
+   (:func:`~lfd.tasks.katana.recognition.recognize_at`, PCA); the same wrist image gives a fine position
+   and the yaw (:func:`~lfd.perception.block_pose.wrist_block_pose`, the block's symmetry applied).
+   Unknown objects are reported and left where they are.
+4. **Plan** the stacking order (:func:`~lfd.plan.stacking.plan_stack`) from the identities.
+5. **Execute** each block: the approach (to a hover point above the block) is run by the DS pick
+   model and the transport (to a point above the tower) by the DS place model (SEDS or LPV-DS), both
+   as ``lfd run-ds`` runs them (:mod:`lfd.tasks.katana.ds.session`: DS reference through IK to the
+   servos, floor and keep-out);
+   the vertical descents and lifts are straight lines; grasps are friction only. The finger gap (a
+   joint sensor) tells a missed or slipped grasp, which is re-localised and retried (bounded). After each
+   placement the wrist camera looks down at the tower: the top block's position and (from its apparent
+   size) its height are checked against the plan; a block knocked off makes the rest re-plan from an
+   overhead image.
+6. **Report** after ``wait_s`` of simulated waiting (scoring reads the true poses, inside
+   :meth:`~lfd.sim.cell.Cell.scoring` only): blocks stacked, tower height, whether it stood (no block
+   moved more than 1 cm during the wait), simulated and wall time, the failure class.
+
+Failure classes (:data:`FAILURE_CLASSES`): ``recognition``, ``localisation``, ``grasp``, ``reach/IK``,
+``collision``, ``collapse``. Frames: world [m] unless a name says ``_base``; yaws [rad] about +z.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from lfd.control.motion import Observer, actuate_gripper, move_to_joints, wait
+from lfd.io.calibration_file import load_calibration
+from lfd.io.metrics import write_metrics
+from lfd.learn.dynamical_system import DynamicalSystem, load_ds
+from lfd.plan.stacking import StackPlan, plan_stack
+from lfd.robots.katana import solve_top_down
+from lfd.sim.katana_scene import BLOCKS, TOOL_TO_FINGERTIP, TRANSIT_HEIGHT, block_info, radial_yaw, tower_spot_position
+from lfd.tasks.katana.recognition import load_recognition
+from lfd.tasks.katana.setup import KatanaSetup, katana_cell
+from lfd.tasks.katana.tower.config import (
+    FAIL_COLLAPSE,
+    FAIL_GRASP,
+    FAIL_LOCALISATION,
+    FAIL_REACH,
+    FAIL_RECOGNITION,
+    UNKNOWN_BLOCK,
+    BuildFailure,
+    BuildLog,
+    Estimate,
+    Progress,
+    TowerConfig,
+    TowerResult,
+)
+from lfd.tasks.katana.tower.grasp import block_geometry, grasp_obstacles, grasp_opening, ranked_grasp_yaws
+from lfd.tasks.katana.tower.motion import TowerMotion
+from lfd.tasks.katana.tower.scatter import scatter
+from lfd.tasks.katana.tower.scoring import match_recognition, score_tower, true_positions
+from lfd.tasks.katana.tower.sensing import TowerSensing
+from lfd.viz.video import StreamingVideo, save_png
+
+
+class TowerBuilder:
+    """Runs one build on a Katana set-up with loaded models (see the module docstring): the build state
+    (believed tower, counters) and the order of steps; sensing, motion and grasp geometry live in
+    :class:`~lfd.tasks.katana.tower.sensing.TowerSensing`, :class:`~lfd.tasks.katana.tower.motion.TowerMotion`
+    and :mod:`lfd.tasks.katana.tower.grasp`."""
+
+    def __init__(self, setup: KatanaSetup, config: TowerConfig, calibration: Any, recognition: Any,
+                 pick_model: DynamicalSystem | None, place_model: DynamicalSystem | None,
+                 observer: Observer | None = None, progress: Progress | None = None) -> None:
+        self.s = setup
+        self.cell, self.arm, self.ik = setup.cell, setup.arm, setup.ik
+        self.cfg = config
+        self.pick_model, self.place_model = pick_model, place_model
+        self.observer = observer
+        self.progress = progress
+        self.log = BuildLog()
+        self.sense = TowerSensing(self.cell, self.arm, self.ik, calibration, recognition, config, self.log, observer)
+        self.motion = TowerMotion(self.cell, self.arm, self.ik, config, self.log, observer)
+        self.spot = tower_spot_position(self.cell)
+        self.place_yaw = radial_yaw(self.cell, self.spot)
+        self.tower: list[str] = []  # believed tower content, bottom first
+        self.tower_top = 0.0
+        self.grasp_attempts = 0
+        self.replans = 0
+        self.first_estimates: list[Estimate] = []  # the first survey's (scored for recognition)
+
+    @property
+    def t(self) -> float:
+        return self.cell.time
+
+    @property
+    def estimates(self) -> list[Estimate]:
+        """Every recognition so far."""
+        return self.sense.estimates
+
+    def clear_height(self) -> float:
+        """Tool height [m] at which the fingertips clear the believed tower top by 3 cm."""
+        return max(TRANSIT_HEIGHT, self.tower_top + TOOL_TO_FINGERTIP + 0.03)
+
+    def grasp_line(self, est: Estimate, z_want: float) -> tuple[float, float]:
+        """Tool yaw and hover height for a top-down grasp of ``est``: the yaws of
+        :func:`~lfd.tasks.katana.tower.grasp.ranked_grasp_yaws` in turn, the highest reachable vertical
+        line up to ``z_want`` (at least 6 cm above the grasp)."""
+        info = block_info(est.label)
+        obst = grasp_obstacles(est, self.tower, self.spot[:2], self.estimates)
+        cands = ranked_grasp_yaws(est, self.place_yaw, grasp_opening(self.arm.spec.gripper_open, est.label), obst)
+        res = self.motion.line_yaw(est.xy, z_want, info.grasp_height, cands, z_min_high=info.grasp_height + 0.06)
+        if res is None:
+            raise BuildFailure(FAIL_REACH, f"{est.label} at ({est.xy[0]:.3f}, {est.xy[1]:.3f}): no top-down grasp "
+                                           "reachable along a vertical descent")
+        return res
+
+    # ---------------------------------------------------------------- one block
+    def pick(self, est: Estimate) -> float:
+        """Grasp ``est`` and lift it; returns the lift height [m, world]."""
+        info = block_info(est.label)
+        spec = self.arm.spec
+        for attempt in range(1, self.cfg.max_grasp_tries + 1):
+            self.grasp_attempts += 1
+            z_want = max(self.clear_height(), self.tower_top + info.grasp_height + 0.03)
+            yaw, z_hover = self.grasp_line(est, z_want)
+            self.motion.rise(self.clear_height())
+            self.arm.set_gripper(grasp_opening(spec.gripper_open, est.label))
+            hover = np.array([est.xy[0], est.xy[1], z_hover])
+            self.motion.reach(self.pick_model, hover, yaw, f"approach {est.label}")
+            self.motion.straight(info.grasp_height, what=f"descend to {est.label}")
+            actuate_gripper(self.arm, spec.gripper_closed, 0.8, observer=self.observer)
+            gap_closed = self.sense.finger_gap()
+            try:
+                self.motion.straight(z_hover, what=f"lift {est.label}")
+            except BuildFailure as exc:  # the top of the checked line was marginal from the grasped pose
+                if exc.cls != FAIL_REACH:
+                    raise
+                z_hover -= 0.02
+                self.motion.straight(z_hover, what=f"lift {est.label} (2 cm lower)")
+            gap = self.sense.finger_gap()
+            ok = abs(gap - info.grasp_width) < 0.008 and abs(gap - gap_closed) < 0.004
+            self.log.add("grasp", self.t, label=est.label, attempt=attempt, yaw=yaw, xy_world=est.xy,
+                         hover_z=z_hover, gap_closed_m=gap_closed, gap_lifted_m=gap,
+                         expected_gap_m=info.grasp_width, ok=ok)
+            if ok:
+                return z_hover
+            # missed or slipped: open, look again from above where it was, retry
+            actuate_gripper(self.arm, spec.gripper_open, 0.4, observer=self.observer)
+            if attempt == self.cfg.max_grasp_tries:
+                break
+            again = self.sense.recognise(est.index, est.xy)
+            if again.label != est.label:
+                raise BuildFailure(FAIL_GRASP, f"{est.label}: grasp failed and the block is no longer where it was")
+            est.xy, est.yaw = again.xy, again.yaw
+        raise BuildFailure(FAIL_GRASP, f"{est.label}: no firm grasp after {self.cfg.max_grasp_tries} attempts "
+                                       f"(finger gap {self.sense.finger_gap() * 1000:.1f} mm, expected "
+                                       f"{info.grasp_width * 1000:.1f} mm)")
+
+    def place(self, name: str, support_z: float) -> None:
+        """Carry the held block over the tower (via a point where the carry height is reachable, if the
+        block was lifted lower), lower it onto ``support_z`` [m] and let go."""
+        info = block_info(name)
+        z_carry = max(TRANSIT_HEIGHT, support_z + info.grasp_height + 0.03)
+        z_low = support_z + info.grasp_height + self.cfg.release_clearance
+        line = self.motion.line_yaw(self.spot[:2], z_carry, z_low, [self.place_yaw])
+        if line is None:
+            raise BuildFailure(FAIL_REACH, f"{name}: the tower top at {support_z * 1000:.0f} mm cannot be reached "
+                                           "top-down")
+        yaw = line[0]
+        p = self.arm.tool_pose()[0]
+        if p[2] < z_carry - 0.005:  # lifted lower than the carry height: rise on the way, before the tower
+            for f in np.linspace(0.1, 0.6, 6):
+                w = p[:2] + f * (self.spot[:2] - p[:2])
+                if solve_top_down(self.ik, np.array([*w, z_carry]), yaw, cell=self.cell).success:
+                    self.motion.reach(self.place_model, np.array([*w, z_carry]), yaw, f"transport {name} (rise)")
+                    break
+            else:
+                raise BuildFailure(FAIL_REACH, f"{name}: no reachable point to rise to the carry height "
+                                               f"{z_carry * 1000:.0f} mm")
+        self.motion.reach(self.place_model, np.array([self.spot[0], self.spot[1], z_carry]), yaw, f"transport {name}")
+        self.motion.straight(z_low, speed=0.05, what=f"lower {name}")
+        actuate_gripper(self.arm, self.arm.spec.gripper_open, 0.6, observer=self.observer)
+        self.tower.append(name)
+        self.tower_top = support_z + info.height
+        self.motion.rise(self.clear_height())
+
+    # ---------------------------------------------------------------- the whole build
+    def survey(self) -> list[Estimate]:
+        img = self.sense.overhead()
+        xys = self.sense.localise(img)
+        if not xys:
+            raise BuildFailure(FAIL_LOCALISATION, "no block found in the overhead image")
+        ests = [self.sense.recognise(k, xy) for k, xy in enumerate(xys)]
+        self.first_estimates = list(ests)
+        return ests
+
+    def make_plan(self, ests: list[Estimate], base: list[str]) -> StackPlan:
+        by_label: dict[str, Estimate] = {}
+        for e in ests:
+            if e.label in BLOCKS and (e.label not in by_label or e.distance < by_label[e.label].distance):
+                by_label[e.label] = e
+        names = [n for n in self.cfg.objects if n in by_label] if self.cfg.strategy == "given" else \
+            [e.label for e in ests if e.label in by_label and by_label[e.label] is e]
+        geos = [block_geometry(block_info(n)) for n in names]
+        rng = np.random.default_rng([self.cfg.seed, 7, self.replans])
+        return plan_stack(geos, self.cfg.strategy, rng=rng, base=[block_geometry(block_info(n)) for n in base])
+
+    def run(self) -> tuple[StackPlan, list[Estimate]]:
+        ests = self.survey()
+        plan = self.make_plan(ests, [])
+        self.log.add("plan", self.t, **plan.to_dict())
+        first_plan = plan
+        by_label = {e.label: e for e in ests if e.label in BLOCKS}
+        queue = list(plan.steps)
+        done = 0
+        total = len(queue)
+        while queue:
+            step = queue.pop(0)
+            if self.progress:
+                self.progress(f"stacking {step.name}", done, total)
+            self.pick(by_label[step.name])
+            self.place(step.name, self.tower_top)
+            chk = self.sense.verify_top(step.name, self.tower, self.tower_top, self.spot)
+            self.log.add("placement", self.t, label=step.name, support_z_m=step.support_z, **chk)
+            done += 1
+            if not chk["ok"]:
+                ests, by_label, plan = self._replan(chk)
+                queue = list(plan.steps)
+                total = done + len(queue)
+        if self.progress:
+            self.progress("done", total, total)
+        return first_plan, ests
+
+    def _replan(self, chk: dict[str, Any]) -> tuple[list[Estimate], dict[str, Estimate], StackPlan]:
+        """After a failed placement check: keep the blocks still standing, look again, plan the rest.
+
+        Raises:
+            BuildFailure: ``collapse`` when the re-plans are used up.
+        """
+        if self.replans >= self.cfg.max_replans:
+            raise BuildFailure(FAIL_COLLAPSE, f"{chk['reason']}; {self.replans} re-plans already")
+        self.replans += 1
+        keep = self.tower[:chk["standing"]]
+        fallen = self.tower[chk["standing"]:]
+        self.tower = keep
+        self.tower_top = sum(block_info(n).height for n in keep)
+        ests = self.resurvey()
+        by_label = {e.label: e for e in ests if e.label in BLOCKS}
+        rest = [e for e in ests if e.label in BLOCKS and e.label not in keep]
+        plan = self.make_plan(rest, keep)
+        self.log.add("replan", self.t, tower=list(keep), fallen=fallen,
+                     found=[e.label for e in rest], **plan.to_dict())
+        return ests, by_label, plan
+
+    def resurvey(self) -> list[Estimate]:
+        """Arm home, overhead image, and a wrist look at every blob away from the tower spot."""
+        self.go_home()
+        xys = [xy for xy in self.sense.localise(self.sense.overhead()) if np.linalg.norm(xy - self.spot[:2]) > 0.04]
+        return [self.sense.recognise(100 * self.replans + k, xy) for k, xy in enumerate(xys)]
+
+    def go_home(self) -> None:
+        self.motion.go_home(self.clear_height())
+
+
+def build_tower(config: TowerConfig, *, progress: Progress | None = None, models: dict[str, Any] | None = None,
+                fence_probe: Callable | None = None) -> TowerResult:
+    """Scatter, localise, recognise, plan, stack, wait, score; write the outputs into ``config.out``.
+
+    ``models`` may hold preloaded ``calibration`` (CalibrationFile), ``recognition``, ``pick``, ``place``
+    (any :class:`~lfd.learn.dynamical_system.DynamicalSystem`); model files are opened with
+    :func:`~lfd.learn.dynamical_system.load_ds` (SEDS or LPV-DS).
+    ``fence_probe(cell)`` (tests) is called inside the fence once the build starts.
+    """
+    cfg = config.validate()
+    models = dict(models or {})
+    cal = models.get("calibration") or load_calibration(cfg.calibration)
+    rec = models.get("recognition") or load_recognition(cfg.pca)
+    pick = models.get("pick") if "pick" in models else (load_ds(cfg.pick_model) if cfg.use_ds else None)
+    place = models.get("place") if "place" in models else (load_ds(cfg.place_model) if cfg.use_ds else None)
+    wall0, cpu0 = time.perf_counter(), time.process_time()
+    setup = katana_cell(with_unknown_block=UNKNOWN_BLOCK in cfg.objects)
+    cell = setup.cell
+    out = Path(cfg.out)
+    rec_video = None
+    if cfg.video:
+        out.mkdir(parents=True, exist_ok=True)
+        rec_video = StreamingVideo(cell, out / "video.mp4")
+    builder = TowerBuilder(setup, cfg, cal, rec, pick, place, observer=rec_video, progress=progress)
+    builder.sense.background = builder.sense.overhead()  # the empty table, arm home (the practical's bknd)
+    layout = scatter(cell, cfg.objects, cfg.seed)
+    cell.forward()
+    over_before = builder.sense.overhead()
+    t0 = cell.time
+    failure, reason = "", ""
+    plan_dict: dict[str, Any] = {}
+    with cell.ground_truth_fence():
+        if fence_probe is not None:
+            fence_probe(cell)
+        try:
+            plan, _ = builder.run()
+            plan_dict = plan.to_dict()
+        except BuildFailure as exc:
+            failure, reason = exc.cls, exc.reason
+            builder.log.add("failure", cell.time, failure=failure, reason=reason)
+        try:
+            builder.go_home()
+        except BuildFailure:
+            move_to_joints(builder.arm, np.asarray(builder.arm.spec.home), speed_scale=0.6, observer=rec_video,
+                           check_collisions=False)
+        sim_build = cell.time - t0
+        names = list(layout)
+        before = true_positions(cell, names)
+        wait(builder.arm, cfg.wait_s, observer=rec_video)
+        after = true_positions(cell, names)
+    score = score_tower(before, after, builder.spot, cfg.moved_tol)
+    if not plan_dict and builder.log.events:
+        plan_dict = next((e for e in builder.log.events if e["kind"] == "plan"), {})
+    planned = len(plan_dict.get("order", []))
+    stacked = len(score["stacked"])
+    if not failure and (not score["stood"] or stacked < planned):
+        failure, reason = FAIL_COLLAPSE, (f"{stacked} of {planned} blocks on the tower after the wait; largest move "
+                                          f"{score['max_moved_m'] * 1000:.1f} mm")
+    recognised, correct = match_recognition(layout, builder.first_estimates)
+    if not failure and correct < len(layout):
+        failure, reason = FAIL_RECOGNITION, f"recognised {recognised}"
+    wall, cpu = time.perf_counter() - wall0, time.process_time() - cpu0
+    files: dict[str, str] = {}
+    if cfg.write_files:
+        out.mkdir(parents=True, exist_ok=True)
+        files["overhead_before"] = str(save_png(out / "overhead_before.png", over_before))
+        files["overhead_after"] = str(save_png(out / "overhead_after.png", builder.sense.overhead()))
+        files["tower_front"] = str(save_png(out / "tower_front.png", cell.render_rgb("front", 640, 480)))
+        files["plan"] = str(write_metrics(out / "plan.json", plan_dict))
+        files["log"] = str(write_metrics(out / "log.json", {"events": builder.log.events, "layout_truth": {
+            n: {"position": p, "yaw": y} for n, (p, y) in layout.items()}}))
+        if rec_video is not None:
+            files["video"] = str(rec_video.close())
+    cell.close()
+    res = TowerResult(cfg.seed, cfg.strategy, tuple(cfg.objects), plan_dict, stacked, planned, score["height_m"],
+                      score["stood"], score["max_moved_m"], sim_build + cfg.wait_s, wall, cpu, failure, reason,
+                      recognised, correct, len([e for e in builder.log.events if e["kind"] == "detection"]),
+                      builder.grasp_attempts, builder.replans, files)
+    if cfg.write_files:
+        files["metrics"] = str(write_metrics(out / "metrics.json", res.metrics()))
+    return res
+
+
+__all__ = ["TowerBuilder", "build_tower"]
