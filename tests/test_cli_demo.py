@@ -28,5 +28,8 @@ def test_demo_runs_end_to_end(tmp_path):
     assert result.exit_code == 0, result.output
     metrics = json.loads((tmp_path / "metrics.json").read_text())
     assert metrics["ds_pick_final_error_mm"] < 5.0
-    assert (tmp_path / "run_pick" / "video.mp4").stat().st_size > 0
+    from lfd.viz.mp4 import probe_video
+
+    video = probe_video(tmp_path / "run_pick" / "video.mp4")
+    assert video.codec == "h264" and video.frames >= 25  # at least a second of the DS run
     assert metrics["tower_blocks_stacked"] >= 1 and (tmp_path / "tower" / "tower_front.png").is_file()

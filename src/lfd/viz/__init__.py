@@ -1,9 +1,9 @@
-"""Figures and videos."""
+"""Figures, videos (H.264 MP4) and report pages."""
 
-from lfd.viz.video import VideoRecorder, save_png, write_mp4
+from lfd.viz.video import StreamingVideo, save_png, write_mp4
 
 __all__ = [
-    "VideoRecorder",
+    "StreamingVideo",
     "save_png",
     "write_mp4",
 ]

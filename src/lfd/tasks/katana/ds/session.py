@@ -39,7 +39,7 @@ from lfd.tasks.katana.ds.loop import DSRun, current_yaw, reach_check, run_ds, si
 from lfd.tasks.katana.setup import park_blocks
 from lfd.validation import check_array, check_out_folder
 from lfd.viz.katana_plots import plot_ds_run
-from lfd.viz.video import VideoRecorder
+from lfd.viz.video import StreamingVideo
 
 
 def run_ds_to(cell: Cell, ik: IKSolver, model: DynamicalSystem, target_world: npt.ArrayLike, yaw: float, *,
@@ -200,7 +200,8 @@ def run_ds_session(config: DSRunConfig, *, data: Path, status: Any = None,
     warning = rate_warning(model, world_to_base(cell, arm.tool_pose()[0][None])[0], tgt, cfg.max_time)
     if warning and on_warning is not None:
         on_warning(warning)
-    rec = VideoRecorder(cell, "front") if cfg.video else None
+    out_dir.mkdir(parents=True, exist_ok=True)
+    rec = StreamingVideo(cell, out_dir / "video.mp4", "front", width=640, height=480, fps=25.0) if cfg.video else None
     if rec is not None:
         rec.snapshot()
     floor = table_floor(cell, KATANA)  # the DS reference stays 2 cm above the table top
@@ -214,7 +215,7 @@ def run_ds_session(config: DSRunConfig, *, data: Path, status: Any = None,
     out_dir.mkdir(parents=True, exist_ok=True)
     traj = write_run_file(run, out_dir / "trajectory.h5", cfg.task)
     png = plot_ds_run(run, demos_rel, sim, out_dir / "ds_run.png", title=f"{cfg.task}: executed vs DS simulation")
-    mp4 = rec.save(out_dir / "video.mp4") if rec is not None else None
+    mp4 = rec.close() if rec is not None else None
     cell.close()
     metrics = {"task": cfg.task, "seed": cfg.seed, "model": model_file, **run.metrics(),
                "sim_vs_executed": tracking_deviation(run.pos, sim),
