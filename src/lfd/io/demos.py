@@ -16,6 +16,7 @@ from __future__ import annotations
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import numpy.typing as npt
@@ -183,39 +184,67 @@ def load_csv(path: str | Path) -> Demo:
     return _make_demo(path.name, data[:, 0], data[:, 1:], None, None)
 
 
-def load_h5(path: str | Path) -> tuple[list[Demo], dict[str, str]]:
-    """Read an ``lfd.demos/1`` HDF5 file; returns the demos and the root attrs (task, frame, units)."""
+@dataclass(frozen=True)
+class DemoFile:
+    """An ``lfd.demos/1`` file as read: its demonstrations, its root attributes (strings decoded, other values as
+    stored) and, per demonstration, the further datasets that were asked for (e.g. ``hand``) where present."""
+
+    demos: list[Demo]
+    attrs: dict[str, Any]
+    extra: list[dict[str, np.ndarray]]
+
+
+def read_h5(path: str | Path, *, extra: Sequence[str] = (), require_target: bool = False) -> DemoFile:
+    """Read an ``lfd.demos/1`` HDF5 file (the one reader of the schema; see the module docstring).
+
+    Args:
+        extra: names of further per-demonstration datasets to return (absent ones are left out).
+        require_target: refuse a demonstration without its ``target`` attribute (else: its last sample).
+
+    Raises:
+        DataFileError: not readable, another schema, no ``demo_###`` group, a group without ``t``/``pos``
+            (or ``target``), NaN, too short, or inconsistent shapes.
+    """
     import h5py
 
     path = Path(path)
+    if not path.is_file():
+        raise DataFileError(f"{path}: demonstration file not found")
     try:
         f = h5py.File(path, "r")
     except OSError as exc:
         raise DataFileError(f"{path}: not a readable HDF5 file ({exc})") from None
     with f:
-        schema = f.attrs.get("lfd_schema")
-        schema = schema.decode() if isinstance(schema, bytes) else schema
-        if schema != SCHEMA:
-            raise DataFileError(f"{path}: lfd_schema is {schema!r}, expected {SCHEMA!r}")
-        meta = {k: (v.decode() if isinstance(v, bytes) else str(v)) for k, v in f.attrs.items()}
+        attrs = {k: (v.decode() if isinstance(v, bytes) else v) for k, v in f.attrs.items()}
+        if attrs.get("lfd_schema") != SCHEMA:
+            raise DataFileError(f"{path}: lfd_schema is {attrs.get('lfd_schema')!r}, expected {SCHEMA!r}")
         names = sorted(k for k in f if k.startswith("demo_"))
         if not names:
             raise DataFileError(f"{path}: no demo_### groups")
-        demos = []
+        demos, extras = [], []
         for g_name in names:
             g = f[g_name]
             name = f"{path.name}:{g_name}"
             if "t" not in g or "pos" not in g:
                 raise DataFileError(f"{name}: missing dataset 't' or 'pos' (found {sorted(g)})")
+            target = g.attrs.get("target")
+            if require_target and target is None:
+                raise DataFileError(f"{name}: lacks the attribute 'target' (every demo_NNN needs it)")
 
             def opt(key: str, g: h5py.Group = g) -> np.ndarray | None:
                 return np.asarray(g[key][()], dtype=float) if key in g else None
 
-            target = g.attrs.get("target")
             demos.append(_make_demo(name, g["t"][()], np.asarray(g["pos"][()], float), opt("vel"),
                                     None if target is None else np.asarray(target, float),
                                     opt("joints"), opt("quat")))
-    return demos, meta
+            extras.append({k: np.asarray(g[k][()], dtype=float) for k in extra if k in g})
+    return DemoFile(demos, attrs, extras)
+
+
+def load_h5(path: str | Path) -> tuple[list[Demo], dict[str, str]]:
+    """Read an ``lfd.demos/1`` HDF5 file; returns the demos and the root attrs as strings (task, frame, units)."""
+    f = read_h5(path)
+    return f.demos, {k: str(v) for k, v in f.attrs.items()}
 
 
 def load_demo_file(path: str | Path) -> list[Demo]:

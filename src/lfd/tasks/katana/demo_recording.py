@@ -30,7 +30,7 @@ import numpy.typing as npt
 
 from lfd.control.motion import move_to_joints, wait
 from lfd.errors import DataFileError, InvalidInputError, MotionError, UnreachableError
-from lfd.io.demos import SCHEMA, Demo, write_demos
+from lfd.io.demos import Demo, write_demos
 from lfd.robots.arm import Arm
 from lfd.robots.ik import IKSolver
 from lfd.robots.spec import ArmSpec
@@ -249,39 +249,18 @@ def write_demo_file(path: str | Path, demos: list[Demonstration], attrs: dict[st
 
 
 def read_demo_file(path: str | Path) -> tuple[list[Demonstration], dict[str, object]]:
-    """Read a file written by :func:`write_demo_file` (any ``lfd.demos/1`` file with joints)."""
-    import h5py
+    """Read a file written by :func:`write_demo_file` (any ``lfd.demos/1`` file; through :func:`lfd.io.demos.read_h5`):
+    the demonstrations with their joints, orientations and hand paths, and the file's root attributes."""
+    from lfd.io.demos import read_h5
 
-    path = Path(path)
-    if not path.is_file():
-        raise DataFileError(f"{path}: demonstration file not found")
-    try:
-        with h5py.File(path, "r") as f:
-            attrs = {k: (v.decode() if isinstance(v, bytes) else v) for k, v in f.attrs.items()}
-            if attrs.get("lfd_schema") != SCHEMA:
-                raise DataFileError(f"{path}: not an {SCHEMA} file (lfd_schema={attrs.get('lfd_schema')!r})")
-            demos = []
-            for name in sorted(k for k in f if k.startswith("demo_")):
-                g = f[name]
-                missing = [k for k in ("t", "pos") if k not in g] + ([] if "target" in g.attrs else ["target"])
-                if missing:
-                    raise DataFileError(f"{path}: {name} lacks {missing} (every demo_NNN needs datasets 't' and "
-                                        "'pos' and the attribute 'target')")
-                pos = g["pos"][()]
-                t = g["t"][()]
-                for label, arr in (("t", t), ("pos", pos), ("target", g.attrs["target"])):
-                    if not np.all(np.isfinite(np.asarray(arr, dtype=float))):
-                        raise DataFileError(f"{path}: {name} {label} contains NaN or infinite values")
-                demos.append(Demonstration(
-                    t=t, pos=pos, vel=g["vel"][()] if "vel" in g else np.gradient(pos, t, axis=0),
-                    joints=g["joints"][()] if "joints" in g else np.zeros((len(t), 0)),
-                    quat=g["quat"][()] if "quat" in g else np.tile([1.0, 0, 0, 0], (len(t), 1)),
-                    target=np.asarray(g.attrs["target"], dtype=float),
-                    hand=g["hand"][()] if "hand" in g else pos, task=str(attrs.get("task", "")),
-                    frame=str(attrs.get("frame", ""))))
-    except OSError as exc:
-        raise DataFileError(f"{path}: not a readable HDF5 file ({exc})") from None
-    return demos, attrs
+    f = read_h5(path, extra=("hand",), require_target=True)
+    task, frame = str(f.attrs.get("task", "")), str(f.attrs.get("frame", ""))
+    demos = [Demonstration(t=d.t, pos=d.pos, vel=d.vel,
+                           joints=d.joints if d.joints is not None else np.zeros((len(d.t), 0)),
+                           quat=d.quat if d.quat is not None else np.tile([1.0, 0, 0, 0], (len(d.t), 1)),
+                           target=d.target, hand=e.get("hand", d.pos), task=task, frame=frame)
+             for d, e in zip(f.demos, f.extra, strict=True)]
+    return demos, f.attrs
 
 
 @dataclass(frozen=True)
