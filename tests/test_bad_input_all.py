@@ -191,7 +191,7 @@ CASES: list[tuple[list[str], str]] = [
     (["collect", "demos", "--task", "pick", "--out", "{w}/model3.h5"], "model3.h5"),
     (["collect", "demos", "--task", "pick", "--out", "{w}/truncated.h5"], "truncated.h5"),
     (["collect", "demos", "--task", "pick", "--out", "{w}/pick.h5"], "another"),
-    (["collect", "demos", "--task", "pick", "--out", "{w}/notes.txt"], "not a readable HDF5"),
+    (["collect", "demos", "--task", "pick", "--out", "{w}/notes.txt"], "expected a file ending in .h5"),
     (["collect", "demos", "--task", "pick", "--out", "{w}/folder"], "folder"),
     # ---- run-ds
     (["run-ds", "--task", "fly", "--target", "0.22", "0.05", "-0.095"], "fly"),

@@ -3,13 +3,13 @@
 
 from __future__ import annotations
 
-from contextlib import contextmanager
 from pathlib import Path
 from typing import Annotated
 
 import typer
 
 from lfd.cli.app import app, collect_app
+from lfd.cli.progress import print_wrote, progress
 from lfd.errors import InvalidInputError
 
 _ALL_BLOCKS = "the five catalogue blocks, lfd.sim.katana_scene.BLOCKS"
@@ -19,16 +19,6 @@ def _data(*parts: str) -> Path:
     from lfd.paths import default_data_dir
 
     return default_data_dir().joinpath(*parts)
-
-
-@contextmanager
-def _progress(description: str, total: int):  # noqa: ANN202
-    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
-
-    with Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TimeRemainingColumn(),
-                  transient=True) as bar:
-        task = bar.add_task(description, total=total)
-        yield lambda done, n: bar.update(task, completed=done, total=n)
 
 
 def _at_least(minimum: int, **counts: int) -> None:
@@ -111,17 +101,18 @@ def collect_images_cmd(
                                  test_placement=test_placement, view_noise_m=view_noise, distractors=distractors,
                                  cell=cell)
     check_target(output, plan.hash(), overwrite=overwrite or not resume)
-    with _progress("grabbing wrist images", len(plan.shots)) as cb:
+    with progress("grabbing wrist images", len(plan.shots)) as cb:
         res = collect_images(plan, output, cell=cell, resume=resume, progress=cb)
     if png:
         export_pngs(load_image_set(output), Path(output).parent)
     n_train = sum(res.counts.get("train", {}).values())
     n_test = sum(res.counts.get("test", {}).values())
-    write_metrics(Path(output).parent, {"command": "collect images", "n_images": res.n_images, "n_train": n_train,
-                                        "n_test": n_test, "counts": res.counts, "seed": seed,
-                                        "resumed": res.resumed, "options": plan.options})
+    mpath = write_metrics(Path(output).parent, {"command": "collect images", "n_images": res.n_images,
+                                                "n_train": n_train, "n_test": n_test, "counts": res.counts,
+                                                "seed": seed, "resumed": res.resumed, "options": plan.options})
     typer.echo(f"{res.n_images} images ({n_train} train, {n_test} test; {res.n_new} new"
-               f"{', resumed' if res.resumed else ''}) of {width}x{height} -> {output}")
+               f"{', resumed' if res.resumed else ''}) of {width}x{height}")
+    print_wrote([output, mpath])
 
 
 # ---------------------------------------------------------------- train-pca
@@ -169,7 +160,7 @@ def train_pca_cmd(
     s = load_image_set(images)
     trained = _names(objects) if objects else s.object_names
     settings = TrainSettings(prep, energy, n_components, reject_factor, per_class)
-    with _progress("training PCA", 1) as cb:
+    with progress("training PCA", 1) as cb:
         rec = train_on_image_set(s, trained, settings)
         cb(1, 1)
     rec.save(output)
@@ -197,10 +188,11 @@ def train_pca_cmd(
     from lfd.viz.katana_plots import plot_pca
 
     plot_pca(rec, Path(output))
-    write_metrics(output, metrics)
+    mpath = write_metrics(output, metrics)
     typer.echo(f"PCA: {rec.recognizer.n_components} eigen-images for {energy:.0%} energy, {n_train} training "
                f"images; accuracy {acc:.1%} on {sc.n_test} test images; rejected {rej:.1%} of "
-               f"{sc.n_reject_test} untrained/empty; memory saved {saving.saving:.0%} -> {output}")
+               f"{sc.n_reject_test} untrained/empty; memory saved {saving.saving:.0%}")
+    print_wrote([output, mpath])
 
 
 # ---------------------------------------------------------------- calibration
@@ -240,17 +232,18 @@ def collect_calibration_cmd(
                                 f"{placement_noise}")
     output = output or _data("calibration", "points.json")
     _check_json_target(output, POINTS_FORMAT, "calibration-points file")
-    with _progress("calibration points", points + validate) as cb:
+    with progress("calibration points", points + validate) as cb:
         pts = collect_calibration_points(points, validate, seed=seed, block=block, pixel_noise_px=pixel_noise,
                                          placement_noise_m=placement_noise, progress=cb,
                                          image_dir=Path(output).parent / "images" if save_images else None)
     save_points(output, pts)
     n_fit = int((pts.split == "fit").sum())
-    write_metrics(Path(output).parent / "collect_metrics.json",
+    mpath = write_metrics(Path(output).parent / "collect_metrics.json",
                   {"command": "collect calibration", "n_fit": n_fit, "n_validate": int(len(pts.split) - n_fit),
                    **pts.meta})
     typer.echo(f"{len(pts.split)} point pairs ({n_fit} fit, {len(pts.split) - n_fit} validate; "
-               f"{pts.meta['n_failed']} failed) -> {output}")
+               f"{pts.meta['n_failed']} failed)")
+    print_wrote([output, mpath])
 
 
 @app.command("calibrate")
@@ -289,7 +282,7 @@ def calibrate_cmd(
     save_calibration(output, cal, camera=pts.meta.get("camera", "overhead"),
                      image_size=(pts.meta.get("image_width", 640), pts.meta.get("image_height", 480)),
                      table_z=pts.meta.get("table_z", float("nan")))
-    write_metrics(Path(output).parent, {
+    mpath = write_metrics(Path(output).parent, {
         "command": "calibrate", "method": method, "G": cal.scale, "theta": cal.theta,
         "P": cal.translation.tolist(), "flip_v": cal.flip_v, "n_fit": len(uv), "n_validate": len(vuv),
         "fit_rms_mm": cal.rms_m * 1000, "residuals_mm": (cal.residuals_m * 1000).tolist(),
@@ -298,7 +291,8 @@ def calibrate_cmd(
         "validation_rms_mm_by_method": others, "seed": seed})
     typer.echo(f"{method}: G = {cal.scale * 1000:.4f} mm/px, theta = {np.degrees(cal.theta):.2f} deg, "
                f"P = ({cal.translation[0]:.4f}, {cal.translation[1]:.4f}) m; fit RMS {cal.rms_m * 1000:.2f} mm on "
-               f"{len(uv)} points, validation RMS {val:.2f} mm on {len(vuv)} new points -> {output}")
+               f"{len(uv)} points, validation RMS {val:.2f} mm on {len(vuv)} new points")
+    print_wrote([output, mpath])
 
 
 @app.command("localize")
@@ -335,7 +329,7 @@ def localize_cmd(
     names = _blocks(blocks)
     cell = katana_cell(with_unknown_block=False).cell
     w, h = cf.image_size
-    with _progress("localising", 2) as cb:
+    with progress("localising", 2) as cb:
         background = cell.render_rgb(OVERHEAD_CAMERA, w, h)
         layout = random_block_layout(np.random.default_rng(seed), cell, names)
         apply_layout(cell, layout)
@@ -360,7 +354,7 @@ def localize_cmd(
     found_err = err_mm[np.isfinite(err_mm)]
     max_err = float(err_mm.max()) if len(err_mm) and not missed else float("nan")
     mean_err = float(err_mm.mean()) if len(err_mm) and not missed else float("nan")
-    write_metrics(output, {"command": "localize", "n_blocks": len(names), "n_found": len(loc.blobs),
+    mpath = write_metrics(output, {"command": "localize", "n_blocks": len(names), "n_found": len(loc.blobs),
                            "n_missed": len(missed), "missed": missed,
                            "errors_mm": {n: e for n, e in zip(names, err_mm.tolist(), strict=True)},
                            "max_error_mm": max_err, "mean_error_mm": mean_err,
@@ -368,4 +362,5 @@ def localize_cmd(
                            "positions_robot": found.tolist(), "mode": mode, "seed": seed})
     typer.echo(f"found {len(loc.blobs)} of {len(names)} blocks"
                + (f"; MISSED {', '.join(missed)} (max/mean error undefined: NaN)" if missed else "")
-               + f"; error mean {mean_err:.2f} mm, max {max_err:.2f} mm (robot frame) -> {output}")
+               + f"; error mean {mean_err:.2f} mm, max {max_err:.2f} mm (robot frame)")
+    print_wrote([output, mpath])

@@ -40,23 +40,24 @@ def collect_demos_cmd(
     _check_task(task)
     import numpy as np
     from rich.console import Console
-    from rich.progress import Progress
 
+    from lfd.cli.progress import print_wrote, progress
     from lfd.io.metrics import write_metrics
     from lfd.paths import default_data_dir
     from lfd.robots.katana import KATANA
     from lfd.sim.cell import Cell
     from lfd.tasks.katana.demo_recording import collect_demos, katana_teaching_setup
+    from lfd.validation import check_out_file
     from lfd.viz.katana_plots import plot_demos
 
     console = Console()
     path = out or default_data_dir() / "demos" / f"{task}.h5"
     cell = Cell.load("katana")
-    with Progress(console=console, transient=True) as progress:
-        bar = progress.add_task(f"{task} demonstrations", total=n)
+    check_out_file(path, (".h5", ".hdf5"))
+    with progress(f"{task} demonstrations", n, console=console) as report:
 
         def on_demo(i: int, demo: object) -> None:
-            progress.update(bar, completed=i + 1)
+            report(i + 1)
 
         result = collect_demos(cell, KATANA, katana_teaching_setup(task), n, path, seed=seed, overwrite=overwrite,
                                on_demo=on_demo)
@@ -73,8 +74,8 @@ def collect_demos_cmd(
                "duration_s": durations, "samples": [len(d.t) for d in result.demos]}
     mpath = write_metrics(path.with_name(path.stem + "_metrics.json"), metrics)
     console.print(f"[green]{len(result.demos)} {task} demonstrations[/] ({result.new} new, {result.resumed} "
-                  f"resumed) in {path}; end error max {max(errors_mm):.2f} mm"
-                  + (f"; plot {png}" if png else "") + f"; {mpath}")
+                  f"resumed); end error max {max(errors_mm):.2f} mm")
+    print_wrote([path, png, mpath], console=console)
 
 
 @app.command("run-ds")
@@ -104,6 +105,7 @@ def run_ds_cmd(
     """
     from rich.console import Console
 
+    from lfd.cli.progress import print_wrote
     from lfd.cli.seds import _other_kind_of_hdf5
     from lfd.errors import DataFileError
     from lfd.paths import default_data_dir
@@ -125,7 +127,7 @@ def run_ds_cmd(
                   f"joint-limit violations {run.joint_limit_violations}, arm/table contact steps "
                   f"{run.contact_steps}, IK fallbacks {run.ik_fallbacks}")
     written = [files[k] for k in ("trajectory", "plot", "video", "metrics") if files.get(k)]
-    console.print("wrote " + ", ".join(str(f) for f in written))
+    print_wrote(written, console=console)
 
 
 def _warn_if_rate_too_slow(model, cell, tool_world, target_base, max_time: float,  # noqa: ANN001

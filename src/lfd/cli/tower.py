@@ -71,8 +71,8 @@ def build_tower_cmd(
     and time."""
     import typer.main
     from rich.console import Console
-    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn
 
+    from lfd.cli.progress import print_wrote, progress
     from lfd.cli.seds import _is_seds_model
     from lfd.errors import DataFileError, LfdError
     from lfd.io.calibration_file import load_calibration
@@ -108,14 +108,8 @@ def build_tower_cmd(
             code = command.main(argv, prog_name="lfd", standalone_mode=False)
             if code not in (None, 0):
                 raise LfdError(f"model step {i} ({title}) failed with exit code {code}")
-    with Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), console=console,
-                  transient=True) as bar:
-        task = bar.add_task("finding and recognising the blocks", total=len(cfg.objects))
-
-        def progress(text: str, done: int, total: int) -> None:
-            bar.update(task, description=text, completed=done, total=total)
-
-        res = build_tower(cfg, progress=progress)
+    with progress("finding and recognising the blocks", len(cfg.objects), console=console) as report:
+        res = build_tower(cfg, progress=lambda text, done, total: report(done, total, text))
     for line in _plan_lines(res.plan):
         console.print(line)
     colour = "green" if res.full else ("yellow" if res.stood and res.stacked else "red")
@@ -126,8 +120,10 @@ def build_tower_cmd(
                   f"{res.sim_time_s:.1f} s, wall {res.wall_time_s:.1f} s "
                   f"({res.wall_time_s / max(res.sim_time_s, 1e-9):.2f} of simulated; CPU {res.cpu_time_s:.1f} s)"
                   + (f"; failure: {res.failure} ({res.failure_reason})" if res.failure else ""))
-    console.print(f"wrote {cfg.out}/ (metrics.json, plan.json, log.json, tower_front.png, overhead_before/after.png"
-                  + (", video.mp4)" if video else ")"))
+    out_dir = Path(cfg.out)
+    print_wrote([p for p in (out_dir / n for n in ("metrics.json", "plan.json", "log.json", "tower_front.png",
+                                                   "overhead_before.png", "overhead_after.png", "video.mp4"))
+                 if p.is_file()], console=console)
 
 
 def _plan_lines(plan: dict) -> list[str]:
