@@ -27,11 +27,11 @@ runner = CliRunner()
 def _build_workspace(root: Path) -> None:
     """The files the cases point at (see the module docstring)."""
     from lfd.io.calibration_file import save_calibration
+    from lfd.io.calibration_points import CalibrationPoints, save_points
     from lfd.io.demos import make_demo, write_demos
     from lfd.io.push_dataset import PushDataset
     from lfd.learn.calibration import fit_calibration
     from lfd.learn.seds import fit_seds
-    from lfd.tasks.katana.calibration import CalibrationPoints, save_points
     from lfd.tasks.push_collection import CollectionConfig
 
     root.mkdir(parents=True, exist_ok=True)

@@ -221,9 +221,10 @@ def collect_calibration_cmd(
     seed: Annotated[int, typer.Option(help="seed of points and noise")] = 0,
 ) -> None:
     """Move the tool to table points (FK) and locate a block there in the overhead image."""
+    from lfd.io.calibration_points import FORMAT as POINTS_FORMAT
+    from lfd.io.calibration_points import save_points
     from lfd.io.metrics import write_metrics
-    from lfd.tasks.katana.calibration import FORMAT as POINTS_FORMAT
-    from lfd.tasks.katana.calibration import collect_calibration_points, save_points
+    from lfd.tasks.katana.calibration import collect_calibration_points
 
     _at_least(2, points=points)
     _at_least(0, validate=validate)
@@ -261,9 +262,9 @@ def calibrate_cmd(
 
     from lfd.io.calibration_file import FORMAT as CALIBRATION_FORMAT
     from lfd.io.calibration_file import save_calibration
+    from lfd.io.calibration_points import load_points
     from lfd.io.metrics import write_metrics
     from lfd.learn.calibration import METHODS, fit_calibration
-    from lfd.tasks.katana.calibration import load_points
 
     if method not in METHODS:
         raise InvalidInputError(f"unknown method '{method}'. Available methods: {list(METHODS)}")

@@ -12,7 +12,8 @@
 - :mod:`~lfd.tasks.katana.tower`: the tower build (docs/katana/tower.md).
 """
 
-from lfd.tasks.katana.calibration import CalibrationPoints, collect_calibration_points
+from lfd.io.calibration_points import CalibrationPoints
+from lfd.tasks.katana.calibration import collect_calibration_points
 from lfd.tasks.katana.demo_recording import (
     TASKS,
     CollectResult,

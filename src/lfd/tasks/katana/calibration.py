@@ -16,20 +16,16 @@ true block centres (robot frame) are stored for scoring only.
 
 from __future__ import annotations
 
-import json
 from collections.abc import Callable
-from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
 
 import numpy as np
 
-from lfd.errors import DataFileError, InvalidInputError
-from lfd.io.json_document import load_json_document
+from lfd.errors import InvalidInputError
+from lfd.io.calibration_points import CalibrationPoints
 from lfd.perception.localization import LOCALIZATION_THRESHOLD, localize_blobs
 from lfd.tasks.katana.setup import OVERHEAD_CAMERA, block_rest_z, load_katana_cell, park_blocks, setup_for
 
-FORMAT = "lfd-calibration-points"
 #: Tool height above the table when pointing at a calibration point [m] (finger tips just clear it).
 POINT_TOOL_HEIGHT = 0.03
 
@@ -55,49 +51,6 @@ def choose_points(rng: np.random.Generator, n: int, *, r_min: float = 0.17, r_ma
         if all(np.linalg.norm(p[:2] - q[:2]) >= gap for q in pts):
             pts.append(p)
     return np.array(pts).reshape(-1, 3)
-
-
-@dataclass(frozen=True)
-class CalibrationPoints:
-    """Point pairs: robot (N, 2) [m, base frame], pixels (N, 2), split (N,) ``fit``/``validate``, true
-    block centres (N, 2) [m, base frame] (scoring only), and the collection settings."""
-
-    robot_xy: np.ndarray
-    pixel_uv: np.ndarray
-    split: np.ndarray
-    true_xy: np.ndarray
-    meta: dict[str, Any]
-
-    def select(self, split: str) -> tuple[np.ndarray, np.ndarray]:
-        m = self.split == split
-        return self.pixel_uv[m], self.robot_xy[m]
-
-
-def save_points(path: str | Path, pts: CalibrationPoints) -> Path:
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    doc = {"format": FORMAT, "version": 1, **pts.meta, "robot_xy": pts.robot_xy.tolist(),
-           "pixel_uv": pts.pixel_uv.tolist(), "split": [str(s) for s in pts.split],
-           "true_xy": pts.true_xy.tolist()}
-    path.write_text(json.dumps(doc, indent=1) + "\n")
-    return path
-
-
-def load_points(path: str | Path) -> CalibrationPoints:
-    """Read a points file; :class:`DataFileError` if missing, not JSON or malformed."""
-    path = Path(path)
-    doc = load_json_document(path, FORMAT, "calibration-points file", "lfd collect calibration")
-    try:
-        robot = np.asarray(doc["robot_xy"], dtype=float).reshape(-1, 2)
-        pix = np.asarray(doc["pixel_uv"], dtype=float).reshape(-1, 2)
-        split = np.asarray(doc.get("split", ["fit"] * len(robot)), dtype=object)
-        true = np.asarray(doc.get("true_xy", robot.tolist()), dtype=float).reshape(-1, 2)
-        if not (len(robot) == len(pix) == len(split) == len(true)):
-            raise ValueError("robot_xy, pixel_uv, split and true_xy differ in length")
-    except (KeyError, TypeError, ValueError) as exc:
-        raise DataFileError(f"{path}: malformed calibration points ({exc})") from exc
-    meta = {k: v for k, v in doc.items() if k not in ("robot_xy", "pixel_uv", "split", "true_xy")}
-    return CalibrationPoints(robot, pix, split, true, meta)
 
 
 def collect_calibration_points(
@@ -191,9 +144,6 @@ def collect_calibration_points(
 
 __all__ = [
     "OVERHEAD_CAMERA",
-    "CalibrationPoints",
     "choose_points",
     "collect_calibration_points",
-    "load_points",
-    "save_points",
 ]
