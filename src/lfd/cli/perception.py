@@ -11,6 +11,7 @@ import typer
 from lfd.cli.app import app, collect_app
 from lfd.cli.progress import print_wrote, progress
 from lfd.errors import InvalidInputError
+from lfd.validation import check_choice
 
 _ALL_BLOCKS = "the five catalogue blocks, lfd.sim.katana_scene.BLOCKS"
 
@@ -79,8 +80,7 @@ def collect_images_cmd(
     from lfd.io.metrics import write_metrics
     from lfd.tasks.katana.images import collect_images, load_katana_cell, plan_image_collection
 
-    if test_placement not in PLACEMENTS:
-        raise InvalidInputError(f"--test-placement: unknown '{test_placement}'. Available: {list(PLACEMENTS)}")
+    check_choice(test_placement, PLACEMENTS, "--test-placement", plural="placements")
     if view_noise < 0:
         raise InvalidInputError(f"--view-noise: expected >= 0, got {view_noise}")
     _at_least(1, images_per_object=images_per_object)
@@ -266,8 +266,7 @@ def calibrate_cmd(
     from lfd.io.metrics import write_metrics
     from lfd.learn.calibration import METHODS, fit_calibration
 
-    if method not in METHODS:
-        raise InvalidInputError(f"unknown method '{method}'. Available methods: {list(METHODS)}")
+    check_choice(method, METHODS, "method")
     if not (threshold_mm > 0 and np.isfinite(threshold_mm)):
         raise InvalidInputError(f"--threshold-mm: expected a positive distance [mm], got {threshold_mm}")
     points = points or _data("calibration", "points.json")
@@ -322,8 +321,7 @@ def localize_cmd(
     _at_least(1, max_obj=max_obj)
     if not 0 < threshold < 255:
         raise InvalidInputError(f"--threshold: expected a difference-image threshold in (0, 255), got {threshold}")
-    if mode not in MODES:
-        raise InvalidInputError(f"--mode: unknown '{mode}'. Available modes: {list(MODES)}")
+    check_choice(mode, MODES, "--mode", plural="modes")
     calibration = calibration or _data("calibration", "calibration.json")
     output = check_out_folder(output or _data("localize"))
     cf = load_calibration(calibration)

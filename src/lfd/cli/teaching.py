@@ -17,11 +17,10 @@ _TASKS = ("pick", "place")
 
 
 def _check_task(task: str) -> str:
-    from lfd.errors import InvalidInputError
 
-    if task not in _TASKS:
-        raise InvalidInputError(f"unknown task '{task}'. Available tasks: {list(_TASKS)}")
-    return task
+    from lfd.validation import check_choice
+
+    return check_choice(task, _TASKS, "task")
 
 
 @collect_app.command("demos")

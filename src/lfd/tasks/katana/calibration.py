@@ -25,6 +25,7 @@ from lfd.errors import InvalidInputError
 from lfd.io.calibration_points import CalibrationPoints
 from lfd.perception.localization import LOCALIZATION_THRESHOLD, localize_blobs
 from lfd.tasks.katana.setup import OVERHEAD_CAMERA, block_rest_z, load_katana_cell, park_blocks, setup_for
+from lfd.validation import check_choice
 
 #: Tool height above the table when pointing at a calibration point [m] (finger tips just clear it).
 POINT_TOOL_HEIGHT = 0.03
@@ -88,8 +89,7 @@ def collect_calibration_points(
     rng = np.random.default_rng(seed)
     cell = cell or load_katana_cell(with_unknown_block=False)
     setup = setup_for(cell)
-    if block not in setup.blocks:
-        raise InvalidInputError(f"block '{block}' is not in the cell. Available blocks: {list(setup.blocks)}")
+    check_choice(block, setup.blocks, "block")
     arm, ik = setup.arm, setup.ik
     q_home = np.asarray(KATANA.home, dtype=float)
     table_z_base = float(world_to_base(cell, np.zeros(3))[2])

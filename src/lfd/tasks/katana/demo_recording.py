@@ -39,7 +39,7 @@ from lfd.sim.cell import Cell
 from lfd.sim.transforms import matrix_to_quat
 from lfd.tasks.katana.setup import park_blocks
 from lfd.tasks.katana.teaching_hand import HandGains, TeacherHand, Tremor, make_hand_path, motors_off
-from lfd.validation import check_array
+from lfd.validation import check_array, check_choice
 
 TASKS = ("pick", "place")
 
@@ -96,14 +96,12 @@ def katana_teaching_setup(task: str) -> TeachingSetup:
     """
     # the toy blocks wait at the far edge of the table, out of reach (> 0.55 m from the base)
     park = ((0.33, -0.32), (0.33, -0.16), (0.33, 0.0), (0.33, 0.16), (0.33, 0.32))
-    if task == "pick":
+    if check_choice(task, TASKS, "task") == "pick":
         return TeachingSetup("pick", target_low=(0.17, -0.10, -0.098), target_high=(0.25, 0.10, -0.09),
                              start_low=(-0.04, -0.08, 0.08), start_high=(0.03, 0.08, 0.14), park_xy=park)
-    if task == "place":
-        return TeachingSetup("place", target_low=(0.17, -0.10, -0.095), target_high=(0.25, 0.10, -0.03),
-                             start_low=(0.17, -0.12, -0.098), start_high=(0.25, 0.12, -0.09),
-                             start_relative=False, min_distance=0.08, park_xy=park)
-    raise InvalidInputError(f"unknown task '{task}'. Available tasks: {list(TASKS)}")
+    return TeachingSetup("place", target_low=(0.17, -0.10, -0.095), target_high=(0.25, 0.10, -0.03),
+                         start_low=(0.17, -0.12, -0.098), start_high=(0.25, 0.12, -0.09),
+                         start_relative=False, min_distance=0.08, park_xy=park)
 
 
 @dataclass(frozen=True)

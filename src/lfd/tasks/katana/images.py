@@ -50,6 +50,7 @@ from lfd.tasks.katana.setup import (  # noqa: F401  (re-exported: the long-stand
     set_home,
     setup_for,
 )
+from lfd.validation import check_choice
 
 Progress = Callable[[int, int], None]
 
@@ -239,8 +240,7 @@ def plan_image_collection(
     around it (``distractors``), and sends the camera above the object's position plus Gaussian noise of
     ``view_noise_m`` [m] per axis (the overhead localisation's error).
     """
-    if test_placement not in PLACEMENTS:
-        raise InvalidInputError(f"test_placement: unknown '{test_placement}'. Available: {list(PLACEMENTS)}")
+    check_choice(test_placement, PLACEMENTS, "test placement")
     if table_images_per_object < 0:
         raise InvalidInputError(f"table_images_per_object: expected >= 0, got {table_images_per_object}")
     if images_per_object < 1:

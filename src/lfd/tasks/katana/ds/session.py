@@ -37,7 +37,7 @@ from lfd.tasks.katana.demo_recording import TASKS, katana_teaching_setup, read_d
 from lfd.tasks.katana.ds.constraints import katana_keep_out, table_floor
 from lfd.tasks.katana.ds.loop import DSRun, current_yaw, reach_check, run_ds, simulate_ds, tracking_deviation
 from lfd.tasks.katana.setup import park_blocks
-from lfd.validation import check_array, check_out_folder
+from lfd.validation import check_array, check_choice, check_out_folder
 from lfd.viz.katana_plots import plot_ds_run
 from lfd.viz.video import StreamingVideo
 
@@ -88,8 +88,7 @@ class DSRunConfig:
     max_time: float = 20.0
 
     def validate(self) -> DSRunConfig:
-        if self.task not in TASKS:
-            raise InvalidInputError(f"unknown task '{self.task}'. Available tasks: {list(TASKS)}")
+        check_choice(self.task, TASKS, "task")
         if self.frame not in ("base", "world"):
             raise InvalidInputError(f"--frame must be one of ['base', 'world'], got '{self.frame}'")
         if (self.move_target_at is None) != (self.new_target is None):

@@ -16,6 +16,7 @@ from lfd.errors import InvalidInputError
 from lfd.plan.stacking import STRATEGIES
 from lfd.sim.katana_scene import BLOCKS
 from lfd.tasks.katana.setup import UNKNOWN_BLOCK
+from lfd.validation import check_choice
 
 FAIL_RECOGNITION = "recognition"
 FAIL_LOCALISATION = "localisation"
@@ -77,8 +78,7 @@ class TowerConfig:
             raise InvalidInputError("--objects: give at least one block")
         if len(set(self.objects)) != len(self.objects):
             raise InvalidInputError(f"--objects lists a block twice: {list(self.objects)}")
-        if self.strategy not in STRATEGIES:
-            raise InvalidInputError(f"unknown strategy '{self.strategy}'. Available strategies: {list(STRATEGIES)}")
+        check_choice(self.strategy, STRATEGIES, "strategy", plural="strategies")
         if self.wait_s < 0 or self.moved_tol <= 0 or self.max_grasp_tries < 1 or self.overhead_supersample < 1:
             raise InvalidInputError("wait_s >= 0, moved_tol > 0, max_grasp_tries >= 1, overhead_supersample >= 1")
         return self
