@@ -1,7 +1,7 @@
 """Ray backend overhead: push-collection trials/min with the local and the Ray backend, 1 and 2 workers.
 
 What it shows: the same seeded UR-10 push trials (``lfd collect pushes --object brick --surface wood
---n 30 --seed 2001``, through :func:`lfd.tasks.push_collection.collect_pushes`, each run into a fresh
+--n 30 --seed 2001``, through :func:`lfd.tasks.ur10.collection.collect_pushes`, each run into a fresh
 temporary file) with ``--backend local`` and ``--backend ray`` (a local Ray started with ``--workers``
 CPUs, as the CLI does without ``$RAY_ADDRESS``), 1 and 2 workers. For each run: wall-clock
 trials/min as a user sees it (Ray start-up and cell loading included), the time to the first
@@ -48,7 +48,7 @@ def _trials(path: Path) -> dict[int, dict[str, Any]]:
 
 def run_one(args: argparse.Namespace, backend: str, workers: int, out: Path) -> tuple[dict[str, Any], dict]:
     """One collection into ``out``: its timing figures and its trials' compared attributes."""
-    from lfd.tasks.push_collection import CollectionConfig, collect_pushes
+    from lfd.tasks.ur10.collection import CollectionConfig, collect_pushes
 
     config = CollectionConfig(object=args.object, surface=args.surface, n=args.n, out=str(out), seed=args.seed,
                               workers=workers).validate()

@@ -1,7 +1,7 @@
 """Push-trial throughput benchmark: trials/min, CPU s/trial and where a trial's time goes.
 
 What it shows: the same seeded UR-10 push trials (``lfd collect pushes`` through the real collection
-task, :func:`lfd.tasks.push_collection.collect_pushes`, into a temporary file) run with 1 and/or 2
+task, :func:`lfd.tasks.ur10.collection.collect_pushes`, into a temporary file) run with 1 and/or 2
 workers; for each run the wall-clock trials/min (start-up included, as a user sees it) and the CPU
 seconds per trial (this process + its workers; the reliable figure on a loaded machine); then one
 in-process cProfile pass (process CPU time) over the first ``--profile-n`` trials, split into shares: rendering (MuJoCo
@@ -60,7 +60,7 @@ def _cpu_s() -> float:
 
 
 def _config(args: argparse.Namespace, out: Path, workers: int, n: int) -> Any:
-    from lfd.tasks.push_collection import CollectionConfig
+    from lfd.tasks.ur10.collection import CollectionConfig
 
     return CollectionConfig(object=args.object, surface=args.surface, n=n, out=str(out), seed=args.seed,
                             workers=workers, episode_len=args.episode_len).validate()
@@ -77,10 +77,10 @@ def apply_variant(name: str) -> None:
         return
     import dataclasses
 
-    import lfd.tasks.push_cycle as push_cycle
+    import lfd.tasks.ur10.collection.trial as trial
 
-    base = push_cycle.CycleSettings
-    push_cycle.CycleSettings = lambda **kw: dataclasses.replace(base(**kw), **VARIANTS[name])  # type: ignore
+    base = trial.CycleSettings
+    trial.CycleSettings = lambda **kw: dataclasses.replace(base(**kw), **VARIANTS[name])  # type: ignore
 
 
 def _labels(path: Path) -> list[dict[str, Any]]:
@@ -100,7 +100,7 @@ def _labels(path: Path) -> list[dict[str, Any]]:
 
 def timed_run(args: argparse.Namespace, workers: int) -> dict[str, Any]:
     """One collection of ``args.n`` trials with ``workers`` workers: wall, CPU and the trial labels."""
-    from lfd.tasks.push_collection import collect_pushes
+    from lfd.tasks.ur10.collection import collect_pushes
 
     with tempfile.TemporaryDirectory(prefix="lfd_push_bench_") as tmp:
         out = Path(tmp) / "pushes.h5"
@@ -146,7 +146,7 @@ def _category_times(stats: pstats.Stats) -> tuple[dict[str, float], float, int, 
 
 def profile_run(args: argparse.Namespace) -> dict[str, Any]:
     """The first ``--profile-n`` trials in this process under cProfile: shares per category."""
-    from lfd.tasks.push_collection import collect_pushes
+    from lfd.tasks.ur10.collection import collect_pushes
 
     n = args.profile_n
     prof = cProfile.Profile(time.process_time)  # CPU time (this process's threads): robust to load
@@ -166,10 +166,10 @@ def compare_planners(args: argparse.Namespace) -> dict[str, Any]:
     """``plan_push`` in closed form vs iterative (mink) on ``args.plans`` seeded random pushes from home."""
     from collections import Counter
 
-    from lfd.tasks.push_collection import TrialContext
-    from lfd.tasks.push_primitive import PushCommand, plan_push
+    from lfd.tasks.ur10.cell import PushCell
+    from lfd.tasks.ur10.push_primitive import PushCommand, plan_push
 
-    ctx = TrialContext(_config(args, Path(tempfile.gettempdir()) / "unused.h5", 1, 1))
+    ctx = PushCell(_config(args, Path(tempfile.gettempdir()) / "unused.h5", 1, 1).cell_config())
     rng = np.random.default_rng(args.seed)
     pairs: Counter[str] = Counter()
     cpu = {"closed_form": 0.0, "iterative": 0.0}

@@ -27,7 +27,8 @@ import numpy as np
 
 from lfd.io.metrics import write_metrics
 from lfd.io.push_dataset import PushDataset
-from lfd.tasks.push_collection import OBJECT_NAMES, SURFACE_NAMES, CollectionConfig, collect_pushes
+from lfd.tasks.ur10.cell import OBJECT_NAMES, SURFACE_NAMES
+from lfd.tasks.ur10.collection import CollectionConfig, collect_pushes
 
 
 def bench(out: Path, n: int, seed: int) -> dict[str, float]:

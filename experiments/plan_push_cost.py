@@ -1,7 +1,7 @@
 """What one push plan costs (issue 11): the CPU and wall time of ``plan_push`` as the reachability map calls it.
 
 Plans the 32 push directions at a few seeded points of the pushable region (the map's own planner,
-:class:`lfd.tasks.reachability._Planner`, from home) and reports the CPU time (``time.process_time``) and
+:class:`lfd.tasks.ur10.reachability._Planner`, from home) and reports the CPU time (``time.process_time``) and
 wall time per plan, the share that can be executed, and the estimate for a map of ``--step``.
 
     python experiments/plan_push_cost.py --object brick --points 6 --step 0.05
@@ -29,7 +29,7 @@ def main(argv: list[str] | None = None) -> int:
 
     import lfd  # noqa: F401
     from lfd.sim import ur10_scene
-    from lfd.tasks.reachability import ReachabilityConfig, _Planner, planned_points
+    from lfd.tasks.ur10.reachability import ReachabilityConfig, _Planner, planned_points
 
     config = ReachabilityConfig(args.object, step=args.step).validate()
     rng = np.random.default_rng(args.seed)

@@ -20,7 +20,7 @@ from pathlib import Path
 from typing import Any
 
 from lfd.io.metrics import write_metrics
-from lfd.tasks.push_collection import CollectionConfig, collect_pushes
+from lfd.tasks.ur10.collection import CollectionConfig, collect_pushes
 
 
 def _collect(out: Path, name: str, **options: Any) -> dict[str, Any]:

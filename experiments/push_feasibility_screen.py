@@ -1,6 +1,6 @@
 """How well the planners' fast kinematic screen (issue 11) agrees with the real push planner.
 
-``lfd.tasks.push_to.kinematic_feasibility`` judges a push from the UR-10's closed-form IK alone (pre-push
+``lfd.tasks.ur10.feasibility.kinematic_feasibility`` judges a push from the UR-10's closed-form IK alone (pre-push
 pose and push line from the planner's own IK seeds, all pushes at once). The reachability maps
 (``lfd reachability``, ``data/reachability/<object>/reachability.h5``) hold the real planner's verdict
 (``plan_push``: approach move, dome, descent, push and retreat lines) for every 5 cm grid point and 32
@@ -30,13 +30,15 @@ def main(argv: list[str] | None = None) -> int:
     import lfd  # noqa: F401  (headless rendering default before MuJoCo)
     from lfd.io.metrics import write_metrics
     from lfd.io.reachability_map import load_reachability
-    from lfd.tasks.push_to import PushToConfig, kinematic_feasibility, make_context
+    from lfd.tasks.ur10.feasibility import kinematic_feasibility
+    from lfd.tasks.ur10.push_to import make_push_cell
+    from lfd.tasks.ur10.push_to_config import PushToConfig
 
     out: dict = {"maps": args.maps, "seed": args.seed, "objects": {}}
     for spec in [s for s in args.objects.split(",") if s]:
         obj, surface = spec.split(":")
         rmap = load_reachability(Path(args.maps) / obj / "reachability.h5")
-        ctx = make_context(PushToConfig(goal=(0.0, 0.3), object=obj, surface=surface, seed=args.seed))
+        ctx = make_push_cell(PushToConfig(goal=(0.0, 0.3), object=obj, surface=surface, seed=args.seed))
         screen = kinematic_feasibility(ctx)
         iy, ix, k = np.nonzero(rmap.code >= 0)
         xy = np.column_stack([rmap.x[ix], rmap.y[iy]])

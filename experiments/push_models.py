@@ -48,7 +48,7 @@ from lfd.io.push_dataset import PushArrays, PushDataset, stack_pushes  # noqa: E
 from lfd.learn.push_baselines import ExtrapolationBaseline, MeanTravelBaseline  # noqa: E402
 from lfd.learn.push_regression import YAW_SETS  # noqa: E402
 from lfd.learn.push_regressors import MODEL_KINDS  # noqa: E402
-from lfd.tasks.push_training import (  # noqa: E402
+from lfd.tasks.ur10.training import (  # noqa: E402
     STUDY_TEST_RMSE,
     cross_validate,
     fit_baselines,

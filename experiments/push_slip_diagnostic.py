@@ -20,7 +20,7 @@ import numpy as np
 from lfd.io.metrics import write_metrics
 from lfd.io.push_dataset import PushDataset, stack_pushes
 from lfd.learn.push_regression import to_push_frame
-from lfd.tasks.push_training import split_indices
+from lfd.tasks.ur10.training import split_indices
 
 
 def r2(x: np.ndarray, y: np.ndarray) -> float:

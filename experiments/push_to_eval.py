@@ -20,8 +20,8 @@ Models: ``--model-dir DIR`` holds ``<object>_<surface>/model.h5`` (``lfd train-p
 the default is ``data/push_planning/models/push-frame_linear_nudge`` (``experiments/push_to_models.py``:
 the 2-12 cm, 0.5-4 cm and -5 to 0.5 cm pushes together; the previous session's models without the nudges are
 ``.../push-frame_linear_short``). ``--region-margin`` and ``--plan-tolerance`` are the loop's settings
-(:class:`lfd.tasks.push_to.PushToConfig`), ``--arm-margin``, ``--no-screen`` (plan without the kinematic screen)
-and ``--adapt`` (the online residual correction) too; with a map at ``--maps/<object>/reachability.h5``
+(:class:`lfd.tasks.ur10.push_to_config.PushToConfig`), ``--arm-margin``, ``--no-screen`` (plan without the kinematic
+screen) and ``--adapt`` (the online residual correction) too; with a map at ``--maps/<object>/reachability.h5``
 (``lfd reachability``) the planners also use it (default none); all are recorded in every row.
 ``--pool DIR...`` only summarises several output folders (e.g. seeds) together into ``--out``.
 """
@@ -62,7 +62,9 @@ def run_object(spec: str, args: argparse.Namespace) -> list[dict]:
 
     from lfd.errors import LfdError
     from lfd.io.push_models import load_push_model
-    from lfd.tasks.push_to import PushToConfig, make_context, place_start, planner_feasibility, run_push_to
+    from lfd.tasks.ur10.feasibility import planner_feasibility
+    from lfd.tasks.ur10.push_to import make_push_cell, place_start, run_push_to
+    from lfd.tasks.ur10.push_to_config import PushToConfig
 
     obj, surf = spec.split(":")
     out = Path(args.out)
@@ -80,7 +82,7 @@ def run_object(spec: str, args: argparse.Namespace) -> list[dict]:
         rmap = load_reachability(mfile)
     todo = [(p, pl) for p in pairs(obj, args.pairs, args.seed) for pl in args.planners if (pl, p["pair"]) not in have]
     cell_config = PushToConfig(obj, surf, (0.3, 0.3), seed=args.seed, kinematic_screen=not args.no_screen)
-    ctx = make_context(cell_config)
+    ctx = make_push_cell(cell_config)
     feas = planner_feasibility(ctx, cell_config, rmap)  # one per cell: its screen cache serves every run
     try:
         with Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TimeRemainingColumn(),

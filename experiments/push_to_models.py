@@ -41,7 +41,7 @@ def main(argv: list[str] | None = None) -> int:
     from lfd.io.push_models import save_push_model
     from lfd.learn.push_effect import DISTANCE_RANGE_META
     from lfd.learn.push_regression import PushRegressorBase
-    from lfd.tasks.push_training import fit_model, fold_indices, score
+    from lfd.tasks.ur10.training import fit_model, fold_indices, score
 
     out = Path(args.out)
     summary: dict = {"seed": args.seed, "folds": args.folds, "model": "push-frame linear, distance as input",

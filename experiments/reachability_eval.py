@@ -36,7 +36,7 @@ def main(argv: list[str] | None = None) -> int:
     import lfd  # noqa: F401
     from lfd.io.push_models import load_push_model
     from lfd.io.reachability_map import load_reachability
-    from lfd.tasks.reachability import planner_coverage, summarize_map
+    from lfd.tasks.ur10.reachability import planner_coverage, summarize_map
 
     goals = np.array([[float(v) for v in g.split(",")] for g in args.goals.split(";")])
     results = {}

@@ -179,7 +179,7 @@ def test_push_resume_with_other_settings_is_refused(tmp_path: Path, change: dict
 
     from lfd.errors import DataFileError
     from lfd.io.push_dataset import PushDataset
-    from lfd.tasks.push_collection import CollectionConfig, check_resume_options
+    from lfd.tasks.ur10.collection import CollectionConfig, check_resume_options
 
     cfg = CollectionConfig(object="ball", surface="wood", n=2, out=str(tmp_path / "p.h5"))
     ds = PushDataset.open(cfg.out, create={"object": "ball", "surface": "wood", "seed": 0,

@@ -32,7 +32,7 @@ def _build_workspace(root: Path) -> None:
     from lfd.learn.calibration import fit_calibration
     from lfd.learn.seds import fit_seds
     from lfd.tasks.calibration_collection import CalibrationPoints, save_points
-    from lfd.tasks.push_collection import CollectionConfig
+    from lfd.tasks.ur10.collection import CollectionConfig
 
     root.mkdir(parents=True, exist_ok=True)
     (root / "folder").mkdir()

@@ -88,7 +88,7 @@ def _detection(xy: tuple[float, float], top: float, found: bool = True):
     ((0.02, 0.00), 0.05, False, False, "none"),       # 2 cm ahead: too short for a success, not stuck
 ])
 def test_push_outcome_labels(end, top, rolls, collided, expected):
-    from lfd.tasks.push_cycle import label_outcome
+    from lfd.tasks.ur10.cycle import label_outcome
 
     start = np.array([0.0, 0.0, 0.025])
     oc = label_outcome(start, _detection(end, top), 0.0, upright_height=0.05, rolls=rolls, collided=collided)
@@ -98,7 +98,7 @@ def test_push_outcome_labels(end, top, rolls, collided, expected):
 
 
 def test_push_outcome_of_an_unseen_object_has_no_label():
-    from lfd.tasks.push_cycle import label_outcome
+    from lfd.tasks.ur10.cycle import label_outcome
 
     oc = label_outcome(np.zeros(3), _detection((0, 0), 0.05, found=False), 0.0, upright_height=0.05, rolls=False,
                        collided=False)

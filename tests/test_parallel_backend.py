@@ -113,7 +113,7 @@ COMPARED = ("theta", "distance", "push_x", "push_y", "executed", "success", "sli
 @needs_ray
 def test_ray_collection_equals_the_local_one_trial_for_trial(local_ray, tmp_path):
     from lfd.io.push_dataset import PushDataset
-    from lfd.tasks.push_collection import CollectionConfig, collect_pushes
+    from lfd.tasks.ur10.collection import CollectionConfig, collect_pushes
 
     base = dict(object="brick", surface="wood", n=4, seed=5, episode_len=2, image_hz=0.0, depth_width=160,
                 depth_height=120, track_width=80, track_height=60)
@@ -158,7 +158,7 @@ def test_backend_options_are_validated():
 def test_a_lost_episode_resumes_exactly_as_a_resumed_file_would():
     """The collection's rerun hook gives the task pending_tasks makes from a file holding the same trials."""
     from lfd.io.push_dataset import TrialRecord
-    from lfd.tasks.push_collection import EpisodeTask, collection_worker, pending_tasks
+    from lfd.tasks.ur10.collection import EpisodeTask, collection_worker, pending_tasks
 
     spec = collection_worker(None)  # type: ignore[arg-type]
     task = pending_tasks(30, 10, {})[1]
@@ -174,7 +174,7 @@ def test_a_lost_episode_resumes_exactly_as_a_resumed_file_would():
 @pytest.mark.slow  # about 15 s on a free machine, 40 s under load: the collection test above covers CI
 @needs_ray
 def test_reachability_map_is_the_same_on_ray(local_ray):
-    from lfd.tasks.reachability import ReachabilityConfig, compute_reachability
+    from lfd.tasks.ur10.reachability import ReachabilityConfig, compute_reachability
 
     config = ReachabilityConfig("brick", step=0.45, n_directions=2, workers=2)
     local = compute_reachability(ReachabilityConfig("brick", step=0.45, n_directions=2))

@@ -73,7 +73,7 @@ def test_sigkill_then_rerun_leaves_a_complete_file_without_duplicates(tmp_path):
 
 @pytest.mark.slow
 def test_resumed_and_parallel_runs_equal_an_uninterrupted_one(tmp_path):
-    from lfd.tasks.push_collection import CollectionConfig, collect_pushes
+    from lfd.tasks.ur10.collection import CollectionConfig, collect_pushes
 
     base = dict(object="ball", surface="wood", n=4, seed=2, episode_len=2, image_hz=0.0)
     straight = collect_pushes(CollectionConfig(out=str(tmp_path / "a.h5"), **base))

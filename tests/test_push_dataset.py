@@ -9,7 +9,7 @@ from typer.testing import CliRunner
 
 from lfd.errors import DataFileError
 from lfd.io.push_dataset import PushDataset, TrialRecord, trial_name
-from lfd.tasks.push_collection import CollectionConfig, choose_direction, pending_tasks, trial_rng
+from lfd.tasks.ur10.collection import CollectionConfig, choose_direction, pending_tasks, trial_rng
 
 ATTRS = {"object": "brick", "surface": "wood", "seed": 3}
 

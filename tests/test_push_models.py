@@ -217,7 +217,7 @@ def test_untrusted_skops_archive_is_refused(tmp_path):
 
 def test_gp_two_sigma_calibration_on_known_noise(tmp_path):
     """Residuals of a GP on a law with 5 mm Gaussian sideways noise fall within 2 sigma about 95 % of the time."""
-    from lfd.tasks.push_training import score
+    from lfd.tasks.ur10.training import score
 
     train = stack_pushes(write_dataset(tmp_path / "train.h5", 80, seed=4))
     test = stack_pushes(write_dataset(tmp_path / "test.h5", 200, seed=5))

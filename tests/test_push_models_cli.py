@@ -12,7 +12,7 @@ from lfd.cli import app
 from lfd.io.push_dataset import stack_pushes
 from lfd.io.push_models import load_push_model
 from lfd.learn.push_baselines import ExtrapolationBaseline
-from lfd.tasks.push_training import split_indices
+from lfd.tasks.ur10.training import split_indices
 from test_push_models import write_dataset
 
 runner = CliRunner()

@@ -4,19 +4,14 @@ import numpy as np
 import pytest
 
 from lfd.errors import InvalidInputError
-from lfd.learn.push_effect import DISTANCE_RANGE_META, MIN_PUSH_DISTANCE
+from lfd.learn.push_effect import DEFAULT_PUSH_DISTANCE, DISTANCE_RANGE_META, MIN_PUSH_DISTANCE
 from lfd.learn.push_regression import LinearPushModel, check_inputs
-from lfd.robots.ur10 import push_rotation, push_rotations
-from lfd.tasks.push_cycle import CycleSettings, plan_cycle_push, run_cycle
-from lfd.tasks.push_primitive import PushCommand, check_push_distance
-from lfd.tasks.push_to import (
-    DEFAULT_PUSH_DISTANCE,
-    PushToConfig,
-    kinematic_feasibility,
-    make_context,
-    place_start,
-    plan_distances,
-)
+from lfd.tasks.ur10.cycle import CycleSettings, plan_cycle_push, run_cycle
+from lfd.tasks.ur10.feasibility import kinematic_feasibility
+from lfd.tasks.ur10.push_geometry import push_rotation, push_rotations
+from lfd.tasks.ur10.push_primitive import PushCommand, check_push_distance
+from lfd.tasks.ur10.push_to import make_push_cell, place_start
+from lfd.tasks.ur10.push_to_config import PushToConfig, plan_distances
 
 
 def test_push_rotations_are_the_push_rotation_of_each_direction():
@@ -61,7 +56,7 @@ def test_planning_lengths_stay_inside_the_models_training_range():
 
 @pytest.fixture(scope="module")
 def brick_ctx():
-    ctx = make_context(PushToConfig("brick", "wood", (0.3, 0.25)))
+    ctx = make_push_cell(PushToConfig("brick", "wood", (0.3, 0.25)))
     yield ctx
     ctx.close()
 

@@ -8,7 +8,7 @@ from typer.testing import CliRunner
 
 from lfd.errors import DataFileError, InvalidInputError
 from lfd.io.push_dataset import PushDataset
-from lfd.tasks.push_collection import CollectionConfig, check_resume_options
+from lfd.tasks.ur10.collection import CollectionConfig, check_resume_options
 
 ARGS = ["collect", "pushes", "--object", "brick", "--surface", "wood", "--episode-len", "1", "--image-hz", "0",
         "--seed", "3"]
@@ -55,16 +55,18 @@ def test_cli_records_the_drawn_distance_and_refuses_a_changed_range(tmp_path):
 
 def test_collection_decisions_are_fenced_from_ground_truth(monkeypatch):
     from lfd.errors import GroundTruthAccessError
-    from lfd.tasks.push_collection import TrialContext, run_trial
+    from lfd.tasks.ur10.cell import PushCell
+    from lfd.tasks.ur10.collection import run_trial
 
-    ctx = TrialContext(CollectionConfig("brick", "wood", 1, "", image_hz=0.0, depth_width=64, depth_height=48))
+    config = CollectionConfig("brick", "wood", 1, "", image_hz=0.0, depth_width=64, depth_height=48)
+    ctx = PushCell(config.cell_config())
     try:
         def cheat(threshold, rng=None):  # "vision" that looks up the true pose
             ctx.cell.body_pose("brick")
 
         monkeypatch.setattr(ctx.vision, "locate_now", cheat)
         with pytest.raises(GroundTruthAccessError):
-            run_trial(ctx, 0, None)
+            run_trial(ctx, config, 0, None)
         assert not ctx.cell.fenced  # the fence is down again after the trial
         with ctx.cell.scoring():
             ctx.true_body()  # scoring reads are allowed

@@ -5,7 +5,7 @@ import pytest
 
 from lfd.errors import DataFileError, InvalidInputError
 from lfd.io.reachability_map import ReachabilityMap, load_reachability, save_reachability
-from lfd.tasks.reachability import REASONS, ReachabilityConfig, grid, planned_points, summarize_map
+from lfd.tasks.ur10.reachability import REASONS, ReachabilityConfig, grid, planned_points, summarize_map
 
 
 def _map():

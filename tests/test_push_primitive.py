@@ -5,13 +5,14 @@ import pytest
 
 from lfd.robots.ur10 import ur10_tcp_world
 from lfd.sim.transforms import rotation_angle
-from lfd.tasks.push_collection import CollectionConfig, TrialContext
-from lfd.tasks.push_primitive import PushCommand, execute_push, plan_push, push_rotation
+from lfd.tasks.ur10.cell import PushCell, PushCellConfig
+from lfd.tasks.ur10.push_geometry import push_rotation
+from lfd.tasks.ur10.push_primitive import PushCommand, execute_push, plan_push
 
 
 @pytest.fixture(scope="module")
-def ctx(tmp_path_factory):
-    c = TrialContext(CollectionConfig("brick", "wood", 1, str(tmp_path_factory.mktemp("p") / "p.h5")))
+def ctx():
+    c = PushCell(PushCellConfig("brick", "wood"))
     yield c
     c.close()
 

@@ -138,15 +138,15 @@ def test_batched_closed_form_ik_round_trip_every_branch():
 
 @pytest.fixture(scope="module")
 def ctx():
-    from lfd.tasks.push_collection import CollectionConfig, TrialContext
+    from lfd.tasks.ur10.cell import PushCell, PushCellConfig
 
-    c = TrialContext(CollectionConfig(object="brick", surface="wood", n=1, out="unused.h5"))
+    c = PushCell(PushCellConfig(object="brick", surface="wood"))
     yield c
     c.close()
 
 
 def test_world_closed_form_matches_mujoco_fk(ctx):
-    from lfd.tasks.push_primitive import closed_form_for
+    from lfd.tasks.ur10.push_primitive import closed_form_for
 
     cf = closed_form_for(ctx.ik)
     assert cf is not None and closed_form_for(ctx.ik) is cf
@@ -164,7 +164,7 @@ def test_world_closed_form_matches_mujoco_fk(ctx):
 
 
 def test_closed_form_push_plans_agree_with_iterative(ctx):
-    from lfd.tasks.push_primitive import PushCommand, plan_push
+    from lfd.tasks.ur10.push_primitive import PushCommand, plan_push
 
     rng = np.random.default_rng(2)
     same = 0
@@ -194,7 +194,7 @@ def test_closed_form_push_plans_agree_with_iterative(ctx):
 
 
 def test_still_from_the_last_tracking_samples():
-    from lfd.tasks.push_cycle import CycleSettings, _still
+    from lfd.tasks.ur10.cycle import CycleSettings, _still
 
     s = CycleSettings()
     at_rest = [np.array([0.1, 0.2]), np.array([0.101, 0.2]), np.array([0.1, 0.201])]

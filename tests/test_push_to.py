@@ -11,14 +11,9 @@ from lfd.errors import GroundTruthAccessError, UnreachableError
 from lfd.learn.push_baselines import MeanTravelBaseline
 from lfd.learn.push_regression import LinearPushModel
 from lfd.plan.push_planner import PlannerConfig
-from lfd.tasks.push_to import (
-    PushToConfig,
-    direct_line_count,
-    make_context,
-    place_start,
-    pushes_taken_near,
-    run_push_to,
-)
+from lfd.tasks.ur10.push_to import make_push_cell, place_start, run_push_to
+from lfd.tasks.ur10.push_to_config import PushToConfig
+from lfd.tasks.ur10.replanning import direct_line_count, pushes_taken_near
 
 
 def _law(start, theta, distance):
@@ -71,7 +66,7 @@ def test_goal_outside_the_region_is_refused_by_the_cli():
 
 @pytest.fixture(scope="module")
 def brick_cell():
-    ctx = make_context(PushToConfig("brick", "wood", (0.3, 0.25)))
+    ctx = make_push_cell(PushToConfig("brick", "wood", (0.3, 0.25)))
     yield ctx
     ctx.close()
 
@@ -109,7 +104,7 @@ def test_a_decision_reading_the_truth_raises(brick_cell, monkeypatch):
 
 
 def test_short_closed_loop_run_reaches_the_goal(brick_cell, tmp_path):
-    from lfd.tasks.push_to import write_outputs
+    from lfd.tasks.ur10.push_to import write_outputs
 
     ctx = brick_cell
     config = PushToConfig("brick", "wood", (0.05, -0.4), start=(-0.2, -0.4), start_yaw=0.0, max_pushes=4,
@@ -131,7 +126,8 @@ def test_short_closed_loop_run_reaches_the_goal(brick_cell, tmp_path):
 def test_margin_feasibility_keeps_planned_positions_off_the_rim_and_the_arm():
     from lfd.plan.push_planner import plan_pushes
     from lfd.sim import ur10_scene
-    from lfd.tasks.push_to import in_region_margins, make_feasibility, with_margin
+    from lfd.tasks.ur10.feasibility import make_feasibility, with_margin
+    from lfd.tasks.ur10.push_geometry import in_region_margins
 
     base = make_feasibility()
     here = np.array([0.0, -0.56])  # 4 cm inside the rim: allowed as the object's own position only

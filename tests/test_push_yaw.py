@@ -11,7 +11,7 @@ from lfd.io.push_models import load_push_model, save_push_model
 from lfd.learn.push_regression import LinearPushModel, feature_names, to_push_frame
 from lfd.learn.push_regressors import SklearnPushModel
 from lfd.perception.object_orientation import object_yaw, principal_axis, symmetry_of
-from lfd.tasks.push_training import fit_model, predict_arrays
+from lfd.tasks.ur10.training import fit_model, predict_arrays
 
 
 def _rot(points: np.ndarray, yaw: float, centre=(0.2, -0.45)) -> np.ndarray:

@@ -9,8 +9,6 @@ import pytest
 from lfd.robots.ur10 import (
     UR10,
     UR10IKSolver,
-    push_line_reachable,
-    push_pose,
     ur10_analytic_ik,
     ur10_dh_fk,
     ur10_ik_seeds,
@@ -18,6 +16,7 @@ from lfd.robots.ur10 import (
 )
 from lfd.sim.cell import Cell
 from lfd.sim.transforms import rotation_angle
+from lfd.tasks.ur10.push_geometry import push_pose, push_rotation
 
 
 @pytest.fixture(scope="module")
@@ -106,12 +105,20 @@ def test_ik_unreachable(ik: UR10IKSolver) -> None:
         assert "unreachable" in res.reason
 
 
+def _line_has_closed_form(ik: UR10IKSolver, x: float, y: float, z: float, theta: float, n: int = 5) -> bool:
+    """The study's push line through (x, y, z) along ``theta``, from 10 cm behind to 10 cm past the point,
+    has a closed-form IK solution at ``n`` points."""
+    rot = push_rotation(theta)
+    d = np.array([np.cos(theta), np.sin(theta), 0.0])
+    return all(ik.closed_form_seeds(np.array([x, y, z]) + s * d, rot) for s in np.linspace(-0.1, 0.1, n))
+
+
 def test_warm_start_along_push_line(ik: UR10IKSolver) -> None:
     """Warm-started solves along a 20 cm push line take one iteration each and stay on one branch."""
     theta = 2.3
     obj = np.array([0.35, 0.35, 0.03])
     d = np.array([np.cos(theta), np.sin(theta), 0.0])
-    assert push_line_reachable(ik, *obj, theta)
+    assert _line_has_closed_form(ik, *obj, theta)
     p, rot = push_pose(*(obj - 0.1 * d), theta)
     res = ik.solve(p, rot)
     assert res.success
@@ -125,9 +132,9 @@ def test_warm_start_along_push_line(ik: UR10IKSolver) -> None:
 
 def test_push_reachability_pattern(ik: UR10IKSolver) -> None:
     """Known IK failure zone: pushing radially away from the arm's axis close to it."""
-    assert not push_line_reachable(ik, 0.0, 0.3, 0.03, np.pi / 2)  # away from the axis at (0, 0.06)
-    assert push_line_reachable(ik, 0.0, 0.3, 0.03, -np.pi / 2)  # toward it
-    assert push_line_reachable(ik, 0.3, 0.3, 0.03, np.pi)  # sideways
+    assert not _line_has_closed_form(ik, 0.0, 0.3, 0.03, np.pi / 2)  # away from the axis at (0, 0.06)
+    assert _line_has_closed_form(ik, 0.0, 0.3, 0.03, -np.pi / 2)  # toward it
+    assert _line_has_closed_form(ik, 0.3, 0.3, 0.03, np.pi)  # sideways
 
 
 def test_generic_fallbacks(ik: UR10IKSolver) -> None:

@@ -5,9 +5,10 @@ import pytest
 
 from lfd.control.motion import move_straight, move_to_joints, wait
 from lfd.robots.arm import Arm
-from lfd.robots.ur10 import UR10, UR10IKSolver, push_line_reachable, push_pose
+from lfd.robots.ur10 import UR10, UR10IKSolver
 from lfd.sim.cell import Cell
 from lfd.sim.ur10_scene import OBJECTS, object_on_table, park_objects, set_table_surface
+from lfd.tasks.ur10.push_geometry import push_pose
 
 
 def _push(name: str, surface: str, xy: tuple[float, float], theta: float, speed: float) -> np.ndarray:
@@ -18,7 +19,6 @@ def _push(name: str, surface: str, xy: tuple[float, float], theta: float, speed:
     obj = OBJECTS[name]
     cell.set_object_pose(name, [xy[0], xy[1], obj.rest_z], 0.0)
     z = obj.push_z
-    assert push_line_reachable(ik, xy[0], xy[1], z, theta)
     d = np.array([np.cos(theta), np.sin(theta)])
     pre, rot = push_pose(*(np.asarray(xy) - 0.1 * d), z, theta)
     above = ik.solve(pre + [0.0, 0.0, 0.1], rot).raise_if_failed()

@@ -36,7 +36,7 @@ def train_push_cmd(
     from rich.table import Table
 
     from lfd.paths import default_data_dir
-    from lfd.tasks.push_training import STUDY_TEST_RMSE, TrainPushConfig, train_push, write_outputs
+    from lfd.tasks.ur10.training import STUDY_TEST_RMSE, TrainPushConfig, train_push, write_outputs
 
     config = TrainPushConfig(tuple(str(p) for p in datasets), features=features, model=model, universal=universal,
                              seed=seed, folds=folds, distance=distance).validate()

@@ -54,7 +54,8 @@ def push_to_cmd(
 
     from lfd.errors import DataFileError
     from lfd.paths import default_data_dir
-    from lfd.tasks.push_to import PushToConfig, push_to
+    from lfd.tasks.ur10.push_to import push_to
+    from lfd.tasks.ur10.push_to_config import PushToConfig
 
     config = PushToConfig(object_name, surface, (x, y), tolerance=tolerance, max_pushes=max_pushes,
                           planner=planner, seed=seed, start=tuple(start) if start else None,  # type: ignore[arg-type]
@@ -110,7 +111,7 @@ def reachability_cmd(
 
     from lfd.parallel import BackendOptions
     from lfd.paths import default_data_dir
-    from lfd.tasks.reachability import ReachabilityConfig, compute_reachability, write_reachability
+    from lfd.tasks.ur10.reachability import ReachabilityConfig, compute_reachability, write_reachability
     from lfd.validation import check_out_folder
 
     config = ReachabilityConfig(object_name, step=step, workers=workers, distance=distance, seed=seed).validate()

@@ -57,7 +57,7 @@ def collect_pushes_cmd(
     from lfd.io.metrics import read_metrics, write_metrics
     from lfd.parallel import BackendOptions
     from lfd.paths import default_data_dir
-    from lfd.tasks.push_collection import CollectionConfig, collect_pushes
+    from lfd.tasks.ur10.collection import CollectionConfig, collect_pushes
 
     path = out or default_data_dir() / "pushes" / f"{object_name}_{surface}" / "pushes.h5"
     config = CollectionConfig(

@@ -60,7 +60,8 @@ class PlannerPolicy:
     def __init__(self, env: UR10PushEnv, model: Any, planner: str = "forward", tolerance: float = 0.03,
                  after_failure: str = "push-to") -> None:
         from lfd.errors import InvalidInputError
-        from lfd.tasks.push_to import PLAN_DISTANCES, PushToConfig, make_feasibility, planner_config
+        from lfd.tasks.ur10.feasibility import make_feasibility
+        from lfd.tasks.ur10.push_to_config import PLAN_DISTANCES, PushToConfig, planner_config
 
         if after_failure not in AFTER_FAILURE:
             raise InvalidInputError(f"unknown after_failure '{after_failure}'. Available: {list(AFTER_FAILURE)}")
@@ -90,7 +91,7 @@ class PlannerPolicy:
         self.last_plan: Any = None
 
     def _exclude(self, key: tuple[float, float], reason: str) -> None:
-        from lfd.tasks.push_to import excluded_after_failure
+        from lfd.tasks.ur10.replanning import excluded_after_failure
 
         self._failed_here = True
         self._excluded += excluded_after_failure(key, reason, self.config.distances,
@@ -98,7 +99,8 @@ class PlannerPolicy:
 
     def _fallback(self, xy: np.ndarray, goal: np.ndarray) -> tuple[float, float]:
         """The not excluded push whose predicted end is nearest the goal (ends inside the region first)."""
-        from lfd.tasks.push_to import in_region, pushes_by_predicted_end
+        from lfd.tasks.ur10.push_geometry import in_region
+        from lfd.tasks.ur10.replanning import pushes_by_predicted_end
 
         cfg = self.config
         th, d, order = pushes_by_predicted_end(self.model, xy, goal, cfg.thetas, cfg.distances,

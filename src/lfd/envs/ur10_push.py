@@ -1,7 +1,7 @@
 """The UR-10 push cell as a goal-conditioned Gymnasium environment (``lfd/UR10Push-v0``).
 
-One step is one push of the study's primitive (:mod:`lfd.tasks.push_primitive`), run as one push cycle
-(:func:`lfd.tasks.push_cycle.run_cycle`: plan from home, push while tracking, wait until vision says the
+One step is one push of the study's primitive (:mod:`lfd.tasks.ur10.push_primitive`), run as one push cycle
+(:func:`lfd.tasks.ur10.cycle.run_cycle`: plan from home, push while tracking, wait until vision says the
 object is still), then the arm returns home and the four depth cameras locate the object again. The
 conventions are Gymnasium-Robotics' FetchPush ones:
 
@@ -101,7 +101,7 @@ class UR10PushEnv(gym.Env[dict[str, np.ndarray], Any]):
                  max_pushes: int = 10, min_goal_distance: float = 0.15, terminate_on_success: bool = False,
                  render_mode: str | None = None, render_width: int = 320, render_height: int = 240,
                  depth_noise_m: float = 0.002, settle_max_s: float = 4.0, push_speed: float = 0.25) -> None:
-        from lfd.tasks.push_collection import OBJECT_NAMES, SURFACE_NAMES
+        from lfd.tasks.ur10.cell import OBJECT_NAMES, SURFACE_NAMES
 
         self._kwargs: dict[str, Any] = dict(
             object=object, surface=surface, action_type=action_type, n_directions=n_directions,
@@ -242,13 +242,14 @@ class UR10PushEnv(gym.Env[dict[str, np.ndarray], Any]):
     # ---------------------------------------------------------------- cell
     def _context(self) -> Any:
         if self._ctx is None:
-            from lfd.envs.cell_adapter import make_push_context
+            from lfd.tasks.ur10.cell import PushCell, PushCellConfig
 
-            self._ctx = make_push_context(self.object_name, self.surface, self._kwargs["depth_noise_m"])
+            self._ctx = PushCell(PushCellConfig(self.object_name, self.surface,
+                                                depth_noise_m=float(self._kwargs["depth_noise_m"])).validate())
         return self._ctx
 
     def _settings(self) -> Any:
-        from lfd.tasks.push_cycle import CycleSettings
+        from lfd.tasks.ur10.cycle import CycleSettings
 
         return CycleSettings(push_speed=float(self._kwargs["push_speed"]),
                              settle_max_s=float(self._kwargs["settle_max_s"]))
@@ -339,7 +340,7 @@ class UR10PushEnv(gym.Env[dict[str, np.ndarray], Any]):
         """One push (see the module doc). Returns (observation, reward, terminated, truncated, info)."""
         from lfd.control.motion import move_to_joints
         from lfd.sim import ur10_scene
-        from lfd.tasks.push_cycle import run_cycle
+        from lfd.tasks.ur10.cycle import run_cycle
 
         if self._det is None:
             raise gym.error.ResetNeeded("call reset() before step()")

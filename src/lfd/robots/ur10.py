@@ -1,5 +1,6 @@
 """The UR-10 (CB series) of the push cell: its :class:`ArmSpec`, an independent DH forward kinematics,
-and the study's push pose.
+the analytic (closed-form) IK and an IK solver seeded by it. The push task's geometry (tool
+orientation, push-line reach) is :mod:`lfd.tasks.ur10.push_geometry`.
 
 Frames:
 
@@ -26,7 +27,7 @@ import numpy.typing as npt
 from lfd.robots.ik import IKResult, IKSolver
 from lfd.robots.spec import ArmSpec
 from lfd.sim.cell import Cell
-from lfd.sim.transforms import make_transform, rot_x, rot_y, rpy_to_matrix
+from lfd.sim.transforms import make_transform, rot_x, rot_y
 from lfd.validation import check_array
 
 #: Standard DH parameters of the UR-10 CB series [m, rad] (T_i = Rz(q_i) Tz(d_i) Tx(a_i) Rx(alpha_i)).
@@ -57,10 +58,6 @@ UR10_IK_SEED = (0.0, -np.pi / 2, np.pi / 2, -np.pi / 2, np.pi / 2, 0.0)
 UR10_HOME = (0.0, -2.8, 2.6, -1.3707963267948966, 1.5707963267948966, 0.0)
 #: Joint speed limits [rad/s]: 120 deg/s (base, shoulder), 180 deg/s (elbow, wrists).
 UR10_MAX_VELOCITY = tuple(np.deg2rad([120.0, 120.0, 180.0, 180.0, 180.0, 180.0]).tolist())
-
-#: The study's push orientation: roll pi, pitch pi/4 (gripper tilted 45 deg down), yaw = direction.
-PUSH_ROLL = np.pi
-PUSH_PITCH = np.pi / 4
 
 UR10 = ArmSpec(
     name="ur10",
@@ -487,96 +484,7 @@ class UR10ClosedForm:
         return ur10_analytic_ik_batch(self.world2base @ t @ self.flange2tcp)
 
 
-def push_rotation(theta: float) -> np.ndarray:
-    """Tool rotation (3, 3, world) of the study's push: roll pi, pitch pi/4, yaw ``theta`` [rad].
-
-    The approach axis (+x) points along ``theta`` tilted 45 deg down; the fingers lie side by side,
-    across the push direction.
-    """
-    return rpy_to_matrix(PUSH_ROLL, PUSH_PITCH, float(theta))
-
-
-def push_pose(x: float, y: float, z: float, theta: float) -> tuple[np.ndarray, np.ndarray]:
-    """Tool target of a push waypoint: position (3,) [m, world] and rotation (3, 3, world)."""
-    return np.array([x, y, z], dtype=float), push_rotation(theta)
-
-
-def push_line_reachable(ik: UR10IKSolver, x: float, y: float, z: float, theta: float, *,
-                        before: float = 0.1, after: float = 0.1, n: int = 5) -> bool:
-    """True if the study's push through object point (x, y, z) [m, world] in direction ``theta``
-    [rad] has closed-form IK at ``n`` points from ``before`` behind to ``after`` past the point.
-
-    Cheap (no iterations, ~0.1 ms per point): use it to choose feasible directions before planning.
-    With the 45 deg tool, pushes pointing radially away from the arm's axis fail for objects within
-    about 0.45 m of it (the wrist would have to cross the base axis), and pushes toward the axis fail
-    near the outer reach.
-    """
-    rot = push_rotation(theta)
-    d = np.array([np.cos(theta), np.sin(theta), 0.0])
-    centre = np.array([x, y, z], dtype=float)
-    return all(ik.closed_form_seeds(centre + s * d, rot) for s in np.linspace(-before, after, n))
-
-
-def push_rotations(theta: npt.ArrayLike) -> np.ndarray:
-    """:func:`push_rotation` for many directions ``theta`` (N,) [rad]: (N, 3, 3, world)."""
-    t = np.atleast_1d(np.asarray(theta, dtype=float))
-    c, s = np.cos(t), np.sin(t)
-    rz = np.zeros((len(t), 3, 3))
-    rz[:, 0, 0], rz[:, 0, 1], rz[:, 1, 0], rz[:, 1, 1], rz[:, 2, 2] = c, -s, s, c, 1.0
-    return rz @ push_rotation(0.0)  # R = Rz(yaw) Ry(pitch) Rx(roll): the yaw is the outer factor
-
-
-def push_line_reach(cf: UR10ClosedForm, centres: npt.ArrayLike, theta: npt.ArrayLike, seeds: npt.ArrayLike, *,
-                    behind: float = 0.10, ahead: float = 0.12, n: int = 12, speed: float = 0.25,
-                    velocity_factor: float = 1.5) -> np.ndarray:
-    """How far past the object the study's push line can go, for many pushes at once: a fast kinematic
-    screen of :func:`lfd.tasks.push_primitive.plan_push` (no approach move, collisions or refinement).
-
-    Push ``k`` goes through ``centres[k]`` ((N, 3) [m, world], at push height) along ``theta[k]`` [rad]
-    from the pre-push point ``behind`` [m] before it; ``n`` points sample the line out to ``ahead`` [m]
-    past it. For each seed ``seeds[k, j]`` ((N, S, 6) [rad], the planner's IK seeds for the pre-push
-    point) the pre-push pose takes the closed-form branch nearest the seed (weighted joint distance, as
-    the planner does); the line is followed on that branch while it has a solution, stays inside the
-    joint limits unwrapped from the seed and needs no joint faster than ``velocity_factor`` x its limit
-    at the peak tool ``speed`` [m/s]. Returns (N,) the farthest sample reached past the centre [m] over
-    the seeds, ``-inf`` where no seed gives the pre-push pose: a push of length d is feasible when
-    ``d <= reach``.
-    """
-    c = np.atleast_2d(np.asarray(centres, dtype=float))
-    m = len(c)
-    if m == 0:
-        return np.zeros(0)
-    th = np.broadcast_to(np.asarray(theta, dtype=float), (m,))
-    sd = np.asarray(seeds, dtype=float).reshape(m, -1, 6)
-    u = np.stack([np.cos(th), np.sin(th), np.zeros(m)], axis=1)
-    s = np.linspace(-behind, ahead, n)
-    pts = c[:, None, :] + s[None, :, None] * u[:, None, :]  # (N, n, 3)
-    q, valid = cf.ik_batch(pts.reshape(-1, 3), np.repeat(push_rotations(th), n, axis=0))
-    q, valid = q.reshape(m, n, len(BRANCHES), 6), valid.reshape(m, n, len(BRANCHES))
-    vmax = velocity_factor * np.asarray(UR10_MAX_VELOCITY)
-    rows = np.arange(m)
-    reach = np.full(m, -np.inf)
-    for j in range(sd.shape[1]):
-        seed = sd[:, j, :]
-        dist = np.abs((q[:, 0] - seed[:, None, :] + np.pi) % (2 * np.pi) - np.pi) @ BRANCH_WEIGHTS
-        dist[~valid[:, 0]] = np.inf
-        br = np.argmin(dist, axis=1)
-        col, vcol = q[rows, :, br], valid[rows, :, br]  # (N, n, 6), (N, n)
-        steps = (np.diff(col, axis=1) + np.pi) % (2 * np.pi) - np.pi
-        q0 = col[:, 0] + 2 * np.pi * np.round((seed - col[:, 0]) / (2 * np.pi))
-        path = q0[:, None, :] + np.concatenate([np.zeros((m, 1, 6)), np.cumsum(steps, axis=1)], axis=1)
-        good = vcol & np.all((path >= UR10_LOWER - 1e-6) & (path <= UR10_UPPER + 1e-6), axis=2)
-        fast = np.any(np.abs(steps) / (s[1] - s[0]) * speed > vmax, axis=2)  # (N, n-1): segment i -> i+1
-        good[:, 1:] &= ~fast  # (no valid pre-push branch: vcol[:, 0] is already False)
-        run = np.cumprod(good, axis=1).astype(bool)  # the prefix the line follows
-        last = run.sum(axis=1) - 1
-        reach = np.maximum(reach, np.where(last >= 0, s[np.maximum(last, 0)], -np.inf))
-    return reach
-
-
 __all__ = [
-    "PUSH_PITCH",
-    "PUSH_ROLL",
     "TCP_IN_FLANGE_ROTATION",
     "UR10",
     "UR10_ACTUATORS",
@@ -603,11 +511,6 @@ __all__ = [
     "ur10_ik_seeds",
     "wrap_toward",
     "base2world",
-    "push_line_reachable",
-    "push_line_reach",
-    "push_pose",
-    "push_rotation",
-    "push_rotations",
     "tcp2flange",
     "ur10_dh_fk",
     "ur10_flange_world",

@@ -21,7 +21,7 @@ def _table(ax: Any) -> None:
 
 
 def plot_push_paths(result: Any, path: str | Path) -> Path:
-    """PNG of one ``push-to`` run (a :class:`~lfd.tasks.push_to.PushToResult`): every plan made (thin,
+    """PNG of one ``push-to`` run (a :class:`~lfd.tasks.ur10.push_to.PushToResult`): every plan made (thin,
     the first bold), the executed pushes (vision rest positions), the vision track and the true path."""
     import matplotlib
 

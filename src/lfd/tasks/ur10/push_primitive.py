@@ -39,8 +39,9 @@ from lfd.errors import InvalidInputError
 from lfd.learn.push_effect import MIN_PUSH_DISTANCE
 from lfd.robots.arm import Arm
 from lfd.robots.ik import IKSolver
-from lfd.robots.ur10 import BRANCH_WEIGHTS, PUSH_PITCH, PUSH_ROLL, UR10ClosedForm, push_rotation, wrap_toward
+from lfd.robots.ur10 import BRANCH_WEIGHTS, UR10ClosedForm, wrap_toward
 from lfd.sim.transforms import rotation_angle
+from lfd.tasks.ur10.push_geometry import push_rotation
 from lfd.validation import check_array
 
 #: Skip reasons (the keys of the "skipped by reason" summary).
@@ -409,8 +410,6 @@ def push(arm: Arm, ik: IKSolver, position: np.ndarray, theta: float, distance: f
 
 __all__ = [
     "IK_METHODS",
-    "PUSH_PITCH",
-    "PUSH_ROLL",
     "LENGTH_INDEPENDENT_SKIPS",
     "SKIP_REASONS",
     "PushCommand",
@@ -420,5 +419,4 @@ __all__ = [
     "execute_push",
     "plan_push",
     "push",
-    "push_rotation",
 ]

@@ -32,7 +32,7 @@ from typing import Any
 import numpy as np
 
 from lfd.perception.pointcloud import Detection
-from lfd.tasks.push_primitive import PushCommand, PushPlan, PushResult, execute_push, plan_push
+from lfd.tasks.ur10.push_primitive import PushCommand, PushPlan, PushResult, execute_push, plan_push
 
 CONTROL_DT = 0.01
 
@@ -50,7 +50,7 @@ class CycleSettings:
     #: the push's and retreat's last tracking samples count toward "still" (False: only samples
     #: taken after the retreat, as before issue 13)
     still_from_push: bool = True
-    #: how the push is planned (:data:`lfd.tasks.push_primitive.IK_METHODS`)
+    #: how the push is planned (:data:`lfd.tasks.ur10.push_primitive.IK_METHODS`)
     ik_method: str = "auto"
 
 
@@ -218,7 +218,7 @@ def run_cycle(ctx: Any, start: Detection, theta: float, distance: float, rng: np
               on_track: Callable[[float, Detection], None] | None = None) -> CycleResult:
     """One push of the object seen at ``start`` along ``theta`` [rad] by ``distance`` [m] (see the module doc).
 
-    ``ctx``: a loaded push cell (:class:`lfd.tasks.push_collection.TrialContext`: cell, arm, ik, home,
+    ``ctx``: a loaded push cell (:class:`lfd.tasks.ur10.cell.PushCell`: cell, arm, ik, home,
     vision, tracker, threshold, catalogue, push_seeds); ``plan``: an already solved plan of this push.
     """
     s = settings or CycleSettings()

@@ -1,5 +1,5 @@
 """The study's push heat map (5.3.2): on a grid over the table, which of the 32 push directions the
-UR-10 can execute (the whole push planned with :func:`lfd.tasks.push_primitive.plan_push`, from home,
+UR-10 can execute (the whole push planned with :func:`lfd.tasks.ur10.push_primitive.plan_push`, from home,
 as the collection and ``push-to`` plan it) and why the others cannot.
 
 Grid: every ``step`` [m] over the table (inside the walls); pushes are planned at the points within
@@ -25,8 +25,8 @@ from lfd.io.reachability_map import ReachabilityMap, save_reachability
 from lfd.parallel import BackendOptions, WorkerPool, WorkerSpec
 from lfd.plan.push_graph import push_directions
 from lfd.sim import ur10_scene
-from lfd.tasks.push_collection import OBJECT_NAMES
-from lfd.tasks.push_primitive import SKIP_REASONS
+from lfd.tasks.ur10.cell import OBJECT_NAMES, PushCell, PushCellConfig
+from lfd.tasks.ur10.push_primitive import SKIP_REASONS
 
 #: Code -> reason; 0 = the push can be executed.
 REASONS = ("ok", *[r for r in SKIP_REASONS if r != "object_not_found"])
@@ -72,20 +72,18 @@ def planned_points(config: ReachabilityConfig) -> tuple[np.ndarray, np.ndarray, 
 
 
 class _Planner:
-    """One process's cell, arm and IK (the collection's context) planning pushes at grid points."""
+    """One process's push cell (arm and IK; tiny depth images, never used) planning pushes at grid points."""
 
     def __init__(self, config: ReachabilityConfig) -> None:
-        from lfd.tasks.push_collection import CollectionConfig, TrialContext
-
         self.config = config
-        self.ctx = TrialContext(CollectionConfig(config.object, "wood", 1, "", image_hz=0.0, depth_width=32,
-                                                 depth_height=24, track_width=32, track_height=24))
+        self.ctx = PushCell(PushCellConfig(config.object, "wood", depth_width=32, depth_height=24, track_width=32,
+                                           track_height=24))
         # the object out of the way: planning must not depend on where it happens to be
         self.ctx.cell.set_object_pose(config.object, [*ur10_scene.PARKING[config.object], self.ctx.catalogue.rest_z])
         self.thetas = push_directions(config.n_directions)
 
     def codes(self, xy: tuple[float, float]) -> np.ndarray:
-        from lfd.tasks.push_primitive import PushCommand, plan_push
+        from lfd.tasks.ur10.push_primitive import PushCommand, plan_push
 
         out = np.zeros(len(self.thetas), dtype=np.int8)
         target = np.array([xy[0], xy[1], self.ctx.catalogue.push_z])
@@ -179,7 +177,9 @@ def planner_coverage(rmap: ReachabilityMap, model: Any, goals: np.ndarray, *, pl
     """The share of the region's ``step`` grid points from which the planner finds a plan to each goal,
     with the map as its feasibility test (pure planning, nothing simulated)."""
     from lfd.plan.push_planner import PlannerConfig, plan_pushes
-    from lfd.tasks.push_to import make_feasibility, plan_distances, region_grid
+    from lfd.tasks.ur10.feasibility import make_feasibility
+    from lfd.tasks.ur10.push_geometry import region_grid
+    from lfd.tasks.ur10.push_to_config import plan_distances
 
     feas = make_feasibility(rmap)
     starts = region_grid(step)
