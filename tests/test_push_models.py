@@ -8,7 +8,7 @@ import pytest
 
 from lfd.errors import DataFileError, InvalidInputError, LfdError, TrainingError
 from lfd.io.push_dataset import PushDataset, TrialRecord, stack_pushes
-from lfd.io.push_models import load_push_model, save_push_model
+from lfd.io.push_models import load_push_model, push_model_kinds, save_push_model
 from lfd.learn.push_baselines import ExtrapolationBaseline, MeanTravelBaseline, NoMotionBaseline, RandomBaseline
 from lfd.learn.push_effect import PushEffectModel
 from lfd.learn.push_regression import (
@@ -165,6 +165,50 @@ def test_save_load_gives_identical_predictions(tmp_path):
         else:
             np.testing.assert_array_equal(back.predict_std(s2, t2), sd)
             assert np.all(sd > 0)
+
+
+#: What a model file of each kind holds: the ``kind`` tag, the datasets and the attributes past the common
+#: ones (the layout every earlier file has; a change here breaks old files).
+FILE_LAYOUT = {
+    "linear": (("feature_names", "coef"), ("kind", "yaw_resolved")),
+    "knn": (("feature_names", "estimator_skops"), ("kind", "yaw_resolved")),
+    "gbr": (("feature_names", "estimator_skops"), ("kind", "yaw_resolved")),
+    "gp": (("feature_names", "estimator_skops"), ("kind", "yaw_resolved")),
+    "no-motion": ((), ("kind",)),
+    "extrapolation": ((), ("kind",)),
+    "mean-travel": ((), ("kind", "reference_distance_m")),
+}
+COMMON_ATTRS = ("format", "name", "uses_distance", "seed", "lfd_version", "meta", "features", "target", "universal",
+                "categories", "mean_travel_m")
+
+
+def test_every_registered_kind_round_trips_with_the_file_layout_unchanged(tmp_path):
+    """Each model kind saves and loads through the registry: same tag, same datasets, same attributes
+    as the files written before the registry, and the same predictions back."""
+    import h5py
+
+    assert set(push_model_kinds()) == set(FILE_LAYOUT)
+    s, t = _inputs()
+    e = s + 0.13 * np.stack([np.cos(t), np.sin(t)], axis=1)
+    seen = set()
+    for i, m in enumerate(_fitted_models(s, t, e)):
+        path = save_push_model(tmp_path / f"k{i}.h5", m, seed=3)
+        with h5py.File(path) as f:
+            kind = str(f.attrs["kind"])
+            datasets, extra = FILE_LAYOUT[kind]
+            assert sorted(f.keys()) == sorted(datasets)
+            assert tuple(k for k in f.attrs if k not in COMMON_ATTRS and k != "per_metre") == extra
+            assert all(k in f.attrs for k in COMMON_ATTRS)
+        seen.add(kind)
+        ctx = getattr(m, "context", None)
+        back = load_push_model(path, object_name=ctx[0], surface=ctx[1]) if ctx else load_push_model(path)
+        assert type(back) is type(m)
+        np.testing.assert_array_equal(back.predict(s, t), m.predict(s, t))
+    assert seen == set(FILE_LAYOUT)
+    with h5py.File(path, "a") as f:
+        f.attrs["kind"] = "nonsense"
+    with pytest.raises(DataFileError, match="unknown push-model kind"):
+        load_push_model(path)
 
 
 def test_universal_model_needs_its_context(tmp_path):
