@@ -79,25 +79,11 @@ def analyse(path: Path) -> dict[str, object]:
 
 
 def plot(results: dict[str, dict], path: Path) -> None:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    from lfd.viz.push_model_plots import plot_push_travel
 
     keys = [f"{o}_{s}" for o in OBJECT_NAMES for s in SURFACE_NAMES]
-    fig, axes = plt.subplots(1, 2, figsize=(12, 4.5))
-    axes[0].boxplot([np.array(results[k]["travel_m"]) * 100 for k in keys], tick_labels=keys)
-    axes[0].axhline(10, color="grey", ls="--", lw=1)
-    axes[0].set_ylabel("travelled distance [cm]")
-    axes[0].set_title("object travel per 10 cm push (tool passes 10 cm beyond the centre)")
-    axes[1].boxplot([np.abs(results[k]["yaw_abs"]) for k in keys], tick_labels=keys)
-    axes[1].set_ylabel("|yaw change| [deg]")
-    axes[1].set_title("rotation during the push")
-    for ax in axes:
-        ax.tick_params(axis="x", rotation=30)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    plot_push_travel(path, {k: np.array(results[k]["travel_m"]) for k in keys},
+                     {k: np.asarray(results[k]["yaw_abs"]) for k in keys})
 
 
 def main() -> None:

@@ -404,21 +404,9 @@ def main() -> None:
 
 
 def _bar(path: Path, res: dict[str, Any], keys: list[str], models: list[str]) -> None:
-    import matplotlib
+    from lfd.viz.push_model_plots import plot_test_rmse_bars
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig, ax = plt.subplots(figsize=(10, 4))
-    w = 0.8 / len(models)
-    for i, m in enumerate(models):
-        ax.bar(np.arange(len(keys)) + i * w, [res[k][m]["test"]["rmse"] * 100 for k in keys], w, label=m)
-    ax.set_xticks(np.arange(len(keys)) + 0.4 - w / 2, keys)
-    ax.set_ylabel("test RMSE, combined [cm]")
-    ax.legend(fontsize=8)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    plot_test_rmse_bars(path, {k: {m: res[k][m]["test"]["rmse"] for m in models} for k in keys}, keys, models)
 
 
 if __name__ == "__main__":

@@ -307,3 +307,15 @@ def test_push_model_modules_do_not_import_mujoco():
             "lfd.io.push_models; print('mujoco' in sys.modules)")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "False"
+
+
+def test_comparison_figures_are_written(tmp_path):
+    from lfd.viz.push_model_plots import plot_push_travel, plot_test_rmse_bars
+
+    keys, models = ["brick_wood", "duck_wood"], ["linear-phi1", "extrapolation"]
+    bars = plot_test_rmse_bars(tmp_path / "b.png", {k: {m: 0.01 * (i + 1) for i, m in enumerate(models)}
+                                                    for k in keys}, keys, models)
+    rng = np.random.default_rng(0)
+    travel = plot_push_travel(tmp_path / "t.png", {k: rng.uniform(0.05, 0.15, 9) for k in keys},
+                              {k: rng.normal(0, 10, 9) for k in keys})
+    assert bars.stat().st_size > 5_000 and travel.stat().st_size > 5_000

@@ -46,7 +46,6 @@ from __future__ import annotations
 from typing import Any
 
 import gymnasium as gym
-import mujoco
 import numpy as np
 import numpy.typing as npt
 from gymnasium import spaces
@@ -155,7 +154,7 @@ class UR10PushEnv(gym.Env[dict[str, np.ndarray], Any]):
             {"observation": pos_box, "achieved_goal": spaces.Box(-1.0, 1.0, shape=(2,), dtype=np.float64),
              "desired_goal": spaces.Box(-1.0, 1.0, shape=(2,), dtype=np.float64)})
         self._ctx: Any = None  # the cell is built lazily (constructing an env stays cheap)
-        self._renderer: mujoco.Renderer | None = None
+        self._renderer: Any = None  # an lfd.viz.push_scene.OverheadView, built on the first render
         self._det: Any = None
         self._last_pos = np.zeros(3)
         self._goal = np.zeros(2)
@@ -378,26 +377,10 @@ class UR10PushEnv(gym.Env[dict[str, np.ndarray], Any]):
         ctx = self._context()
         w, h = self._render_size
         if self._renderer is None:
-            self._renderer = mujoco.Renderer(ctx.cell.model, height=h, width=w)
-        cam = mujoco.MjvCamera()
-        cam.type = mujoco.mjtCamera.mjCAMERA_FREE
-        cam.lookat[:] = (0.0, 0.0, 0.0)
-        cam.distance, cam.azimuth, cam.elevation = 3.2, 90.0, -89.0
-        r = self._renderer
-        r.update_scene(ctx.cell.data, camera=cam)
-        scn = r.scene
-        ceiling = mujoco.mj_name2id(ctx.cell.model, mujoco.mjtObj.mjOBJ_GEOM, "ceiling")
-        for i in range(scn.ngeom):  # look through the ceiling
-            g = scn.geoms[i]
-            if g.objtype == mujoco.mjtObj.mjOBJ_GEOM and g.objid == ceiling:
-                g.rgba[3] = 0.0
-        if scn.ngeom < scn.maxgeom:
-            mujoco.mjv_initGeom(scn.geoms[scn.ngeom], mujoco.mjtGeom.mjGEOM_CYLINDER,
-                                np.array([self.distance_threshold, self.distance_threshold, 0.002]),
-                                np.array([self._goal[0], self._goal[1], 0.002]), np.eye(3).ravel(),
-                                np.array([0.1, 0.9, 0.2, 0.6], dtype=np.float32))
-            scn.ngeom += 1
-        return np.asarray(r.render(), dtype=np.uint8).copy()
+            from lfd.viz.push_scene import OverheadView
+
+            self._renderer = OverheadView(ctx.cell, w, h)
+        return self._renderer.render(self._goal, self.distance_threshold)
 
     def close(self) -> None:
         """Free the cell and the renderers (safe to call twice)."""

@@ -11,7 +11,7 @@ Frames:
 - ``tcp``: the tool point :data:`UR10_TCP_OFFSET` past the flange along its z, with the ROS
   ``ee_link`` convention (+x = approach axis = flange z; +y = flange y): site ``ur10_tcp``.
 
-DH parameters, limits and masses are those of ``/shared/ROBOTS.md`` (public UR-10 description).
+DH parameters, limits and masses are those of the public UR-10 description (docs/reference/robots.md).
 """
 
 from __future__ import annotations

@@ -98,4 +98,46 @@ def plot_residuals(path: str | Path, residuals: dict[str, np.ndarray], *, title:
     return _save(fig, path)
 
 
-__all__ = ["plot_arrows", "plot_learning_curves", "plot_residuals"]
+def plot_test_rmse_bars(path: str | Path, rmse_m: dict[str, dict[str, float]], keys: list[str],
+                        models: list[str]) -> Path:
+    """Grouped bars of the test RMSE (combined, shown in cm) of ``models`` on each dataset of ``keys``;
+    ``rmse_m[key][model]`` [m]."""
+    plt = _plt()
+    fig, ax = plt.subplots(figsize=(10, 4))
+    w = 0.8 / len(models)
+    for i, m in enumerate(models):
+        ax.bar(np.arange(len(keys)) + i * w, [rmse_m[k][m] * 100 for k in keys], w, label=m)
+    ax.set_xticks(np.arange(len(keys)) + 0.4 - w / 2, keys)
+    ax.set_ylabel("test RMSE, combined [cm]")
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    path = Path(path)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def plot_push_travel(path: str | Path, travel_m: dict[str, np.ndarray], yaw_change_deg: dict[str, np.ndarray]
+                     ) -> Path:
+    """Box plots per dataset (the keys, in order) of the object's travel per 10 cm push (shown in cm) and of
+    the absolute yaw change [deg] during it."""
+    plt = _plt()
+    keys = list(travel_m)
+    fig, axes = plt.subplots(1, 2, figsize=(12, 4.5))
+    axes[0].boxplot([np.asarray(travel_m[k]) * 100 for k in keys], tick_labels=keys)
+    axes[0].axhline(10, color="grey", ls="--", lw=1)
+    axes[0].set_ylabel("travelled distance [cm]")
+    axes[0].set_title("object travel per 10 cm push (tool passes 10 cm beyond the centre)")
+    axes[1].boxplot([np.abs(yaw_change_deg[k]) for k in keys], tick_labels=keys)
+    axes[1].set_ylabel("|yaw change| [deg]")
+    axes[1].set_title("rotation during the push")
+    for ax in axes:
+        ax.tick_params(axis="x", rotation=30)
+    fig.tight_layout()
+    path = Path(path)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+__all__ = ["plot_arrows", "plot_learning_curves", "plot_push_travel", "plot_residuals", "plot_test_rmse_bars"]

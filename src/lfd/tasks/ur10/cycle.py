@@ -48,7 +48,7 @@ class CycleSettings:
     still_tol_m: float = 0.0025
     topple_ratio: float = 0.2
     #: the push's and retreat's last tracking samples count toward "still" (False: only samples
-    #: taken after the retreat, as before issue 13)
+    #: taken after the retreat, the earlier behaviour)
     still_from_push: bool = True
     #: how the push is planned (:data:`lfd.tasks.ur10.push_primitive.IK_METHODS`)
     ik_method: str = "auto"

@@ -57,7 +57,7 @@ SKIP_REASONS = (SKIP_APPROACH_IK, SKIP_APPROACH_DOME, SKIP_DESCENT, SKIP_PUSH_LI
 #: Failures of the pre-push pose or the approach: they do not depend on the push length.
 LENGTH_INDEPENDENT_SKIPS = (SKIP_APPROACH_IK, SKIP_APPROACH_DOME, SKIP_DESCENT)
 #: How :func:`plan_push` solves poses: ``auto`` (closed form when the arm is the UR-10, else
-#: iterative), ``closed_form`` (required), ``iterative`` (mink at every waypoint, as before issue 13).
+#: iterative), ``closed_form`` (required), ``iterative`` (mink at every waypoint, the earlier method).
 IK_METHODS = ("auto", "closed_form", "iterative")
 #: shortest push line [m] from the pre-push point (a shorter one does not reach speed before contact)
 MIN_PUSH_LINE = 0.02

@@ -31,7 +31,7 @@ from lfd.learn.push_regressors import MODEL_KINDS, SklearnPushModel
 
 #: Learning-curve training sizes (capped at the training split).
 CURVE_SIZES = (10, 20, 40, 80, 160, 320)
-#: the study's numbers (test split, combined RMSE [m]) for the README tables
+#: the study's numbers (test split, combined RMSE [m]) for the comparison tables (docs/ur10/push-models.md)
 STUDY_TEST_RMSE = {"brick_wood": {"extrapolation": 0.0947, "model": 0.0522, "random": 0.2936},
                    "duck_rubber": {"extrapolation": 0.0996, "model": 0.0594, "random": 0.3094}}
 
