@@ -146,7 +146,7 @@ def ctx():
 
 
 def test_world_closed_form_matches_mujoco_fk(ctx):
-    from lfd.tasks.ur10.push_primitive import closed_form_for
+    from lfd.tasks.ur10.push_closed_form import closed_form_for
 
     cf = closed_form_for(ctx.ik)
     assert cf is not None and closed_form_for(ctx.ik) is cf

@@ -7,7 +7,8 @@ Module map, from the cell up:
 - :mod:`~lfd.tasks.ur10.push_geometry`: the push's tool orientation, the push-line reach screen, the
   pushable region;
 - :mod:`~lfd.tasks.ur10.push_primitive`: the study's push (``plan_push`` then ``execute_push``; failures
-  as named ``SKIP_*`` reasons);
+  as named ``SKIP_*`` reasons), its poses and lines solved in closed form by
+  :mod:`~lfd.tasks.ur10.push_closed_form`;
 - :mod:`~lfd.tasks.ur10.cycle`: one push cycle decided by vision (plan, push, wait until still, label);
 - :mod:`~lfd.tasks.ur10.collection`: random-push data collection (``config``, one ``trial``, the
   ``campaign`` of trials);

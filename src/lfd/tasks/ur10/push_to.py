@@ -167,6 +167,25 @@ class _PushToLoop:
         return plan_pushes(c.planner, self.plan_model, xy, self.goal, config=self.pcfg, feasible=self.feas,
                            exclude_first=ex)
 
+    def first_plan(self, det: Any) -> tuple[PushPlanResult, np.ndarray]:
+        """The plan from the first observation ``det`` and the true start (3,) [m, world] for scoring;
+        :class:`~lfd.errors.UnreachableError` before anything moves if the object is not seen or no
+        plan exists."""
+        c, goal, ctx = self.config, self.goal, self.ctx
+        if not det.found:
+            raise UnreachableError(f"the {c.object} is not seen by the cameras: nothing to push")
+        with ctx.cell.scoring():
+            true0 = ctx.true_centre()[0]
+        t = time.perf_counter()
+        plan = self.replan(det.position.copy()[:2])
+        self.planning_s += time.perf_counter() - t
+        if not plan.success:
+            raise UnreachableError(f"goal ({goal[0]:.3f}, {goal[1]:.3f}) refused before moving: {plan.reason} "
+                                   f"with the {self.model.name} model and the {c.planner} planner")
+        self.true_path.append(true0[:2].tolist())
+        self.track.append([0.0, *det.position[:2].tolist()])
+        return plan, true0
+
     def stop_reason(self, det: Any) -> str:
         """:data:`STOP_REACHED` or :data:`STOP_MAX_PUSHES` if the loop ends here, else ``""``."""
         if float(np.linalg.norm(det.position[:2] - self.goal)) <= self.config.tolerance:
@@ -268,22 +287,11 @@ def run_push_to(ctx: PushCell, model: PushEffectModel, config: PushToConfig, rng
     goal, cell = loop.goal, ctx.cell
     with cell.ground_truth_fence():
         det = ctx.vision.locate_now(ctx.threshold, rng)
-        if not det.found:
-            raise UnreachableError(f"the {config.object} is not seen by the cameras: nothing to push")
-        with cell.scoring():
-            true0 = ctx.true_centre()[0]
+        plan, true0 = loop.first_plan(det)
         start_vis = det.position.copy()
         travel = mean_travel(model, start_vis)
         direct = direct_line_count(float(np.linalg.norm(start_vis[:2] - goal)), travel)
-        t = time.perf_counter()
-        plan = loop.replan(start_vis[:2])
-        loop.planning_s += time.perf_counter() - t
-        if not plan.success:
-            raise UnreachableError(f"goal ({goal[0]:.3f}, {goal[1]:.3f}) refused before moving: {plan.reason} "
-                                   f"with the {model.name} model and the {config.planner} planner")
         first_count = plan.n_pushes
-        loop.true_path.append(true0[:2].tolist())
-        loop.track.append([0.0, *start_vis[:2].tolist()])
         while True:
             stop = loop.stop_reason(det)
             if stop:

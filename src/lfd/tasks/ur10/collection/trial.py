@@ -47,7 +47,8 @@ class _Recorder:
             self.active = True
             self.count = 0
             self.push_t0 = self.ctx.cell.time - t
-        pos, quat = self.ctx.true_centre()
+        with self.ctx.cell.scoring():
+            pos, quat = self.ctx.true_centre()
         self.samples["time"].append(t)
         self.samples["vision_pos"].append(det.position)
         self.samples["true_pos"].append(pos)
@@ -191,8 +192,9 @@ def find_pushable(ctx: PushCell, rng: np.random.Generator, trial: _Trial) -> Non
         trial.resets += 1
         det = ctx.vision.locate_now(ctx.threshold, rng)
     trial.det = det
-    trial.start_body = ctx.true_body()
-    trial.true0, trial.quat0 = ctx.true_centre()
+    with ctx.cell.scoring():  # the true start, for the record
+        trial.start_body = ctx.true_body()
+        trial.true0, trial.quat0 = ctx.true_centre()
     trial.cloud0 = ctx.vision.capture(rng)
     trial.obj0 = ctx.vision.locate(trial.cloud0, ctx.threshold)
 
@@ -229,12 +231,14 @@ def push_and_watch(ctx: PushCell, config: CollectionConfig, rng: np.random.Gener
 def after_push(ctx: PushCell, rng: np.random.Generator, trial: _Trial) -> None:
     """The true end pose (for the record), the next trial's start (a fresh placement when no push
     could be planned here) and the end cloud."""
-    trial.true1, trial.quat1 = ctx.true_centre()
-    trial.end_body = ctx.true_body()
+    with ctx.cell.scoring():  # the true end, for the record
+        trial.true1, trial.quat1 = ctx.true_centre()
+        trial.end_body = ctx.true_body()
     trial.next_body = trial.end_body
     if trial.cycle is None:
         _reset_object(ctx, rng)
-        trial.next_body = ctx.true_body()
+        with ctx.cell.scoring():
+            trial.next_body = ctx.true_body()
         ctx.place(*trial.end_body)
         trial.resets += 1
     trial.cloud1 = ctx.vision.capture(rng)
@@ -270,9 +274,8 @@ def run_trial(ctx: PushCell, config: CollectionConfig, index: int, start: list[f
 def trial_record(ctx: PushCell, config: CollectionConfig, index: int, trial: _Trial, wall_s: float
                  ) -> TrialRecord:
     """The dataset record of a finished trial: labels from vision (the cycle's) and the same measured
-    on ground truth for scoring, the tracking, joint and cloud arrays, the images."""
-    from lfd.perception.pointcloud import voxel_downsample
-
+    on ground truth for scoring, the tracking, joint and cloud arrays, the images. Long: it is one
+    table of the file's per-trial attributes, kept in one place so the schema reads top to bottom."""
     c, obj, cycle, det = config, ctx.catalogue, trial.cycle, trial.det
     obj0, obj1, rec = trial.obj0, trial.obj1, trial.rec
     assert rec is not None and trial.true0 is not None and trial.true1 is not None
@@ -296,6 +299,8 @@ def trial_record(ctx: PushCell, config: CollectionConfig, index: int, trial: _Tr
     errs = errs[np.isfinite(errs)]
     err_start = float(np.linalg.norm(obj0.position - true0)) if obj0.found else float("nan")
     err_end = float(np.linalg.norm(obj1.position - true1)) if obj1.found else float("nan")
+    with ctx.cell.scoring():  # the true camera poses beside the believed ones, for the record
+        cameras = ctx.camera_info()
 
     attrs: dict[str, Any] = {
         "seed_entropy": int(c.seed), "object": c.object, "surface": c.surface,
@@ -320,8 +325,20 @@ def trial_record(ctx: PushCell, config: CollectionConfig, index: int, trial: _Tr
         "start_pose": _pose_json(*trial.start_body), "end_pose": _pose_json(*trial.end_body),
         "next_pose": _pose_json(*trial.next_body),
         "wall_s": wall_s, "episode": index // c.episode_len,
-        "cameras": ctx.camera_info(),
+        "cameras": cameras,
     }
+    arrays = _trial_arrays(rec, trial, vis, tru, c.cloud_voxel_m)
+    images = {cam: (np.asarray(t), frames) for cam, (t, frames) in rec.frames.items()}
+    return TrialRecord(index, attrs, arrays, images)
+
+
+def _trial_arrays(rec: _Recorder, trial: _Trial, vis: np.ndarray, tru: np.ndarray, voxel_m: float
+                  ) -> dict[str, np.ndarray]:
+    """The record's arrays: tracking samples (vision ``vis`` and true ``tru`` (T, 3) [m, world]), joints,
+    the start/end clouds (voxel-downsampled to ``voxel_m`` [m]) and the object's points."""
+    from lfd.perception.pointcloud import voxel_downsample
+
+    obj0, obj1 = trial.obj0, trial.obj1
     arrays: dict[str, np.ndarray] = {
         "time": np.asarray(rec.samples["time"], dtype=np.float64),
         "vision_pos": vis, "true_pos": tru,
@@ -331,12 +348,11 @@ def trial_record(ctx: PushCell, config: CollectionConfig, index: int, trial: _Tr
         "joints/dq": np.asarray(rec.joints["dq"], dtype=float).reshape(-1, 6),
         "joints/tcp": np.asarray(rec.joints["tcp"], dtype=float).reshape(-1, 3),
     }
-    arrays.update(_cloud_arrays("cloud_start", voxel_downsample(trial.cloud0, c.cloud_voxel_m)))
-    arrays.update(_cloud_arrays("cloud_end", voxel_downsample(trial.cloud1, c.cloud_voxel_m)))
+    arrays.update(_cloud_arrays("cloud_start", voxel_downsample(trial.cloud0, voxel_m)))
+    arrays.update(_cloud_arrays("cloud_end", voxel_downsample(trial.cloud1, voxel_m)))
     arrays.update(_cloud_arrays("object_start", obj0.points))
     arrays.update(_cloud_arrays("object_end", obj1.points))
-    images = {cam: (np.asarray(t), frames) for cam, (t, frames) in rec.frames.items()}
-    return TrialRecord(index, attrs, arrays, images)
+    return arrays
 
 
 __all__ = ["choose_direction", "run_trial"]
