@@ -1,7 +1,7 @@
 """The UR-10 push cell as a goal-conditioned Gymnasium environment (``lfd/UR10Push-v0``).
 
-One step is one push of the study's primitive (:mod:`lfd.tasks.push_primitive`), run as one push cycle
-(:func:`lfd.tasks.push_cycle.run_cycle`: plan from home, push while tracking, wait until vision says the
+One step is one push of the study's primitive (:mod:`lfd.tasks.ur10.push_primitive`), run as one push cycle
+(:func:`lfd.tasks.ur10.cycle.run_cycle`: plan from home, push while tracking, wait until vision says the
 object is still), then the arm returns home and the four depth cameras locate the object again. The
 conventions are Gymnasium-Robotics' FetchPush ones:
 
@@ -46,7 +46,6 @@ from __future__ import annotations
 from typing import Any
 
 import gymnasium as gym
-import mujoco
 import numpy as np
 import numpy.typing as npt
 from gymnasium import spaces
@@ -101,7 +100,7 @@ class UR10PushEnv(gym.Env[dict[str, np.ndarray], Any]):
                  max_pushes: int = 10, min_goal_distance: float = 0.15, terminate_on_success: bool = False,
                  render_mode: str | None = None, render_width: int = 320, render_height: int = 240,
                  depth_noise_m: float = 0.002, settle_max_s: float = 4.0, push_speed: float = 0.25) -> None:
-        from lfd.tasks.push_collection import OBJECT_NAMES, SURFACE_NAMES
+        from lfd.tasks.ur10.cell import OBJECT_NAMES, SURFACE_NAMES
 
         self._kwargs: dict[str, Any] = dict(
             object=object, surface=surface, action_type=action_type, n_directions=n_directions,
@@ -155,7 +154,7 @@ class UR10PushEnv(gym.Env[dict[str, np.ndarray], Any]):
             {"observation": pos_box, "achieved_goal": spaces.Box(-1.0, 1.0, shape=(2,), dtype=np.float64),
              "desired_goal": spaces.Box(-1.0, 1.0, shape=(2,), dtype=np.float64)})
         self._ctx: Any = None  # the cell is built lazily (constructing an env stays cheap)
-        self._renderer: mujoco.Renderer | None = None
+        self._renderer: Any = None  # an lfd.viz.push_scene.OverheadView, built on the first render
         self._det: Any = None
         self._last_pos = np.zeros(3)
         self._goal = np.zeros(2)
@@ -242,13 +241,14 @@ class UR10PushEnv(gym.Env[dict[str, np.ndarray], Any]):
     # ---------------------------------------------------------------- cell
     def _context(self) -> Any:
         if self._ctx is None:
-            from lfd.envs.cell_adapter import make_push_context
+            from lfd.tasks.ur10.cell import PushCell, PushCellConfig
 
-            self._ctx = make_push_context(self.object_name, self.surface, self._kwargs["depth_noise_m"])
+            self._ctx = PushCell(PushCellConfig(self.object_name, self.surface,
+                                                depth_noise_m=float(self._kwargs["depth_noise_m"])).validate())
         return self._ctx
 
     def _settings(self) -> Any:
-        from lfd.tasks.push_cycle import CycleSettings
+        from lfd.tasks.ur10.cycle import CycleSettings
 
         return CycleSettings(push_speed=float(self._kwargs["push_speed"]),
                              settle_max_s=float(self._kwargs["settle_max_s"]))
@@ -339,7 +339,7 @@ class UR10PushEnv(gym.Env[dict[str, np.ndarray], Any]):
         """One push (see the module doc). Returns (observation, reward, terminated, truncated, info)."""
         from lfd.control.motion import move_to_joints
         from lfd.sim import ur10_scene
-        from lfd.tasks.push_cycle import run_cycle
+        from lfd.tasks.ur10.cycle import run_cycle
 
         if self._det is None:
             raise gym.error.ResetNeeded("call reset() before step()")
@@ -377,26 +377,10 @@ class UR10PushEnv(gym.Env[dict[str, np.ndarray], Any]):
         ctx = self._context()
         w, h = self._render_size
         if self._renderer is None:
-            self._renderer = mujoco.Renderer(ctx.cell.model, height=h, width=w)
-        cam = mujoco.MjvCamera()
-        cam.type = mujoco.mjtCamera.mjCAMERA_FREE
-        cam.lookat[:] = (0.0, 0.0, 0.0)
-        cam.distance, cam.azimuth, cam.elevation = 3.2, 90.0, -89.0
-        r = self._renderer
-        r.update_scene(ctx.cell.data, camera=cam)
-        scn = r.scene
-        ceiling = mujoco.mj_name2id(ctx.cell.model, mujoco.mjtObj.mjOBJ_GEOM, "ceiling")
-        for i in range(scn.ngeom):  # look through the ceiling
-            g = scn.geoms[i]
-            if g.objtype == mujoco.mjtObj.mjOBJ_GEOM and g.objid == ceiling:
-                g.rgba[3] = 0.0
-        if scn.ngeom < scn.maxgeom:
-            mujoco.mjv_initGeom(scn.geoms[scn.ngeom], mujoco.mjtGeom.mjGEOM_CYLINDER,
-                                np.array([self.distance_threshold, self.distance_threshold, 0.002]),
-                                np.array([self._goal[0], self._goal[1], 0.002]), np.eye(3).ravel(),
-                                np.array([0.1, 0.9, 0.2, 0.6], dtype=np.float32))
-            scn.ngeom += 1
-        return np.asarray(r.render(), dtype=np.uint8).copy()
+            from lfd.viz.push_scene import OverheadView
+
+            self._renderer = OverheadView(ctx.cell, w, h)
+        return self._renderer.render(self._goal, self.distance_threshold)
 
     def close(self) -> None:
         """Free the cell and the renderers (safe to call twice)."""
