@@ -54,3 +54,27 @@ def test_top_level_modules_import_no_subpackage():
             if isinstance(node, ast.ImportFrom) and node.module and node.module.startswith("lfd."):
                 target = node.module.split(".")[1]
                 assert not (SRC / target).is_dir(), f"{f.name} imports {node.module}"
+
+
+def test_the_two_studies_tasks_never_import_each_other():
+    """``lfd.tasks.katana`` (the tower practical) and ``lfd.tasks.ur10`` (the push study) share only the layers
+    below ``tasks``."""
+    studies = ("katana", "ur10")
+    crossing = []
+    for study in studies:
+        for f in (SRC / "tasks" / study).rglob("*.py"):
+            for node in ast.walk(ast.parse(f.read_text())):
+                names = ([node.module] if isinstance(node, ast.ImportFrom) and node.module else
+                         [a.name for a in node.names] if isinstance(node, ast.Import) else [])
+                for name in names:
+                    for other in studies:
+                        if other != study and name.startswith(f"lfd.tasks.{other}"):
+                            crossing.append(f"{f.relative_to(SRC)} imports {name}")
+    assert (SRC / "tasks" / "katana").is_dir() and (SRC / "tasks" / "ur10").is_dir()
+    assert not crossing, "\n".join(crossing)
+
+
+def test_tasks_holds_only_the_two_studies():
+    """Every pipeline module lives in a study's subpackage; ``lfd/tasks/`` itself holds only its ``__init__``."""
+    loose = sorted(p.name for p in (SRC / "tasks").glob("*.py") if p.name != "__init__.py")
+    assert not loose, f"modules outside lfd.tasks.katana / lfd.tasks.ur10: {loose}"

@@ -71,6 +71,25 @@ class Arm:
         """Tool site position (3,) [m] and rotation (3, 3) in the world frame, from the live state."""
         return self.cell.site_pose(self.spec.tool_site)
 
+    def camera_pose(self, camera: str) -> np.ndarray:
+        """``cam2world`` (4, 4; OpenCV convention: x right, y down, z forward) of a camera mounted on the arm,
+        from the joint readings through the arm's kinematics: a wrist camera's pose is proprioception.
+
+        Raises:
+            SceneError: ``camera`` is not carried by the arm (a camera fixed in the room is known only through
+                its calibration).
+        """
+        c = self.cell.camera_id(camera)
+        m = self.cell.model
+        base = self.cell.body_id(self.spec.base_body)
+        body = int(m.cam_bodyid[c])
+        while body not in (base, 0):
+            body = int(m.body_parentid[body])
+        if body != base:
+            raise SceneError(f"camera '{camera}' is not mounted on arm '{self.spec.name}'; its pose comes from a "
+                             "calibration")
+        return self.cell.camera_pose(camera)
+
     def base2world(self) -> tuple[np.ndarray, np.ndarray]:
         """Position (3,) [m] and rotation (3, 3) of the arm's base frame (its base body) in the world."""
         return base2world(self.cell, self.spec.base_body)

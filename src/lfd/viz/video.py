@@ -54,32 +54,6 @@ class StreamingVideo:
         return writer.close() if writer is not None else None
 
 
-class VideoRecorder:
-    """An observer that keeps one camera's frames in memory (``frames``) for :func:`write_mp4` (short episodes
-    whose frames are also used elsewhere; long ones stream with :class:`StreamingVideo`)."""
-
-    def __init__(self, cell: Cell, camera: str, *, width: int = 640, height: int = 480, fps: float = 25.0,
-                 control_dt: float = 0.01) -> None:
-        cell.camera_id(camera)
-        self.cell, self.camera, self.width, self.height, self.fps = cell, camera, width, height, fps
-        self.every = max(1, int(round(1.0 / (fps * control_dt))))
-        self.frames: list[np.ndarray] = []
-        self._count = 0
-
-    def __call__(self, cell: Cell) -> None:
-        if self._count % self.every == 0:
-            self.snapshot()
-        self._count += 1
-
-    def snapshot(self) -> None:
-        """Grab one frame now."""
-        self.frames.append(self.cell.render_rgb(self.camera, self.width, self.height))
-
-    def save(self, path: str | Path) -> Path:
-        """Write the frames as an H.264 MP4 and return the path."""
-        return write_mp4(path, self.frames, self.fps)
-
-
 def write_mp4(path: str | Path, frames: Sequence[np.ndarray], fps: float) -> Path:
     """Write RGB frames (H, W, 3) uint8 to an H.264 MP4 file."""
     path = Path(path)
@@ -103,7 +77,6 @@ def save_png(path: str | Path, image: np.ndarray) -> Path:
 
 __all__ = [
     "StreamingVideo",
-    "VideoRecorder",
     "save_png",
     "write_mp4",
 ]

@@ -164,7 +164,7 @@ def recognize_at(
     uv = project_point(cell, camera, np.array([pos[0], pos[1], VIEW_POINT_Z]), w_px, h_px)
     pred = recognition.predict(image[None], target_uv=uv)
     return BlockView(pred.names[0], float(pred.distances[0]), image, pos, yaw, "",
-                     float(pred.residuals[0]), cell.camera_pose(camera))
+                     float(pred.residuals[0]), arm.camera_pose(camera))
 
 
 __all__ = ["VIEW_HEIGHT", "BlockView", "load_recognition", "move_to_view", "recognize_at", "view_pose"]

@@ -351,9 +351,8 @@ def make_push_cell(config: PushToConfig) -> PushCell:
                                    depth_noise_m=config.depth_noise_m))
 
 
-def write_outputs(result: PushToResult, out_dir: str | Path, *, video_frames: list[np.ndarray] | None = None,
-                  fps: float = 20.0) -> dict[str, Path]:
-    """``metrics.json``, ``paths.png`` (planned vs executed) and, with frames, ``push_to.mp4`` in ``out_dir``."""
+def write_outputs(result: PushToResult, out_dir: str | Path, *, video: Path | None = None) -> dict[str, Path]:
+    """``metrics.json`` and ``paths.png`` (planned vs executed) in ``out_dir``; ``video``: the run's MP4, if any."""
     from lfd.io.metrics import write_metrics
     from lfd.viz.push_paths import plot_push_paths
 
@@ -361,10 +360,8 @@ def write_outputs(result: PushToResult, out_dir: str | Path, *, video_frames: li
     out.mkdir(parents=True, exist_ok=True)
     paths = {"metrics": write_metrics(out / "metrics.json", result.metrics()),
              "figure": plot_push_paths(result, out / "paths.png")}
-    if video_frames:
-        from lfd.viz.video import write_mp4
-
-        paths["video"] = write_mp4(out / "push_to.mp4", video_frames, fps)
+    if video is not None:
+        paths["video"] = video
     return paths
 
 
@@ -379,15 +376,19 @@ def push_to(config: PushToConfig, model: PushEffectModel, out_dir: str | Path, *
         place_start(ctx, config, rng)
         recorder = None
         if config.video:
-            from lfd.viz.video import VideoRecorder
+            from lfd.viz.video import StreamingVideo
 
-            recorder = VideoRecorder(ctx.cell, "side", width=480, height=360, fps=20.0, control_dt=0.01)
+            Path(out_dir).mkdir(parents=True, exist_ok=True)
+            recorder = StreamingVideo(ctx.cell, Path(out_dir) / "push_to.mp4", "side", width=480, height=360,
+                                      fps=20.0, control_dt=0.01)
             recorder.snapshot()
         result = run_push_to(ctx, model, config, rng, feasible=planner_feasibility(ctx, config, reachability),
                              observer=recorder, on_push=on_push)
+        video = None
         if recorder is not None:
             recorder.snapshot()
-        files = write_outputs(result, out_dir, video_frames=recorder.frames if recorder is not None else None)
+            video = recorder.close()
+        files = write_outputs(result, out_dir, video=video)
     finally:
         ctx.close()
     return result, files

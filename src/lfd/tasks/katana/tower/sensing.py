@@ -110,7 +110,7 @@ class TowerSensing:
         ``ok``: all of them stand and the top block is within 12 mm of the tower axis. ``tower``: the
         believed content, bottom first; ``tower_top``: its planned top [m]; ``spot``: the tower axis (3,)."""
         img = self.cell.render_rgb(WRIST_CAMERA, 640, 480)
-        pose = self.cell.camera_pose(WRIST_CAMERA)
+        pose = self.arm.camera_pose(WRIST_CAMERA)
         plane = tower_top
         fp = self.wrist_footprint(img, pose, plane)
         if fp is None:

@@ -1,6 +1,10 @@
-"""The ground-truth fence, UR-10 side, checked on the source: decision code reads no simulator state
+"""The ground-truth fence, checked on the source: decision code of both studies reads no simulator state
 outside ``with ... scoring():`` blocks (the runtime fence catches true-pose reads; this also catches
-``cell.data`` / ``cell.model`` fields, contacts and MuJoCo calls that it cannot see)."""
+``cell.data`` / ``cell.model`` fields, contacts, camera poses and MuJoCo calls that it cannot see).
+
+Decision code senses through the cameras and vision and through :class:`lfd.robots.arm.Arm` (joint readings,
+the gripper's finger gap, the pose of a camera the arm carries); it acts through the arm's servos and steps the
+simulation clock."""
 
 import ast
 from pathlib import Path
@@ -9,8 +13,19 @@ import lfd
 
 SRC = Path(lfd.__file__).resolve().parent
 
-#: the UR-10 modules that decide (what to push, when to stop, what happened)
+#: the modules that decide: the tower (where the blocks are, what they are, what to grasp, the order, whether a
+#: placement holds), the DS execution, and the UR-10's pushing (what to push, when to stop, what happened)
 DECISION_MODULES = (
+    "tasks/katana/tower/build.py",
+    "tasks/katana/tower/sensing.py",
+    "tasks/katana/tower/motion.py",
+    "tasks/katana/tower/grasp.py",
+    "tasks/katana/recognition.py",
+    "tasks/katana/ds/loop.py",
+    "tasks/katana/ds/session.py",
+    "plan/stacking.py",
+    "plan/push_planner.py",
+    "plan/push_graph.py",
     "tasks/ur10/cycle.py",
     "tasks/ur10/push_primitive.py",
     "tasks/ur10/push_closed_form.py",
@@ -34,6 +49,12 @@ def _is_scoring(item: ast.withitem) -> bool:
     return isinstance(e, ast.Call) and isinstance(e.func, ast.Attribute) and e.func.attr == "scoring"
 
 
+def _on_arm(receiver: ast.expr) -> bool:
+    """A call on the arm (``arm.x()``, ``self.arm.x()``): proprioception, e.g. the pose of the camera it carries."""
+    return (isinstance(receiver, ast.Name) and receiver.id == "arm") or \
+        (isinstance(receiver, ast.Attribute) and receiver.attr == "arm")
+
+
 def _raw_reads(tree: ast.AST) -> list[str]:
     found: list[str] = []
 
@@ -45,7 +66,8 @@ def _raw_reads(tree: ast.AST) -> list[str]:
                     (isinstance(node.value, ast.Name) and node.value.id == "cell")
                     or (isinstance(node.value, ast.Attribute) and node.value.attr == "cell")):
                 found.append(f"line {node.lineno}: .{node.attr} of a cell")
-            if isinstance(node, ast.Call) and isinstance(node.func, ast.Attribute) and node.func.attr in TRUTH_CALLS:
+            if isinstance(node, ast.Call) and isinstance(node.func, ast.Attribute) and node.func.attr in TRUTH_CALLS \
+                    and not _on_arm(node.func.value):
                 found.append(f"line {node.lineno}: {node.func.attr}()")
             if isinstance(node, ast.Name) and node.id == "mujoco":
                 found.append(f"line {node.lineno}: mujoco")
@@ -60,9 +82,18 @@ def _raw_reads(tree: ast.AST) -> list[str]:
     return found
 
 
-def test_ur10_decision_modules_read_no_simulator_state_outside_scoring():
+#: decision modules allowed a raw read, and why (none of these reads an object's state)
+ALLOWED = {
+    "tasks/katana/ds/constraints.py": "the keep-out volume is the arm's own gripper geometry and the fixed "
+                                      "pedestal, read from the model: the robot's self-knowledge",
+}
+
+
+def test_decision_modules_read_no_simulator_state_outside_scoring():
     bad = {m: r for m in DECISION_MODULES if (r := _raw_reads(ast.parse((SRC / m).read_text())))}
     assert not bad, bad
+    for module in ALLOWED:
+        assert module not in DECISION_MODULES and (SRC / module).is_file()
 
 
 def test_the_check_sees_a_raw_read():
@@ -70,3 +101,22 @@ def test_the_check_sees_a_raw_read():
     assert _raw_reads(ast.parse(src)) == ["line 2: .data of a cell"]
     assert _raw_reads(ast.parse("import mujoco\n")) == ["line 1: imports mujoco"]
     assert _raw_reads(ast.parse("def g(cell):\n    return cell.body_pose('brick')\n")) == ["line 2: body_pose()"]
+    assert _raw_reads(ast.parse("def h(cell, arm):\n    return arm.camera_pose('w'), cell.camera_pose('w')\n")) == \
+        ["line 2: camera_pose()"]  # the arm's own camera is proprioception; the cell's is the truth
+
+
+def test_the_arm_knows_the_pose_of_the_camera_it_carries_and_refuses_a_room_camera():
+    import numpy as np
+    import pytest
+
+    from lfd.errors import SceneError
+    from lfd.robots.arm import Arm
+    from lfd.robots.katana import KATANA
+    from lfd.sim.cell import Cell
+
+    with Cell.load("katana") as cell:
+        arm = Arm(cell, KATANA)
+        arm.forward()
+        assert np.allclose(arm.camera_pose("katana_wrist"), cell.camera_pose("katana_wrist"))
+        with pytest.raises(SceneError, match="not mounted on arm"):
+            arm.camera_pose("overhead")
