@@ -24,6 +24,10 @@ def train_push_cmd(
     universal: Annotated[bool, typer.Option("--universal", help="one model over all datasets with one-hot "
                                             "object/surface features")] = False,
     distance: Annotated[str, typer.Option(help="push length as an input: auto (if the lengths vary)|yes|no")] = "auto",
+    pool: Annotated[bool, typer.Option("--pool", help="one model per object and surface over all its files (e.g. "
+                                       "long pushes, short pushes and nudges); the length range is recorded")] = False,
+    fit_on: Annotated[str, typer.Option("--fit-on", help="the saved model's training pushes: train (the scored "
+                                        "80 % split) or all (every push, after scoring on the split)")] = "train",
     seed: Annotated[int, typer.Option(help="split, cross-validation and estimator seed")] = 0,
     folds: Annotated[int, typer.Option(help="cross-validation folds")] = 5,
     out: Annotated[Path | None, typer.Option(help="output folder [default: data/models/push/<features>_<model>"
@@ -39,7 +43,7 @@ def train_push_cmd(
     from lfd.tasks.ur10.training import STUDY_TEST_RMSE, TrainPushConfig, train_push, write_outputs
 
     config = TrainPushConfig(tuple(str(p) for p in datasets), features=features, model=model, universal=universal,
-                             seed=seed, folds=folds, distance=distance).validate()
+                             seed=seed, folds=folds, distance=distance, pool=pool, fit_on=fit_on).validate()
     if out is not None:
         from lfd.validation import check_out_folder
 
@@ -76,4 +80,6 @@ def train_push_cmd(
         extra = f"; within 2 sigma {te['within_2sigma'] * 100:.0f}%" if "within_2sigma" in te else ""
         console.print(f"test: beats extrapolation on {te['beats_extrapolation'] * 100:.0f}% of pushes, error / push "
                       f"length {te['err_per_push_length']:.2f}, error / travel {te['err_per_travel']:.2f}{extra}")
-    console.print(f"wrote {out_dir}/<dataset>/model.h5, figures and {out_dir / 'metrics.json'}")
+    from lfd.cli.progress import print_wrote
+
+    print_wrote([out_dir / r.key / "model.h5" for r in results] + [out_dir / "metrics.json"], console=console)

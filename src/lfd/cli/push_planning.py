@@ -14,24 +14,57 @@ import typer
 from lfd.cli.app import app
 
 
-def default_model_path(object_name: str, surface: str) -> Path:
-    """Where ``push-to`` looks for a model when ``--model`` is not given."""
+def default_model_path(object_name: str, surface: str, data: Path | None = None) -> Path:
+    """Where ``push-to`` looks for a model when ``--model`` is not given (under ``data``, default the data root)."""
     from lfd.paths import default_data_dir
 
-    return default_data_dir() / "models" / "push" / "push-frame_linear" / f"{object_name}_{surface}" / "model.h5"
+    root = default_data_dir() if data is None else data
+    return root / "models" / "push" / "push-frame_linear" / f"{object_name}_{surface}" / "model.h5"
+
+
+#: The pushes of the default push-to model per object and surface (the measured configuration): 2-12 cm pushes,
+#: short 0.5-4 cm ones and nudges that stop the tool up to 5 cm before the object's centre, each its own seed.
+PUSH_SETS = (("pushes", 80, (0.02, 0.12), 11, None), ("short", 36, (0.005, 0.04), 12, 0.0),
+             ("nudge", 60, (-0.05, 0.005), 13, 0.0))
+#: ``--help`` text of the goal: frame and region (values of :mod:`lfd.sim.ur10_scene`).
+GOAL_HELP = ("Goal X Y [m] in the world frame (origin at the table centre, x and y along the table, z up); "
+             "inside the pushable region: within 0.6 m of the table centre and at least 0.25 m from the arm's "
+             "axis at (0, 0.06). Negative values need no '--'.")
+
+
+def push_model_steps(data: Path, object_name: str, surface: str, seed_offset: int = 0) -> list[tuple[str, list[str]]]:
+    """The commands (title, argv) that make the default push-to model of ``object_name`` on ``surface``: three
+    collections (:data:`PUSH_SETS`) and one pooled ``train-push`` (push-frame linear, the length as an input,
+    fitted to every push), into ``<data>/pushes/`` and :func:`default_model_path`."""
+    key = f"{object_name}_{surface}"
+    steps, files = [], []
+    for name, n, (lo, hi), seed, image_hz in PUSH_SETS:
+        path = data / "pushes" / (key if name == "pushes" else f"{key}_{name}") / "pushes.h5"
+        files.append(str(path))
+        argv = ["collect", "pushes", "--object", object_name, "--surface", surface, "--n", str(n),
+                "--distance-range", str(lo), str(hi), "--keep-reachable", "--seed", str(seed + seed_offset),
+                "--out", str(path)]
+        if image_hz is not None:
+            argv += ["--image-hz", f"{image_hz:g}"]
+        steps.append((f"{n} {name} trials ({lo * 100:g} to {hi * 100:g} cm)", argv))
+    steps.append(("the push model (pooled, push-frame linear)",
+                  ["train-push", *files, "--pool", "--features", "push-frame", "--model", "linear", "--distance",
+                   "yes", "--fit-on", "all", "--out", str(default_model_path(object_name, surface, data).parents[1])]))
+    return steps
 
 
 @app.command("push-to")
 def push_to_cmd(
-    x: float = typer.Argument(..., help="Goal x [m, world]."),
-    y: float = typer.Argument(..., help="Goal y [m, world]."),
+    x: float | None = typer.Argument(None, help="Goal x [m, world] (or --goal X Y)."),
+    y: float | None = typer.Argument(None, help="Goal y [m, world]."),
+    goal: tuple[float, float] | None = typer.Option(None, "--goal", help=GOAL_HELP),
     object_name: str = typer.Option(..., "--object", help="ball, duck or brick."),
     surface: str = typer.Option(..., "--surface", help="wood or rubber."),
     tolerance: float = typer.Option(0.03, "--tolerance", help="Goal tolerance [m] (by vision)."),
     max_pushes: int = typer.Option(10, "--max-pushes", help="Give up after this many pushes."),
     model_path: Path | None = typer.Option(
-        None, "--model", help="Push-effect model file (lfd train-push) "
-        "[default: data/models/push/push-frame_linear/<object>_<surface>/model.h5]."),
+        None, "--model", help="Push-effect model file (lfd train-push) [default: "
+        "<data>/models/push/push-frame_linear/<object>_<surface>/model.h5; made first when missing]."),
     planner: str = typer.Option("inverse", "--planner", help="inverse (the study's A* over the inverted model) "
                                 "or forward (A* with the forward model)."),
     reachability: Path | None = typer.Option(None, "--reachability", help="Also bound the plans by this "
@@ -45,29 +78,45 @@ def push_to_cmd(
     seed: int = typer.Option(0, "--seed", help="Placement, depth noise."),
     out: Path | None = typer.Option(None, "--out", help="Output folder [default: data/push_to/<object>_<surface>]."),
 ) -> None:
-    """Push the object to (X, Y) in a closed loop: observe with the cameras, plan, push once, replan.
+    """Push the object to the goal in a closed loop: observe with the cameras, plan, push once, replan.
 
-    Writes metrics.json (pushes taken, direct-line count, first plan's count, final error by vision
+    Without --model and with no model at the default path, the default model is made first with lfd commands
+    (three seeded push collections and one pooled train-push; each command is printed, a few minutes on 2
+    cores). Writes metrics.json (pushes taken, direct-line count, first plan's count, final error by vision
     and by ground truth), paths.png (planned vs executed) and with --video push_to.mp4.
     """
+    import time
+
     from rich.console import Console
 
-    from lfd.errors import DataFileError
+    from lfd.cli.progress import print_wrote
+    from lfd.cli.stages import run_steps
+    from lfd.errors import DataFileError, InvalidInputError
     from lfd.paths import default_data_dir
     from lfd.tasks.ur10.push_to import push_to
     from lfd.tasks.ur10.push_to_config import PushToConfig
+    from lfd.validation import check_out_folder
 
-    config = PushToConfig(object_name, surface, (x, y), tolerance=tolerance, max_pushes=max_pushes,
-                          planner=planner, seed=seed, start=tuple(start) if start else None,  # type: ignore[arg-type]
+    if goal is None and (x is None or y is None):
+        raise InvalidInputError("give the goal as --goal X Y (or as the two arguments X Y)")
+    if goal is not None and x is not None:
+        raise InvalidInputError("give the goal once: --goal X Y or the arguments X Y, not both")
+    gx, gy = goal if goal is not None else (x, y)
+    config = PushToConfig(object_name, surface, (float(gx), float(gy)), tolerance=tolerance,  # type: ignore[arg-type]
+                          max_pushes=max_pushes, planner=planner, seed=seed,
+                          start=tuple(start) if start else None,  # type: ignore[arg-type]
                           video=video, kinematic_screen=screen).validate()
-    if out is not None:
-        from lfd.validation import check_out_folder
-
-        check_out_folder(out)
+    out_dir = check_out_folder(out or default_data_dir() / "push_to" / f"{object_name}_{surface}")
+    console = Console()
+    t0 = time.perf_counter()
     mpath = model_path or default_model_path(object_name, surface)
+    if model_path is not None and not mpath.exists():
+        raise DataFileError(f"--model {mpath}: push model not found")
     if not mpath.exists():
-        raise DataFileError(f"push model not found: {mpath}; train one with `lfd train-push "
-                            f"data/pushes/{object_name}_{surface}/pushes.h5 --features push-frame` or pass --model")
+        steps = push_model_steps(default_data_dir(), object_name, surface)
+        console.print(f"[yellow]no push model for the {object_name} on {surface} at {mpath}: making it first with "
+                      f"the stages' defaults ({len(steps)} steps, about 3-5 minutes on 2 cores)[/]")
+        run_steps(steps, console=console, label="model step")
     from lfd.io.push_models import load_push_model
 
     model = load_push_model(mpath, object_name=object_name, surface=surface)
@@ -76,17 +125,22 @@ def push_to_cmd(
         from lfd.io.reachability_map import load_reachability
 
         rmap = load_reachability(reachability)
-    out_dir = out or default_data_dir() / "push_to" / f"{object_name}_{surface}"
-    console = Console()
-    with console.status(f"pushing the {object_name} to ({x:.3f}, {y:.3f})") as status:
-        result, files = push_to(config, model, out_dir, reachability=rmap,
-                                on_push=lambda done, most: status.update(f"push {done} of at most {most}"))
+    first_push_s: list[float] = []
+
+    def on_push(done: int, most: int) -> None:
+        if done == 1 and not first_push_s:
+            first_push_s.append(time.perf_counter() - t0)
+        status.update(f"push {done} of at most {most}")
+
+    with console.status(f"pushing the {object_name} to ({gx:.3f}, {gy:.3f})") as status:
+        result, files = push_to(config, model, out_dir, reachability=rmap, on_push=on_push)
     colour = "green" if result.reached_true else "red"
     console.print(f"[{colour}]{result.stop_reason}[/]: {result.pushes} pushes (direct line {result.direct_line}, "
                   f"first plan {result.first_plan_pushes}) with {result.model} / {result.planner}; final error "
                   f"{result.final_err_vision_m * 100:.1f} cm by vision, {result.final_err_true_m * 100:.1f} cm true; "
-                  f"map {'used' if rmap is not None else 'none'}")
-    console.print(" ".join(str(p) for p in files.values()))
+                  f"map {'used' if rmap is not None else 'none'}"
+                  + (f"; first push done {first_push_s[0]:.0f} s after the command started" if first_push_s else ""))
+    print_wrote(files.values(), console=console)
 
 
 @app.command("reachability")

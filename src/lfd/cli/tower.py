@@ -69,12 +69,12 @@ def build_tower_cmd(
     """Scatter the blocks, find them (overhead camera), recognise them (wrist camera, PCA), plan the order,
     stack them with the DS (SEDS or LPV-DS) pick/place models, wait, and report the tower's height, stability
     and time."""
-    import typer.main
     from rich.console import Console
 
     from lfd.cli.progress import print_wrote, progress
     from lfd.cli.seds import _is_seds_model
-    from lfd.errors import DataFileError, LfdError
+    from lfd.cli.stages import run_steps
+    from lfd.errors import DataFileError
     from lfd.io.calibration_file import load_calibration
     from lfd.paths import default_data_dir
     from lfd.tasks.katana.tower import TowerConfig, build_tower
@@ -102,12 +102,7 @@ def build_tower_cmd(
         steps = bootstrap_steps(data, missing)
         console.print(f"[yellow]no {', '.join(missing)} model(s) under {data}/: producing them first with the "
                       f"stages' defaults ({len(steps)} steps, about a minute and a half)[/]")
-        command = typer.main.get_command(app)
-        for i, (title, argv) in enumerate(steps, 1):
-            console.print(f"[cyan][{i}/{len(steps)}] {title}: lfd {' '.join(argv)}[/]")
-            code = command.main(argv, prog_name="lfd", standalone_mode=False)
-            if code not in (None, 0):
-                raise LfdError(f"model step {i} ({title}) failed with exit code {code}")
+        run_steps(steps, console=console, label="model step")
     with progress("finding and recognising the blocks", len(cfg.objects), console=console) as report:
         res = build_tower(cfg, progress=lambda text, done, total: report(done, total, text))
     for line in _plan_lines(res.plan):

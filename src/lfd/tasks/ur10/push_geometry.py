@@ -99,6 +99,23 @@ def in_region(xy: np.ndarray, margin: float = 0.0) -> np.ndarray:
     return (r0 <= ur10_scene.PUSHABLE_RADIUS - margin) & (r1 >= ur10_scene.MIN_ARM_DISTANCE + margin)
 
 
+def nearest_in_region(xy: npt.ArrayLike, margin: float = 0.01) -> np.ndarray:
+    """The point (2,) [m, world] of the pushable region shrunk by ``margin`` nearest to ``xy`` (itself when inside).
+
+    The region is a disc about the table centre minus a disc about the arm's axis, so the nearest point of a
+    point outside lies on one of the two circles: both are sampled every 0.1 degree and the nearest sample
+    inside the region is taken (within 1 mm of the exact projection)."""
+    p = np.asarray(xy, dtype=float).reshape(2)
+    if in_region(p, margin)[0]:
+        return p
+    a = np.linspace(0.0, 2.0 * np.pi, 3600, endpoint=False)
+    ring = np.column_stack([np.cos(a), np.sin(a)])
+    cands = np.vstack([ur10_scene.TABLE_CENTRE + (ur10_scene.PUSHABLE_RADIUS - margin) * ring,
+                       ur10_scene.ARM_AXIS_XY + (ur10_scene.MIN_ARM_DISTANCE + margin) * ring])
+    cands = cands[in_region(cands, margin - 1e-9)]
+    return cands[np.argmin(np.linalg.norm(cands - p, axis=1))]
+
+
 def region_grid(step: float = 0.1) -> np.ndarray:
     """Points (P, 2) [m, world] of a ``step`` grid inside the pushable region (the planners measure the
     longest push over them)."""
@@ -121,6 +138,7 @@ __all__ = [
     "PUSH_PITCH",
     "PUSH_ROLL",
     "in_region",
+    "nearest_in_region",
     "in_region_margins",
     "push_line_reach",
     "push_pose",

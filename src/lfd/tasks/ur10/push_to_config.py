@@ -18,7 +18,7 @@ from lfd.learn.push_effect import (
 from lfd.plan.push_planner import PLANNERS, PlannerConfig
 from lfd.sim import ur10_scene
 from lfd.tasks.ur10.cell import OBJECT_NAMES, SURFACE_NAMES
-from lfd.tasks.ur10.push_geometry import in_region, region_grid
+from lfd.tasks.ur10.push_geometry import in_region, nearest_in_region, region_grid
 
 #: Push lengths the planners try when the model takes the length as an input [m] past the object's centre
 #: (the first push is re-aimed on a finer grid between the extremes); only those inside the model's training
@@ -89,10 +89,12 @@ class PushToConfig:
         if goal.shape != (2,) or not np.all(np.isfinite(goal)):
             raise InvalidInputError(f"goal: expected two finite numbers X Y [m], got {self.goal}")
         if not in_region(goal)[0]:
+            near = nearest_in_region(goal)
             raise UnreachableError(
                 f"goal ({goal[0]:.3f}, {goal[1]:.3f}) is outside the pushable region (within "
                 f"{ur10_scene.PUSHABLE_RADIUS} m of the table centre and at least {ur10_scene.MIN_ARM_DISTANCE} m "
-                f"from the arm's axis at {tuple(ur10_scene.ARM_AXIS_XY)}): no push can end there")
+                f"from the arm's axis at {tuple(float(v) for v in ur10_scene.ARM_AXIS_XY)}): no push can end there; "
+                f"the nearest reachable goal is ({near[0]:.3f}, {near[1]:.3f})")
         if self.start is not None and not in_region(np.asarray(self.start, dtype=float))[0]:
             raise InvalidInputError(f"start {self.start} is outside the pushable region")
         if self.distances is not None and not all(MIN_PUSH_DISTANCE <= d <= 0.2 for d in self.distances):

@@ -28,7 +28,10 @@ from lfd.learn.push_baselines import ExtrapolationBaseline, MeanTravelBaseline, 
 from lfd.learn.push_effect import DISTANCE_RANGE_META, PushEffectModel
 from lfd.learn.push_regression import FEATURE_SETS, YAW_SETS, LinearPushModel, PushRegressorBase
 from lfd.learn.push_regressors import MODEL_KINDS, SklearnPushModel
+from lfd.validation import check_choice
 
+#: What the saved model is fitted to (``TrainPushConfig.fit_on``).
+FIT_ON = ("train", "all")
 #: Learning-curve training sizes (capped at the training split).
 CURVE_SIZES = (10, 20, 40, 80, 160, 320)
 #: the study's numbers (test split, combined RMSE [m]) for the comparison tables (docs/ur10/push-models.md)
@@ -51,6 +54,10 @@ class TrainPushConfig:
         distance: use the push length as an input: ``"auto"`` (when the training lengths vary by
             more than 1 mm), ``"yes"`` or ``"no"``.
         curve_repeats: random training subsets per learning-curve size.
+        pool: the files of one object and surface together make one dataset (one model per object and surface,
+            e.g. long pushes, short pushes and nudges); each file is still split 80:20 on its own.
+        fit_on: what the saved model is fitted to after scoring: ``train`` (the training split, the scored
+            model itself) or ``all`` (every push; the scores are those of the training-split model).
     """
 
     datasets: tuple[str, ...]
@@ -62,6 +69,8 @@ class TrainPushConfig:
     folds: int = 5
     distance: str = "auto"
     curve_repeats: int = 5
+    pool: bool = False
+    fit_on: str = "train"
 
     def validate(self) -> TrainPushConfig:
         if not self.datasets:
@@ -81,6 +90,9 @@ class TrainPushConfig:
             raise InvalidInputError(f"--distance: expected auto, yes or no, got {self.distance!r}")
         if self.curve_repeats < 1:
             raise InvalidInputError("curve_repeats: expected >= 1")
+        check_choice(self.fit_on, FIT_ON, "--fit-on", plural="choices")
+        if self.pool and self.universal:
+            raise InvalidInputError("--pool and --universal exclude each other (a universal model pools every file)")
         return self
 
 
@@ -288,6 +300,29 @@ class TrainPushResult:
     train: PushArrays
     test: PushArrays
     metrics: dict[str, Any] = field(default_factory=dict)
+    saved_model: PushRegressorBase | None = None
+    saved_rows: PushArrays | None = None
+    datasets: tuple[str, ...] = ()
+
+    @property
+    def final(self) -> tuple[PushRegressorBase, PushArrays]:
+        """The model written to ``model.h5`` and the pushes it was fitted to (the training split by default)."""
+        if self.saved_model is None or self.saved_rows is None:
+            return self.model, self.train
+        return self.saved_model, self.saved_rows
+
+
+def dataset_groups(parts: list[PushArrays], *, universal: bool = False, pool: bool = False
+                   ) -> list[tuple[str, list[PushArrays]]]:
+    """The model runs of a :func:`train_push`: ``(key, datasets)`` per model, in the order of the files."""
+    if universal:
+        return [("universal", parts)]
+    if not pool:
+        return [(dataset_key(p), [p]) for p in parts]
+    groups: dict[str, list[PushArrays]] = {}
+    for p in parts:
+        groups.setdefault(dataset_key(p), []).append(p)
+    return list(groups.items())
 
 
 def train_push(config: TrainPushConfig, *, progress: Callable[[str], None] | None = None) -> list[TrainPushResult]:
@@ -295,10 +330,8 @@ def train_push(config: TrainPushConfig, *, progress: Callable[[str], None] | Non
     a learning curve. Nothing is written here (see :func:`write_outputs`)."""
     config = config.validate()
     parts = load_datasets(config.datasets)
-    groups = [parts] if config.universal else [[p] for p in parts]
     results = []
-    for group in groups:
-        key = "universal" if config.universal else dataset_key(group[0])
+    for key, group in dataset_groups(parts, universal=config.universal, pool=config.pool):
         if progress:
             progress(key)
         train, test = split_all(group, config.seed, config.test_frac)
@@ -314,21 +347,28 @@ def train_push(config: TrainPushConfig, *, progress: Callable[[str], None] | Non
                              "counts": PushArrays.concat(group).counts, "mean_travel_m": model.mean_travel,
                              "uses_distance": use_d, "model": model.name}
         base: dict[str, Any] = {}
-        for sub in group:
-            tr, te = split_arrays(sub, config.seed, config.test_frac)
+        for sub_key, subs in ([(key, group)] if config.pool else [(dataset_key(p), [p]) for p in group]):
+            tr, te = split_all(subs, config.seed, config.test_frac)
             for name, b in fit_baselines(tr, config.seed).items():
                 entry = {"train": score(b, tr), "test": score(b, te)}
                 if name == "mean-travel":
-                    entry["cv"] = cross_validate([sub], lambda a: MeanTravelBaseline.fit(
+                    entry["cv"] = cross_validate(subs, lambda a: MeanTravelBaseline.fit(
                         a.start_xy, a.theta, a.end_xy, a.distance), seed=config.seed, folds=config.folds)
                 else:
-                    entry["cv"] = cross_validate([sub], lambda a, b=b: b, seed=config.seed, folds=config.folds)  # type: ignore[misc]
-                base.setdefault(dataset_key(sub), {})[name] = entry
+                    entry["cv"] = cross_validate(subs, lambda a, b=b: b, seed=config.seed, folds=config.folds)  # type: ignore[misc]
+                base.setdefault(sub_key, {})[name] = entry
         m["baselines"] = base
         if config.universal:
             m["per_dataset"] = {k: score(model, test.subset(rows)) for k, rows in _per_dataset(test).items()}
         m["curve"] = learning_curve(train, test, fit, seed=config.seed, repeats=config.curve_repeats)
-        results.append(TrainPushResult(key, model, train, test, m))
+        m["fit_on"] = config.fit_on
+        result = TrainPushResult(key, model, train, test, m)
+        if config.pool:
+            result.datasets = tuple(f for f, p in zip(config.datasets, parts, strict=True) if dataset_key(p) == key)
+        if config.fit_on == "all":
+            result.saved_rows = PushArrays.concat(group)
+            result.saved_model = fit(result.saved_rows)
+        results.append(result)
     return results
 
 
@@ -344,9 +384,10 @@ def write_outputs(results: list[TrainPushResult], config: TrainPushConfig, out: 
     for r in results:
         d = out / r.key
         d.mkdir(parents=True, exist_ok=True)
-        meta = {"datasets": list(config.datasets), "counts": r.metrics["counts"], "n_train": len(r.train),
-                DISTANCE_RANGE_META: [float(r.train.distance.min()), float(r.train.distance.max())]}
-        model_path = save_push_model(d / "model.h5", r.model, seed=config.seed, meta=meta)
+        saved, rows = r.final
+        meta = {"datasets": list(r.datasets or config.datasets), "counts": r.metrics["counts"], "n_train": len(rows),
+                DISTANCE_RANGE_META: [float(rows.distance.min()), float(rows.distance.max())]}
+        model_path = save_push_model(d / "model.h5", saved, seed=config.seed, meta=meta)
         pred, _ = predict_arrays(r.model, r.test)
         ext = np.atleast_2d(ExtrapolationBaseline().predict(r.test.start_xy, r.test.theta, r.test.distance))
         plot_arrows(d / "arrows.png", r.test.start_xy, r.test.end_true, {r.model.name: pred, "extrapolation": ext},
@@ -371,7 +412,9 @@ __all__ = [
     "STUDY_TEST_RMSE",
     "TrainPushConfig",
     "TrainPushResult",
+    "FIT_ON",
     "cross_validate",
+    "dataset_groups",
     "dataset_key",
     "fit_baselines",
     "fit_model",

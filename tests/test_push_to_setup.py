@@ -1,0 +1,77 @@
+"""push-to sets itself up: pooled train-push, goals a person can type, and the commands that make its model."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import typer
+import typer.main
+from typer.testing import CliRunner
+
+from lfd.cli import app
+from lfd.cli.push_planning import default_model_path, push_model_steps
+from lfd.io.push_models import load_push_model
+from lfd.learn.push_effect import DISTANCE_RANGE_META
+from lfd.tasks.ur10.push_geometry import in_region, nearest_in_region
+from test_push_models import write_dataset
+
+runner = CliRunner()
+
+
+def test_train_push_pools_the_files_of_one_object_and_fits_the_saved_model_to_all(tmp_path):
+    a = write_dataset(tmp_path / "a.h5", 30, seed=1).path
+    b = write_dataset(tmp_path / "b.h5", 20, seed=2).path
+    duck = write_dataset(tmp_path / "d.h5", 25, obj="duck", surface="rubber", seed=3).path
+    out = tmp_path / "out"
+    r = runner.invoke(app, ["train-push", str(a), str(b), str(duck), "--pool", "--features", "push-frame",
+                            "--model", "linear", "--fit-on", "all", "--out", str(out)])
+    assert r.exit_code == 0, r.output
+    runs = json.loads((out / "metrics.json").read_text())["runs"]
+    assert sorted(runs) == ["brick_wood", "duck_rubber"]  # one model per object and surface
+    assert runs["brick_wood"]["counts"]["used"] == 50 and runs["brick_wood"]["fit_on"] == "all"
+    assert runs["brick_wood"]["test"]["n"] == 6 + 4  # each file split 80:20 on its own
+    m = load_push_model(out / "brick_wood" / "model.h5")
+    assert m.extra["n_train"] == 50 and m.extra["datasets"] == [str(a), str(b)]
+    assert len(m.extra[DISTANCE_RANGE_META]) == 2
+    assert r.output.strip().splitlines()[-1].startswith("wrote: ")
+
+
+def test_pool_and_universal_exclude_each_other(tmp_path):
+    a = write_dataset(tmp_path / "a.h5", 20).path
+    r = runner.invoke(app, ["train-push", str(a), "--pool", "--universal"])
+    assert r.exit_code == 2 and "exclude each other" in r.output
+
+
+def test_goal_outside_the_region_names_the_nearest_reachable_goal(tmp_path):
+    r = runner.invoke(app, ["push-to", "--goal", "-0.9", "0.0", "--object", "brick", "--surface", "wood",
+                            "--out", str(tmp_path / "o")])
+    assert r.exit_code == 2 and "outside the pushable region" in r.output and "(-0.590, 0.000)" in r.output
+    assert not (tmp_path / "o").exists()
+    r = runner.invoke(app, ["push-to", "0.3", "0.2", "--goal", "0.3", "0.2", "--object", "brick", "--surface", "wood"])
+    assert r.exit_code == 2 and "give the goal once" in r.output
+
+
+def test_nearest_in_region_is_inside_and_no_farther_than_any_region_point():
+    rng = np.random.default_rng(0)
+    grid = rng.uniform(-0.6, 0.6, (20000, 2))
+    inside = grid[in_region(grid, 0.01)]
+    for p in ([0.9, 0.1], [0.0, 0.1], [-0.7, -0.7]):
+        q = nearest_in_region(p)
+        assert in_region(q, 0.01 - 1e-9)[0]
+        assert np.linalg.norm(q - p) <= np.linalg.norm(inside - p, axis=1).min() + 1e-3
+
+
+def test_the_model_steps_are_valid_commands_ending_at_the_default_model(tmp_path):
+    root = typer.main.get_command(app)
+    steps = push_model_steps(tmp_path, "duck", "rubber")
+    for _, argv in steps:
+        cmd, args = root, list(argv)
+        while hasattr(cmd, "get_command"):
+            cmd = cmd.get_command(typer.Context(root), args.pop(0))
+        cmd.make_context(argv[0], args)
+    train = steps[-1][1]
+    assert train[0] == "train-push" and "--pool" in train
+    out = train[train.index("--out") + 1]
+    assert default_model_path("duck", "rubber").name == "model.h5"
+    assert str(tmp_path) in out and out.endswith("push-frame_linear")
