@@ -90,12 +90,13 @@ def push_to_cmd(
     from rich.console import Console
 
     from lfd.cli.progress import print_wrote
-    from lfd.cli.stages import run_steps
+    from lfd.cli.stages import current_command_line, run_steps
     from lfd.errors import DataFileError, InvalidInputError
     from lfd.paths import default_data_dir
     from lfd.tasks.ur10.push_to import push_to
     from lfd.tasks.ur10.push_to_config import PushToConfig
     from lfd.validation import check_out_folder
+    from lfd.viz.report import write_report
 
     if goal is None and (x is None or y is None):
         raise InvalidInputError("give the goal as --goal X Y (or as the two arguments X Y)")
@@ -140,7 +141,13 @@ def push_to_cmd(
                   f"{result.final_err_vision_m * 100:.1f} cm by vision, {result.final_err_true_m * 100:.1f} cm true; "
                   f"map {'used' if rmap is not None else 'none'}"
                   + (f"; first push done {first_push_s[0]:.0f} s after the command started" if first_push_s else ""))
-    print_wrote(files.values(), console=console)
+    page = write_report(out_dir, f"lfd push-to: the {object_name} on {surface} to ({gx:.3f}, {gy:.3f})", {
+        "stop": result.stop_reason, "reached (by ground truth)": result.reached_true, "pushes": result.pushes,
+        "direct-line count": result.direct_line,
+        "final error by vision [cm]": round(result.final_err_vision_m * 100, 2),
+        "final error, true [cm]": round(result.final_err_true_m * 100, 2), "model": result.model,
+        "planner": result.planner}, command=current_command_line())
+    print_wrote([*files.values(), page], console=console)
 
 
 @app.command("reachability")

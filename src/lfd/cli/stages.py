@@ -24,6 +24,35 @@ def command_line(argv: Sequence[str]) -> str:
     return "lfd " + " ".join(shlex.quote(a) for a in argv)
 
 
+def current_command_line() -> str:
+    """The running command as a command line: its name and every option given a value other than its default
+    (rebuilt from the parsed parameters, so it is right when the command was run from another, e.g. the demo)."""
+    import click
+
+    ctx = click.get_current_context(silent=True)
+    if ctx is None:
+        return "lfd"
+    parts = ["lfd", *ctx.command_path.split()[1:]]
+    for param in ctx.command.params:
+        value = ctx.params.get(param.name or "")
+        if value is None or value == param.default or (isinstance(value, tuple) and not value):
+            continue
+        if isinstance(param, click.Argument):
+            parts += [str(v) for v in (value if isinstance(value, list | tuple) else [value])]
+            continue
+        flag = max(param.opts, key=len)
+        if isinstance(value, bool):
+            if param.secondary_opts and not value:  # type: ignore[attr-defined]
+                parts.append(max(param.secondary_opts, key=len))  # type: ignore[attr-defined]
+            elif value:
+                parts.append(flag)
+            continue
+        parts += [flag, *(str(v) for v in (value if isinstance(value, list | tuple) else [value]))]
+    import shlex
+
+    return " ".join(shlex.quote(p) for p in parts)
+
+
 def run_steps(steps: Sequence[Step], *, console: Console | None = None, label: str = "step") -> dict[str, float]:
     """Run ``steps`` in order, printing ``[i/n] title: lfd ...`` before each; returns each step's wall time [s].
 
@@ -47,4 +76,4 @@ def run_steps(steps: Sequence[Step], *, console: Console | None = None, label: s
     return timings
 
 
-__all__ = ["Step", "command_line", "run_steps"]
+__all__ = ["Step", "command_line", "current_command_line", "run_steps"]

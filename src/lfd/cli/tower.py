@@ -73,12 +73,13 @@ def build_tower_cmd(
 
     from lfd.cli.progress import print_wrote, progress
     from lfd.cli.seds import _is_seds_model
-    from lfd.cli.stages import run_steps
+    from lfd.cli.stages import current_command_line, run_steps
     from lfd.errors import DataFileError
     from lfd.io.calibration_file import load_calibration
     from lfd.paths import default_data_dir
     from lfd.tasks.katana.tower import TowerConfig, build_tower
     from lfd.validation import check_out_folder
+    from lfd.viz.report import write_report
 
     console = Console()
     data = default_data_dir()
@@ -116,9 +117,14 @@ def build_tower_cmd(
                   f"({res.wall_time_s / max(res.sim_time_s, 1e-9):.2f} of simulated; CPU {res.cpu_time_s:.1f} s)"
                   + (f"; failure: {res.failure} ({res.failure_reason})" if res.failure else ""))
     out_dir = Path(cfg.out)
+    page = write_report(out_dir, f"lfd build-tower (seed {seed}, strategy {strategy})", {
+        "blocks stacked": f"{res.stacked} of {res.planned}", "height [cm]": round(res.height_m * 100, 1),
+        "stood": res.stood, "recognised correctly": f"{res.recognised_correctly} of {len(res.objects)}",
+        "simulated time [s]": round(res.sim_time_s, 1), "wall time [s]": round(res.wall_time_s, 1),
+        "failure": res.failure or "none"}, command=current_command_line())
     print_wrote([p for p in (out_dir / n for n in ("metrics.json", "plan.json", "log.json", "tower_front.png",
                                                    "overhead_before.png", "overhead_after.png", "video.mp4"))
-                 if p.is_file()], console=console)
+                 if p.is_file()] + [page], console=console)
 
 
 def _plan_lines(plan: dict) -> list[str]:
