@@ -1,0 +1,188 @@
+"""MkDocs hook: render the results tables from the committed results files at build time.
+
+A page writes ``<!-- lfd-results: NAME -->``; the hook replaces it with the table NAME, computed from
+``docs/results/data/<file>.json`` (copied there from ``data/`` by ``docs/results/collect.py``), followed
+by the command that writes the file. A results file that is not there yet gives a note with that command
+instead of a table, so the site still builds. An unknown NAME is an error (the build fails).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import re
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+RESULTS = Path(__file__).resolve().parents[1] / "results"
+MARKER = re.compile(r"<!-- lfd-results: ([a-z0-9_-]+) -->")
+
+
+def _load(name: str) -> Any | None:
+    path = RESULTS / "data" / f"{name}.json"
+    return json.loads(path.read_text()) if path.is_file() else None
+
+
+def _f(value: Any, digits: int = 2) -> str:
+    if value is None or (isinstance(value, float) and math.isnan(value)):
+        return "-"
+    if isinstance(value, bool):
+        return "yes" if value else "no"
+    if isinstance(value, int):
+        return str(value)
+    return f"{value:.{digits}f}"
+
+
+def _table(header: list[str], rows: list[list[str]]) -> str:
+    lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
+    lines += ["| " + " | ".join(row) + " |" for row in rows]
+    return "\n".join(lines)
+
+
+# --- one renderer per table: results file -> Markdown ------------------------------------------------
+
+
+def lasa_summary(d: dict) -> str:
+    s = d["summary"]
+    rows = [["published SEDS baseline (20 shapes, 10 runs)", _f(s["baseline_mean_rmse_test"]),
+             _f(s["baseline_mean_edot_test"], 3), _f(s["baseline_mean_dtwd_test"], 0), "-", "-", "-", "-"]]
+    for key, label in (("seds", "SEDS"), ("lpvds", "LPV-DS")):
+        m = s.get(key)
+        if m:
+            rows.append([label, _f(m["mean_rmse_test"]), _f(m["mean_edot_test"], 3), _f(m["mean_dtwd_test"], 0),
+                         f"{m['stable_models']}/{m['n_shapes']}", _f(m["min_stable_fraction"]),
+                         f"{_f(m['median_train_s'])} / {_f(m['median_train_cpu_s'])}", _f(m["max_speed_multiple"])])
+    for key, label in (("published_seds_26_shapes", "published SEDS (26 shapes)"),
+                       ("published_lpvds_26_shapes", "published P-QLF LPV-DS (26 shapes)")):
+        if key in s:
+            p = s[key]
+            rows.append([label, _f(p["rmse_test"]), _f(p["edot_test"], 3), _f(p["dtwd_test"], 0),
+                         "-", "-", "-", "-"])
+    return _table(["learner", "mean RMSE test", "mean e_dot test", "mean DTWD test", "stable models",
+                   "arriving rollouts (min)", "median fit wall / CPU [s]", "speed x (max)"], rows)
+
+
+def lasa_shapes(d: dict) -> str:
+    seds = {r["shape"]: r for r in d["shapes"].get("seds", [])}
+    lpv = {r["shape"]: r for r in d["shapes"].get("lpvds", [])}
+    rows = []
+    for shape in sorted(set(seds) | set(lpv), key=str.lower):
+        row = [shape]
+        for r in (seds.get(shape), lpv.get(shape)):
+            if r is None:
+                row += ["-"] * 6
+            else:
+                row += [str(r["K"]), _f(r["rmse_test"]), _f(r["edot_test"], 3), _f(r["dtwd_test"], 0),
+                        _f(r["train_s"]), _f(r["speed_multiple"])]
+        rows.append(row)
+    return _table(["shape", "SEDS K", "RMSE", "e_dot", "DTWD", "fit [s]", "speed x",
+                   "LPV-DS K", "RMSE", "e_dot", "DTWD", "fit [s]", "speed x"], rows)
+
+
+def foundation(d: dict) -> str:
+    rows = []
+    for key, label, rtf in (("katana", "Katana (top-down + yaw)", "rtf_katana"), ("ur10", "UR-10 (6-D)", "rtf_ur10")):
+        m = d[key]
+        rows.append([label, f"{_f(m['ik_ms_median'])} ms", f"{_f(m['ik_ms_p95'])} ms",
+                     f"{round(m['success_rate'] * m['targets'])}/{m['targets']}", f"{m['max_pos_err_mm']:.1e} mm",
+                     f"{m['max_ori_err_deg']:.1e} deg", _f(d[rtf], 0)])
+    return _table(["arm", "IK median", "IK p95", "success", "max position error", "max orientation error",
+                   "real-time factor"], rows)
+
+
+def gmr(d: dict) -> str:
+    rows = [[name, f"{_f(t * 1e3, 1)} ms" if t >= 1e-3 else f"{_f(t * 1e6, 1)} us"]
+            for name, t in d["seconds"].items()]
+    rows.append(["largest difference between the two", f"{d['max_abs_diff']:.1e}"])
+    return _table([f"GMR, K = {d['K']}, 3-D in / 3-D out ({d['n']} batch queries)", "time"], rows)
+
+
+def _tower_rows(runs: list[dict]) -> list[list[str]]:
+    return [[str(m["seed"]), f"{m['recognised_correctly']}/{len(m['objects'])}", f"{m['stacked']}/{m['planned']}",
+             _f(m["height_m"] * 100, 1), _f(bool(m["stood"])), m["failure"] or "-", _f(m["sim_time_s"], 0),
+             _f(m["wall_time_s"], 0), _f(m["cpu_time_s"], 1)] for m in runs]
+
+
+def tower_summary(d: dict) -> str:
+    rows = []
+    for strategy, s in d["summary"].items():
+        failures = ", ".join(f"{k} {v}" for k, v in s["failures"].items()) or "-"
+        rows.append([strategy, f"{s['full_towers']}/{s['runs']}", f"{s['stood']}/{s['runs']}", _f(s["mean_stacked"], 1),
+                     _f(s["mean_height_m"] * 100, 1), f"{s['recognised_correctly']}/{s['blocks_seen']}",
+                     f"{_f(s['median_wall_s'], 1)} / {_f(s['median_sim_s'], 1)}", _f(s["median_wall_over_sim"], 3),
+                     _f(s["median_cpu_over_sim"], 3), failures])
+    return _table(["strategy", "full towers stood 5 s", "towers that stood", "mean stacked", "mean height [cm]",
+                   "recognised correctly", "median wall / sim [s]", "wall / sim", "CPU / sim", "failures"], rows)
+
+
+def tower_runs(d: dict) -> str:
+    parts = []
+    for strategy, runs in d["runs"].items():
+        parts.append(f"**Strategy `{strategy}`**\n")
+        parts.append(_table(["seed", "recognised correctly", "stacked / planned", "height [cm]", "stood 5 s",
+                             "failure", "simulated [s]", "wall [s]", "CPU [s]"], _tower_rows(runs)))
+        parts.append("")
+    return "\n".join(parts)
+
+
+def push_to_eval(d: dict) -> str:
+    rows = []
+    for r in d["per_object_planner"].values():
+        stops = ", ".join(f"{k} {v}" for k, v in sorted(r["stop_reasons"].items()))
+        rows.append([r["object"], r["surface"], r["planner"], str(r["runs"]),
+                     f"{r['reached_true']} ({r['reached_true_share'] * 100:.0f} %)", str(r["reached_vision"]),
+                     _f(r["mean_pushes"]), _f(r["mean_direct_line"]),
+                     f"{_f(r['ratio_mean_pushes_to_direct'])} / {_f(r['ratio_reached'])}",
+                     f"{_f(r['median_err_true_cm'], 1)} / {_f(r['p90_err_true_cm'], 1)}", stops])
+    o = d["overall"]
+    share = o.get("reached_true_share")
+    rows.append(["**all**", "", "", str(o["runs"]),
+                 f"**{o['reached_true']} ({share * 100:.1f} %)**" if share is not None else str(o["reached_true"]),
+                 "", "", "", f"{_f(o.get('ratio_mean_pushes_to_direct'))} (all)", "", ""])
+    tol = d.get("tolerance_m", 0.03) * 100
+    return _table(["object", "surface", "planner", "runs", f"within {tol:.0f} cm (true)",
+                   f"within {tol:.0f} cm (vision)", "mean pushes", "mean direct line", "ratio (all / reached)",
+                   "median / p90 error [cm]", "stops"], rows)
+
+
+def push_collection(d: dict) -> str:
+    outcomes = ", ".join(f"{k} {v}" for k, v in d["outcomes"].items())
+    skipped = ", ".join(f"{k} {v}" for k, v in d["skipped"].items()) or "-"
+    rows = [["object / surface", f"{d['object']} / {d['surface']}"], ["trials (executed)", f"{d['trials']} ({d['executed']})"],
+            ["outcomes", outcomes], ["automatic resets", str(d["resets"])], ["redrawn directions", skipped],
+            ["trials per minute (wall)", f"{_f(d['trials_per_min'], 1)} with {d['workers']} worker(s)"],
+            ["vision median error, tracking / at rest", f"{_f(d['vision_median_err_mm'])} / "
+             f"{_f(d['vision_start_median_err_mm'])} mm"]]
+    return _table(["figure", "measured"], rows)
+
+
+#: name in the marker -> (results file in docs/results/data/, renderer)
+TABLES: dict[str, tuple[str, Callable[[Any], str]]] = {
+    "lasa-summary": ("lasa", lasa_summary),
+    "lasa-shapes": ("lasa", lasa_shapes),
+    "foundation": ("foundation", foundation),
+    "gmr": ("gmr", gmr),
+    "tower-summary": ("tower_eval", tower_summary),
+    "tower-runs": ("tower_eval", tower_runs),
+    "push-to-eval": ("push_to_eval_seed2", push_to_eval),
+    "push-collection": ("collect30", push_collection),
+}
+
+
+def render(name: str) -> str:
+    """The Markdown of table ``name``: the table and its source, or a note that it is not generated yet."""
+    if name not in TABLES:
+        raise KeyError(f"unknown results table '{name}'; available: {', '.join(sorted(TABLES))}")
+    source, renderer = TABLES[name]
+    command = json.loads((RESULTS / "sources.json").read_text())[source]["command"]
+    data = _load(source)
+    if data is None:
+        return (f'!!! note "Table not generated yet"\n    The results file `docs/results/data/{source}.json` is not '
+                f"committed yet. Write it with `{command}`, then copy it with `python docs/results/collect.py`.\n")
+    return (f"{renderer(data)}\n\n<small>Generated at build time from `docs/results/data/{source}.json`, "
+            f"written by `{command}` and copied by `python docs/results/collect.py`.</small>\n")
+
+
+def on_page_markdown(markdown: str, page: Any, config: Any, files: Any) -> str:
+    return MARKER.sub(lambda m: render(m.group(1)), markdown)
