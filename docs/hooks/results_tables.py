@@ -149,7 +149,8 @@ def push_to_eval(d: dict) -> str:
 def push_collection(d: dict) -> str:
     outcomes = ", ".join(f"{k} {v}" for k, v in d["outcomes"].items())
     skipped = ", ".join(f"{k} {v}" for k, v in d["skipped"].items()) or "-"
-    rows = [["object / surface", f"{d['object']} / {d['surface']}"], ["trials (executed)", f"{d['trials']} ({d['executed']})"],
+    rows = [["object / surface", f"{d['object']} / {d['surface']}"],
+            ["trials (executed)", f"{d['trials']} ({d['executed']})"],
             ["outcomes", outcomes], ["automatic resets", str(d["resets"])], ["redrawn directions", skipped],
             ["trials per minute (wall)", f"{_f(d['trials_per_min'], 1)} with {d['workers']} worker(s)"],
             ["vision median error, tracking / at rest", f"{_f(d['vision_median_err_mm'])} / "
