@@ -75,9 +75,10 @@ def lasa_shapes(d: dict) -> str:
             else:
                 row += [str(r["K"]), _f(r["rmse_test"]), _f(r["edot_test"], 3), _f(r["dtwd_test"], 0),
                         _f(r["train_s"]), _f(r["speed_multiple"])]
-        rows.append(row)
+        uncapped = lpv.get(shape, {}).get("speed_multiple_uncapped")
+        rows.append([*row, _f(uncapped)])
     return _table(["shape", "SEDS K", "RMSE", "e_dot", "DTWD", "fit [s]", "speed x",
-                   "LPV-DS K", "RMSE", "e_dot", "DTWD", "fit [s]", "speed x"], rows)
+                   "LPV-DS K", "RMSE", "e_dot", "DTWD", "fit [s]", "speed x", "speed x (no cap)"], rows)
 
 
 def foundation(d: dict) -> str:
