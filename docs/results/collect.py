@@ -8,7 +8,9 @@ folder after rerunning the commands listed in ``docs/results/sources.json``::
     python docs/results/collect.py --data /other/data   # another data folder
     python docs/results/collect.py lasa=path/to/metrics.json   # one file from anywhere
 
-A source whose file does not exist is reported and left as it is. Prints what it copied.
+A source whose file does not exist is reported and left as it is. Absolute paths inside a file that point into a
+data folder are written relative to it (``/anywhere/data/pca`` -> ``data/pca``), so no machine path is committed;
+every other value is copied as it is. Prints what it copied.
 """
 
 from __future__ import annotations
@@ -16,12 +18,23 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import shutil
 from pathlib import Path
+from typing import Any
 
 HERE = Path(__file__).resolve().parent
 SOURCES = HERE / "sources.json"
 TARGET = HERE / "data"
+
+
+def _relative_paths(value: Any) -> Any:
+    """``value`` with every absolute path string into a ``data/`` folder made relative to that folder."""
+    if isinstance(value, dict):
+        return {k: _relative_paths(v) for k, v in value.items()}
+    if isinstance(value, list):
+        return [_relative_paths(v) for v in value]
+    if isinstance(value, str) and value.startswith("/") and "/data/" in value:
+        return "data/" + value.split("/data/", 1)[1]
+    return value
 
 
 def main() -> int:
@@ -45,8 +58,8 @@ def main() -> int:
         if not src.is_file():
             print(f"{name}: {src} not found (run: {sources[name]['command']}); kept as it is")
             continue
-        json.loads(src.read_text())  # refuse a file that is not JSON
-        shutil.copyfile(src, TARGET / f"{name}.json")
+        doc = _relative_paths(json.loads(src.read_text()))
+        (TARGET / f"{name}.json").write_text(json.dumps(doc, indent=1) + "\n")
         print(f"{name}: {src} -> {TARGET / (name + '.json')}")
     return 0
 
