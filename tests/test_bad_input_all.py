@@ -235,6 +235,10 @@ CASES: list[tuple[list[str], str]] = [
     (["reachability", "--object", "ball", "--distance", "-0.1"], "distance"),
     (["reachability", "--object", "ball", "--workers", "0"], "--workers"),
     (["reachability", "--object", "ball", "--out", "{w}/notes.txt"], "notes.txt"),
+    # info
+    (["info", "{w}/nowhere.h5"], "file not found"),
+    (["info", "{w}/folder"], "is a folder"),
+    (["info", "{w}/truncated.h5"], "truncated.h5"),
     # ---- build-tower
     (["build-tower", "--strategy", "tallest"], "tallest"),
     (["build-tower", "--objects", "block_nope"], "block_nope"),

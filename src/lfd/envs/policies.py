@@ -59,12 +59,11 @@ class PlannerPolicy:
 
     def __init__(self, env: UR10PushEnv, model: Any, planner: str = "forward", tolerance: float = 0.03,
                  after_failure: str = "push-to") -> None:
-        from lfd.errors import InvalidInputError
         from lfd.tasks.ur10.feasibility import make_feasibility
         from lfd.tasks.ur10.push_to_config import PLAN_DISTANCES, PushToConfig, planner_config
+        from lfd.validation import check_choice
 
-        if after_failure not in AFTER_FAILURE:
-            raise InvalidInputError(f"unknown after_failure '{after_failure}'. Available: {list(AFTER_FAILURE)}")
+        check_choice(after_failure, AFTER_FAILURE, "after_failure", plural="after_failure choices")
         self.env, self.model, self.planner, self.after_failure = env, model, planner, after_failure
         self.name = f"planner-{planner}" + ("" if after_failure == "push-to" else "-direction")
         if env.length_range is not None and model.uses_distance:

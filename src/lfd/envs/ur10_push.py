@@ -51,6 +51,7 @@ import numpy.typing as npt
 from gymnasium import spaces
 
 from lfd.errors import InvalidInputError
+from lfd.validation import check_choice
 
 #: Gymnasium id of the environment (registered by ``import lfd.envs``).
 ENV_ID = "lfd/UR10Push-v0"
@@ -109,17 +110,12 @@ class UR10PushEnv(gym.Env[dict[str, np.ndarray], Any]):
             max_pushes=max_pushes, min_goal_distance=min_goal_distance, terminate_on_success=terminate_on_success,
             render_mode=render_mode, render_width=render_width, render_height=render_height,
             depth_noise_m=depth_noise_m, settle_max_s=settle_max_s, push_speed=push_speed)
-        if object not in OBJECT_NAMES:
-            raise InvalidInputError(f"unknown object '{object}'. Available objects: {list(OBJECT_NAMES)}")
-        if surface not in SURFACE_NAMES:
-            raise InvalidInputError(f"unknown surface '{surface}'. Available surfaces: {list(SURFACE_NAMES)}")
-        if action_type not in ACTION_TYPES:
-            raise InvalidInputError(f"unknown action_type '{action_type}'. Available: {list(ACTION_TYPES)}")
-        if reward_type not in REWARD_TYPES:
-            raise InvalidInputError(f"unknown reward_type '{reward_type}'. Available: {list(REWARD_TYPES)}")
-        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
-            raise InvalidInputError(f"unknown render_mode '{render_mode}'. Available: "
-                                    f"{self.metadata['render_modes']} or None")
+        check_choice(object, OBJECT_NAMES, "object")
+        check_choice(surface, SURFACE_NAMES, "surface")
+        check_choice(action_type, ACTION_TYPES, "action_type")
+        check_choice(reward_type, REWARD_TYPES, "reward_type")
+        if render_mode is not None:
+            check_choice(render_mode, self.metadata["render_modes"], "render_mode")
         if int(n_directions) < 2:
             raise InvalidInputError(f"n_directions must be >= 2, got {n_directions}")
         if int(max_pushes) < 1:

@@ -15,7 +15,7 @@ from typing import Any
 
 import numpy as np
 
-from lfd.errors import InvalidInputError
+from lfd.validation import check_choice
 
 OBJECT_NAMES = ("ball", "duck", "brick")
 SURFACE_NAMES = ("wood", "rubber")
@@ -55,10 +55,8 @@ class PushCellConfig:
     image_height: int = 120
 
     def validate(self) -> PushCellConfig:
-        if self.object not in OBJECT_NAMES:
-            raise InvalidInputError(f"unknown object '{self.object}'. Available objects: {list(OBJECT_NAMES)}")
-        if self.surface not in SURFACE_NAMES:
-            raise InvalidInputError(f"unknown surface '{self.surface}'. Available surfaces: {list(SURFACE_NAMES)}")
+        check_choice(self.object, OBJECT_NAMES, "object")
+        check_choice(self.surface, SURFACE_NAMES, "surface")
         return self
 
 

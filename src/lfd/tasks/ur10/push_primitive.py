@@ -39,7 +39,7 @@ from lfd.robots.ik import IKSolver
 from lfd.robots.ur10 import UR10ClosedForm
 from lfd.tasks.ur10.push_closed_form import closed_form_for, closed_form_line, closed_form_pose, verified_pose
 from lfd.tasks.ur10.push_geometry import push_rotation
-from lfd.validation import check_array
+from lfd.validation import check_array, check_choice
 
 #: Skip reasons (the keys of the "skipped by reason" summary).
 SKIP_APPROACH_IK = "approach_ik"
@@ -181,8 +181,7 @@ def plan_push(arm: Arm, ik: IKSolver, command: PushCommand, *, q_start: np.ndarr
     only if it misses the solver's tolerances. ``iterative`` solves every waypoint with mink.
     """
     check_push_distance(command)
-    if method not in IK_METHODS:
-        raise ValueError(f"unknown IK method '{method}'. Available methods: {list(IK_METHODS)}")
+    check_choice(method, IK_METHODS, "IK method", plural="methods")
     q0 = arm.command if q_start is None else check_array(q_start, "q_start", (arm.spec.dof,))
     candidates = list(seeds) if seeds is not None else [q0, np.asarray(arm.spec.ik_seed, dtype=float)]
     cf = None if method == "iterative" else closed_form_for(ik)

@@ -19,6 +19,7 @@ from lfd.plan.push_planner import PLANNERS, PlannerConfig
 from lfd.sim import ur10_scene
 from lfd.tasks.ur10.cell import OBJECT_NAMES, SURFACE_NAMES
 from lfd.tasks.ur10.push_geometry import in_region, nearest_in_region, region_grid
+from lfd.validation import check_choice
 
 #: Push lengths the planners try when the model takes the length as an input [m] past the object's centre
 #: (the first push is re-aimed on a finer grid between the extremes); only those inside the model's training
@@ -68,12 +69,9 @@ class PushToConfig:
     video: bool = False
 
     def validate(self) -> PushToConfig:
-        if self.object not in OBJECT_NAMES:
-            raise InvalidInputError(f"unknown object '{self.object}'. Available objects: {list(OBJECT_NAMES)}")
-        if self.surface not in SURFACE_NAMES:
-            raise InvalidInputError(f"unknown surface '{self.surface}'. Available surfaces: {list(SURFACE_NAMES)}")
-        if self.planner not in PLANNERS:
-            raise InvalidInputError(f"unknown planner '{self.planner}'. Available planners: {list(PLANNERS)}")
+        check_choice(self.object, OBJECT_NAMES, "object")
+        check_choice(self.surface, SURFACE_NAMES, "surface")
+        check_choice(self.planner, PLANNERS, "planner")
         if not 0.0 < self.tolerance <= 0.2:
             raise InvalidInputError(f"tolerance must be in (0, 0.2] m, got {self.tolerance}")
         if self.max_pushes < 1 or self.max_first_tries < 1 or self.push_back_tries < 1:

@@ -27,6 +27,7 @@ from lfd.plan.push_graph import push_directions
 from lfd.sim import ur10_scene
 from lfd.tasks.ur10.cell import OBJECT_NAMES, PushCell, PushCellConfig
 from lfd.tasks.ur10.push_primitive import SKIP_REASONS
+from lfd.validation import check_choice
 
 #: Code -> reason; 0 = the push can be executed.
 REASONS = ("ok", *[r for r in SKIP_REASONS if r != "object_not_found"])
@@ -45,8 +46,7 @@ class ReachabilityConfig:
     seed: int = 0
 
     def validate(self) -> ReachabilityConfig:
-        if self.object not in OBJECT_NAMES:
-            raise InvalidInputError(f"unknown object '{self.object}'. Available objects: {list(OBJECT_NAMES)}")
+        check_choice(self.object, OBJECT_NAMES, "object")
         if not 0.01 <= self.step <= 0.5:
             raise InvalidInputError(f"step must be in [0.01, 0.5] m, got {self.step}")
         if not 0.0 < self.distance <= 0.2:

@@ -10,6 +10,7 @@ import numpy as np
 from lfd.errors import InvalidInputError
 from lfd.learn.push_effect import MIN_PUSH_DISTANCE
 from lfd.tasks.ur10.cell import PushCellConfig
+from lfd.validation import check_choice
 
 DIRECTION_MODES = ("uniform", "32")
 #: Longest push length accepted [m] (the tool must stay on the table and in the arm's reach).
@@ -53,9 +54,7 @@ class CollectionConfig:
 
     def validate(self) -> CollectionConfig:
         self.cell_config().validate()
-        if self.directions not in DIRECTION_MODES:
-            raise InvalidInputError(f"unknown direction mode '{self.directions}'. "
-                                    f"Available modes: {list(DIRECTION_MODES)}")
+        check_choice(self.directions, DIRECTION_MODES, "direction mode", plural="modes")
         if self.n < 1 or self.workers < 1 or self.episode_len < 1:
             raise InvalidInputError("n, workers and episode_len must be >= 1")
         if self.vision_hz <= 0 or self.image_hz < 0:
