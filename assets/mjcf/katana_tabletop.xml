@@ -213,6 +213,8 @@
     <!-- ================================================================ cameras -->
     <camera name="overhead" pos="-0.05 0 1.8" xyaxes="0 -1 0 1 0 0" fovy="29"/>
     <camera name="front" pos="0.75 -0.9 0.95" xyaxes="0.6877 0.7260 -0.0000 -0.2725 0.2582 0.9269" fovy="45"/>
+    <!-- The finished tower, close up from beside it (the pedestal off to the side, not behind it). -->
+    <camera name="tower" pos="0.3 -0.12 0.3" xyaxes="-0.0681 0.9977 0 -0.4117 -0.0281 0.9109" fovy="36"/>
   </worldbody>
 
   <tendon>

@@ -17,7 +17,9 @@ from lfd.viz.mp4 import H264Writer
 class StreamingVideo:
     """An observer that streams one camera's view into an H.264 MP4 while a motion runs (the one video writer
     of every stage): every ``1 / (fps * control_dt)``-th control step's frame goes straight into the file, so a
-    build of minutes of simulated time needs no memory for frames. Use as the ``observer`` of a motion::
+    build of minutes of simulated time needs no memory for frames. ``speed`` > 1 makes a time-lapse (a frame every
+    ``speed / fps`` simulated seconds, played at ``fps``): rendering is the costly part (software OpenGL renders a
+    480x360 frame in tens of milliseconds). Use as the ``observer`` of a motion::
 
         video = StreamingVideo(cell, "run/video.mp4", camera="front")
         video.snapshot()                         # the first frame now
@@ -26,10 +28,10 @@ class StreamingVideo:
     """
 
     def __init__(self, cell: Cell, path: str | Path, camera: str = "front", width: int = 480, height: int = 360,
-                 fps: float = 20.0, control_dt: float = 0.01) -> None:
+                 fps: float = 20.0, control_dt: float = 0.01, speed: float = 1.0) -> None:
         cell.camera_id(camera)
         self.cell, self.camera, self.width, self.height, self.path = cell, camera, width, height, Path(path)
-        self.every = max(1, int(round(1.0 / (fps * control_dt))))
+        self.every = max(1, int(round(speed / (fps * control_dt))))
         self._count = 0
         self._writer: H264Writer | None = H264Writer(self.path, fps=fps)
 

@@ -66,6 +66,11 @@ from lfd.tasks.katana.tower.scoring import match_recognition, score_tower, true_
 from lfd.tasks.katana.tower.sensing import TowerSensing
 from lfd.viz.video import StreamingVideo, save_png
 
+#: The build video is a time-lapse: this many simulated seconds per second of video (a build lasts minutes).
+VIDEO_SPEED = 8.0
+#: The camera of the finished tower's picture (close up beside the tower spot); the video keeps the wide ``front``.
+TOWER_CAMERA = "tower"
+
 
 class TowerBuilder:
     """Runs one build on a Katana set-up with loaded models (see the module docstring): the build state
@@ -289,7 +294,7 @@ def build_tower(config: TowerConfig, *, progress: Progress | None = None, models
     rec_video = None
     if cfg.video:
         out.mkdir(parents=True, exist_ok=True)
-        rec_video = StreamingVideo(cell, out / "video.mp4")
+        rec_video = StreamingVideo(cell, out / "video.mp4", speed=VIDEO_SPEED)
     builder = TowerBuilder(setup, cfg, cal, rec, pick, place, observer=rec_video, progress=progress)
     builder.sense.background = builder.sense.overhead()  # the empty table, arm home (the practical's bknd)
     layout = scatter(cell, cfg.objects, cfg.seed)
@@ -334,7 +339,7 @@ def build_tower(config: TowerConfig, *, progress: Progress | None = None, models
         out.mkdir(parents=True, exist_ok=True)
         files["overhead_before"] = str(save_png(out / "overhead_before.png", over_before))
         files["overhead_after"] = str(save_png(out / "overhead_after.png", builder.sense.overhead()))
-        files["tower_front"] = str(save_png(out / "tower_front.png", cell.render_rgb("front", 640, 480)))
+        files["tower_front"] = str(save_png(out / "tower_front.png", cell.render_rgb(TOWER_CAMERA, 640, 480)))
         files["plan"] = str(write_metrics(out / "plan.json", plan_dict))
         files["log"] = str(write_metrics(out / "log.json", {"events": builder.log.events, "layout_truth": {
             n: {"position": p, "yaw": y} for n, (p, y) in layout.items()}}))
