@@ -41,9 +41,14 @@ def _cpu(who: int) -> float:
 
 
 def _trials(path: Path) -> dict[int, dict[str, Any]]:
+    import numpy as np
+
     from lfd.io.push_dataset import PushDataset
 
-    return {i: {k: a.get(k) for k in COMPARED} for i, a in PushDataset.open(path).trial_attrs().items()}
+    def plain(v: Any) -> Any:  # vectors are arrays in schema 2: compare them as lists
+        return v.tolist() if isinstance(v, np.ndarray) else v
+
+    return {i: {k: plain(a.get(k)) for k in COMPARED} for i, a in PushDataset.open(path).trial_attrs().items()}
 
 
 def run_one(args: argparse.Namespace, backend: str, workers: int, out: Path) -> tuple[dict[str, Any], dict]:

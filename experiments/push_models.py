@@ -44,7 +44,7 @@ from typing import Any  # noqa: E402
 import numpy as np  # noqa: E402
 
 from lfd.io.metrics import write_metrics  # noqa: E402
-from lfd.io.push_dataset import PushArrays, PushDataset, stack_pushes  # noqa: E402
+from lfd.io.push_dataset import PushArrays, PushDataset, stack_pushes, vector_attr  # noqa: E402
 from lfd.learn.push_baselines import ExtrapolationBaseline, MeanTravelBaseline  # noqa: E402
 from lfd.learn.push_regression import YAW_SETS  # noqa: E402
 from lfd.learn.push_regressors import MODEL_KINDS  # noqa: E402
@@ -178,8 +178,6 @@ def variable_length(path: Path, seed: int) -> dict[str, Any] | None:
 def yaw_accuracy(arr: PushArrays, path: Path) -> dict[str, Any]:
     """Vision yaw vs the simulator's body yaw (``start_pose`` quaternion w, x, y, z) before each push,
     modulo the object's symmetry, after removing the constant offset (circular mean) between them."""
-    import json
-
     from lfd.perception.object_orientation import symmetry_of, yaw_resolved
 
     sym = symmetry_of(str(arr.object[0]))
@@ -188,7 +186,7 @@ def yaw_accuracy(arr: PushArrays, path: Path) -> dict[str, Any]:
     attrs = PushDataset.open(path).trial_attrs()
     true = []
     for i in arr.index:
-        w, x, y, z = json.loads(attrs[int(i)]["start_pose"])[3:7]
+        w, x, y, z = vector_attr(attrs[int(i)]["start_pose"])[3:7]
         true.append(np.arctan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z)))
     k = 1.0 if yaw_resolved(sym) else 2.0  # compare k * yaw: full turn (duck) or modulo pi (brick)
     d = np.exp(1j * k * (arr.object_yaw - np.asarray(true)))

@@ -235,6 +235,10 @@ CASES: list[tuple[list[str], str]] = [
     (["reachability", "--object", "ball", "--distance", "-0.1"], "distance"),
     (["reachability", "--object", "ball", "--workers", "0"], "--workers"),
     (["reachability", "--object", "ball", "--out", "{w}/notes.txt"], "notes.txt"),
+    # pack
+    (["pack", "{w}/nowhere.h5", "--out", "{w}/packed.h5"], "not found"),
+    (["pack", "{w}/demos.h5", "--out", "{w}/packed.h5"], "not a push dataset"),
+    (["pack", "{w}/pushes.h5", "--out", "{w}/folder"], "folder"),
     # info
     (["info", "{w}/nowhere.h5"], "file not found"),
     (["info", "{w}/folder"], "is a folder"),

@@ -126,7 +126,7 @@ def test_ray_collection_equals_the_local_one_trial_for_trial(local_ray, tmp_path
     assert sum(bool(t["executed"]) for t in ta.values()) >= 2  # real pushes were compared, not just skips
     for i in ta:
         for key in COMPARED:
-            assert ta[i][key] == tb[i][key], (i, key)
+            assert np.array_equal(ta[i][key], tb[i][key]), (i, key)
         ra, rb = a.read_trial(i), b.read_trial(i)
         for key in ("vision_pos", "true_pos", "joints/q", "object_end/points"):
             np.testing.assert_array_equal(ra[key], rb[key], err_msg=f"trial {i} {key}")

@@ -61,7 +61,7 @@ def test_sigkill_then_rerun_leaves_a_complete_file_without_duplicates(tmp_path):
                 assert len(g["images/side/jpeg"]) >= 1
         assert f.attrs["object"] == "ball" and f.attrs["lfd_version"]
     again = PushDataset.open(path).read_trial(0)["attrs"]
-    assert again["theta"] == first["theta"] and again["end_pose"] == first["end_pose"]  # untouched
+    assert again["theta"] == first["theta"] and np.array_equal(again["end_pose"], first["end_pose"])  # untouched
     metrics = json.loads((tmp_path / "metrics.json").read_text())
     assert metrics["trials"] == 2 and metrics["new_trials"] == 1
     for key in ("skipped", "trials_per_min", "vision_median_err_mm"):
@@ -84,4 +84,4 @@ def test_resumed_and_parallel_runs_equal_an_uninterrupted_one(tmp_path):
     assert straight.trials == 4 and sorted(a) == sorted(b) == [0, 1, 2, 3]
     for i in a:
         for key in ("theta", "end_pose", "travelled_m", "vision_err_start_mm"):
-            assert a[i][key] == b[i][key], (i, key)
+            assert np.array_equal(a[i][key], b[i][key]), (i, key)

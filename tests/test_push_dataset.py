@@ -8,7 +8,7 @@ import pytest
 from typer.testing import CliRunner
 
 from lfd.errors import DataFileError
-from lfd.io.push_dataset import PushDataset, TrialRecord, trial_name
+from lfd.io.push_dataset import SCHEMA_VERSION, PushDataset, TrialRecord, trial_name
 from lfd.tasks.ur10.collection import CollectionConfig, choose_direction, pending_tasks, trial_rng
 
 ATTRS = {"object": "brick", "surface": "wood", "seed": 3}
@@ -30,7 +30,7 @@ def test_round_trip_and_attributes(tmp_path):
     again = PushDataset.open(tmp_path / "d.h5")
     assert again.indices() == [0, 2]
     assert again.attrs["object"] == "brick" and again.attrs["seed"] == 3
-    assert again.attrs["lfd_version"] and again.attrs["schema_version"] == 1
+    assert again.attrs["lfd_version"] and again.attrs["schema_version"] == SCHEMA_VERSION == 2
     t = again.read_trial(2)
     assert t["attrs"]["index"] == 2 and json.loads(t["attrs"]["skipped_attempts"]) == ["push_line"]
     np.testing.assert_array_equal(t["joints/q"], np.zeros((300, 6)))

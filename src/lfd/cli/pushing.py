@@ -10,7 +10,7 @@ from pathlib import Path
 
 import typer
 
-from lfd.cli.app import collect_app
+from lfd.cli.app import app, collect_app
 
 
 @collect_app.command("pushes")
@@ -98,3 +98,25 @@ def collect_pushes_cmd(
     console.print(f"wall {wall:.1f} s, {metrics['trials_per_min']:.1f} trials/min; vision error median "
                   f"{summary.vision_median_err_mm:.1f} mm during pushes, "
                   f"{summary.vision_start_median_err_mm:.1f} mm at rest; outcomes {summary.outcomes}; {mpath}")
+
+
+@app.command("pack")
+def pack_cmd(
+    dataset: Path = typer.Argument(..., help="Push dataset index file (pushes.h5 of lfd collect pushes, with its "
+                                   "pushes.h5.parts/ folder beside it)."),
+    out: Path = typer.Option(..., "--out", help="The single self-contained HDF5 file to write."),
+) -> None:
+    """Write a push dataset as one self-contained HDF5 file (every trial inside it, no parts folder), to copy or
+    send as one file; every lfd reader and plain h5py open it."""
+    from lfd.cli.progress import print_wrote
+    from lfd.io.push_dataset import PushDataset, pack_dataset
+    from lfd.validation import check_out_file
+
+    check_out_file(out, (".h5", ".hdf5"))
+    if out.exists():
+        from lfd.errors import InvalidInputError
+
+        raise InvalidInputError(f"--out '{out}' exists; choose a new file (pack never overwrites)")
+    path = pack_dataset(dataset, out)
+    typer.echo(f"{len(PushDataset.open(path))} trials packed into one file ({path.stat().st_size / 1e6:.1f} MB)")
+    print_wrote([path])

@@ -55,7 +55,9 @@ import lfd
 from lfd.atomic import durable_replace
 from lfd.errors import DataFileError
 
-SCHEMA_VERSION = 1
+#: Version 2 stores a trial's numeric vectors (positions, poses) as float64 arrays; version 1 stored them as JSON
+#: text. Both read the same (:func:`vector_attr`); a version-1 file being resumed keeps its own form.
+SCHEMA_VERSION = 2
 TRIAL_RE = re.compile(r"^trial_(\d{5,})$")
 PART_RE = re.compile(r"^trial_(\d{5,})\.h5$")
 
@@ -82,7 +84,16 @@ class TrialRecord:
     images: dict[str, tuple[np.ndarray, list[bytes]]] = field(default_factory=dict)
 
 
-def _attr_value(value: Any) -> Any:
+def _is_vector(value: Any) -> bool:
+    return isinstance(value, list | tuple) and len(value) > 0 and all(
+        isinstance(v, int | float | np.integer | np.floating) and not isinstance(v, bool | np.bool_) for v in value)
+
+
+def _attr_value(value: Any, *, vectors: bool = False) -> Any:
+    """An attribute as stored: numeric vectors as float64 arrays (``vectors``, schema 2) or JSON, other
+    lists and dicts as JSON, None as ""."""
+    if vectors and _is_vector(value):
+        return np.asarray(value, dtype=np.float64)
     if isinstance(value, dict | list | tuple):
         return json.dumps(value)
     if value is None:
@@ -90,6 +101,16 @@ def _attr_value(value: Any) -> Any:
     if isinstance(value, np.generic):
         return value.item()
     return value
+
+
+def vector_attr(value: Any) -> np.ndarray:
+    """A numeric vector attribute of a trial as a float64 array, whichever schema wrote it (JSON text or an
+    array); an empty or missing value (``""``, None) gives an empty array."""
+    if isinstance(value, bytes):
+        value = value.decode()
+    if isinstance(value, str):
+        value = json.loads(value) if value else []
+    return np.asarray([] if value is None else value, dtype=np.float64).ravel()
 
 
 def _plain_attr(value: Any) -> Any:
@@ -235,8 +256,9 @@ class PushDataset:
         tmp = self.parts_dir / f".{target.name}.tmp"
         with h5py.File(tmp, "w") as g:
             g.attrs["index"] = int(record.index)
+            vectors = int(self.attrs.get("schema_version", SCHEMA_VERSION)) >= 2
             for k, v in record.attrs.items():
-                g.attrs[k] = _attr_value(v)
+                g.attrs[k] = _attr_value(v, vectors=vectors)
             for key, arr in record.arrays.items():
                 arr = np.asarray(arr)
                 big = arr.size > 2048
@@ -325,7 +347,36 @@ def _is_external(f: h5py.File, name: str) -> bool:
     return isinstance(f.get(name, getlink=True), h5py.ExternalLink)
 
 
-__all__ = ["SCHEMA_VERSION", "PushDataset", "TrialRecord", "parts_dir", "trial_name"]
+def pack_dataset(source: str | Path, out: str | Path) -> Path:
+    """Write the push dataset ``source`` (an index and its ``.parts`` folder) as one self-contained HDF5 file
+    ``out``: the same root attributes and every finished trial as an ordinary group (no external links), so a
+    single file can be copied or sent and opens in any HDF5 reader and in :meth:`PushDataset.open` alike
+    (a writer resuming into it first moves the trials back into parts). Written to a temporary name and renamed.
+
+    Raises:
+        DataFileError: ``source`` is not a push dataset, or ``out`` is ``source`` itself.
+    """
+    ds = PushDataset.open(source)
+    out = Path(out)
+    if out.resolve() == ds.path.resolve():
+        raise DataFileError(f"{out}: the packed file must not replace its source; choose another path")
+    out.parent.mkdir(parents=True, exist_ok=True)
+    tmp = out.with_name(f".{out.name}.tmp")
+    with h5py.File(tmp, "w") as dst:
+        for k, v in ds.attrs.items():
+            dst.attrs[k] = _attr_value(v)
+        for index, (path, group) in ds._sources().items():
+            with PushDataset._h5(path, "r") as src:
+                g = dst.create_group(trial_name(index))
+                for k, v in src[group].attrs.items():
+                    g.attrs[k] = v
+                for key in src[group]:
+                    src.copy(src[group][key], g, name=key)
+    durable_replace(tmp, out)
+    return out
+
+
+__all__ = ["SCHEMA_VERSION", "PushDataset", "TrialRecord", "pack_dataset", "parts_dir", "trial_name", "vector_attr"]
 
 
 # ---------------------------------------------------------------------------------------------- training arrays
@@ -395,8 +446,7 @@ class PushArrays:
 
 
 def _xy(value: Any) -> np.ndarray:
-    v = json.loads(value) if isinstance(value, str) else value
-    a = np.asarray(v if v not in (None, "") else [np.nan, np.nan], dtype=float).ravel()
+    a = vector_attr(value)
     return a[:2] if a.size >= 2 else np.full(2, np.nan)
 
 

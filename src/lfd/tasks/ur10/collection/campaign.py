@@ -36,7 +36,7 @@ from typing import Any
 import numpy as np
 
 from lfd.errors import DataFileError
-from lfd.io.push_dataset import PushDataset, TrialRecord
+from lfd.io.push_dataset import PushDataset, TrialRecord, vector_attr
 from lfd.parallel import BackendOptions, WorkerPool, WorkerSpec
 from lfd.tasks.ur10.cell import PushCell
 from lfd.tasks.ur10.collection.config import CollectionConfig
@@ -45,8 +45,7 @@ from lfd.tasks.ur10.collection.trial import run_trial
 
 def _next_start(attrs: dict[str, Any]) -> list[float]:
     """Where the trial after one with ``attrs`` starts (``next_pose``; older files: ``end_pose``)."""
-    v = attrs.get("next_pose", attrs["end_pose"])
-    return json.loads(v) if isinstance(v, str) else list(v)
+    return vector_attr(attrs.get("next_pose", attrs["end_pose"])).tolist()
 
 
 # ---------------------------------------------------------------------------------------------- scheduling
