@@ -56,7 +56,8 @@ def test_every_results_marker_names_a_known_table():
 
 NOTEBOOK_TALK = [
     (re.compile(r"\bissue[s]? \d+", re.I), "issue numbers"),
-    (re.compile(r"\bsessions?\b", re.I), "sessions"),
+    # the word, but not the module lfd.tasks.katana.ds.session named in code (`session`, `ds/session.py`)
+    (re.compile(r"(?<![`/.])\bsessions?\b(?!`|\.\w)", re.I), "sessions"),
     (re.compile(r"\bload average", re.I), "load averages"),
     (re.compile(r"(?<![\w/])/(?:tmp|work|home|root)/"), "machine paths"),
     (re.compile(r"\b(?=[0-9a-f]*[a-f])(?=[0-9a-f]*[0-9])[0-9a-f]{7,40}\b"), "commit hashes"),

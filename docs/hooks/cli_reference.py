@@ -1,7 +1,7 @@
 """MkDocs hook: write the ``lfd`` command reference from the Typer app at build time.
 
 A page containing the marker ``<!-- lfd-cli -->`` gets it replaced by a table of every command and one
-section per command holding its ``--help`` text (usage, arguments, options and defaults). The commands
+section per command (the app's own options first) holding its ``--help`` text (usage, arguments, options and defaults). The commands
 are walked from ``lfd.cli.app`` and the help is produced by Typer itself (``typer.testing.CliRunner``),
 so the reference cannot drift from the code.
 """
@@ -44,12 +44,13 @@ def cli_reference() -> str:
         summary = (cmd.help or "").strip().split("\n\n")[0].replace("\n", " ").replace("|", "\\|")
         lines.append(f"| [`lfd {' '.join(path)}`](#{_anchor(path)}) | {summary} |")
     lines.append("")
-    for path, _cmd in leaves:
+    for path, _cmd in [([], root), *leaves]:
         result = runner.invoke(app, [*path, "--help"], terminal_width=WIDTH, env={"COLUMNS": str(WIDTH)})
         if result.exit_code != 0:
             raise RuntimeError(f"lfd {' '.join(path)} --help failed: {result.output}")
         text = "\n".join(line.rstrip() for line in result.output.strip().splitlines())
-        lines += [f"## `lfd {' '.join(path)}` {{#{_anchor(path)}}}", "", "```text", text, "```", ""]
+        title = " ".join(["lfd", *path])
+        lines += [f"### `{title}` {{#{_anchor(path) or 'lfd'}}}", "", "```text", text, "```", ""]
     return "\n".join(lines)
 
 
