@@ -1,9 +1,9 @@
 """MkDocs hook: write the ``lfd`` command reference from the Typer app at build time.
 
 A page containing the marker ``<!-- lfd-cli -->`` gets it replaced by a table of every command and one
-section per command (the app's own options first) holding its ``--help`` text (usage, arguments, options and defaults). The commands
-are walked from ``lfd.cli.app`` and the help is produced by Typer itself (``typer.testing.CliRunner``),
-so the reference cannot drift from the code.
+section per command (the app's own options first) holding its ``--help`` text (usage, arguments, options
+and defaults). The commands are walked from ``lfd.cli.app`` and the help is produced by Typer itself
+(``typer.testing.CliRunner``), so the reference cannot drift from the code.
 """
 
 from __future__ import annotations
