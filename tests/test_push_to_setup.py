@@ -75,3 +75,8 @@ def test_the_model_steps_are_valid_commands_ending_at_the_default_model(tmp_path
     out = train[train.index("--out") + 1]
     assert default_model_path("duck", "rubber").name == "model.h5"
     assert str(tmp_path) in out and out.endswith("push-frame_linear")
+
+
+def test_a_negative_goal_as_arguments_needs_no_double_dash(tmp_path):
+    r = runner.invoke(app, ["push-to", "-0.9", "-0.2", "--object", "brick", "--surface", "wood"])
+    assert r.exit_code == 2 and "goal (-0.900, -0.200) is outside" in r.output

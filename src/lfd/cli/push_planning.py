@@ -29,7 +29,7 @@ PUSH_SETS = (("pushes", 80, (0.02, 0.12), 11, None), ("short", 36, (0.005, 0.04)
 #: ``--help`` text of the goal: frame and region (values of :mod:`lfd.sim.ur10_scene`).
 GOAL_HELP = ("Goal X Y [m] in the world frame (origin at the table centre, x and y along the table, z up); "
              "inside the pushable region: within 0.6 m of the table centre and at least 0.25 m from the arm's "
-             "axis at (0, 0.06). Negative values need no '--'.")
+             "axis at (0, 0.06). Negative values need no '--' (nor as the arguments X Y).")
 
 
 def push_model_steps(data: Path, object_name: str, surface: str, seed_offset: int = 0) -> list[tuple[str, list[str]]]:
@@ -53,7 +53,7 @@ def push_model_steps(data: Path, object_name: str, surface: str, seed_offset: in
     return steps
 
 
-@app.command("push-to")
+@app.command("push-to", context_settings={"ignore_unknown_options": True})  # "-0.3" is a goal, not an option
 def push_to_cmd(
     x: float | None = typer.Argument(None, help="Goal x [m, world] (or --goal X Y)."),
     y: float | None = typer.Argument(None, help="Goal y [m, world]."),
@@ -168,8 +168,8 @@ def reachability_cmd(
     import time
 
     from rich.console import Console
-    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
 
+    from lfd.cli.progress import print_wrote, progress
     from lfd.parallel import BackendOptions
     from lfd.paths import default_data_dir
     from lfd.tasks.ur10.reachability import ReachabilityConfig, compute_reachability, write_reachability
@@ -180,13 +180,10 @@ def reachability_cmd(
     out_dir = check_out_folder(out or default_data_dir() / "reachability" / object_name)
     console = Console()
     t0 = time.perf_counter()
-    with Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TimeRemainingColumn(),
-                  console=console, transient=True) as progress:
-        bar = progress.add_task(f"{object_name}: grid points", total=None)
-        rmap = compute_reachability(config, progress=lambda d, t: progress.update(bar, completed=d, total=t),
-                                    backend=backend, ray_address=ray_address)
+    with progress(f"{object_name}: grid points", console=console) as report:
+        rmap = compute_reachability(config, progress=report, backend=backend, ray_address=ray_address)
     files, metrics = write_reachability(rmap, config, out_dir, wall_s=time.perf_counter() - t0)
     console.print(f"[green]{metrics['points_computed']} points x {metrics['directions']} directions[/] in "
                   f"{metrics['wall_s']:.0f} s: {metrics['pushable_share'] * 100:.1f} % of the pushes can be executed; "
                   f"{metrics['points_with_any'] } points with at least one; reasons {metrics['reasons']}")
-    console.print(" ".join(str(p) for p in files.values()))
+    print_wrote(files.values(), console=console)

@@ -52,8 +52,8 @@ def collect_pushes_cmd(
     import time
 
     from rich.console import Console
-    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
 
+    from lfd.cli.progress import print_wrote, progress
     from lfd.io.metrics import read_metrics, write_metrics
     from lfd.parallel import BackendOptions
     from lfd.paths import default_data_dir
@@ -72,14 +72,8 @@ def collect_pushes_cmd(
     old = read_metrics(mfile) if mfile.exists() else {}  # a corrupt one is refused before any work
     console = Console()
     t0 = time.perf_counter()
-    with Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TimeRemainingColumn(),
-                  console=console, transient=True) as progress:
-        bar = progress.add_task(f"{object_name} on {surface}", total=n)
-
-        def on_progress(done: int, total: int) -> None:
-            progress.update(bar, completed=done, total=total)
-
-        summary = collect_pushes(config, progress=on_progress, backend=backend, ray_address=ray_address)
+    with progress(f"{object_name} on {surface}", n, console=console) as report:
+        summary = collect_pushes(config, progress=report, backend=backend, ray_address=ray_address)
     wall = time.perf_counter() - t0
     metrics = summary.metrics()
     metrics.update({"object": object_name, "surface": surface, "seed": seed, **backend_options.describe(),
@@ -97,7 +91,8 @@ def collect_pushes_cmd(
                   f"automatic resets {summary.resets}")
     console.print(f"wall {wall:.1f} s, {metrics['trials_per_min']:.1f} trials/min; vision error median "
                   f"{summary.vision_median_err_mm:.1f} mm during pushes, "
-                  f"{summary.vision_start_median_err_mm:.1f} mm at rest; outcomes {summary.outcomes}; {mpath}")
+                  f"{summary.vision_start_median_err_mm:.1f} mm at rest; outcomes {summary.outcomes}")
+    print_wrote([path, mpath], console=console)
 
 
 @app.command("pack")
