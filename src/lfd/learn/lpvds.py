@@ -65,7 +65,7 @@ from lfd.learn.gmr import GMR
 from lfd.validation import check_array, check_positive
 
 SCHEMA = "lfd.lpvds/1"
-GATINGS = ("pc", "em")
+GATINGS = ("pc", "em", "damm")
 #: Default contraction margin (relative to ``rms|xdot| / rms|x|``), as SEDS's.
 DEFAULT_MARGIN = 0.05
 #: Default stiffness bound ``m = s`` (relative to ``rms|xdot| / rms|x|``).
@@ -318,8 +318,13 @@ def fit_gating(
     bic_subsample: int = DEFAULT_BIC_SUBSAMPLE,
     n_init: int = DEFAULT_GATING_INITS,
     em_tol: float = DEFAULT_GATING_TOL,
+    damm_options: dict[str, Any] | None = None,
 ) -> GaussianMixture:
     """The position GMM of the gating (normalised units), then its position marginal.
+
+    ``gating="damm"``: the Dirichlet-process mixture over positions and heading of :mod:`lfd.learn.damm`
+    instead (K inferred, ``K`` must be None; ``damm_options``: keyword arguments of
+    :func:`lfd.learn.damm.fit_damm_gating`; ``bic_subsample`` is its subsampling).
 
     EM on :func:`gating_features` of every n-th sample, ``n = min(bic_subsample, max(1, N // 200))``
     (consecutive samples of a trajectory are nearly identical: the subsample keeps the shape and makes BIC
@@ -331,6 +336,12 @@ def fit_gating(
     """
     if gating not in GATINGS:
         raise InvalidInputError(f"gating: expected one of {list(GATINGS)}, got {gating!r}")
+    if gating == "damm":
+        from lfd.learn.damm import fit_damm_gating
+
+        if K is not None:
+            raise InvalidInputError("K: the damm gating infers the number of components; give K=None")
+        return fit_damm_gating(Xn, Vn, seed=seed, subsample=bic_subsample, **(damm_options or {}))
     if int(n_init) < 1:
         raise InvalidInputError(f"n_init: expected >= 1, got {n_init}")
     Z = gating_features(Xn, Vn, gating, direction_weight)
@@ -632,6 +643,7 @@ def fit_lpvds(
     refine_width: float = DEFAULT_REFINE_WIDTH,
     refine_horizon: float = DEFAULT_REFINE_HORIZON,
     refine_starts: int = 200,
+    damm_options: dict[str, Any] | None = None,
 ) -> LPVDSResult:
     """Fit an LPV-DS with a learned quadratic Lyapunov function.
 
@@ -639,7 +651,8 @@ def fit_lpvds(
         X: positions relative to the target (target at the origin), shape (N, d), data units.
         Xd: velocities, shape (N, d), data units per second.
         K: number of components (default: BIC over 1..``k_max`` on the gating features).
-        gating: "pc" (positions + heading, default) or "em" (positions only); see the module docstring.
+        gating: "pc" (positions + heading, default) or "em" (positions only); see the module docstring;
+            "damm": the Dirichlet-process mixture of :mod:`lfd.learn.damm` (K inferred, no BIC).
         seed: seeds the gating EM.
         margin: contraction rate ``c`` relative to ``rms|xdot| / rms|x|`` (as SEDS's margin).
         min_rate: minimum contraction rate [1/s]: ``c = max(margin rate, min_rate)`` (physical units).
@@ -667,6 +680,7 @@ def fit_lpvds(
             teaches the field beside the demonstrations where noise puts the state; this teaches it where the
             field itself goes (cutting corners, drifting off at starts outside the demonstrations). 0: none.
         refine_weight: total weight of the corrections relative to the samples'.
+        damm_options: keyword arguments of :func:`lfd.learn.damm.fit_damm_gating` (``gating="damm"`` only).
 
     Returns:
         an :class:`LPVDSResult` whose model has passed :meth:`LPVDSModel.check_stability`.
@@ -697,7 +711,7 @@ def fit_lpvds(
                                     "raise max_rate or lower margin/min_rate")
     Xn, Vn = X / sx, Xd / sv
     gmm = fit_gating(Xn, Vn, K, gating=gating, k_max=k_max, seed=seed, direction_weight=direction_weight,
-                     bic_subsample=bic_subsample, n_init=n_init, em_tol=em_tol)
+                     bic_subsample=bic_subsample, n_init=n_init, em_tol=em_tol, damm_options=damm_options)
     P = fit_p(Xn, Vn, eps) if learn_p else np.eye(d)
     Xs, Vs = Xn, Vn
     if tube > 0:
