@@ -1,0 +1,258 @@
+"""CLF-DS: an LPV-DS whose stability comes from a richer Lyapunov function than one quadratic.
+
+    f(x) = c(x) (g(x) - u(x) grad V(x)),   u(x) = max(0, grad V . g + rho V) / |grad V|^2,
+
+with ``g(x) = sum_k h_k(x) A_k (x - x*)`` the mixture field (gating of :mod:`lfd.learn.damm` or BIC, A_k from
+the same convex solve as :mod:`lfd.learn.lpvds`, constrained only in stiffness: ``-m <= eig sym A'_k <= m``),
+``V`` a :class:`lfd.learn.lyapunov_wsaqf.WSAQF` fitted so the demonstrations decrease it, ``rho`` a rate
+[1/s] and ``c(x) = min(1, max_speed / |...|)`` the speed cap. ``u`` is the smallest correction along
+``grad V`` that makes ``grad V . f <= -rho V`` (the projection of ``g`` onto that half-space, as in the
+control-Lyapunov-function correction of Khansari-Zadeh & Billard 2014), so wherever the data already
+decrease ``V`` the field is the mixture's own.
+
+Guarantee: ``dV/dt = c grad V . (g - u grad V) <= -c rho V < 0`` for every ``x != x*``; with ``V`` positive
+definite, radially unbounded and with no critical point but the target (WSAQF properties), the target is
+globally asymptotically stable. ``f`` is continuous (``u`` and ``grad V`` are) and ``f(x*) = 0``.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import numpy.typing as npt
+
+from lfd.errors import InvalidInputError, TrainingError
+from lfd.learn.dynamical_system import Rollout, box_grid, cap_speed, euler_rollout
+from lfd.learn.gmr import GMR
+from lfd.learn.lyapunov_wsaqf import WSAQF, fit_wsaqf
+from lfd.validation import check_array, check_positive
+
+SCHEMA = "lfd.clfds/1"
+#: Default number of asymmetric terms of the WSAQF.
+DEFAULT_N_ASYM = 3
+#: Default decrease rate ``rho`` relative to the data's rate ``rms|xdot| / rms|x|``.
+DEFAULT_CLF_RATE = 0.05
+
+
+class CLFDSModel:
+    """The field of the module docstring. Satisfies :class:`lfd.learn.dynamical_system.DynamicalSystem`.
+
+    Args:
+        priors, means, covariances: gating (means relative to the attractor), shapes (K,), (K, d), (K, d, d).
+        A: linear systems (K, d, d) [1/s].
+        lyapunov: the WSAQF ``V`` (data units, relative to the attractor).
+        rate: ``rho`` [1/s] (> 0).
+        attractor: the target (d,).
+        max_speed: speed cap [units/s] (None: none).
+        metadata: training information.
+    """
+
+    def __init__(self, priors: npt.ArrayLike, means: npt.ArrayLike, covariances: npt.ArrayLike, A: npt.ArrayLike,
+                 lyapunov: WSAQF, rate: float, attractor: npt.ArrayLike | None = None,
+                 max_speed: float | None = None, metadata: dict[str, Any] | None = None) -> None:
+        mu = check_array(means, "means", (None, None))
+        K, d = mu.shape
+        self.priors = check_array(priors, "priors", (K,))
+        self.means = mu
+        self.covariances = check_array(covariances, "covariances", (K, d, d))
+        self.A = check_array(A, "A", (K, d, d))
+        if lyapunov.P0.shape != (d, d):
+            raise InvalidInputError(f"lyapunov: expected dimension {d}, got {lyapunov.P0.shape}")
+        self.lyapunov = lyapunov
+        self.rate = check_positive(rate, "rate")
+        self.attractor = np.zeros(d) if attractor is None else check_array(attractor, "attractor", (d,))
+        self.max_speed = None if max_speed is None else check_positive(max_speed, "max_speed")
+        self.metadata: dict[str, Any] = dict(metadata or {})
+        self.d, self.n_components = d, K
+        joint_mu = np.concatenate([mu, np.einsum("kij,kj->ki", self.A, mu)], axis=1)
+        AS = self.A @ self.covariances
+        joint_cov = np.zeros((K, 2 * d, 2 * d))
+        joint_cov[:, :d, :d] = self.covariances
+        joint_cov[:, d:, :d] = AS
+        joint_cov[:, :d, d:] = np.transpose(AS, (0, 2, 1))
+        joint_cov[:, d:, d:] = AS @ np.transpose(self.A, (0, 2, 1)) + np.eye(d)
+        self._gmr = GMR(self.priors, joint_mu, joint_cov, list(range(d)), list(range(d, 2 * d)))
+
+    def _projected(self, Xrel: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The corrected field before the speed cap ``g - u grad V``, and ``V``, ``grad V`` at ``Xrel`` (N, d)."""
+        g = self._gmr._mean(Xrel)
+        V, G = self.lyapunov.value_and_grad(Xrel)
+        gg = np.einsum("ij,ij->i", G, G)
+        u = np.maximum(np.einsum("ij,ij->i", G, g) + self.rate * V, 0.0) / np.maximum(gg, 1e-300)
+        return g - u[:, None] * G, V, G
+
+    def _field(self, Xrel: np.ndarray) -> np.ndarray:
+        """Batch field on positions relative to the attractor (N, d) -> (N, d)."""
+        return cap_speed(self._projected(Xrel)[0], self.max_speed)
+
+    def velocity(self, X: npt.ArrayLike) -> np.ndarray:
+        """Velocities at positions ``X`` (N, d), data frame -> (N, d) [units/s]."""
+        X = check_array(X, "X", (None, self.d))
+        return self._field(X - self.attractor)
+
+    def velocity_one(self, x: np.ndarray) -> np.ndarray:
+        """One query (d,) -> (d,) (no validation)."""
+        return self._field((x - self.attractor)[None])[0]
+
+    def rollout(self, x0: npt.ArrayLike, dt: float = 0.01, max_steps: int = 20_000, tol: float = 1.0,
+                keep_paths: bool = True) -> Rollout:
+        """Forward-Euler simulation from one (d,) or many (M, d) starts (data frame)."""
+        return euler_rollout(self._field, self.attractor, x0, dt, max_steps, tol, keep_paths)
+
+    def decrease_on(self, X: npt.ArrayLike) -> np.ndarray:
+        """``(grad V . f + c rho V) / V`` at positions ``X`` (N, d) (data frame, off the target), ``c`` the speed
+        cap's factor: <= 0 (up to rounding) is the condition the construction guarantees."""
+        X = check_array(X, "X", (None, self.d))
+        h, V, G = self._projected(X - self.attractor)
+        f = cap_speed(h.copy(), self.max_speed)
+        c = np.linalg.norm(f, axis=1) / np.maximum(np.linalg.norm(h, axis=1), 1e-300)
+        return (np.einsum("ij,ij->i", G, f) + c * self.rate * V) / np.maximum(V, 1e-300)
+
+    def check_stability(self, raise_on_fail: bool = True, points: npt.ArrayLike | None = None) -> float:
+        """``-rho`` when V's structure holds (P_0 > 0, P_l >= 0) and the decrease condition holds on ``points``
+        (default: the stored box corners' grid, else none) and ``V``'s values; else the violation (>= 0).
+
+        Raises:
+            TrainingError: when the certificate fails and ``raise_on_fail``.
+        """
+        e0, el = self.lyapunov.min_eigs()
+        ok = e0 > 0 and el >= -1e-9 * max(1.0, e0) and np.isfinite(self.A).all()
+        worst = -self.rate
+        if ok and points is not None:
+            Xs = check_array(points, "points", (None, self.d))
+            far = np.linalg.norm(Xs - self.attractor, axis=1) > 1e-6
+            if far.any():
+                dec = self.decrease_on(Xs[far])
+                ok = bool(np.all(np.isfinite(dec)) and dec.max() <= 1e-8)
+        if not ok:
+            worst = float("nan")
+            if raise_on_fail:
+                raise TrainingError(f"CLF-DS stability check failed: P_0 min eig {e0:.3g} (> 0), P_l min eig "
+                                    f"{el:.3g} (>= 0), or the decrease condition does not hold on the samples")
+        return worst
+
+    def save(self, path: str | Path) -> Path:
+        """Write the model (HDF5, ``model = "lfd.clfds/1"``). Refuses a model failing its check."""
+        from lfd.model_files import write_model_h5
+
+        max_eig = self.check_stability()
+        attrs: dict[str, Any] = {"model": SCHEMA, "attractor": self.attractor, "d": self.d, "K": self.n_components,
+                                 "rate": self.rate, "max_eig": max_eig, "max_speed": self.max_speed}
+        for key, value in self.metadata.items():
+            if key not in attrs and isinstance(value, str | int | float | bool | np.ndarray):
+                attrs[key] = value
+        return write_model_h5(path, {"priors": self.priors, "means": self.means, "covariances": self.covariances,
+                                     "A": self.A, "P0": self.lyapunov.P0, "P": self.lyapunov.P,
+                                     "mu": self.lyapunov.mu}, attrs)
+
+    @classmethod
+    def load(cls, path: str | Path) -> CLFDSModel:
+        """Read a model written by :meth:`save` and check it.
+
+        Raises:
+            DataFileError: missing file or datasets, wrong tag, bad shapes.
+            TrainingError: the stored Lyapunov function is not valid.
+        """
+        from lfd.errors import DataFileError
+        from lfd.model_files import read_model_h5
+
+        data, attrs = read_model_h5(path, ("priors", "means", "covariances", "A", "P0", "P", "mu"))
+        if attrs.get("model", "") != SCHEMA:
+            raise DataFileError(f"{path}: model tag {attrs.get('model', '')!r}, expected {SCHEMA!r}")
+        att = np.atleast_1d(attrs.pop("attractor"))
+        vmax = attrs.pop("max_speed", None)
+        rate = float(attrs.pop("rate"))
+        P = data["P"].reshape(-1, *data["P0"].shape)
+        mu = data["mu"].reshape(len(P), -1)
+        try:
+            model = cls(data["priors"], data["means"], data["covariances"], data["A"], WSAQF(data["P0"], P, mu),
+                        rate, att, None if vmax is None else float(vmax), attrs)
+        except InvalidInputError as exc:
+            raise DataFileError(f"{path}: {exc}") from None
+        model.check_stability()
+        return model
+
+
+@dataclass(frozen=True)
+class CLFDSResult:
+    """One CLF-DS fit: the model, K, wall time [s] of the whole fit, training RMSE, the fraction of training
+    samples the correction changes (``u > 0``), and the WSAQF objective (forced relative squared error)."""
+
+    model: CLFDSModel
+    K: int
+    time_s: float
+    rmse: float
+    corrected_fraction: float
+    lyapunov_objective: float
+
+
+def fit_clfds(
+    X: npt.ArrayLike,
+    Xd: npt.ArrayLike,
+    *,
+    gating: str = "damm",
+    seed: int = 0,
+    n_asym: int = DEFAULT_N_ASYM,
+    rate: float = DEFAULT_CLF_RATE,
+    max_rate: float = 10.0,
+    speed_factor: float | None = 1.5,
+    tube: float = 0.05,
+    n_tube: int = 2,
+    attractor: npt.ArrayLike | None = None,
+    damm_options: dict[str, Any] | None = None,
+    wsaqf_options: dict[str, Any] | None = None,
+) -> CLFDSResult:
+    """Fit a CLF-DS (positions ``X`` relative to the target (N, d), velocities ``Xd`` (N, d), data units).
+
+    Gating by :func:`lfd.learn.lpvds.fit_gating` (``gating``: "damm" by default, or "pc"/"em" with K by BIC); V
+    by :func:`lfd.learn.lyapunov_wsaqf.fit_wsaqf` from the P-QLF ``P`` (:func:`lfd.learn.lpvds.fit_p`); the A_k
+    by :func:`lfd.learn.lpvds.solve_dynamics` on the samples and a tube of virtual samples (``tube``, as in
+    :func:`lfd.learn.lpvds.fit_lpvds`), with only the stiffness bound ``max_rate`` (relative); ``rate``: rho
+    relative to the data's rate; ``speed_factor``: cap as a multiple of the fastest training speed;
+    ``damm_options`` / ``wsaqf_options``: keyword arguments of the gating and of the WSAQF fit.
+    """
+    from lfd.learn.lpvds import _scales, fit_gating, fit_p, solve_dynamics
+
+    X = check_array(X, "X", (None, None))
+    Xd = check_array(Xd, "Xd", X.shape)
+    n, d = X.shape
+    t0 = time.perf_counter()
+    sx, sv = _scales(X, Xd)
+    rho = check_positive(rate, "rate")
+    m = check_positive(max_rate, "max_rate")
+    Xn, Vn = X / sx, Xd / sv
+    gmm = fit_gating(Xn, Vn, None, gating=gating, seed=seed, damm_options=damm_options)
+    P = fit_p(Xn, Vn, rho)
+    V = fit_wsaqf(Xn, Vn, n_asym=n_asym, rate=rho, P0=P, seed=seed, **(wsaqf_options or {}))
+    Xs, Vs = Xn, Vn
+    if tube > 0:
+        rng = np.random.default_rng(seed)
+        E = rng.standard_normal((int(n_tube), n, d)) * tube
+        Xs = np.vstack([Xn, *(Xn + e for e in E)])
+        Vs = np.vstack([Vn, *(Vn - e for e in E)])
+    An, _ = solve_dynamics(Xs, Vs, gmm.predict_proba(Xs), np.eye(d), -m, m, m)
+    # Back to data units: V(x) = V_n(x / sx) is a WSAQF with P0 / sx^2, P_l / sx^2 and mu_l sx.
+    Vd = WSAQF(V.P0 / sx ** 2, V.P / sx ** 2, V.mu * sx)
+    vmax = None if speed_factor is None else check_positive(speed_factor, "speed_factor") * float(
+        np.linalg.norm(Xd, axis=1).max())
+    att = np.zeros(d) if attractor is None else check_array(attractor, "attractor", (d,))
+    elapsed = time.perf_counter() - t0
+    from lfd.learn.lyapunov_wsaqf import wsaqf_objective
+
+    meta = {"gating": gating, "seed": int(seed), "time_s": elapsed, "n_asym": int(n_asym), "scale_x": sx,
+            "scale_v": sv}
+    model = CLFDSModel(gmm.priors, sx * gmm.means, sx * sx * gmm.covariances, (sv / sx) * An, Vd, rho * sv / sx,
+                       att, vmax, meta)
+    model.check_stability(points=box_grid(X + att, 0.2, 41))
+    v = model.velocity(X + att)
+    g = model._gmr._mean(X)
+    rmse = float(np.sqrt(((v - Xd) ** 2).mean(axis=1)).mean())
+    corrected = float(np.mean(np.linalg.norm(v - cap_speed(g.copy(), vmax), axis=1) > 1e-9 * sv))
+    return CLFDSResult(model, gmm.n_components, elapsed, rmse, corrected, wsaqf_objective(V, Xn, Vn, rho))
+
+
+__all__ = ["DEFAULT_CLF_RATE", "DEFAULT_N_ASYM", "SCHEMA", "CLFDSModel", "CLFDSResult", "fit_clfds"]

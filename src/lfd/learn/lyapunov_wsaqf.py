@@ -1,0 +1,141 @@
+"""Weighted sum of asymmetric quadratic functions (WSAQF, after Khansari-Zadeh & Billard 2014): a Lyapunov
+candidate that can follow motions a single quadratic cannot (loops, strokes that first move away from the
+target).
+
+    V(x) = x^T P_0 x + sum_l b_l(x) s_l(x)^2,   s_l(x) = x^T P_l (x - mu_l),   b_l = 1 if s_l >= 0 else 0
+
+with ``x`` relative to the target, ``P_0`` positive definite, ``P_l`` positive semi-definite and centres
+``mu_l``. Properties (proof sketch in the docs, checked on samples by the tests):
+
+- ``V(0) = 0`` and ``V(x) >= x^T P_0 x > 0`` for ``x != 0``: positive definite and radially unbounded.
+- ``V`` is continuously differentiable: ``b_l s_l^2`` has gradient ``2 b_l s_l grad s_l``, continuous where
+  ``s_l`` changes sign because the factor ``s_l`` vanishes there; ``grad s_l = P_l (2 x - mu_l)``.
+- The only critical point is the target: ``x . grad V = 2 x^T P_0 x + sum_l 2 b_l s_l (x^T P_l x + s_l) > 0``
+  for ``x != 0`` (every term of the sum is >= 0 where ``b_l = 1``). So a field with ``grad V . f < 0`` away from
+  the target has no other equilibrium or limit set.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import numpy.typing as npt
+
+from lfd.errors import InvalidInputError
+
+
+@dataclass(frozen=True)
+class WSAQF:
+    """The function ``V`` of the module docstring (positions relative to the target).
+
+    Attributes:
+        P0: shape (d, d), symmetric positive definite.
+        P: shape (L, d, d), symmetric positive semi-definite.
+        mu: shape (L, d).
+    """
+
+    P0: np.ndarray
+    P: np.ndarray
+    mu: np.ndarray
+
+    def __post_init__(self) -> None:
+        d = self.P0.shape[0]
+        if self.P0.shape != (d, d) or self.P.ndim != 3 or self.P.shape[1:] != (d, d) or self.mu.shape != (
+                len(self.P), d):
+            raise InvalidInputError(f"WSAQF: expected P0 (d, d), P (L, d, d), mu (L, d); got {self.P0.shape}, "
+                                    f"{self.P.shape}, {self.mu.shape}")
+
+    def value_and_grad(self, X: npt.ArrayLike) -> tuple[np.ndarray, np.ndarray]:
+        """``V(x)`` (N,) and ``grad V(x)`` (N, d) at positions ``X`` (N, d) relative to the target."""
+        X = np.asarray(X, dtype=float)
+        PX = np.einsum("lij,nj->nli", self.P, X)  # P_l x, (N, L, d)
+        Pmu = np.einsum("lij,lj->li", self.P, self.mu)  # P_l mu_l, (L, d)
+        s = np.einsum("nli,ni->nl", PX, X) - X @ Pmu.T  # (N, L)
+        sp = np.maximum(s, 0.0)
+        V = np.einsum("ni,ij,nj->n", X, self.P0, X) + (sp * sp).sum(axis=1)
+        G = 2.0 * X @ self.P0 + 2.0 * np.einsum("nl,nli->ni", sp, 2.0 * PX - Pmu[None])
+        return V, G
+
+    def min_eigs(self) -> tuple[float, float]:
+        """Smallest eigenvalue of ``P_0`` (must be > 0) and of the ``P_l`` (must be >= 0; 0.0 when L = 0): the
+        structural part of the positivity proof."""
+        e0 = float(np.linalg.eigvalsh(self.P0).min())
+        el = float(np.linalg.eigvalsh(self.P).min()) if len(self.P) else 0.0
+        return e0, el
+
+
+def _unpack(theta: np.ndarray, d: int, L: int) -> WSAQF:
+    rows, cols = np.tril_indices(d)
+    n = len(rows)
+    L0 = np.zeros((d, d))
+    L0[rows, cols] = theta[:n]
+    L0[np.diag_indices(d)] = np.exp(L0[np.diag_indices(d)])
+    P0 = L0 @ L0.T
+    rest = theta[n:].reshape(L, n + d)
+    Ll = np.zeros((L, d, d))
+    Ll[:, rows, cols] = rest[:, :n]
+    return WSAQF(P0, Ll @ np.transpose(Ll, (0, 2, 1)), rest[:, n:].copy())
+
+
+def wsaqf_objective(V: WSAQF, Xn: np.ndarray, Vn: np.ndarray, rate: float) -> float:
+    """Squared velocity error the condition ``grad V . f <= -rate V`` forces on the samples (the distance from
+    each ``xdot_n`` to that half-space), relative to ``mean |xdot|^2``: as :func:`lfd.learn.lpvds.p_objective`."""
+    val, G = V.value_and_grad(Xn)
+    r = np.maximum((G * Vn).sum(axis=1) + rate * val, 0.0)
+    return float((r * r / np.maximum((G * G).sum(axis=1), 1e-300)).mean() / max(float((Vn * Vn).sum(axis=1).mean()),
+                                                                               1e-300))
+
+
+def fit_wsaqf(
+    Xn: np.ndarray,
+    Vn: np.ndarray,
+    *,
+    n_asym: int = 3,
+    rate: float = 0.0,
+    P0: np.ndarray | None = None,
+    n_starts: int = 3,
+    subsample: int = 300,
+    reg: float = 1e-3,
+    seed: int = 0,
+    max_iter: int = 150,
+) -> WSAQF:
+    """A WSAQF with ``n_asym`` asymmetric terms minimising :func:`wsaqf_objective` on the samples (normalised
+    units, positions relative to the target) plus ``reg`` times the squared parameters, by L-BFGS-B (numerical
+    gradient) from ``n_starts`` seeded starts (``P_0`` from ``P0`` or the identity, centres on training samples,
+    ``P_l = 0.25 I``) on at most ``subsample`` evenly spaced samples; the best fit is kept."""
+    from scipy.optimize import minimize
+
+    Xn, Vn = np.asarray(Xn, dtype=float), np.asarray(Vn, dtype=float)
+    N, d = Xn.shape
+    L = int(n_asym)
+    if L < 0:
+        raise InvalidInputError(f"n_asym: expected >= 0, got {n_asym}")
+    keep = (np.linalg.norm(Xn, axis=1) > 1e-3) & (np.linalg.norm(Vn, axis=1) > 1e-3)
+    Xk, Vk = Xn[keep], Vn[keep]
+    step = max(1, len(Xk) // int(subsample))
+    Xs, Vs = Xk[::step], Vk[::step]
+    rows, cols = np.tril_indices(d)
+    L0 = np.linalg.cholesky(P0 if P0 is not None else np.eye(d))
+    t0 = L0[rows, cols].copy()
+    t0[rows == cols] = np.log(np.diag(L0))
+    rng = np.random.default_rng(seed)
+
+    def J(theta: np.ndarray) -> float:
+        return wsaqf_objective(_unpack(theta, d, L), Xs, Vs, rate) + reg * float(theta[len(t0):] @ theta[len(t0):])
+
+    best, best_J = None, np.inf
+    for _ in range(max(1, int(n_starts))):
+        parts = [t0]
+        for _l in range(L):
+            lt = np.where(rows == cols, 0.5, 0.0)
+            parts.append(np.concatenate([lt, Xs[rng.integers(len(Xs))]]))
+        th = np.concatenate(parts)
+        res = minimize(J, th, method="L-BFGS-B", options={"maxiter": int(max_iter)})
+        if np.isfinite(res.fun) and res.fun < best_J:
+            best, best_J = res.x, float(res.fun)
+    assert best is not None
+    return _unpack(best, d, L)
+
+
+__all__ = ["WSAQF", "fit_wsaqf", "wsaqf_objective"]
