@@ -87,6 +87,53 @@ def wsaqf_objective(V: WSAQF, Xn: np.ndarray, Vn: np.ndarray, rate: float) -> fl
                                                                                1e-300))
 
 
+def _loss_grad(theta: np.ndarray, d: int, L: int, X: np.ndarray, Vv: np.ndarray, rate: float,
+               reg: float) -> tuple[float, np.ndarray]:
+    """:func:`wsaqf_objective` at ``_unpack(theta)`` plus ``reg |theta_asym|^2``, and its analytic gradient.
+
+    With ``r = max(0, G.v + rate V)``, ``q = |G|^2`` each term ``r^2 / q`` changes by ``w_V dV + w_G . dG``
+    (``w_V = 2 r rate / q``, ``w_G = 2 r v / q - 2 r^2 G / q^2``); ``dV``, ``dG`` are linear in ``dP_0``, ``dP_l``,
+    ``dmu_l`` (``ds_l = x^T dP_l (x - mu_l) - x^T P_l dmu_l``), then through the Cholesky factors."""
+    W = _unpack(theta, d, L)
+    N = len(X)
+    v2 = max(float((Vv * Vv).sum(axis=1).mean()), 1e-300)
+    PX = np.einsum("lij,nj->nli", W.P, X)
+    Pmu = np.einsum("lij,lj->li", W.P, W.mu)
+    s = np.einsum("nli,ni->nl", PX, X) - X @ Pmu.T
+    sp = np.maximum(s, 0.0)
+    Q = 2.0 * PX - Pmu[None]  # grad s_l, (N, L, d)
+    V = np.einsum("ni,ij,nj->n", X, W.P0, X) + (sp * sp).sum(axis=1)
+    G = 2.0 * X @ W.P0 + 2.0 * np.einsum("nl,nli->ni", sp, Q)
+    r = np.maximum((G * Vv).sum(axis=1) + rate * V, 0.0)
+    q = np.maximum((G * G).sum(axis=1), 1e-300)
+    rest = theta[d * (d + 1) // 2:]
+    f = float((r * r / q).mean() / v2 + reg * float(rest @ rest))
+    scale = 1.0 / (N * v2)
+    wV = 2.0 * r * rate / q * scale
+    wG = (2.0 * r / q)[:, None] * Vv - (2.0 * r * r / (q * q))[:, None] * G
+    wG *= scale
+    GP0 = (wV[:, None] * X).T @ X + 2.0 * wG.T @ X
+    GP0 = 0.5 * (GP0 + GP0.T)
+    c = 2.0 * sp * wV[:, None] + 2.0 * (s > 0) * np.einsum("ni,nli->nl", wG, Q)  # (N, L)
+    Xm = X[:, None, :] - W.mu[None]  # x - mu_l, (N, L, d)
+    GP = np.einsum("nl,ni,nlj->lij", c, X, Xm) + np.einsum("nl,ni,nlj->lij", 2.0 * sp, wG, X[:, None, :] + Xm)
+    GP = 0.5 * (GP + np.transpose(GP, (0, 2, 1)))
+    Gmu = -np.einsum("lij,lj->li", W.P, np.einsum("nl,ni->li", c, X) + np.einsum("nl,ni->li", 2.0 * sp, wG))
+    rows, cols = np.tril_indices(d)
+    diag = rows == cols
+    L0 = np.linalg.cholesky(W.P0)
+    g0 = (2.0 * GP0 @ L0)[rows, cols]
+    g0[diag] *= np.diag(L0)  # through exp of the log diagonal
+    n = len(rows)
+    Ll = theta[n:].reshape(L, n + d)[:, :n]
+    Lm = np.zeros((L, d, d))
+    Lm[:, rows, cols] = Ll
+    gl = (2.0 * GP @ Lm)[:, rows, cols]
+    g = np.concatenate([g0, np.concatenate([gl, Gmu], axis=1).ravel()]) if L else g0
+    g[n:] += 2.0 * reg * rest
+    return f, g
+
+
 def fit_wsaqf(
     Xn: np.ndarray,
     Vn: np.ndarray,
@@ -101,9 +148,9 @@ def fit_wsaqf(
     max_iter: int = 150,
 ) -> WSAQF:
     """A WSAQF with ``n_asym`` asymmetric terms minimising :func:`wsaqf_objective` on the samples (normalised
-    units, positions relative to the target) plus ``reg`` times the squared parameters, by L-BFGS-B (numerical
-    gradient) from ``n_starts`` seeded starts (``P_0`` from ``P0`` or the identity, centres on training samples,
-    ``P_l = 0.25 I``) on at most ``subsample`` evenly spaced samples; the best fit is kept."""
+    units, positions relative to the target) plus ``reg`` times the squared parameters, by L-BFGS-B (analytic
+    gradient, :func:`_loss_grad`) from ``n_starts`` seeded starts (``P_0`` from ``P0`` or the identity, centres
+    on training samples, ``P_l = 0.25 I``) on at most ``subsample`` evenly spaced samples; the best is kept."""
     from scipy.optimize import minimize
 
     Xn, Vn = np.asarray(Xn, dtype=float), np.asarray(Vn, dtype=float)
@@ -121,8 +168,8 @@ def fit_wsaqf(
     t0[rows == cols] = np.log(np.diag(L0))
     rng = np.random.default_rng(seed)
 
-    def J(theta: np.ndarray) -> float:
-        return wsaqf_objective(_unpack(theta, d, L), Xs, Vs, rate) + reg * float(theta[len(t0):] @ theta[len(t0):])
+    def J(theta: np.ndarray) -> tuple[float, np.ndarray]:
+        return _loss_grad(theta, d, L, Xs, Vs, rate, reg)
 
     best, best_J = None, np.inf
     for _ in range(max(1, int(n_starts))):
@@ -131,7 +178,7 @@ def fit_wsaqf(
             lt = np.where(rows == cols, 0.5, 0.0)
             parts.append(np.concatenate([lt, Xs[rng.integers(len(Xs))]]))
         th = np.concatenate(parts)
-        res = minimize(J, th, method="L-BFGS-B", options={"maxiter": int(max_iter)})
+        res = minimize(J, th, jac=True, method="L-BFGS-B", options={"maxiter": int(max_iter)})
         if np.isfinite(res.fun) and res.fun < best_J:
             best, best_J = res.x, float(res.fun)
     assert best is not None
