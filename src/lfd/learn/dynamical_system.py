@@ -181,7 +181,8 @@ def model_kind(path: str | Path) -> str:
 
 
 def load_ds(path: str | Path) -> DynamicalSystem:
-    """Open a SEDS (``lfd.seds/1``) or LPV-DS (``lfd.lpvds/1``) model file, stability checked.
+    """Open a SEDS (``lfd.seds/1``), LPV-DS (``lfd.lpvds/1``) or CLF-DS (``lfd.clfds/1``) model file, stability
+    checked.
 
     Files without a tag are read as SEDS (the layout older files have).
 
@@ -190,6 +191,8 @@ def load_ds(path: str | Path) -> DynamicalSystem:
         TrainingError: the stored model violates its stability condition.
     """
     from lfd.errors import DataFileError
+    from lfd.learn.clfds import SCHEMA as CLF_SCHEMA  # CLF-DS (WSAQF Lyapunov function): its own file tag
+    from lfd.learn.clfds import CLFDSModel
     from lfd.learn.lpvds import SCHEMA as LPV_SCHEMA
     from lfd.learn.lpvds import LPVDSModel
     from lfd.learn.seds import SCHEMA as SEDS_SCHEMA
@@ -201,10 +204,12 @@ def load_ds(path: str | Path) -> DynamicalSystem:
     kind = model_kind(path)
     if kind == LPV_SCHEMA:
         return LPVDSModel.load(path)
+    if kind == CLF_SCHEMA:
+        return CLFDSModel.load(path)
     if kind in (SEDS_SCHEMA, ""):
         return SEDSModel.load(path)
     raise DataFileError(f"{path}: model {kind!r} is not a dynamical system; expected one of "
-                        f"{[SEDS_SCHEMA, LPV_SCHEMA]}")
+                        f"{[SEDS_SCHEMA, LPV_SCHEMA, CLF_SCHEMA]}")
 
 
 __all__ = ["DynamicalSystem", "Rollout", "box_grid", "euler_rollout", "load_ds", "model_kind", "speed_ratio"]

@@ -121,10 +121,12 @@ def _loss_grad(theta: np.ndarray, d: int, L: int, X: np.ndarray, Vv: np.ndarray,
     Gmu = -np.einsum("lij,lj->li", W.P, np.einsum("nl,ni->li", c, X) + np.einsum("nl,ni->li", 2.0 * sp, wG))
     rows, cols = np.tril_indices(d)
     diag = rows == cols
-    L0 = np.linalg.cholesky(W.P0)
+    n = len(rows)
+    L0 = np.zeros((d, d))
+    L0[rows, cols] = theta[:n]
+    L0[np.diag_indices(d)] = np.exp(L0[np.diag_indices(d)])
     g0 = (2.0 * GP0 @ L0)[rows, cols]
     g0[diag] *= np.diag(L0)  # through exp of the log diagonal
-    n = len(rows)
     Ll = theta[n:].reshape(L, n + d)[:, :n]
     Lm = np.zeros((L, d, d))
     Lm[:, rows, cols] = Ll
@@ -171,6 +173,8 @@ def fit_wsaqf(
     def J(theta: np.ndarray) -> tuple[float, np.ndarray]:
         return _loss_grad(theta, d, L, Xs, Vs, rate, reg)
 
+    bounds = [(-4.0, 4.0) if r == c else (None, None) for r, c in zip(rows, cols, strict=True)]
+    bounds += [(None, None)] * (L * (len(rows) + d))
     best, best_J = None, np.inf
     for _ in range(max(1, int(n_starts))):
         parts = [t0]
@@ -178,7 +182,7 @@ def fit_wsaqf(
             lt = np.where(rows == cols, 0.5, 0.0)
             parts.append(np.concatenate([lt, Xs[rng.integers(len(Xs))]]))
         th = np.concatenate(parts)
-        res = minimize(J, th, jac=True, method="L-BFGS-B", options={"maxiter": int(max_iter)})
+        res = minimize(J, th, jac=True, method="L-BFGS-B", bounds=bounds, options={"maxiter": int(max_iter)})
         if np.isfinite(res.fun) and res.fun < best_J:
             best, best_J = res.x, float(res.fun)
     assert best is not None

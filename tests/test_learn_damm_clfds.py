@@ -1,0 +1,122 @@
+"""DAMM gating, WSAQF Lyapunov candidate, CLF-DS and the LASA split: properties checked on samples."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from lfd.learn.clfds import CLFDSModel, fit_clfds
+from lfd.learn.damm import fit_dp_mixture
+from lfd.learn.dynamical_system import box_grid, load_ds
+from lfd.learn.lyapunov_wsaqf import WSAQF, _loss_grad, fit_wsaqf
+
+
+def _spiral(n: int = 400) -> tuple[np.ndarray, np.ndarray]:
+    """A stroke that first moves away from the target then loops in: no quadratic V decreases along it."""
+    t = np.linspace(0.0, 1.0, n)
+    r = 10.0 * (1.0 - t) + 2.0 * np.sin(np.pi * t)
+    th = 4.0 * t
+    X = np.stack([r * np.cos(th), r * np.sin(th)], axis=1)
+    V = np.gradient(X, t / 10.0, axis=0)
+    V[-1] = 0.0
+    return X - X[-1], V
+
+
+def test_dp_mixture_infers_number_of_clusters():
+    rng = np.random.default_rng(0)
+    centres = np.array([[0.0, 0.0], [3.0, 0.0], [0.0, 3.0], [3.0, 3.0]])
+    Z = np.vstack([c + 0.3 * rng.standard_normal((80, 2)) for c in centres])
+    for truncation in (8, 24):  # the data, not the truncation, decide K
+        fit = fit_dp_mixture(Z, prior_scale=1.0, truncation=truncation, seed=1)
+        assert fit.mixture.n_components == 4
+        found = fit.mixture.means[np.argsort(fit.mixture.means @ [1.0, 10.0])]
+        assert np.allclose(found, centres, atol=0.15)
+
+
+def test_wsaqf_positive_and_only_critical_point_at_target():
+    rng = np.random.default_rng(2)
+    L = rng.standard_normal((3, 2, 2))
+    V = WSAQF(np.array([[2.0, 0.3], [0.3, 1.0]]), L @ np.transpose(L, (0, 2, 1)), rng.standard_normal((3, 2)) * 3)
+    X = box_grid(np.array([[-10.0, -10.0], [10.0, 10.0]]), 0.2, 61)
+    X = X[np.linalg.norm(X, axis=1) > 1e-9]
+    val, G = V.value_and_grad(X)
+    assert val.min() > 0 and V.value_and_grad(np.zeros((1, 2)))[0][0] == 0.0
+    assert np.all((X * G).sum(axis=1) > 0)  # x . grad V > 0: no other critical point
+    e = 1e-6  # gradient against central differences
+    num = np.stack([(V.value_and_grad(X + e * u)[0] - V.value_and_grad(X - e * u)[0]) / (2 * e)
+                    for u in np.eye(2)], axis=1)
+    assert np.allclose(num, G, rtol=1e-4, atol=1e-5 * np.abs(G).max())
+
+
+def test_wsaqf_loss_gradient_matches_finite_differences():
+    rng = np.random.default_rng(1)
+    X = rng.normal(size=(40, 2))
+    Vv = -X + 0.8 * rng.normal(size=(40, 2))
+    th = 0.7 * rng.normal(size=3 + 3 * 5)
+    _, g = _loss_grad(th, 2, 3, X, Vv, 0.05, 1e-3)
+    e = 1e-6
+    num = [(_loss_grad(th + e * u, 2, 3, X, Vv, 0.05, 1e-3)[0] - _loss_grad(th - e * u, 2, 3, X, Vv, 0.05, 1e-3)[0])
+           / (2 * e) for u in np.eye(len(th))]
+    assert np.allclose(num, g, atol=1e-8)
+
+
+def test_wsaqf_fit_beats_quadratic_where_the_motion_loops():
+    from lasa_data import LASA  # $LFD_LASA or ../shared/lasa; CI fails if missing
+    from lfd.io.demos import load_lasa, stack_demos
+    from lfd.learn.lyapunov_wsaqf import wsaqf_objective
+
+    X, V, _ = stack_demos([d.subsample(2) for d in load_lasa(LASA / "DoubleBendedLine.mat")][:4])
+    Xn, Vn = X / np.sqrt((X * X).sum(1).mean()), V / np.sqrt((V * V).sum(1).mean())
+    quad = fit_wsaqf(Xn, Vn, n_asym=0, rate=0.05)
+    rich = fit_wsaqf(Xn, Vn, n_asym=3, rate=0.05)
+    assert wsaqf_objective(rich, Xn, Vn, 0.05) < 0.5 * wsaqf_objective(quad, Xn, Vn, 0.05)
+
+
+@pytest.fixture(scope="module")
+def clf_fit():
+    X, V = _spiral()
+    att = np.array([1.0, -2.0])
+    return fit_clfds(X, V, attractor=att, seed=0), X, att
+
+
+def test_clfds_decreases_v_over_enlarged_box_and_arrives(clf_fit):
+    r, X, att = clf_fit
+    pts = box_grid(X + att, 0.2, 51)
+    pts = pts[np.linalg.norm(pts - att, axis=1) > 1e-6]
+    assert r.model.decrease_on(pts).max() <= 1e-8
+    rng = np.random.default_rng(3)
+    lo, hi = pts.min(axis=0), pts.max(axis=0)
+    ro = r.model.rollout(rng.uniform(lo, hi, (20, 2)), max_steps=20_000, tol=0.5, keep_paths=False)
+    assert ro.converged.all()
+    assert r.model.check_stability(points=pts) < 0
+
+
+def test_clfds_save_load_round_trip(clf_fit, tmp_path):
+    r, X, att = clf_fit
+    path = r.model.save(tmp_path / "m.h5")
+    m2 = load_ds(path)
+    assert isinstance(m2, CLFDSModel)
+    assert np.allclose(m2.velocity(X[::37] + att), r.model.velocity(X[::37] + att))
+
+
+def test_damm_lpvds_models_are_stable():
+    from lfd.learn.lpvds import fit_lpvds
+
+    X, V = _spiral()
+    r = fit_lpvds(X, V, gating="damm", seed=0)
+    assert r.K >= 2 and r.max_eig < 0
+    pts = box_grid(X, 0.2, 41)
+    vel = r.model.velocity(pts)
+    assert np.all(np.einsum("ij,jk,ik->i", pts, r.model.P, vel)[np.linalg.norm(pts, axis=1) > 1e-6] < 0)
+
+
+def test_multi_pattern_split_keeps_every_pattern():
+    from lfd.io.demos import make_demo
+    from lfd.io.lasa import pattern_groups, split_demos
+
+    t = np.linspace(0, 1, 20)
+    demos = [make_demo(t, np.outer(1 - t, s)) for s in ([10, 0], [10.5, 0.2], [9.8, 0], [-10, 0], [-10, 0.4])]
+    assert pattern_groups(demos) == [[0, 1, 2], [3, 4]]
+    train, test = split_demos(demos, multi_pattern=True)
+    assert len(train) == 3 and len(test) == 2
+    assert {round(float(d.pos[0, 0])) for d in train} == {10, -10}
