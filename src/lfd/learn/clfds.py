@@ -5,7 +5,9 @@
 with ``g(x) = sum_k h_k(x) A_k (x - x*)`` the mixture field (gating of :mod:`lfd.learn.damm` or BIC, A_k from
 the same convex solve as :mod:`lfd.learn.lpvds`, constrained only in stiffness: ``-m <= eig sym A'_k <= m``),
 ``V`` a :class:`lfd.learn.lyapunov_wsaqf.WSAQF` fitted so the demonstrations decrease it, ``rho`` a rate
-[1/s] and ``c(x) = min(1, max_speed / |...|)`` the speed cap. ``u`` is the smallest correction along
+[1/s] and ``c(x) = min(1, max_speed / |...|)`` the speed cap. Away from the data, ``g`` is blended into
+``-r x`` (:meth:`CLFDSModel.mixture_field`), a field that decreases any WSAQF since ``x . grad V > 0``.
+``u`` is the smallest correction along
 ``grad V`` that makes ``grad V . f <= -rho V`` (the projection of ``g`` onto that half-space, as in the
 control-Lyapunov-function correction of Khansari-Zadeh & Billard 2014), so wherever the data already
 decrease ``V`` the field is the mixture's own.
@@ -27,6 +29,7 @@ import numpy.typing as npt
 
 from lfd.errors import InvalidInputError, TrainingError
 from lfd.learn.dynamical_system import Rollout, box_grid, cap_speed, euler_rollout
+from lfd.learn.gmm import GaussianMixture
 from lfd.learn.gmr import GMR
 from lfd.learn.lyapunov_wsaqf import WSAQF, fit_wsaqf
 from lfd.validation import check_array, check_positive
@@ -34,6 +37,10 @@ from lfd.validation import check_array, check_positive
 SCHEMA = "lfd.clfds/1"
 #: Default number of asymmetric terms of the WSAQF.
 DEFAULT_N_ASYM = 3
+#: Default rate of the field away from the data, relative to the data's rate (0: off).
+DEFAULT_FAR_RATE = 1.0
+#: Default density level (relative to the median at the samples) below which the field turns to the target.
+DEFAULT_DENSITY_FLOOR = 1e-3
 #: Default decrease rate ``rho`` relative to the data's rate ``rms|xdot| / rms|x|``.
 DEFAULT_CLF_RATE = 0.05
 
@@ -53,7 +60,8 @@ class CLFDSModel:
 
     def __init__(self, priors: npt.ArrayLike, means: npt.ArrayLike, covariances: npt.ArrayLike, A: npt.ArrayLike,
                  lyapunov: WSAQF, rate: float, attractor: npt.ArrayLike | None = None,
-                 max_speed: float | None = None, metadata: dict[str, Any] | None = None) -> None:
+                 max_speed: float | None = None, metadata: dict[str, Any] | None = None, *,
+                 far_rate: float = 0.0, log_density_floor: float = -np.inf) -> None:
         mu = check_array(means, "means", (None, None))
         K, d = mu.shape
         self.priors = check_array(priors, "priors", (K,))
@@ -67,6 +75,11 @@ class CLFDSModel:
         self.attractor = np.zeros(d) if attractor is None else check_array(attractor, "attractor", (d,))
         self.max_speed = None if max_speed is None else check_positive(max_speed, "max_speed")
         self.metadata: dict[str, Any] = dict(metadata or {})
+        self.far_rate = float(far_rate)
+        self.log_density_floor = float(log_density_floor)
+        if self.far_rate < 0:
+            raise InvalidInputError(f"far_rate: expected >= 0, got {far_rate}")
+        self._gate = GaussianMixture(self.priors, mu, self.covariances)
         self.d, self.n_components = d, K
         joint_mu = np.concatenate([mu, np.einsum("kij,kj->ki", self.A, mu)], axis=1)
         AS = self.A @ self.covariances
@@ -77,9 +90,19 @@ class CLFDSModel:
         joint_cov[:, d:, d:] = AS @ np.transpose(self.A, (0, 2, 1)) + np.eye(d)
         self._gmr = GMR(self.priors, joint_mu, joint_cov, list(range(d)), list(range(d, 2 * d)))
 
+    def mixture_field(self, Xrel: np.ndarray) -> np.ndarray:
+        """The field before the correction, on positions relative to the attractor (N, d): the mixture's
+        ``sum_k h_k A_k x``, blended away from the data into ``-far_rate x`` with the weight
+        ``w = 1 / (1 + exp(log_density_floor - log p(x)))`` (``p`` the gating density)."""
+        g = self._gmr._mean(Xrel)
+        if self.far_rate > 0 and np.isfinite(self.log_density_floor):
+            w = 1.0 / (1.0 + np.exp(np.clip(self.log_density_floor - self._gate.score_samples(Xrel), -50, 50)))
+            g = w[:, None] * g - ((1.0 - w) * self.far_rate)[:, None] * Xrel
+        return g
+
     def _projected(self, Xrel: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """The corrected field before the speed cap ``g - u grad V``, and ``V``, ``grad V`` at ``Xrel`` (N, d)."""
-        g = self._gmr._mean(Xrel)
+        g = self.mixture_field(Xrel)
         V, G = self.lyapunov.value_and_grad(Xrel)
         gg = np.einsum("ij,ij->i", G, G)
         u = np.maximum(np.einsum("ij,ij->i", G, g) + self.rate * V, 0.0) / np.maximum(gg, 1e-300)
@@ -141,7 +164,8 @@ class CLFDSModel:
 
         max_eig = self.check_stability()
         attrs: dict[str, Any] = {"model": SCHEMA, "attractor": self.attractor, "d": self.d, "K": self.n_components,
-                                 "rate": self.rate, "max_eig": max_eig, "max_speed": self.max_speed}
+                                 "rate": self.rate, "max_eig": max_eig, "max_speed": self.max_speed,
+                                 "far_rate": self.far_rate, "log_density_floor": self.log_density_floor}
         for key, value in self.metadata.items():
             if key not in attrs and isinstance(value, str | int | float | bool | np.ndarray):
                 attrs[key] = value
@@ -166,11 +190,13 @@ class CLFDSModel:
         att = np.atleast_1d(attrs.pop("attractor"))
         vmax = attrs.pop("max_speed", None)
         rate = float(attrs.pop("rate"))
+        far = {"far_rate": float(attrs.pop("far_rate", 0.0)),
+               "log_density_floor": float(attrs.pop("log_density_floor", -np.inf))}
         P = data["P"].reshape(-1, *data["P0"].shape)
         mu = data["mu"].reshape(len(P), -1)
         try:
             model = cls(data["priors"], data["means"], data["covariances"], data["A"], WSAQF(data["P0"], P, mu),
-                        rate, att, None if vmax is None else float(vmax), attrs)
+                        rate, att, None if vmax is None else float(vmax), attrs, **far)
         except InvalidInputError as exc:
             raise DataFileError(f"{path}: {exc}") from None
         model.check_stability()
@@ -199,10 +225,13 @@ def fit_clfds(
     n_asym: int = DEFAULT_N_ASYM,
     rate: float = DEFAULT_CLF_RATE,
     max_rate: float = 10.0,
+    max_expansion: float | None = None,
     speed_factor: float | None = 1.5,
     tube: float = 0.05,
     n_tube: int = 2,
     attractor: npt.ArrayLike | None = None,
+    far_rate: float = DEFAULT_FAR_RATE,
+    density_floor: float = DEFAULT_DENSITY_FLOOR,
     damm_options: dict[str, Any] | None = None,
     wsaqf_options: dict[str, Any] | None = None,
 ) -> CLFDSResult:
@@ -212,7 +241,10 @@ def fit_clfds(
     by :func:`lfd.learn.lyapunov_wsaqf.fit_wsaqf` from the P-QLF ``P`` (:func:`lfd.learn.lpvds.fit_p`); the A_k
     by :func:`lfd.learn.lpvds.solve_dynamics` on the samples and a tube of virtual samples (``tube``, as in
     :func:`lfd.learn.lpvds.fit_lpvds`), with only the stiffness bound ``max_rate`` (relative); ``rate``: rho
-    relative to the data's rate; ``speed_factor``: cap as a multiple of the fastest training speed;
+    relative to the data's rate; ``max_expansion``: upper bound on the eigenvalues of ``sym A_k`` (relative; default
+    ``max_rate``; 0: every A_k non-expanding); ``speed_factor``: cap as a multiple of the fastest training speed;
+    ``far_rate``, ``density_floor``: away from the data (gating density below ``density_floor`` times its median
+    at the samples) the field turns into ``-far_rate r x`` (``r`` the data's rate; 0: off);
     ``damm_options`` / ``wsaqf_options``: keyword arguments of the gating and of the WSAQF fit.
     """
     from lfd.learn.lpvds import _scales, fit_gating, fit_p, solve_dynamics
@@ -234,7 +266,10 @@ def fit_clfds(
         E = rng.standard_normal((int(n_tube), n, d)) * tube
         Xs = np.vstack([Xn, *(Xn + e for e in E)])
         Vs = np.vstack([Vn, *(Vn - e for e in E)])
-    An, _ = solve_dynamics(Xs, Vs, gmm.predict_proba(Xs), np.eye(d), -m, m, m)
+    grow = m if max_expansion is None else float(max_expansion)
+    if not -m <= grow:
+        raise InvalidInputError(f"max_expansion: expected >= -max_rate ({-m}), got {max_expansion}")
+    An, _ = solve_dynamics(Xs, Vs, gmm.predict_proba(Xs), np.eye(d), -grow, m, m)
     # Back to data units: V(x) = V_n(x / sx) is a WSAQF with P0 / sx^2, P_l / sx^2 and mu_l sx.
     Vd = WSAQF(V.P0 / sx ** 2, V.P / sx ** 2, V.mu * sx)
     vmax = None if speed_factor is None else check_positive(speed_factor, "speed_factor") * float(
@@ -245,11 +280,14 @@ def fit_clfds(
 
     meta = {"gating": gating, "seed": int(seed), "time_s": elapsed, "n_asym": int(n_asym), "scale_x": sx,
             "scale_v": sv}
+    floor = -np.inf
+    if far_rate > 0 and density_floor > 0:  # log of density_floor times the median density at the samples
+        floor = float(np.median(gmm.score_samples(Xn)) + np.log(density_floor) - d * np.log(sx))
     model = CLFDSModel(gmm.priors, sx * gmm.means, sx * sx * gmm.covariances, (sv / sx) * An, Vd, rho * sv / sx,
-                       att, vmax, meta)
+                       att, vmax, meta, far_rate=far_rate * sv / sx, log_density_floor=floor)
     model.check_stability(points=box_grid(X + att, 0.2, 41))
     v = model.velocity(X + att)
-    g = model._gmr._mean(X)
+    g = model.mixture_field(X)
     rmse = float(np.sqrt(((v - Xd) ** 2).mean(axis=1)).mean())
     corrected = float(np.mean(np.linalg.norm(v - cap_speed(g.copy(), vmax), axis=1) > 1e-9 * sv))
     return CLFDSResult(model, gmm.n_components, elapsed, rmse, corrected, wsaqf_objective(V, Xn, Vn, rho))
