@@ -42,7 +42,7 @@ DEFAULT_FAR_RATE = 1.0
 #: Default density level (relative to the median at the samples) below which the field turns to the target.
 DEFAULT_DENSITY_FLOOR = 1e-3
 #: Default decrease rate ``rho`` relative to the data's rate ``rms|xdot| / rms|x|``.
-DEFAULT_CLF_RATE = 0.05
+DEFAULT_CLF_RATE = 0.1
 
 
 class CLFDSModel:
