@@ -67,8 +67,8 @@ def test_wsaqf_fit_beats_quadratic_where_the_motion_loops():
 
     X, V, _ = stack_demos([d.subsample(2) for d in load_lasa(LASA / "DoubleBendedLine.mat")][:4])
     Xn, Vn = X / np.sqrt((X * X).sum(1).mean()), V / np.sqrt((V * V).sum(1).mean())
-    quad = fit_wsaqf(Xn, Vn, n_asym=0, rate=0.05)
-    rich = fit_wsaqf(Xn, Vn, n_asym=3, rate=0.05)
+    quad = fit_wsaqf(Xn, Vn, n_asym=0, rate=0.05, n_starts=1)
+    rich = fit_wsaqf(Xn, Vn, n_asym=3, rate=0.05, n_starts=1)
     assert wsaqf_objective(rich, Xn, Vn, 0.05) < 0.5 * wsaqf_objective(quad, Xn, Vn, 0.05)
 
 
@@ -120,3 +120,16 @@ def test_multi_pattern_split_keeps_every_pattern():
     train, test = split_demos(demos, multi_pattern=True)
     assert len(train) == 3 and len(test) == 2
     assert {round(float(d.pos[0, 0])) for d in train} == {10, -10}
+
+
+def test_clfds_in_3d_decreases_v_and_arrives():
+    t = np.linspace(0.0, 1.0, 300)
+    X = np.stack([np.cos(5 * t) * (1 - t), np.sin(5 * t) * (1 - t), 0.5 * (1 - t) ** 2], axis=1) * 0.3
+    V = np.gradient(X, t * 4.0, axis=0)
+    X, V = X - X[-1], np.vstack([V[:-1], np.zeros((1, 3))])
+    r = fit_clfds(X, V, seed=0)
+    pts = box_grid(X, 0.2, 15)
+    pts = pts[np.linalg.norm(pts, axis=1) > 1e-6]
+    assert r.model.decrease_on(pts).max() <= 1e-8
+    ro = r.model.rollout(pts[::97], max_steps=20_000, tol=0.01, keep_paths=False)
+    assert ro.converged.all()
