@@ -1,19 +1,19 @@
 """CLF-DS: an LPV-DS whose stability comes from a richer Lyapunov function than one quadratic.
 
-    f(x) = c(x) (g(x) - u(x) grad V(x)),   u(x) = max(0, grad V . g + rho V) / |grad V|^2,
+    f(x) = c(x) (g(x) - u(x) grad V(x)),   u(x) = max(0, grad V . g + rho |x| |grad V|) / |grad V|^2,
 
 with ``g(x) = sum_k h_k(x) A_k (x - x*)`` the mixture field (gating of :mod:`lfd.learn.damm` or BIC, A_k from
 the same convex solve as :mod:`lfd.learn.lpvds`, constrained only in stiffness: ``-m <= eig sym A'_k <= m``),
 ``V`` a :class:`lfd.learn.lyapunov_wsaqf.WSAQF` fitted so the demonstrations decrease it, ``rho`` a rate
 [1/s] and ``c(x) = min(1, max_speed / |...|)`` the speed cap. Away from the data, ``g`` is blended into
 ``-r x`` (:meth:`CLFDSModel.mixture_field`), a field that decreases any WSAQF since ``x . grad V > 0``.
-``u`` is the smallest correction along
-``grad V`` that makes ``grad V . f <= -rho V`` (the projection of ``g`` onto that half-space, as in the
-control-Lyapunov-function correction of Khansari-Zadeh & Billard 2014), so wherever the data already
+``u`` is the smallest correction along ``grad V`` that makes ``grad V . f <= -rho |x| |grad V|`` (the speed
+down V's gradient at least ``rho |x|``): the projection of ``g`` onto that half-space, as in the
+control-Lyapunov-function correction of Khansari-Zadeh & Billard 2014, so wherever the data already
 decrease ``V`` the field is the mixture's own.
 
-Guarantee: ``dV/dt = c grad V . (g - u grad V) <= -c rho V < 0`` for every ``x != x*``; with ``V`` positive
-definite, radially unbounded and with no critical point but the target (WSAQF properties), the target is
+Guarantee: ``dV/dt = c grad V . (g - u grad V) <= -c rho |x| |grad V| < 0`` for every ``x != x*``; with ``V``
+positive definite, radially unbounded and with no critical point but the target (WSAQF properties), the target is
 globally asymptotically stable. ``f`` is continuous (``u`` and ``grad V`` are) and ``f(x*) = 0``.
 """
 
@@ -42,7 +42,7 @@ DEFAULT_FAR_RATE = 1.0
 #: Default density level (relative to the median at the samples) below which the field turns to the target.
 DEFAULT_DENSITY_FLOOR = 1e-3
 #: Default decrease rate ``rho`` relative to the data's rate ``rms|xdot| / rms|x|``.
-DEFAULT_CLF_RATE = 0.1
+DEFAULT_CLF_RATE = 0.03
 
 
 class CLFDSModel:
@@ -105,7 +105,8 @@ class CLFDSModel:
         g = self.mixture_field(Xrel)
         V, G = self.lyapunov.value_and_grad(Xrel)
         gg = np.einsum("ij,ij->i", G, G)
-        u = np.maximum(np.einsum("ij,ij->i", G, g) + self.rate * V, 0.0) / np.maximum(gg, 1e-300)
+        need = self.rate * np.sqrt(np.einsum("ij,ij->i", Xrel, Xrel) * gg)
+        u = np.maximum(np.einsum("ij,ij->i", G, g) + need, 0.0) / np.maximum(gg, 1e-300)
         return g - u[:, None] * G, V, G
 
     def _field(self, Xrel: np.ndarray) -> np.ndarray:
@@ -127,13 +128,15 @@ class CLFDSModel:
         return euler_rollout(self._field, self.attractor, x0, dt, max_steps, tol, keep_paths)
 
     def decrease_on(self, X: npt.ArrayLike) -> np.ndarray:
-        """``(grad V . f + c rho V) / V`` at positions ``X`` (N, d) (data frame, off the target), ``c`` the speed
+        """``(grad V . f + c rho |x| |grad V|) / (|x| |grad V|)`` at positions ``X`` (N, d) (data frame, off the
+        target), ``c`` the speed
         cap's factor: <= 0 (up to rounding) is the condition the construction guarantees."""
         X = check_array(X, "X", (None, self.d))
         h, V, G = self._projected(X - self.attractor)
         f = cap_speed(h.copy(), self.max_speed)
         c = np.linalg.norm(f, axis=1) / np.maximum(np.linalg.norm(h, axis=1), 1e-300)
-        return (np.einsum("ij,ij->i", G, f) + c * self.rate * V) / np.maximum(V, 1e-300)
+        scale = np.maximum(np.linalg.norm(X - self.attractor, axis=1) * np.linalg.norm(G, axis=1), 1e-300)
+        return np.einsum("ij,ij->i", G, f) / scale + c * self.rate
 
     def check_stability(self, raise_on_fail: bool = True, points: npt.ArrayLike | None = None) -> float:
         """``-rho`` when V's structure holds (P_0 > 0, P_l >= 0) and the decrease condition holds on ``points``

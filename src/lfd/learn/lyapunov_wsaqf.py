@@ -79,10 +79,11 @@ def _unpack(theta: np.ndarray, d: int, L: int) -> WSAQF:
 
 
 def wsaqf_objective(V: WSAQF, Xn: np.ndarray, Vn: np.ndarray, rate: float) -> float:
-    """Squared velocity error the condition ``grad V . f <= -rate V`` forces on the samples (the distance from
-    each ``xdot_n`` to that half-space), relative to ``mean |xdot|^2``: as :func:`lfd.learn.lpvds.p_objective`."""
-    val, G = V.value_and_grad(Xn)
-    r = np.maximum((G * Vn).sum(axis=1) + rate * val, 0.0)
+    """Squared velocity error the condition ``grad V . f <= -rate |x| |grad V|`` forces on the samples (the
+    distance from each ``xdot_n`` to that half-space), relative to ``mean |xdot|^2``, as
+    :func:`lfd.learn.lpvds.p_objective`."""
+    _, G = V.value_and_grad(Xn)
+    r = np.maximum((G * Vn).sum(axis=1) + rate * np.linalg.norm(Xn, axis=1) * np.linalg.norm(G, axis=1), 0.0)
     return float((r * r / np.maximum((G * G).sum(axis=1), 1e-300)).mean() / max(float((Vn * Vn).sum(axis=1).mean()),
                                                                                1e-300))
 
@@ -91,8 +92,8 @@ def _loss_grad(theta: np.ndarray, d: int, L: int, X: np.ndarray, Vv: np.ndarray,
                reg: float) -> tuple[float, np.ndarray]:
     """:func:`wsaqf_objective` at ``_unpack(theta)`` plus ``reg |theta_asym|^2``, and its analytic gradient.
 
-    With ``r = max(0, G.v + rate V)``, ``q = |G|^2`` each term ``r^2 / q`` changes by ``w_V dV + w_G . dG``
-    (``w_V = 2 r rate / q``, ``w_G = 2 r v / q - 2 r^2 G / q^2``); ``dV``, ``dG`` are linear in ``dP_0``, ``dP_l``,
+    With ``r = max(0, G.v + rate |x| |G|)``, ``q = |G|^2`` each term ``r^2 / q`` changes by ``w_G . dG``
+    (``w_G = 2 r (v + rate |x| G / |G|) / q - 2 r^2 G / q^2``); ``dV``, ``dG`` are linear in ``dP_0``, ``dP_l``,
     ``dmu_l`` (``ds_l = x^T dP_l (x - mu_l) - x^T P_l dmu_l``), then through the Cholesky factors."""
     W = _unpack(theta, d, L)
     N = len(X)
@@ -102,15 +103,15 @@ def _loss_grad(theta: np.ndarray, d: int, L: int, X: np.ndarray, Vv: np.ndarray,
     s = np.einsum("nli,ni->nl", PX, X) - X @ Pmu.T
     sp = np.maximum(s, 0.0)
     Q = 2.0 * PX - Pmu[None]  # grad s_l, (N, L, d)
-    V = np.einsum("ni,ij,nj->n", X, W.P0, X) + (sp * sp).sum(axis=1)
     G = 2.0 * X @ W.P0 + 2.0 * np.einsum("nl,nli->ni", sp, Q)
-    r = np.maximum((G * Vv).sum(axis=1) + rate * V, 0.0)
     q = np.maximum((G * G).sum(axis=1), 1e-300)
+    xn = np.linalg.norm(X, axis=1)
+    r = np.maximum((G * Vv).sum(axis=1) + rate * xn * np.sqrt(q), 0.0)
     rest = theta[d * (d + 1) // 2:]
     f = float((r * r / q).mean() / v2 + reg * float(rest @ rest))
     scale = 1.0 / (N * v2)
-    wV = 2.0 * r * rate / q * scale
-    wG = (2.0 * r / q)[:, None] * Vv - (2.0 * r * r / (q * q))[:, None] * G
+    wV = np.zeros(N)  # V itself does not enter the condition, only grad V
+    wG = (2.0 * r / q)[:, None] * (Vv + (rate * xn / np.sqrt(q))[:, None] * G) - (2.0 * r * r / (q * q))[:, None] * G
     wG *= scale
     GP0 = (wV[:, None] * X).T @ X + 2.0 * wG.T @ X
     GP0 = 0.5 * (GP0 + GP0.T)
@@ -148,11 +149,17 @@ def fit_wsaqf(
     reg: float = 1e-3,
     seed: int = 0,
     max_iter: int = 150,
+    fit_p0: bool = True,
 ) -> WSAQF:
     """A WSAQF with ``n_asym`` asymmetric terms minimising :func:`wsaqf_objective` on the samples (normalised
     units, positions relative to the target) plus ``reg`` times the squared parameters, by L-BFGS-B (analytic
     gradient, :func:`_loss_grad`) from ``n_starts`` seeded starts (``P_0`` from ``P0`` or the identity, centres
-    on training samples, ``P_l = 0.25 I``) on at most ``subsample`` evenly spaced samples; the best is kept."""
+    on training samples, ``P_l = 0.25 I``) on at most ``subsample`` evenly spaced samples; the best is kept.
+
+    ``fit_p0``: optimise ``P_0`` too (default; log diagonal of its factor in [-4, 4]); False: ``P_0`` stays at
+    ``P0``. The condition is ``grad V . f <= -rate |x| |grad V|`` (the speed down V's gradient at least ``rate
+    |x|``), which does not depend on V's scale: with ``-rate V`` instead, a ``P_0`` shrunk towards singular made
+    ``V`` so small along a stroke that the decay it guaranteed left rollouts crawling there."""
     from scipy.optimize import minimize
 
     Xn, Vn = np.asarray(Xn, dtype=float), np.asarray(Vn, dtype=float)
@@ -173,7 +180,11 @@ def fit_wsaqf(
     def J(theta: np.ndarray) -> tuple[float, np.ndarray]:
         return _loss_grad(theta, d, L, Xs, Vs, rate, reg)
 
-    bounds = [(-4.0, 4.0) if r == c else (None, None) for r, c in zip(rows, cols, strict=True)]
+    if fit_p0:
+        bounds: list[tuple[float | None, float | None]] = [
+            (-4.0, 4.0) if r == c else (None, None) for r, c in zip(rows, cols, strict=True)]
+    else:  # P_0 held at its start (equal bounds)
+        bounds = [(float(t), float(t)) for t in t0]
     bounds += [(None, None)] * (L * (len(rows) + d))
     best, best_J = None, np.inf
     for _ in range(max(1, int(n_starts))):
