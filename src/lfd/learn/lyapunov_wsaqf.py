@@ -150,13 +150,15 @@ def fit_wsaqf(
     seed: int = 0,
     max_iter: int = 150,
     fit_p0: bool = True,
+    p0_range: float | None = None,
 ) -> WSAQF:
     """A WSAQF with ``n_asym`` asymmetric terms minimising :func:`wsaqf_objective` on the samples (normalised
     units, positions relative to the target) plus ``reg`` times the squared parameters, by L-BFGS-B (analytic
     gradient, :func:`_loss_grad`) from ``n_starts`` seeded starts (``P_0`` from ``P0`` or the identity, centres
     on training samples, ``P_l = 0.25 I``) on at most ``subsample`` evenly spaced samples; the best is kept.
 
-    ``fit_p0``: optimise ``P_0`` too (default; log diagonal of its factor in [-4, 4]); False: ``P_0`` stays at
+    ``fit_p0``: optimise ``P_0`` too (default; log diagonal of its factor in [-4, 4], or with ``p0_range`` every
+    entry of the factor (log diagonal, off-diagonal) within ``p0_range`` of the start's); False: ``P_0`` stays at
     ``P0``. The condition is ``grad V . f <= -rate |x| |grad V|`` (the speed down V's gradient at least ``rate
     |x|``), which does not depend on V's scale: with ``-rate V`` instead, a ``P_0`` shrunk towards singular made
     ``V`` so small along a stroke that the decay it guaranteed left rollouts crawling there."""
@@ -180,9 +182,10 @@ def fit_wsaqf(
     def J(theta: np.ndarray) -> tuple[float, np.ndarray]:
         return _loss_grad(theta, d, L, Xs, Vs, rate, reg)
 
-    if fit_p0:
-        bounds: list[tuple[float | None, float | None]] = [
-            (-4.0, 4.0) if r == c else (None, None) for r, c in zip(rows, cols, strict=True)]
+    if fit_p0 and p0_range is not None:  # every entry of P_0's factor within p0_range of the start's
+        bounds: list[tuple[float | None, float | None]] = [(float(t) - p0_range, float(t) + p0_range) for t in t0]
+    elif fit_p0:
+        bounds = [(-4.0, 4.0) if r == c else (None, None) for r, c in zip(rows, cols, strict=True)]
     else:  # P_0 held at its start (equal bounds)
         bounds = [(float(t), float(t)) for t in t0]
     bounds += [(None, None)] * (L * (len(rows) + d))
