@@ -20,16 +20,17 @@ def _line_demos(n: int = 3, T: int = 60) -> tuple[np.ndarray, np.ndarray, np.nda
 
 
 def test_every_method_is_a_registered_learner_and_a_typo_names_them_all():
-    assert set(METHODS) == {"seds", "lpvds"} == set(LEARNERS)
-    with pytest.raises(InvalidInputError, match=r"Available methods: \['seds', 'lpvds'\]"):
+    assert set(METHODS) == {"seds", "lpvds", "clfds"} == set(LEARNERS)
+    with pytest.raises(InvalidInputError, match=r"Available methods: \['seds', 'lpvds', 'clfds'\]"):
         get_learner("gmr")
 
 
-@pytest.mark.parametrize("method", ["seds", "lpvds"])
+@pytest.mark.parametrize("method", ["seds", "lpvds", "clfds"])
 def test_fit_ds_returns_a_stable_model_that_round_trips_through_load_ds(method, tmp_path):
     X, Xd, att = _line_demos()
     fit = fit_ds(method, X, Xd, att, DSTrainOptions(K=2, max_iter=40))
-    assert fit.method == method and fit.K == 2 and fit.metrics["method"] == method
+    assert fit.method == method and fit.metrics["method"] == method
+    assert fit.K == 2 or method == "clfds"  # CLF-DS infers K in its gating
     assert fit.model.check_stability(raise_on_fail=False) < 0
     path = fit.model.save(tmp_path / "m.h5")
     assert is_ds_file(path)
@@ -67,4 +68,4 @@ def test_a_new_model_kind_registers_by_its_file_tag(tmp_path):
         dynamical_system._DS_KINDS.pop("test.toy/1")
     with pytest.raises(DataFileError, match="not a dynamical system"):
         load_ds(path)
-    assert {"lfd.seds/1", "lfd.lpvds/1"} <= set(ds_kinds())
+    assert {"lfd.seds/1", "lfd.lpvds/1", "lfd.clfds/1"} <= set(ds_kinds())

@@ -27,7 +27,8 @@ DEFAULT_MAX_RATE, DEFAULT_SPEED_FACTOR, DEFAULT_DIRECTION_WEIGHT = 10.0, 1.5, 0.
 def train_seds(
     demos: Annotated[list[Path], typer.Option("--demos", help="demonstration files or folders (.mat/.h5/.csv)")],
     method: Annotated[str, typer.Option(help="seds (GMM over [x; xdot], A_k + A_k^T < 0) | lpvds (LPV-DS with a "
-                                        "learned Lyapunov matrix P, A_k^T P + P A_k < 0)")] = "seds",
+                                        "learned Lyapunov matrix P, A_k^T P + P A_k < 0) | clfds (a mixture field "
+                                        "corrected to decrease a learned WSAQF Lyapunov function)")] = "seds",
     K: Annotated[int | None, typer.Option("--K", help="number of Gaussians (default: --select-k bic)")] = None,
     select_k: Annotated[str, typer.Option("--select-k", help="criterion when --K is not given: bic|aic")] = "bic",
     objective: Annotated[str, typer.Option(help="mse|likelihood")] = "mse",
@@ -43,7 +44,9 @@ def train_seds(
     trim_rest: Annotated[float | None, typer.Option(
         "--trim-rest", help="drop each demo's resting start/end: samples before its speed first exceeds, "
         "and after it last exceeds, this fraction of its peak speed (the final sample is kept)")] = None,
-    gating: Annotated[str, typer.Option(help="lpvds: gating GMM on positions + heading (pc) or positions (em)")] = "pc",
+    gating: Annotated[str | None, typer.Option(
+        help="lpvds/clfds: gating mixture on positions + heading (pc), positions (em), or a Dirichlet-process "
+        "mixture over position and heading with K inferred (damm) [default: pc for lpvds, damm for clfds]")] = None,
     max_rate: Annotated[float, typer.Option("--max-rate", help="lpvds: stiffness bound relative to the data's rate "
                                             "rms|xdot| / rms|x|")] = DEFAULT_MAX_RATE,
     speed_factor: Annotated[float | None, typer.Option(

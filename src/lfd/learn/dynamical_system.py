@@ -170,7 +170,7 @@ def speed_ratio(model: DynamicalSystem, points: npt.ArrayLike, demo_speeds: npt.
 
 #: The modules that define the shipped DS model kinds; each registers its classes with :func:`register_ds`
 #: when imported. A new kind adds its module here (and decorates its class).
-BUILTIN_DS_MODULES = ("lfd.learn.seds", "lfd.learn.lpvds")
+BUILTIN_DS_MODULES = ("lfd.learn.seds", "lfd.learn.lpvds", "lfd.learn.clfds")
 #: The kind of a model file without a ``model`` tag (the layout older SEDS files have).
 UNTAGGED_DS_TAG = "lfd.seds/1"
 
@@ -225,7 +225,8 @@ def is_ds_file(path: str | Path) -> bool:
 
 
 def load_ds(path: str | Path) -> DynamicalSystem:
-    """Open any registered DS model file (SEDS ``lfd.seds/1``, LPV-DS ``lfd.lpvds/1``, ...), stability checked.
+    """Open any registered DS model file (SEDS ``lfd.seds/1``, LPV-DS ``lfd.lpvds/1``, CLF-DS ``lfd.clfds/1``),
+    stability checked.
 
     Files without a tag are read as :data:`UNTAGGED_DS_TAG` (the layout older files have).
 

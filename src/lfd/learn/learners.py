@@ -36,8 +36,9 @@ class DSTrainOptions:
         select_k: ``bic`` or ``aic``.
         objective, max_iter, trials: SEDS's objective (``mse`` / ``likelihood``), L-BFGS iterations and random
             initialisations (the best is kept).
-        gating, max_rate, direction_weight: LPV-DS's gating GMM (``pc`` positions + heading, ``em`` positions),
-            stiffness bound (relative) and heading weight of the ``pc`` gating.
+        gating, max_rate, direction_weight: the gating mixture of LPV-DS and CLF-DS (``pc`` positions + heading,
+            ``em`` positions, ``damm`` a Dirichlet-process mixture over position and heading with K inferred;
+            None: LPV-DS ``pc``, CLF-DS ``damm``), the stiffness bound (relative) and the heading weight of ``pc``.
     """
 
     K: int | None = None
@@ -49,7 +50,7 @@ class DSTrainOptions:
     objective: str = "mse"
     max_iter: int = 300
     trials: int = 1
-    gating: str = "pc"
+    gating: str | None = None
     max_rate: float = 10.0
     direction_weight: float = 0.5
 
@@ -158,7 +159,8 @@ class LPVDSLearner:
         _check_common(options)
         if options.select_k != "bic":
             raise InvalidInputError(f"--select-k: --method lpvds chooses K by bic only, got {options.select_k!r}")
-        check_choice(options.gating, GATINGS, "--gating", plural="gatings")
+        if options.gating is not None:
+            check_choice(options.gating, GATINGS, "--gating", plural="gatings")
         for name, val in (("--max-rate", options.max_rate), ("--direction-weight", options.direction_weight)):
             if not val > 0:
                 raise InvalidInputError(f"{name}: expected a positive number, got {val}")
@@ -169,11 +171,12 @@ class LPVDSLearner:
 
         o = options
         speed_factor = DEFAULT_SPEED_FACTOR if o.speed_factor is None else o.speed_factor
-        r = fit_lpvds(X, Xd, o.K, gating=o.gating, seed=o.seed, margin=o.margin, min_rate=o.min_rate,
+        gating = o.gating or "pc"
+        r = fit_lpvds(X, Xd, o.K, gating=gating, seed=o.seed, margin=o.margin, min_rate=o.min_rate,
                       max_rate=o.max_rate, speed_factor=speed_factor or None, direction_weight=o.direction_weight,
                       attractor=attractor)
         model = r.model
-        metrics = {"method": self.name, "K": r.K, "gating": o.gating, "seed": o.seed, "rmse_train": r.rmse,
+        metrics = {"method": self.name, "K": r.K, "gating": gating, "seed": o.seed, "rmse_train": r.rmse,
                    "time_s": r.time_s, "max_eig": r.max_eig, "margin": o.margin, "min_rate": o.min_rate,
                    "contraction_rate_per_s": r.contraction_rate, "max_rate": o.max_rate,
                    "stiffness_bound_per_s": r.stiffness_bound, "speed_factor": speed_factor,
@@ -185,8 +188,48 @@ class LPVDSLearner:
         return DSFit(self.name, model, r.K, metrics, summary)
 
 
+class CLFDSLearner:
+    """CLF-DS: a mixture field (the gating, by default a Dirichlet-process mixture with K inferred, and A_k from
+    LPV-DS's convex solve) corrected so that a learned weighted sum of asymmetric quadratics (WSAQF) decreases
+    everywhere (:func:`lfd.learn.clfds.fit_clfds`). ``K``, ``margin`` and ``min_rate`` are not used: the number of
+    components comes from the gating, the decrease rate from the CLF."""
+
+    name = "clfds"
+    label = "CLF-DS"
+
+    def check(self, options: DSTrainOptions) -> None:
+        from lfd.learn.lpvds import GATINGS
+
+        _check_common(options)
+        if options.gating is not None:
+            check_choice(options.gating, GATINGS, "--gating", plural="gatings")
+        if not options.max_rate > 0:
+            raise InvalidInputError(f"--max-rate: expected a positive number, got {options.max_rate}")
+
+    def fit(self, X: np.ndarray, Xd: np.ndarray, attractor: np.ndarray, options: DSTrainOptions, *,
+            report: Report | None = None) -> DSFit:
+        from lfd.learn.clfds import fit_clfds
+        from lfd.learn.lpvds import DEFAULT_SPEED_FACTOR
+
+        o = options
+        speed_factor = DEFAULT_SPEED_FACTOR if o.speed_factor is None else o.speed_factor
+        gating = o.gating or "damm"
+        r = fit_clfds(X, Xd, gating=gating, seed=o.seed, max_rate=o.max_rate, speed_factor=speed_factor or None,
+                      attractor=attractor)
+        model = r.model
+        max_eig = model.check_stability(raise_on_fail=False)
+        metrics = {"method": self.name, "K": r.K, "gating": gating, "seed": o.seed, "rmse_train": r.rmse,
+                   "time_s": r.time_s, "max_eig": max_eig, "corrected_fraction": r.corrected_fraction,
+                   "max_rate": o.max_rate, "speed_factor": speed_factor, "max_speed": model.max_speed}
+        summary = (f"CLF-DS K = {r.K} ({gating} gating): rmse {r.rmse:.4g}, field corrected on "
+                   f"{r.corrected_fraction * 100:.0f} % of the samples, stability value {max_eig:.4g}, "
+                   f"time {r.time_s:.2f}s")
+        return DSFit(self.name, model, r.K, metrics, summary)
+
+
 #: The learners by method name (``lfd train-seds --method``).
-LEARNERS: dict[str, DSLearner] = {learner.name: learner for learner in (SEDSLearner(), LPVDSLearner())}
+LEARNERS: dict[str, DSLearner] = {learner.name: learner for learner in (SEDSLearner(), LPVDSLearner(),
+                                                                         CLFDSLearner())}
 #: The method names, in the order the CLI lists them.
 METHODS = tuple(LEARNERS)
 
@@ -204,5 +247,5 @@ def fit_ds(method: str, X: np.ndarray, Xd: np.ndarray, attractor: np.ndarray, op
     return learner.fit(X, Xd, attractor, options, report=report)
 
 
-__all__ = ["LEARNERS", "METHODS", "DSFit", "DSLearner", "DSTrainOptions", "LPVDSLearner", "SEDSLearner", "fit_ds",
-           "get_learner"]
+__all__ = ["LEARNERS", "METHODS", "CLFDSLearner", "DSFit", "DSLearner", "DSTrainOptions", "LPVDSLearner",
+           "SEDSLearner", "fit_ds", "get_learner"]
