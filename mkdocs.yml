@@ -46,6 +46,7 @@ nav:
       - Gymnasium environment: ur10/env.md
   - Learning:
       - LASA benchmark: learning/lasa.md
+      - "Past the 2024 state of the art: DAMM gating and CLF-DS": learning/lasa-damm.md
   - Results:
       - Overview: results/index.md
       - Foundation and GMR: results/foundation.md
