@@ -33,3 +33,14 @@ def test_demo_runs_end_to_end(tmp_path):
     video = probe_video(tmp_path / "run_pick" / "video.mp4")
     assert video.codec == "h264" and video.frames >= 25  # at least a second of the DS run
     assert metrics["tower_blocks_stacked"] >= 1 and (tmp_path / "tower" / "tower_front.png").is_file()
+    headline = ("pca_accuracy", "pca_reject_rate", "calibration_validation_rms_mm", "localization_max_error_mm",
+                "localization_missed_blocks", "seds_final_error", "ds_pick_final_error_mm", "ds_pick_duration_s",
+                "tower_blocks_stacked", "tower_height_cm", "tower_stood_5s", "tower_sim_s", "tower_wall_s",
+                "push_trials", "push_vision_median_err_mm", "push_model_test_rmse_cm",
+                "push_extrapolation_test_rmse_cm", "push_to_reached", "push_to_pushes", "push_to_final_error_cm")
+    missing = [k for k in headline if k not in metrics or f"  {k}" not in result.output]
+    assert not missing, missing  # every headline figure is printed and recorded
+    assert probe_video(tmp_path / "tower" / "video.mp4").codec == "h264"
+    assert probe_video(tmp_path / "push_to" / "push_to.mp4").codec == "h264"
+    page = (tmp_path / "report.html").read_text()
+    assert "push_to/push_to.mp4" in page and "tower/video.mp4" in page
