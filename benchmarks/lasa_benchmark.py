@@ -1,4 +1,4 @@
-"""LASA handwriting benchmark of SEDS and LPV-DS, following ``../shared/lasa/PROTOCOL.md``.
+"""LASA handwriting benchmark of SEDS and LPV-DS, following the protocol of ``docs/reference/protocol.md``.
 
 For every ``*.mat`` shape in the folder given by ``--lasa`` (or env ``LFD_LASA``): demos 1-4 train,
 5-7 test, every 2nd sample. ``--method seds``: K by GMM-BIC (up to 15), SEDS with the ``mse`` objective;
@@ -83,7 +83,7 @@ PUBLISHED_LPVDS = (5.19, 0.062, 1749)
 #: Published SEDS on the same 26 shapes.
 PUBLISHED_SEDS_26 = (6.34, 0.099, 3954)
 
-# Published SEDS baseline (PROTOCOL.md): K, RMSE test, e_dot test, DTWD test.
+# Published SEDS baseline (docs/reference/protocol.md): K, RMSE test, e_dot test, DTWD test.
 BASELINE = {
     "Angle": (5.0, 9.24, 0.028, 1171), "CShape": (7.5, 7.51, 0.104, 19540),
     "DoubleBendedLine": (5.4, 2.96, 0.149, 7120), "GShape": (5.8, 4.32, 0.055, 3364),

@@ -41,7 +41,7 @@ KEEP_OUT = True
 #: Sampling region (base frame): radius [m] and azimuth [rad] of targets and initial postures. The
 #: gripper can point down only for radius >= ~0.16 m; a chord between two points at +-AZ_MAX passes at
 #: R_MIN cos(AZ_MAX) from the base axis, so a wider azimuth range sends straight DS paths through the
-#: inner region where the top-down IK fails (measured: see the README section).
+#: inner region where the top-down IK fails (measured: see docs/katana/ds-execution.md).
 R_MIN, R_MAX, AZ_MAX = 0.18, 0.27, 0.5
 
 

@@ -1,4 +1,4 @@
-"""What one push plan costs (issue 11): the CPU and wall time of ``plan_push`` as the reachability map calls it.
+"""What one push plan costs: the CPU and wall time of ``plan_push`` as the reachability map calls it.
 
 Plans the 32 push directions at a few seeded points of the pushable region (the map's own planner,
 :class:`lfd.tasks.ur10.reachability._Planner`, from home) and reports the CPU time (``time.process_time``) and

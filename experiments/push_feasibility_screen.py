@@ -1,4 +1,4 @@
-"""How well the planners' fast kinematic screen (issue 11) agrees with the real push planner.
+"""How well the planners' fast kinematic screen agrees with the real push planner.
 
 ``lfd.tasks.ur10.feasibility.kinematic_feasibility`` judges a push from the UR-10's closed-form IK alone (pre-push
 pose and push line from the planner's own IK seeds, all pushes at once). The reachability maps

@@ -1,4 +1,4 @@
-"""Closed-loop push-to evaluation (issue 11): 20 seeded start/goal pairs per object on its surface.
+"""Closed-loop push-to evaluation: 20 seeded start/goal pairs per object on its surface.
 
 Brick on wood, duck on rubber, ball on rubber; goals at least 15 cm from the start, both inside the
 pushable region (start 10 cm inside its edge, goal 5 cm inside). Each pair runs with each planner

@@ -1,4 +1,4 @@
-"""Reachability maps and the share of the table from which the push planner finds a plan (issue 11).
+"""Reachability maps and the share of the table from which the push planner finds a plan.
 
 For each object with a map (``lfd reachability --object O``, default ``data/reachability/<object>/``)
 and a push model (``--model-dir DIR/<object>_<surface>/model.h5``), this prints and writes

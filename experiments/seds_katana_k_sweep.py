@@ -3,7 +3,7 @@
 For the pick and the place demonstrations (``data/demos/<task>.h5``, recorded with
 ``lfd collect demos``; recorded here with the default seed if missing), for K = 1..6 and both
 objectives (``mse``, ``likelihood``), SEDS is trained 3 times from random initialisations on all
-demonstrations but the held-out ones (default: the last 2), with the training settings of the README's
+demonstrations but the held-out ones (default: the last 2), with the training settings of the docs'
 ``lfd train-seds`` commands (every 2nd sample, minimum contraction rate ``--min-rate`` 0.5 /s, library
 default margin). Reported per (task, objective, K):
 

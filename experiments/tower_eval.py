@@ -1,4 +1,4 @@
-"""Tower evaluation (issue 9 must-show): ``lfd build-tower`` over seeds 0-19, and a strategy comparison.
+"""Tower evaluation: ``lfd build-tower`` over seeds 0-19, and a strategy comparison.
 
 For every seed and strategy (default ``height``, ``given`` and ``random``; ``given`` is the catalogue order
 ``--objects``) one full build runs, exactly as ``lfd build-tower --seed S --strategy X`` runs it (same

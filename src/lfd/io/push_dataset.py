@@ -8,7 +8,8 @@ Files::
     pushes.h5.parts/           the trials, one file each (the data; written once, never modified)
         trial_00042.h5
 
-Layout (schema version 1; the README's "pushing" section documents every field)::
+Layout (schema version 2: a trial's numeric vectors are float64 arrays; version 1 stored them as JSON text;
+``docs/reference/file-formats.md`` documents every field)::
 
     /                       attrs: object, surface, seed, lfd_version, schema_version, created,
                                    plus the collection options (directions, keep_reachable, ...)

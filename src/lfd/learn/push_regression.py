@@ -5,7 +5,7 @@ direction about the vertical [rad] (0 = world +x), wrapped to [-pi, pi) before i
 (the study's raw angle is a feature of Phi0..Phi3, so its wrap matters); ``distance`` the commanded push
 length [m].
 
-Basis sets (issue 10; each extends the previous one)::
+Basis sets (each extends the previous one)::
 
     phi0 = [1, X0, Y0, theta]
     phi1 = phi0 + [cos theta, sin theta]

@@ -18,7 +18,7 @@ from lfd.validation import check_array
 #: Body of the Katana's base frame (the ROS ``base_link``).
 BASE_BODY = "katana_base"
 
-#: Link offsets [m] (ROBOTS.md).
+#: Link offsets [m] (``docs/reference/robots.md``).
 BASE_TO_J2 = 0.2015
 UPPER_ARM = 0.19
 FOREARM = 0.139
@@ -59,7 +59,7 @@ def _joint(xyz: tuple[float, float, float], rpy: tuple[float, float, float], q: 
 
 
 def fk_base(q: npt.ArrayLike) -> np.ndarray:
-    """``tool2base`` (4, 4) for joints ``q`` (5,) [rad], straight from the ROBOTS.md chain (numpy)."""
+    """``tool2base`` (4, 4) for joints ``q`` (5,) [rad], from the chain of ``docs/reference/robots.md`` (numpy)."""
     q = check_array(q, "q", (5,))
     hp = np.pi / 2.0
     t = _joint((0.0, 0.0, BASE_TO_J2), (0.0, 0.0, 0.0), q[0])
