@@ -1,5 +1,5 @@
 """Push-effect models: exact recovery of known push laws, baselines on constructed data, model files,
-stack_pushes and its errors (issue 10)."""
+stack_pushes and its errors."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""``lfd train-push`` through typer's CliRunner on tiny synthetic push datasets (issue 10)."""
+"""``lfd train-push`` through typer's CliRunner on tiny synthetic push datasets."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""Nudges (the tool stopping before the object's centre) and the planners' kinematic screen (issue 11)."""
+"""Nudges (the tool stopping before the object's centre) and the planners' kinematic screen."""
 
 import numpy as np
 import pytest

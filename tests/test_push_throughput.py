@@ -1,4 +1,4 @@
-"""Issue 13 speed-ups checked against independent truth: the one-pass RGB-D renderer against
+"""The collection speed-ups checked against independent truth: the one-pass RGB-D renderer against
 mujoco.Renderer, world rays against explicit back-projection, the bincount voxel filter against a
 per-voxel loop, the batched closed-form UR-10 IK against forward kinematics (every branch), the
 closed-form push planner against the iterative one, and the early stillness check."""
