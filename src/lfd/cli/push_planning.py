@@ -77,6 +77,8 @@ def push_to_cmd(
     video: bool = typer.Option(False, "--video", help="Also write push_to.mp4 (side camera)."),
     seed: int = typer.Option(0, "--seed", help="Placement, depth noise."),
     out: Path | None = typer.Option(None, "--out", help="Output folder [default: data/push_to/<object>_<surface>]."),
+    viewer: bool = typer.Option(False, "--viewer", help="Watch it live in MuJoCo's viewer, paced to real time "
+                                "(needs a display; refused with the reason when there is none)."),
 ) -> None:
     """Push the object to the goal in a closed loop: observe with the cameras, plan, push once, replan.
 
@@ -106,7 +108,7 @@ def push_to_cmd(
     config = PushToConfig(object_name, surface, (float(gx), float(gy)), tolerance=tolerance,  # type: ignore[arg-type]
                           max_pushes=max_pushes, planner=planner, seed=seed,
                           start=tuple(start) if start else None,  # type: ignore[arg-type]
-                          video=video, kinematic_screen=screen).validate()
+                          video=video, kinematic_screen=screen, viewer=viewer).validate()
     out_dir = check_out_folder(out or default_data_dir() / "push_to" / f"{object_name}_{surface}")
     console = Console()
     t0 = time.perf_counter()

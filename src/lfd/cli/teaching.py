@@ -95,6 +95,8 @@ def run_ds_cmd(
     out: Path | None = typer.Option(None, "--out", help="Output folder [default: data/runs/ds_<task>_seed<S>]."),
     video: bool = typer.Option(True, "--video/--no-video", help="Record an MP4 from the front camera."),
     max_time: float = typer.Option(20.0, "--max-time", help="Give up after this long [s]."),
+    viewer: bool = typer.Option(False, "--viewer", help="Watch it live in MuJoCo's viewer, paced to real time "
+                                "(needs a display; refused with the reason when there is none)."),
 ) -> None:
     """Execute the learned pick/place DS on the Katana through IK (the practical's DSTest).
 
@@ -112,7 +114,7 @@ def run_ds_cmd(
 
     cfg = DSRunConfig(task=task, target=target, frame=frame, seed=seed, yaw=yaw, move_target_at=move_target_at,
                       new_target=new_target, model_path=model_path, demos_path=demos_path, out=out, video=video,
-                      max_time=max_time).validate()
+                      max_time=max_time, viewer=viewer).validate()
     if model_path is not None and _other_kind_of_hdf5(model_path):
         raise DataFileError(f"--model {model_path} is not a DS model file (SEDS or LPV-DS; `lfd train-seds` "
                             "writes one)")

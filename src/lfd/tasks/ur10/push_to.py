@@ -382,8 +382,13 @@ def push_to(config: PushToConfig, model: PushEffectModel, out_dir: str | Path, *
             recorder = StreamingVideo(ctx.cell, Path(out_dir) / "push_to.mp4", "side", width=480, height=360,
                                       fps=20.0, control_dt=0.01)
             recorder.snapshot()
+        from lfd.sim.viewer import LiveViewer, chain
+
+        live = LiveViewer(ctx.cell) if config.viewer else None
         result = run_push_to(ctx, model, config, rng, feasible=planner_feasibility(ctx, config, reachability),
-                             observer=recorder, on_push=on_push)
+                             observer=chain(recorder, live), on_push=on_push)
+        if live is not None:
+            live.close()
         video = None
         if recorder is not None:
             recorder.snapshot()

@@ -67,8 +67,13 @@ class PushToConfig:
     max_expansions: int = 5000
     depth_noise_m: float = 0.002
     video: bool = False
+    viewer: bool = False
 
     def validate(self) -> PushToConfig:
+        if self.viewer:
+            from lfd.sim.viewer import check_viewer
+
+            check_viewer()
         check_choice(self.object, OBJECT_NAMES, "object")
         check_choice(self.surface, SURFACE_NAMES, "surface")
         check_choice(self.planner, PLANNERS, "planner")

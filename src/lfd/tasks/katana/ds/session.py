@@ -33,6 +33,7 @@ from lfd.robots.arm import Arm
 from lfd.robots.ik import IKSolver
 from lfd.robots.katana import KATANA, world_to_base
 from lfd.sim.cell import Cell
+from lfd.sim.viewer import LiveViewer, chain, check_viewer
 from lfd.tasks.katana.demo_recording import TASKS, katana_teaching_setup, read_demo_file, sample_initial_posture
 from lfd.tasks.katana.ds.constraints import katana_keep_out, table_floor
 from lfd.tasks.katana.ds.loop import DSRun, current_yaw, reach_check, run_ds, simulate_ds, tracking_deviation
@@ -86,9 +87,12 @@ class DSRunConfig:
     out: Path | None = None
     video: bool = True
     max_time: float = 20.0
+    viewer: bool = False
 
     def validate(self) -> DSRunConfig:
         check_choice(self.task, TASKS, "task")
+        if self.viewer:
+            check_viewer()
         if self.frame not in ("base", "world"):
             raise InvalidInputError(f"--frame must be one of ['base', 'world'], got '{self.frame}'")
         if (self.move_target_at is None) != (self.new_target is None):
@@ -201,13 +205,15 @@ def run_ds_session(config: DSRunConfig, *, data: Path, status: Any = None,
         on_warning(warning)
     out_dir.mkdir(parents=True, exist_ok=True)
     rec = StreamingVideo(cell, out_dir / "video.mp4", "front", width=640, height=480, fps=25.0) if cfg.video else None
+    live = LiveViewer(cell) if cfg.viewer else None
     if rec is not None:
         rec.snapshot()
     floor = table_floor(cell, KATANA)  # the DS reference stays 2 cm above the table top
     keep_out = katana_keep_out(cell, KATANA, yaw_run)
     with (status(f"running the {cfg.task} DS") if status is not None else nullcontext()):
         run = run_ds(cell, KATANA, model, tgt, ik=ik, yaw=yaw_run, move_target_at=cfg.move_target_at,
-                     new_target=new_tgt, max_time=cfg.max_time, check_reach=False, observer=rec, floor_z=floor,
+                     new_target=new_tgt, max_time=cfg.max_time, check_reach=False, observer=chain(rec, live),
+                     floor_z=floor,
                      keep_out=keep_out)
     sim = simulate_ds(model, run.pos[0], run.target_t[0], max_time=cfg.max_time, move_target_at=cfg.move_target_at,
                       new_target=new_tgt, floor_z=floor, keep_out=keep_out)
@@ -215,6 +221,8 @@ def run_ds_session(config: DSRunConfig, *, data: Path, status: Any = None,
     traj = write_run_file(run, out_dir / "trajectory.h5", cfg.task)
     png = plot_ds_run(run, demos_rel, sim, out_dir / "ds_run.png", title=f"{cfg.task}: executed vs DS simulation")
     mp4 = rec.close() if rec is not None else None
+    if live is not None:
+        live.close()
     cell.close()
     metrics = {"task": cfg.task, "seed": cfg.seed, "model": model_file, **run.metrics(),
                "sim_vs_executed": tracking_deviation(run.pos, sim),

@@ -43,6 +43,7 @@ from lfd.learn.dynamical_system import DynamicalSystem, load_ds
 from lfd.plan.stacking import StackPlan, plan_stack
 from lfd.robots.katana import solve_top_down
 from lfd.sim.katana_scene import BLOCKS, TOOL_TO_FINGERTIP, TRANSIT_HEIGHT, block_info, radial_yaw, tower_spot_position
+from lfd.sim.viewer import LiveViewer, chain
 from lfd.tasks.katana.recognition import load_recognition
 from lfd.tasks.katana.setup import KatanaSetup, katana_cell
 from lfd.tasks.katana.tower.config import (
@@ -295,7 +296,9 @@ def build_tower(config: TowerConfig, *, progress: Progress | None = None, models
     if cfg.video:
         out.mkdir(parents=True, exist_ok=True)
         rec_video = StreamingVideo(cell, out / "video.mp4", speed=VIDEO_SPEED)
-    builder = TowerBuilder(setup, cfg, cal, rec, pick, place, observer=rec_video, progress=progress)
+    live = LiveViewer(cell) if cfg.viewer else None
+    observer = chain(rec_video, live)
+    builder = TowerBuilder(setup, cfg, cal, rec, pick, place, observer=observer, progress=progress)
     builder.sense.background = builder.sense.overhead()  # the empty table, arm home (the practical's bknd)
     layout = scatter(cell, cfg.objects, cfg.seed)
     cell.forward()
@@ -315,12 +318,12 @@ def build_tower(config: TowerConfig, *, progress: Progress | None = None, models
         try:
             builder.go_home()
         except BuildFailure:
-            move_to_joints(builder.arm, np.asarray(builder.arm.spec.home), speed_scale=0.6, observer=rec_video,
+            move_to_joints(builder.arm, np.asarray(builder.arm.spec.home), speed_scale=0.6, observer=observer,
                            check_collisions=False)
         sim_build = cell.time - t0
         names = list(layout)
         before = true_positions(cell, names)
-        wait(builder.arm, cfg.wait_s, observer=rec_video)
+        wait(builder.arm, cfg.wait_s, observer=observer)
         after = true_positions(cell, names)
     score = score_tower(before, after, builder.spot, cfg.moved_tol)
     if not plan_dict and builder.log.events:
@@ -345,6 +348,8 @@ def build_tower(config: TowerConfig, *, progress: Progress | None = None, models
             n: {"position": p, "yaw": y} for n, (p, y) in layout.items()}}))
         if rec_video is not None:
             files["video"] = str(rec_video.close())
+    if live is not None:
+        live.close()
     cell.close()
     res = TowerResult(cfg.seed, cfg.strategy, tuple(cfg.objects), plan_dict, stacked, planned, score["height_m"],
                       score["stood"], score["max_moved_m"], sim_build + cfg.wait_s, wall, cpu, failure, reason,

@@ -59,6 +59,7 @@ class TowerConfig:
     place_model: Path = Path("data/models/seds_place.h5")
     out: Path = Path("data/tower")
     video: bool = False
+    viewer: bool = False
     wait_s: float = 5.0
     moved_tol: float = 0.01
     max_grasp_tries: int = 2
@@ -70,6 +71,10 @@ class TowerConfig:
     write_files: bool = True
 
     def validate(self) -> TowerConfig:
+        if self.viewer:
+            from lfd.sim.viewer import check_viewer
+
+            check_viewer()
         known = set(BLOCKS) | {UNKNOWN_BLOCK}
         bad = [o for o in self.objects if o not in known]
         if bad:
