@@ -80,3 +80,14 @@ def test_the_model_steps_are_valid_commands_ending_at_the_default_model(tmp_path
 def test_a_negative_goal_as_arguments_needs_no_double_dash(tmp_path):
     r = runner.invoke(app, ["push-to", "-0.9", "-0.2", "--object", "brick", "--surface", "wood"])
     assert r.exit_code == 2 and "goal (-0.900, -0.200) is outside" in r.output
+
+
+def test_each_model_keeps_its_metrics_beside_it_when_another_object_trains_into_the_folder(tmp_path):
+    out = tmp_path / "out"
+    for obj, surface in (("brick", "wood"), ("duck", "rubber")):
+        ds = write_dataset(tmp_path / f"{obj}.h5", 20, obj=obj, surface=surface).path
+        r = runner.invoke(app, ["train-push", str(ds), "--features", "push-frame", "--out", str(out)])
+        assert r.exit_code == 0, r.output
+    assert sorted(json.loads((out / "metrics.json").read_text())["runs"]) == ["duck_rubber"]  # the last run
+    brick = json.loads((out / "brick_wood" / "metrics.json").read_text())
+    assert brick["counts"]["used"] == 20 and "test" in brick and brick["config"]["features"] == "push-frame"

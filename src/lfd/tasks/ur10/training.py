@@ -374,7 +374,8 @@ def train_push(config: TrainPushConfig, *, progress: Callable[[str], None] | Non
 
 def write_outputs(results: list[TrainPushResult], config: TrainPushConfig, out: Path) -> dict[str, Any]:
     """Model files, figures and ``metrics.json`` of a :func:`train_push` run under ``out``
-    (``<key>/model.h5``, ``<key>/arrows.png``, ``<key>/learning_curve.png``, ``<key>/residuals.png``)."""
+    (``<key>/model.h5``, ``<key>/arrows.png``, ``<key>/learning_curve.png``, ``<key>/residuals.png``, and each
+    model's own figures in ``<key>/metrics.json``)."""
     from lfd.io.metrics import write_metrics
     from lfd.io.push_models import save_push_model
     from lfd.viz.push_model_plots import plot_arrows, plot_learning_curves, plot_residuals
@@ -403,6 +404,8 @@ def write_outputs(results: list[TrainPushResult], config: TrainPushConfig, out: 
         summary["runs"][r.key] = {**r.metrics, "model_file": str(model_path),
                                   "figures": [str(d / f) for f in ("arrows.png", "learning_curve.png",
                                                                     "residuals.png")]}
+        # beside its model too: a later run into the same folder (another object) keeps this model's figures
+        write_metrics(d / "metrics.json", {"config": summary["config"], **summary["runs"][r.key]})
     write_metrics(out / "metrics.json", summary)
     return summary
 
