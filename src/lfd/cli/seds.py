@@ -119,10 +119,11 @@ def _check_common(*, step: int, max_iter: int = 1, margin: float = DEFAULT_MARGI
 
 def _check_out(out: Path) -> None:
     """The model file must be an ``.h5`` path that is not a folder and not another kind of file."""
+    from lfd.learn.dynamical_system import is_ds_file
     from lfd.validation import check_out_file
 
     check_out_file(out, (".h5", ".hdf5"))
-    if out.exists() and not _is_seds_model(out):
+    if out.exists() and not is_ds_file(out):
         raise InvalidInputError(f"--out '{out}' exists and is not a DS model file; refusing to overwrite it")
 
 
@@ -144,18 +145,13 @@ def _units_and_frame(paths: list[Path]) -> tuple[str, str]:
     return "", ""
 
 
-def _is_seds_model(path: Path) -> bool:
-    """Whether ``path`` is a DS model file of any registered kind (SEDS, LPV-DS, ...)."""
-    from lfd.learn.dynamical_system import is_ds_file
-
-    return is_ds_file(path)
-
-
 def _other_kind_of_hdf5(path: Path) -> bool:
     """A readable HDF5 file that is not a DS model (an unreadable one is reported by the loader)."""
     import h5py
 
-    return path.is_file() and h5py.is_hdf5(path) and not _is_seds_model(path)
+    from lfd.learn.dynamical_system import is_ds_file
+
+    return path.is_file() and h5py.is_hdf5(path) and not is_ds_file(path)
 
 
 def metrics_path(model_file: Path) -> Path:
@@ -164,7 +160,9 @@ def metrics_path(model_file: Path) -> Path:
     another model of the folder (its ``model`` entry) is renamed to that model's ``<stem>_metrics.json``,
     and one of this model's is removed (superseded)."""
     folder = model_file.parent
-    others = [p for p in folder.glob("*.h5") if p.name != model_file.name and _is_seds_model(p)]
+    from lfd.learn.dynamical_system import is_ds_file
+
+    others = [p for p in folder.glob("*.h5") if p.name != model_file.name and is_ds_file(p)]
     if not others:
         return folder / "metrics.json"
     shared = folder / "metrics.json"

@@ -74,10 +74,10 @@ def build_tower_cmd(
     from rich.console import Console
 
     from lfd.cli.progress import print_wrote, progress
-    from lfd.cli.seds import _is_seds_model
     from lfd.cli.stages import current_command_line, run_steps
     from lfd.errors import DataFileError
     from lfd.io.calibration_file import load_calibration
+    from lfd.learn.dynamical_system import is_ds_file
     from lfd.paths import default_data_dir
     from lfd.tasks.katana.tower import TowerConfig, build_tower
     from lfd.validation import check_out_folder
@@ -98,7 +98,7 @@ def build_tower_cmd(
             raise DataFileError(f"{p}: no {k} model there")
         if p is not None and k == "calibration":
             load_calibration(p)  # a file of another kind or a corrupt one is refused here, before any work
-        if p is not None and k in ("pick", "place") and not _is_seds_model(p):
+        if p is not None and k in ("pick", "place") and not is_ds_file(p):
             raise DataFileError(f"--{k}-model {p} is not a DS model file (SEDS or LPV-DS)")
     missing = [k for k in defaults if given[k] is None and not _is_present(k, defaults[k])]
     if missing:

@@ -30,7 +30,7 @@ import numpy.typing as npt
 from lfd.errors import InvalidInputError, TrainingError
 from lfd.learn.dynamical_system import Rollout, box_grid, cap_speed, euler_rollout, register_ds
 from lfd.learn.gmm import GaussianMixture
-from lfd.learn.gmr import GMR
+from lfd.learn.lpvds import linear_field_gmr
 from lfd.learn.lyapunov_wsaqf import WSAQF, fit_wsaqf
 from lfd.validation import check_array, check_positive
 
@@ -82,14 +82,7 @@ class CLFDSModel:
             raise InvalidInputError(f"far_rate: expected >= 0, got {far_rate}")
         self._gate = GaussianMixture(self.priors, mu, self.covariances)
         self.d, self.n_components = d, K
-        joint_mu = np.concatenate([mu, np.einsum("kij,kj->ki", self.A, mu)], axis=1)
-        AS = self.A @ self.covariances
-        joint_cov = np.zeros((K, 2 * d, 2 * d))
-        joint_cov[:, :d, :d] = self.covariances
-        joint_cov[:, d:, :d] = AS
-        joint_cov[:, :d, d:] = np.transpose(AS, (0, 2, 1))
-        joint_cov[:, d:, d:] = AS @ np.transpose(self.A, (0, 2, 1)) + np.eye(d)
-        self._gmr = GMR(self.priors, joint_mu, joint_cov, list(range(d)), list(range(d, 2 * d)))
+        self._gmr = linear_field_gmr(self.priors, mu, self.covariances, self.A)  # sum_k h_k A_k x, as LPV-DS
 
     def mixture_field(self, Xrel: np.ndarray) -> np.ndarray:
         """The field before the correction, on positions relative to the attractor (N, d): the mixture's

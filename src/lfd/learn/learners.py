@@ -92,6 +92,14 @@ class DSLearner(Protocol):
         ...
 
 
+def _check_gating(o: DSTrainOptions) -> None:
+    """The gating mixtures LPV-DS and CLF-DS accept (None: the learner's default)."""
+    from lfd.learn.lpvds import GATINGS
+
+    if o.gating is not None:
+        check_choice(o.gating, GATINGS, "--gating", plural="gatings")
+
+
 def _check_common(o: DSTrainOptions) -> None:
     """Refusals shared by every learner (a typo in an option another learner reads is still refused)."""
     from lfd.learn.seds import OBJECTIVES
@@ -154,13 +162,10 @@ class LPVDSLearner:
     label = "LPV-DS"
 
     def check(self, options: DSTrainOptions) -> None:
-        from lfd.learn.lpvds import GATINGS
-
         _check_common(options)
         if options.select_k != "bic":
             raise InvalidInputError(f"--select-k: --method lpvds chooses K by bic only, got {options.select_k!r}")
-        if options.gating is not None:
-            check_choice(options.gating, GATINGS, "--gating", plural="gatings")
+        _check_gating(options)
         for name, val in (("--max-rate", options.max_rate), ("--direction-weight", options.direction_weight)):
             if not val > 0:
                 raise InvalidInputError(f"{name}: expected a positive number, got {val}")
@@ -198,11 +203,8 @@ class CLFDSLearner:
     label = "CLF-DS"
 
     def check(self, options: DSTrainOptions) -> None:
-        from lfd.learn.lpvds import GATINGS
-
         _check_common(options)
-        if options.gating is not None:
-            check_choice(options.gating, GATINGS, "--gating", plural="gatings")
+        _check_gating(options)
         if not options.max_rate > 0:
             raise InvalidInputError(f"--max-rate: expected a positive number, got {options.max_rate}")
 

@@ -105,6 +105,24 @@ def _sqrtm_spd(P: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return (V * np.sqrt(lam)) @ V.T, (V / np.sqrt(lam)) @ V.T
 
 
+def linear_field_gmr(priors: np.ndarray, mu: np.ndarray, covariances: np.ndarray, A: np.ndarray) -> GMR:
+    """The GMR whose conditional mean is the LPV field ``sum_k h_k(x) A_k x`` (``h_k`` the gating posteriors).
+
+    It is the GMR of a joint Gaussian per component with ``mu_xdot = A_k mu_k`` and ``Sigma_xdot,x = A_k Sigma_k``
+    (the ``xdot`` block ``A_k Sigma_k A_k^T + I``; it does not enter the mean). Shapes: priors (K,), mu (K, d),
+    covariances (K, d, d), A (K, d, d); positions relative to the attractor.
+    """
+    K, d = mu.shape
+    AS = A @ covariances
+    joint_mu = np.concatenate([mu, np.einsum("kij,kj->ki", A, mu)], axis=1)
+    joint_cov = np.zeros((K, 2 * d, 2 * d))
+    joint_cov[:, :d, :d] = covariances
+    joint_cov[:, d:, :d] = AS
+    joint_cov[:, :d, d:] = np.transpose(AS, (0, 2, 1))
+    joint_cov[:, d:, d:] = AS @ np.transpose(A, (0, 2, 1)) + np.eye(d)
+    return GMR(priors, joint_mu, joint_cov, list(range(d)), list(range(d, 2 * d)))
+
+
 @register_ds(SCHEMA)
 class LPVDSModel:
     """An LPV-DS ``xdot = c(x) sum_k h_k(x) A_k (x - attractor)`` with Lyapunov function
@@ -147,15 +165,7 @@ class LPVDSModel:
         self.max_speed = None if max_speed is None else check_positive(max_speed, "max_speed")
         self.metadata: dict[str, Any] = dict(metadata or {})
         self.d, self.n_components = d, K
-        # The field sum_k h_k A_k x is the GMR of a joint Gaussian with mu_xdot = A mu, Sigma_xdot,x = A Sigma.
-        AS = self.A @ self.covariances
-        joint_mu = np.concatenate([mu, np.einsum("kij,kj->ki", self.A, mu)], axis=1)
-        joint_cov = np.zeros((K, 2 * d, 2 * d))
-        joint_cov[:, :d, :d] = self.covariances
-        joint_cov[:, d:, :d] = AS
-        joint_cov[:, :d, d:] = np.transpose(AS, (0, 2, 1))
-        joint_cov[:, d:, d:] = AS @ np.transpose(self.A, (0, 2, 1)) + np.eye(d)
-        self._gmr = GMR(self.priors, joint_mu, joint_cov, list(range(d)), list(range(d, 2 * d)))
+        self._gmr = linear_field_gmr(self.priors, mu, self.covariances, self.A)
 
     def _field(self, Xrel: np.ndarray) -> np.ndarray:
         """Batch field on positions relative to the attractor (N, d) -> (N, d)."""
