@@ -17,16 +17,14 @@ def info_cmd(
 ) -> None:
     """Name a file lfd wrote: its kind and schema tag, the command that writes it, the commands that read it, its
     key attributes and its datasets with their shapes."""
-    from lfd.io.file_kinds import FileInfo, FileKind, describe_file
+    from lfd.io.file_kinds import VIDEO, FileInfo, describe_file
 
     if path.suffix.lower() == ".mp4" and path.is_file():
         from lfd.viz.mp4 import probe_video
 
         v = probe_video(path)
-        info = FileInfo(path, FileKind("video (MP4)", "lfd run-ds, lfd build-tower --video, lfd push-to --video",
-                                       ("a browser or video player",)), v.codec,
-                        {"codec": v.codec, "frames": str(v.frames), "size": f"{v.width}x{v.height}",
-                         "fps": f"{v.fps:g}"})
+        info = FileInfo(path, VIDEO, v.codec, {"codec": v.codec, "frames": str(v.frames),
+                                               "size": f"{v.width}x{v.height}", "fps": f"{v.fps:g}"})
     else:
         info = describe_file(path)
     if info.kind is None:

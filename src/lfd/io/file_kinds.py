@@ -44,6 +44,11 @@ class FileInfo:
     datasets: dict[str, str] = field(default_factory=dict)
 
 
+#: A video any stage writes (recognised by its suffix; its stream is probed by the caller).
+VIDEO = FileKind("video (MP4)", "lfd run-ds, lfd build-tower --video, lfd push-to --video",
+                 ("a browser or video player",))
+
+
 def _kinds() -> dict[str, FileKind]:
     """Schema tag -> kind (tags from the writers' own constants)."""
     from lfd.io.calibration_file import FORMAT as CALIBRATION
@@ -141,4 +146,4 @@ def describe_file(path: str | Path) -> FileInfo:
     return FileInfo(p, None, "")
 
 
-__all__ = ["FileInfo", "FileKind", "describe_file"]
+__all__ = ["VIDEO", "FileInfo", "FileKind", "describe_file"]

@@ -43,7 +43,6 @@ class H264Writer:
         self.path, self.fps, self.crf = Path(path), float(fps), int(crf)
         self.frames = 0
         self._size: tuple[int, int] | None = None
-        self._proc: Any = None
         self._gen: Any = None
         self._tmp = self.path.with_name(f".{self.path.stem}.partial{self.path.suffix}")
 

@@ -35,11 +35,6 @@ class StreamingVideo:
         self._count = 0
         self._writer: H264Writer | None = H264Writer(self.path, fps=fps)
 
-    @property
-    def frames(self) -> int:
-        """Frames written so far."""
-        return self._writer.frames if self._writer is not None else 0
-
     def __call__(self, cell: Cell) -> None:
         if self._count % self.every == 0:
             self.snapshot()
