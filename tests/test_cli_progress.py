@@ -34,3 +34,26 @@ def test_data_dir_moves_every_default_output(tmp_path, monkeypatch):
     assert res.exit_code == 0, res.output
     assert (tmp_path / "root" / "scenes" / "scene.png").is_file()
     assert res.output.strip().splitlines()[-1].startswith("wrote: ")
+
+
+def test_a_command_knows_its_own_command_line():
+    """What report pages print as "Made by": the command, its arguments and the options given non-default values."""
+    import typer
+
+    from lfd.cli.stages import command_line_of
+
+    mini = typer.Typer()
+    seen: list[str] = []
+
+    @mini.command("push-to")
+    def push_to(ctx: typer.Context, x: float = typer.Argument(0.0), seed: int = typer.Option(0, "--seed"),
+                video: bool = typer.Option(False, "--video/--no-video"), goal: tuple[float, float] | None =
+                typer.Option(None, "--goal")) -> None:
+        seen.append(command_line_of(ctx))
+
+    @mini.command("other")
+    def other() -> None: ...
+
+    res = CliRunner().invoke(mini, ["push-to", "0.5", "--seed", "3", "--video", "--goal", "-0.1", "0.2"])
+    assert res.exit_code == 0, res.output
+    assert seen == ["lfd push-to 0.5 --seed 3 --video --goal -0.1 0.2"]

@@ -55,6 +55,7 @@ def push_model_steps(data: Path, object_name: str, surface: str, seed_offset: in
 
 @app.command("push-to", context_settings={"ignore_unknown_options": True})  # "-0.3" is a goal, not an option
 def push_to_cmd(
+    ctx: typer.Context,
     x: float | None = typer.Argument(None, help="Goal x [m, world] (or --goal X Y)."),
     y: float | None = typer.Argument(None, help="Goal y [m, world]."),
     goal: tuple[float, float] | None = typer.Option(None, "--goal", help=GOAL_HELP),
@@ -92,7 +93,7 @@ def push_to_cmd(
     from rich.console import Console
 
     from lfd.cli.progress import print_wrote
-    from lfd.cli.stages import current_command_line, run_steps
+    from lfd.cli.stages import command_line_of, run_steps
     from lfd.errors import DataFileError, InvalidInputError
     from lfd.paths import default_data_dir
     from lfd.tasks.ur10.push_to import push_to
@@ -148,7 +149,7 @@ def push_to_cmd(
         "direct-line count": result.direct_line,
         "final error by vision [cm]": round(result.final_err_vision_m * 100, 2),
         "final error, true [cm]": round(result.final_err_true_m * 100, 2), "model": result.model,
-        "planner": result.planner}, command=current_command_line())
+        "planner": result.planner}, command=command_line_of(ctx))
     print_wrote([*files.values(), page], console=console)
 
 

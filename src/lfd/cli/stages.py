@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Sequence
+from typing import Any
 
 from rich.console import Console
 
@@ -24,32 +25,43 @@ def command_line(argv: Sequence[str]) -> str:
     return "lfd " + " ".join(shlex.quote(a) for a in argv)
 
 
-def current_command_line() -> str:
-    """The running command as a command line: its name and every option given a value other than its default
-    (rebuilt from the parsed parameters, so it is right when the command was run from another, e.g. the demo)."""
-    import click
-
-    ctx = click.get_current_context(silent=True)
-    if ctx is None:
-        return "lfd"
-    parts = ["lfd", *ctx.command_path.split()[1:]]
+def _given(ctx: Any) -> list[str]:
+    """The parameters of one command level given values other than their defaults, as command-line words."""
+    words: list[str] = []
     for param in ctx.command.params:
         value = ctx.params.get(param.name or "")
         if value is None or value == param.default or (isinstance(value, tuple) and not value):
             continue
-        if isinstance(param, click.Argument):
-            parts += [str(v) for v in (value if isinstance(value, list | tuple) else [value])]
-            continue
-        flag = max(param.opts, key=len)
-        if isinstance(value, bool):
-            if param.secondary_opts and not value:  # type: ignore[attr-defined]
-                parts.append(max(param.secondary_opts, key=len))  # type: ignore[attr-defined]
-            elif value:
-                parts.append(flag)
-            continue
-        parts += [flag, *(str(v) for v in (value if isinstance(value, list | tuple) else [value]))]
+        values = [str(v) for v in (value if isinstance(value, list | tuple) else [value])]
+        if param.param_type_name == "argument":
+            words += values
+        elif isinstance(value, bool):
+            off = getattr(param, "secondary_opts", [])
+            if value:
+                words.append(max(param.opts, key=len))
+            elif off:
+                words.append(max(off, key=len))
+        else:
+            words += [max(param.opts, key=len), *values]
+    return words
+
+
+def command_line_of(ctx: Any) -> str:
+    """The running command as a command line, from its context (a ``typer.Context`` parameter of the command):
+    each level's name (``lfd``, a group, the command) and the options given there with values other than their
+    defaults (``lfd --data-dir D push-to ...``). It is rebuilt from the parsed parameters, so it is right when the
+    command was run from another (the demo, a stage that makes its inputs)."""
     import shlex
 
+    levels = []
+    while ctx is not None:
+        levels.append(ctx)
+        ctx = ctx.parent
+    parts = ["lfd"]
+    for i, level in enumerate(reversed(levels)):
+        if i:
+            parts.append(level.info_name)
+        parts += _given(level)
     return " ".join(shlex.quote(p) for p in parts)
 
 
@@ -76,4 +88,4 @@ def run_steps(steps: Sequence[Step], *, console: Console | None = None, label: s
     return timings
 
 
-__all__ = ["Step", "command_line", "current_command_line", "run_steps"]
+__all__ = ["Step", "command_line", "command_line_of", "run_steps"]

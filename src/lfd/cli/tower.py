@@ -54,6 +54,7 @@ def _is_present(key: str, path: Path) -> bool:
 
 @app.command("build-tower")
 def build_tower_cmd(
+    ctx: typer.Context,
     seed: int = typer.Option(0, "--seed", help="Seed of the scatter (and of --strategy random)."),
     objects: str = typer.Option(_DEFAULT_OBJECTS, "--objects", help="Comma-separated blocks to scatter "
                                 "(block_unknown adds an untrained object)."),
@@ -74,7 +75,7 @@ def build_tower_cmd(
     from rich.console import Console
 
     from lfd.cli.progress import print_wrote, progress
-    from lfd.cli.stages import current_command_line, run_steps
+    from lfd.cli.stages import command_line_of, run_steps
     from lfd.errors import DataFileError
     from lfd.io.calibration_file import load_calibration
     from lfd.learn.dynamical_system import is_ds_file
@@ -123,7 +124,7 @@ def build_tower_cmd(
         "blocks stacked": f"{res.stacked} of {res.planned}", "height [cm]": round(res.height_m * 100, 1),
         "stood": res.stood, "recognised correctly": f"{res.recognised_correctly} of {len(res.objects)}",
         "simulated time [s]": round(res.sim_time_s, 1), "wall time [s]": round(res.wall_time_s, 1),
-        "failure": res.failure or "none"}, command=current_command_line())
+        "failure": res.failure or "none"}, command=command_line_of(ctx))
     print_wrote([p for p in (out_dir / n for n in ("metrics.json", "plan.json", "log.json", "tower_front.png",
                                                    "overhead_before.png", "overhead_after.png", "video.mp4"))
                  if p.is_file()] + [page], console=console)
