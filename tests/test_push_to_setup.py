@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 
 import numpy as np
+import pytest
 import typer
 import typer.main
 from typer.testing import CliRunner
@@ -91,3 +92,59 @@ def test_each_model_keeps_its_metrics_beside_it_when_another_object_trains_into_
     assert sorted(json.loads((out / "metrics.json").read_text())["runs"]) == ["duck_rubber"]  # the last run
     brick = json.loads((out / "brick_wood" / "metrics.json").read_text())
     assert brick["counts"]["used"] == 20 and "test" in brick and brick["config"]["features"] == "push-frame"
+
+
+def test_the_setup_collections_use_the_given_workers(tmp_path):
+    steps = push_model_steps(tmp_path, "ball", "rubber", workers=3)
+    assert all(argv[argv.index("--workers") + 1] == "3" for _, argv in steps[:-1])
+    assert all("--workers" not in argv for _, argv in push_model_steps(tmp_path, "ball", "rubber"))
+
+
+@pytest.mark.slow
+def test_push_to_from_an_empty_data_root_makes_its_model_and_reaches_the_goal(tmp_path, monkeypatch):
+    """The command a new user types, end to end: no model, so push-to makes one with lfd commands and pushes.
+
+    The short version of CI: the three collections at about a third of their default sizes (the full-size set-up
+    is timed by ``experiments/push_to_fresh.py``); the same commands, the same pooled train-push."""
+    import lfd.cli.push_planning as pp
+
+    short = tuple((name, n // 3, lengths, seed, hz) for name, n, lengths, seed, hz in pp.PUSH_SETS)
+    monkeypatch.setattr(pp, "PUSH_SETS", short)
+    root = tmp_path / "data"
+    r = runner.invoke(app, ["--data-dir", str(root), "push-to", "--goal", "0.3", "0.2", "--object", "ball",
+                            "--surface", "rubber", "--setup-workers", "2", "--seed", "0"])
+    assert r.exit_code == 0, r.output
+    assert "no push model for the ball on rubber" in r.output and "[4/4] the push model" in r.output
+    assert default_model_path("ball", "rubber", root).exists()
+    out = root / "push_to" / "ball_rubber"
+    metrics = json.loads((out / "metrics.json").read_text())
+    assert metrics["reached_true"] is True and metrics["final_err_true_m"] <= 0.03
+    assert sorted(metrics["model_setup_s"]) == sorted(title for title, _ in pp.push_model_steps(root, "ball", "rubber"))
+    assert metrics["first_push_after_s"] > 0 and (out / "report.html").exists() and (out / "paths.png").exists()
+    assert r.output.strip().splitlines()[-1].startswith("wrote: ")
+    assert r.output.strip().splitlines()[-1].startswith("wrote: ")
+    # learning by doing from that model: every push lands in the dataset, and the learned model beside the run
+    learn, out2 = root / "pushes" / "ball_rubber_learned" / "pushes.h5", root / "push_to" / "learn"
+    r = runner.invoke(app, ["--data-dir", str(root), "push-to", "--goal", "-0.3", "0.25", "--object", "ball",
+                            "--surface", "rubber", "--learn", str(learn), "--model",
+                            str(default_model_path("ball", "rubber", root)), "--out", str(out2), "--seed", "1"])
+    assert r.exit_code == 0, r.output
+    m2 = json.loads((out2 / "metrics.json").read_text())
+    from lfd.io.push_dataset import PushDataset
+
+    assert len(PushDataset.open(learn)) == m2["pushes"] > 0 and m2["model"].endswith("+learned")
+    assert load_push_model(out2 / "learned_model.h5").extra["learned_pushes"] == m2["pushes"]
+
+
+def test_push_to_refuses_a_learning_dataset_of_another_object_before_anything_moves(tmp_path):
+    from lfd.learn.push_learning import travel_prior
+    from lfd.tasks.ur10.push_experience import PushExperience
+
+    PushExperience(tmp_path / "duck.h5", "duck", "rubber", travel_prior((0.02, 0.12)))
+    r = runner.invoke(app, ["push-to", "--goal", "0.3", "0.2", "--object", "brick", "--surface", "rubber",
+                            "--learn", str(tmp_path / "duck.h5"), "--out", str(tmp_path / "o")])
+    assert r.exit_code == 2 and "object='duck', not 'brick'" in r.output, r.output
+    assert not (tmp_path / "o" / "metrics.json").exists()
+    r = runner.invoke(app, ["push-to", "--goal", "0.3", "0.2", "--object", "brick", "--surface", "rubber",
+                            "--learn", str(tmp_path / "pushes.txt")])
+    assert r.exit_code == 2 and "expected a file ending in .h5" in r.output, r.output

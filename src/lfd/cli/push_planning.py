@@ -26,16 +26,27 @@ def default_model_path(object_name: str, surface: str, data: Path | None = None)
 #: short 0.5-4 cm ones and nudges that stop the tool up to 5 cm before the object's centre, each its own seed.
 PUSH_SETS = (("pushes", 80, (0.02, 0.12), 11, None), ("short", 36, (0.005, 0.04), 12, 0.0),
              ("nudge", 60, (-0.05, 0.005), 13, 0.0))
+#: About how long :func:`push_model_steps` take on 2 cores with 2 workers (the command prints it) [min].
+SETUP_MINUTES_2_CORES = "1-2"
 #: ``--help`` text of the goal: frame and region (values of :mod:`lfd.sim.ur10_scene`).
 GOAL_HELP = ("Goal X Y [m] in the world frame (origin at the table centre, x and y along the table, z up); "
              "inside the pushable region: within 0.6 m of the table centre and at least 0.25 m from the arm's "
              "axis at (0, 0.06). Negative values need no '--' (nor as the arguments X Y).")
 
 
-def push_model_steps(data: Path, object_name: str, surface: str, seed_offset: int = 0) -> list[tuple[str, list[str]]]:
+def default_setup_workers() -> int:
+    """Workers for the collections that make a missing model: this machine's CPUs, at most 4 (any number gives
+    the same trials, so the model does not depend on it)."""
+    import os
+
+    return max(1, min(4, os.cpu_count() or 1))
+
+
+def push_model_steps(data: Path, object_name: str, surface: str, seed_offset: int = 0,
+                     workers: int = 1) -> list[tuple[str, list[str]]]:
     """The commands (title, argv) that make the default push-to model of ``object_name`` on ``surface``: three
-    collections (:data:`PUSH_SETS`) and one pooled ``train-push`` (push-frame linear, the length as an input,
-    fitted to every push), into ``<data>/pushes/`` and :func:`default_model_path`."""
+    collections (:data:`PUSH_SETS`, each with ``workers`` processes) and one pooled ``train-push`` (push-frame
+    linear, the length as an input, fitted to every push), into ``<data>/pushes/`` and :func:`default_model_path`."""
     key = f"{object_name}_{surface}"
     steps, files = [], []
     for name, n, (lo, hi), seed, image_hz in PUSH_SETS:
@@ -44,6 +55,8 @@ def push_model_steps(data: Path, object_name: str, surface: str, seed_offset: in
         argv = ["collect", "pushes", "--object", object_name, "--surface", surface, "--n", str(n),
                 "--distance-range", str(lo), str(hi), "--keep-reachable", "--seed", str(seed + seed_offset),
                 "--out", str(path)]
+        if workers > 1:
+            argv += ["--workers", str(workers)]
         if image_hz is not None:
             argv += ["--image-hz", f"{image_hz:g}"]
         steps.append((f"{n} {name} trials ({lo * 100:g} to {hi * 100:g} cm)", argv))
@@ -76,6 +89,16 @@ def push_to_cmd(
     start: tuple[float, float] | None = typer.Option(None, "--start", help="Place the object at X Y first "
                                                      "[default: a random placement from --seed]."),
     video: bool = typer.Option(False, "--video", help="Also write push_to.mp4 (side camera)."),
+    learn: Path | None = typer.Option(None, "--learn", help="Learn by doing: append every executed push to this "
+                                      "push dataset (created if missing; one of this object and surface) and plan "
+                                      "each push with the model updated by all its pushes. Starts from --model "
+                                      "when given, else from the dataset's pushes alone (an empty one: the object "
+                                      "assumed to travel the commanded length). Writes learned_model.h5."),
+    prior_strength: float = typer.Option(10.0, "--prior-strength", help="With --learn: how many pushes the "
+                                         "starting model counts as against the learned ones."),
+    setup_workers: int | None = typer.Option(None, "--setup-workers", min=1, help="Processes for the collections "
+                                             "that make a missing model [default: the CPUs, at most 4; the "
+                                             "trials, and so the model, are the same for any number]."),
     seed: int = typer.Option(0, "--seed", help="Placement, depth noise."),
     out: Path | None = typer.Option(None, "--out", help="Output folder [default: data/push_to/<object>_<surface>]."),
     viewer: bool = typer.Option(False, "--viewer", help="Watch it live in MuJoCo's viewer, paced to real time "
@@ -98,7 +121,7 @@ def push_to_cmd(
     from lfd.paths import default_data_dir
     from lfd.tasks.ur10.push_to import push_to
     from lfd.tasks.ur10.push_to_config import PushToConfig
-    from lfd.validation import check_out_folder
+    from lfd.validation import check_out_file, check_out_folder
     from lfd.viz.report import write_report
 
     if goal is None and (x is None or y is None):
@@ -116,14 +139,37 @@ def push_to_cmd(
     mpath = model_path or default_model_path(object_name, surface)
     if model_path is not None and not mpath.exists():
         raise DataFileError(f"--model {mpath}: push model not found")
-    if not mpath.exists():
-        steps = push_model_steps(default_data_dir(), object_name, surface)
+    setup_s: dict[str, float] = {}
+    experience = None
+    if learn is not None:
+        check_out_file(learn, (".h5", ".hdf5"), "--learn")
+    if learn is not None and model_path is None:
+        from lfd.learn.push_learning import travel_prior
+        from lfd.tasks.ur10.push_experience import PushExperience
+
+        experience = PushExperience(learn, object_name, surface, travel_prior((0.02, 0.12)), prior_strength)
+    elif not mpath.exists():
+        workers = setup_workers or default_setup_workers()
+        steps = push_model_steps(default_data_dir(), object_name, surface, workers=workers)
         console.print(f"[yellow]no push model for the {object_name} on {surface} at {mpath}: making it first with "
-                      f"the stages' defaults ({len(steps)} steps, about 3-5 minutes on 2 cores)[/]")
-        run_steps(steps, console=console, label="model step")
+                      f"the stages' defaults ({len(steps)} steps, {workers} worker{'s' * (workers > 1)}; about "
+                      f"{SETUP_MINUTES_2_CORES} minutes on 2 cores)[/]")
+        setup_s = run_steps(steps, console=console, label="model step")
     from lfd.io.push_models import load_push_model
 
-    model = load_push_model(mpath, object_name=object_name, surface=surface)
+    model = experience.model() if experience is not None else load_push_model(
+        mpath, object_name=object_name, surface=surface)
+    if learn is not None and experience is None:
+        from lfd.learn.push_regression import LinearPushModel
+        from lfd.tasks.ur10.push_experience import PushExperience
+
+        if not isinstance(model, LinearPushModel):
+            raise InvalidInputError(f"--learn needs a linear push model to update; {mpath} holds "
+                                    f"{model.name!r} (train one with lfd train-push --model linear)")
+        experience = PushExperience(learn, object_name, surface, model, prior_strength)
+    if experience is not None:
+        console.print(f"learning by doing: {experience.prior_pushes} pushes in {learn} to start from, the "
+                      f"prior {experience.learner.prior.name} counting as {prior_strength:g}")
     rmap = None
     if reachability is not None:
         from lfd.io.reachability_map import load_reachability
@@ -137,7 +183,12 @@ def push_to_cmd(
         status.update(f"push {done} of at most {most}")
 
     with console.status(f"pushing the {object_name} to ({gx:.3f}, {gy:.3f})") as status:
-        result, files = push_to(config, model, out_dir, reachability=rmap, on_push=on_push)
+        result, files = push_to(config, model, out_dir, reachability=rmap, on_push=on_push, experience=experience)
+    if setup_s or first_push_s:  # the set-up's cost beside the run's figures (not part of the result itself)
+        from lfd.io.metrics import read_metrics, write_metrics
+
+        write_metrics(files["metrics"], {**read_metrics(files["metrics"]), "model_setup_s": setup_s,
+                                         "first_push_after_s": round(first_push_s[0], 2) if first_push_s else None})
     colour = "green" if result.reached_true else "red"
     console.print(f"[{colour}]{result.stop_reason}[/]: {result.pushes} pushes (direct line {result.direct_line}, "
                   f"first plan {result.first_plan_pushes}) with {result.model} / {result.planner}; final error "

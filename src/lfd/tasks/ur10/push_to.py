@@ -45,6 +45,7 @@ from lfd.sim import ur10_scene
 from lfd.tasks.ur10.cell import PushCell, PushCellConfig
 from lfd.tasks.ur10.cycle import CycleResult, CycleSettings, plan_cycle_push, run_cycle
 from lfd.tasks.ur10.feasibility import planner_feasibility, with_margin
+from lfd.tasks.ur10.push_experience import PushExperience
 from lfd.tasks.ur10.push_to_config import PushToConfig, planner_config
 from lfd.tasks.ur10.replanning import (
     direct_line_count,
@@ -138,14 +139,17 @@ class _PushToLoop:
     back, record. Decisions read vision only; the truth is read in ``cell.scoring()`` for the record."""
 
     def __init__(self, ctx: PushCell, model: PushEffectModel, config: PushToConfig, rng: np.random.Generator,
-                 feasible: Feasibility | None, observer: Callable[[Any], None] | None) -> None:
-        self.ctx, self.model, self.config, self.rng, self.observer = ctx, model, config, rng, observer
+                 feasible: Feasibility | None, observer: Callable[[Any], None] | None,
+                 experience: PushExperience | None = None) -> None:
+        self.ctx, self.config, self.rng, self.observer = ctx, config, rng, observer
+        self.experience = experience  # learning by doing: plan with the model learned from every push so far
+        self.model = experience.model() if experience is not None else model
         self.goal = np.asarray(config.goal, dtype=float)
         self.feas = feasible or planner_feasibility(ctx, config)
-        self.pcfg = planner_config(config, model)
+        self.pcfg = planner_config(config, self.model)
         # learns from this run's own pushes
-        self.adapted = CorrectedPushModel(model) if config.adapt_model else None
-        self.plan_model: PushEffectModel = self.adapted if self.adapted is not None else model
+        self.adapted = CorrectedPushModel(self.model) if config.adapt_model else None
+        self.plan_model: PushEffectModel = self.adapted if self.adapted is not None else self.model
         self.settings = CycleSettings()
         self.steps: list[PushStepRecord] = []
         self.planned: list[list[list[float]]] = []
@@ -268,6 +272,10 @@ class _PushToLoop:
         self.t_offset += float(cyc.track_time[-1]) if len(cyc.track_time) else 0.0
         with self.ctx.cell.scoring():
             true_now = self.ctx.true_centre()[0]
+        if self.experience is not None:  # the push becomes data; the next plan uses the updated model
+            self.experience.record(cyc, np.asarray(self.true_path[-1]), true_now[:2], goal=tuple(self.goal),
+                                   seed=self.config.seed)
+            self.plan_model = self.model = self.experience.model()
         self.true_path.append(true_now[:2].tolist())
         oc = asdict(cyc.outcome) if cyc.outcome is not None else {}
         self.steps.append(PushStepRecord(len(self.steps), theta, dist, start_det.position[:2].tolist(),
@@ -278,18 +286,20 @@ class _PushToLoop:
 
 def run_push_to(ctx: PushCell, model: PushEffectModel, config: PushToConfig, rng: np.random.Generator, *,
                 feasible: Feasibility | None = None, observer: Callable[[Any], None] | None = None,
-                on_push: Callable[[int, int], None] | None = None) -> PushToResult:
+                on_push: Callable[[int, int], None] | None = None,
+                experience: PushExperience | None = None) -> PushToResult:
     """Run the closed loop on a loaded push cell ``ctx`` (:class:`~lfd.tasks.ur10.cell.PushCell`) whose
     object is already placed. ``observer``: called every control step (e.g. a video recorder);
-    ``on_push(done, max)`` after every push."""
+    ``on_push(done, max)`` after every push; ``experience``: record every executed push there and plan with
+    the model learned from it (``model`` is then unused: the experience's prior takes its place)."""
     wall0 = time.perf_counter()
-    loop = _PushToLoop(ctx, model, config, rng, feasible, observer)
+    loop = _PushToLoop(ctx, model, config, rng, feasible, observer, experience)
     goal, cell = loop.goal, ctx.cell
     with cell.ground_truth_fence():
         det = ctx.vision.locate_now(ctx.threshold, rng)
         plan, true0 = loop.first_plan(det)
         start_vis = det.position.copy()
-        travel = mean_travel(model, start_vis)
+        travel = mean_travel(loop.model, start_vis)
         direct = direct_line_count(float(np.linalg.norm(start_vis[:2] - goal)), travel)
         first_count = plan.n_pushes
         while True:
@@ -321,7 +331,7 @@ def run_push_to(ctx: PushCell, model: PushEffectModel, config: PushToConfig, rng
             true1 = ctx.true_centre()[0]
     err_vis = float(np.linalg.norm(det.position[:2] - goal)) if det.found else float("nan")
     err_true = float(np.linalg.norm(true1[:2] - goal))
-    return PushToResult(config.object, config.surface, config.planner, model.name, goal.tolist(),
+    return PushToResult(config.object, config.surface, config.planner, loop.model.name, goal.tolist(),
                         start_vis.tolist(), true0.tolist(), config.tolerance, len(loop.steps), direct, first_count,
                         travel, err_vis, err_true, bool(err_vis <= config.tolerance),
                         bool(err_true <= config.tolerance), stop, time.perf_counter() - wall0, loop.planning_s,
@@ -366,9 +376,11 @@ def write_outputs(result: PushToResult, out_dir: str | Path, *, video: Path | No
 
 
 def push_to(config: PushToConfig, model: PushEffectModel, out_dir: str | Path, *,
-            reachability: Any | None = None, on_push: Callable[[int, int], None] | None = None
-            ) -> tuple[PushToResult, dict[str, Path]]:
-    """Set up the cell, place the object, run the closed loop, write the outputs (see the module doc)."""
+            reachability: Any | None = None, on_push: Callable[[int, int], None] | None = None,
+            experience: PushExperience | None = None) -> tuple[PushToResult, dict[str, Path]]:
+    """Set up the cell, place the object, run the closed loop, write the outputs (see the module doc); with
+    ``experience``, every push is recorded and learned from, and the learned model is written as
+    ``learned_model.h5``."""
     config.validate()
     rng = np.random.default_rng(config.seed)
     ctx = make_push_cell(config)
@@ -386,7 +398,7 @@ def push_to(config: PushToConfig, model: PushEffectModel, out_dir: str | Path, *
 
         live = LiveViewer(ctx.cell) if config.viewer else None
         result = run_push_to(ctx, model, config, rng, feasible=planner_feasibility(ctx, config, reachability),
-                             observer=chain(recorder, live), on_push=on_push)
+                             observer=chain(recorder, live), on_push=on_push, experience=experience)
         if live is not None:
             live.close()
         video = None
@@ -394,6 +406,10 @@ def push_to(config: PushToConfig, model: PushEffectModel, out_dir: str | Path, *
             recorder.snapshot()
             video = recorder.close()
         files = write_outputs(result, out_dir, video=video)
+        if experience is not None:
+            from lfd.io.push_models import save_push_model
+
+            files["learned_model"] = save_push_model(Path(out_dir) / "learned_model.h5", experience.model())
     finally:
         ctx.close()
     return result, files

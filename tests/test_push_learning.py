@@ -1,0 +1,122 @@
+"""Learning by doing: the prior-weighted update of a linear push model, and push-to's experience file."""
+
+from __future__ import annotations
+
+import json
+from types import SimpleNamespace
+
+import numpy as np
+import pytest
+
+from lfd.errors import DataFileError, InvalidInputError
+from lfd.io.push_dataset import PushDataset, stack_pushes
+from lfd.learn.push_learning import PRIOR_SAMPLES, PushLearner, prior_pushes, travel_prior
+from lfd.learn.push_regression import LinearPushModel, targets
+
+RANGE = (0.02, 0.12)
+
+
+def world_pushes(n: int, seed: int = 0, noise: float = 0.0):
+    """Pushes of a made-up world: the object travels 0.8 d + 1 cm along the push and 0.1 d to its left."""
+    rng = np.random.default_rng(seed)
+    s, t, d = rng.uniform(-0.4, 0.4, (n, 2)), rng.uniform(-np.pi, np.pi, n), rng.uniform(*RANGE, n)
+    along, side = 0.8 * d + 0.01, 0.1 * d
+    u, v = np.column_stack([np.cos(t), np.sin(t)]), np.column_stack([-np.sin(t), np.cos(t)])
+    e = s + along[:, None] * u + side[:, None] * v + rng.normal(0, noise, (n, 2))
+    return s, t, d, e
+
+
+def test_the_travel_prior_moves_the_object_the_commanded_length_along_the_push():
+    prior = travel_prior(RANGE)
+    s, t, d, _ = world_pushes(50, seed=1)
+    expected = s + d[:, None] * np.column_stack([np.cos(t), np.sin(t)])
+    np.testing.assert_allclose(prior.predict(s, t, d), expected, atol=1e-9)
+
+
+def test_with_no_pushes_the_learned_model_is_the_prior():
+    prior = travel_prior(RANGE)
+    assert PushLearner(prior).model() is prior
+
+
+def test_the_update_is_least_squares_over_the_pushes_and_strength_pushes_predicted_by_the_prior():
+    prior = travel_prior(RANGE)
+    learner = PushLearner(prior, strength=7.0)
+    s, t, d, e = world_pushes(12, seed=2, noise=0.003)
+    learner.add(s[:5], t[:5], d[:5], e[:5])
+    learner.add(s[5:], t[5:], d[5:], e[5:])  # two batches = one
+    # independent: a weighted lstsq with the prior's own pushes (weight 7 / PRIOR_SAMPLES each) as extra rows
+    ps, pt, pd = prior_pushes(RANGE)
+    x = np.vstack([prior.design(s, t, d), prior.design(ps, pt, pd) * np.sqrt(7.0 / PRIOR_SAMPLES)])
+    pe = prior.predict(ps, pt, pd)
+    y = np.vstack([targets("push-frame", s, e, t), targets("push-frame", ps, pe, pt) * np.sqrt(7.0 / PRIOR_SAMPLES)])
+    coef, *_ = np.linalg.lstsq(x, y, rcond=None)
+    np.testing.assert_allclose(learner.model().coef, coef, atol=1e-9)
+    assert learner.model().extra["learned_pushes"] == 12
+
+
+def test_learning_from_pushes_converges_to_the_world_and_forgets_the_wrong_prior():
+    prior = travel_prior(RANGE)
+    ts, tt, td, te = world_pushes(200, seed=9)
+    errors = []
+    learner = PushLearner(prior, strength=10.0)
+    s, t, d, e = world_pushes(400, seed=3, noise=0.002)
+    for lo, hi in ((0, 0), (0, 5), (5, 40), (40, 400)):
+        if hi > lo:
+            learner.add(s[lo:hi], t[lo:hi], d[lo:hi], e[lo:hi])
+        errors.append(float(np.sqrt(np.mean(np.sum((learner.model().predict(ts, tt, td) - te) ** 2, axis=1)))))
+    assert errors == sorted(errors, reverse=True) and errors[0] > 0.005 and errors[-1] < 0.0015
+    fitted = LinearPushModel.fit("push-frame", s, t, e, distance=d, uses_distance=True)
+    np.testing.assert_allclose(learner.model().predict(ts, tt, td), fitted.predict(ts, tt, td), atol=5e-4)
+
+
+def test_bad_input_to_the_learner_is_refused_with_the_reason():
+    prior = travel_prior(RANGE)
+    with pytest.raises(InvalidInputError, match="expected a number of pushes > 0"):
+        PushLearner(prior, strength=0.0)
+    s, t, d, e = world_pushes(3)
+    uni = LinearPushModel.fit("push-frame", s, t, e, distance=d, uses_distance=True, objects=["ball"] * 3,
+                              surfaces=["wood"] * 3)
+    with pytest.raises(InvalidInputError, match="one-object linear push model"):
+        PushLearner(uni)
+    e[1, 0] = np.nan
+    with pytest.raises(InvalidInputError, match="NaN or inf"):
+        PushLearner(prior).add(s, t, d, e)
+    with pytest.raises(InvalidInputError, match="expected shape"):
+        PushLearner(prior).add(s, t, d, e[:2])
+
+
+def fake_cycle(start, theta, distance, end, toppled=False):
+    """The fields of a CycleResult that the experience file records."""
+    oc = SimpleNamespace(success=True, slipped=False, toppled=toppled, stuck=False)
+    return SimpleNamespace(start=np.r_[start, 0.05], end=np.r_[end, 0.05], theta=theta, distance=distance,
+                           outcome=oc, executed=True, still=True, settle_s=0.4, reason="pushed",
+                           track_time=np.array([0.0, 0.5]), track_pos=np.zeros((2, 3)))
+
+
+def test_the_experience_file_is_a_push_dataset_that_grows_and_is_learned_from_on_reopening(tmp_path, monkeypatch):
+    from lfd.tasks.ur10 import push_experience as pe
+
+    monkeypatch.setattr(pe, "asdict", vars)  # the fake outcome is no dataclass
+    path = tmp_path / "learned.h5"
+    exp = pe.PushExperience(path, "brick", "wood", travel_prior(RANGE))
+    s, t, d, e = world_pushes(4, seed=5)
+    for k in range(4):
+        exp.record(fake_cycle(s[k], t[k], d[k], e[k], toppled=k == 3), np.r_[s[k], 0], np.r_[e[k], 0],
+                   goal=(0.3, 0.2), seed=0)
+    assert exp.learner.n == 3  # the toppled push is recorded, not learned from
+    arrays = stack_pushes(path)
+    np.testing.assert_allclose(arrays.end_xy, e[:3])
+    assert arrays.counts["toppled"] == 1
+    again = pe.PushExperience(path, "brick", "wood", travel_prior(RANGE))
+    assert again.prior_pushes == 3
+    np.testing.assert_allclose(again.model().coef, exp.model().coef)
+    header = json.loads(PushDataset.open(path).attrs["collection"])
+    assert header == {"source": "push-to"}
+
+
+def test_an_experience_file_of_another_object_is_refused_before_anything_moves(tmp_path):
+    from lfd.tasks.ur10.push_experience import PushExperience
+
+    PushExperience(tmp_path / "d.h5", "duck", "rubber", travel_prior(RANGE))
+    with pytest.raises(DataFileError, match="object='duck', not 'brick'"):
+        PushExperience(tmp_path / "d.h5", "brick", "rubber", travel_prior(RANGE))
