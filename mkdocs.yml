@@ -43,6 +43,7 @@ nav:
       - Push collection: ur10/push-collection.md
       - Push-effect models: ur10/push-models.md
       - Push planning (push-to): ur10/push-planning.md
+      - Learning by doing: ur10/push-learning.md
       - Gymnasium environment: ur10/env.md
   - Learning:
       - LASA benchmark: learning/lasa.md

@@ -48,8 +48,11 @@ def test_imports_point_down_the_documented_order():
 
 
 def test_top_level_modules_import_no_subpackage():
-    """``lfd.errors``, ``lfd.validation``, ``lfd.model_files``, ... sit below every subpackage."""
+    """``lfd.errors``, ``lfd.validation``, ``lfd.model_files``, ... sit below every subpackage (``__main__``, the
+    ``python -m lfd`` entry point, is the one above them all)."""
     for f in SRC.glob("*.py"):
+        if f.name == "__main__.py":
+            continue
         for node in ast.walk(ast.parse(f.read_text())):
             if isinstance(node, ast.ImportFrom) and node.module and node.module.startswith("lfd."):
                 target = node.module.split(".")[1]

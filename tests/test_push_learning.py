@@ -120,3 +120,35 @@ def test_an_experience_file_of_another_object_is_refused_before_anything_moves(t
     PushExperience(tmp_path / "d.h5", "duck", "rubber", travel_prior(RANGE))
     with pytest.raises(DataFileError, match="object='duck', not 'brick'"):
         PushExperience(tmp_path / "d.h5", "brick", "rubber", travel_prior(RANGE))
+
+
+def test_campaign_goals_keep_their_distance_and_the_curve_summarises_by_halves(tmp_path):
+    from lfd.tasks.ur10.learning_campaign import LearnPushingConfig, draw_goal, write_curve
+    from lfd.tasks.ur10.push_geometry import in_region
+    from lfd.viz.push_learning_plots import plot_learning_curve
+
+    rng = np.random.default_rng(0)
+    seen = np.array([0.3, -0.2, 0.05])
+    goals = np.array([draw_goal(rng, "duck", seen, 0.2) for _ in range(50)])
+    assert np.all(np.linalg.norm(goals - seen[:2], axis=1) >= 0.2) and np.all(in_region(goals, 0.05 - 1e-9))
+    rows = [{"goal_index": k, "goal": [0, 0], "experience_before": 5 * k, "experience_after": 5 * k + 5,
+             "stop_reason": "reached" if k >= 2 else "max_pushes", "reached_true": k >= 2, "pushes": 5,
+             "direct_line": 4} for k in range(4)]
+    doc = write_curve(tmp_path / "c.json", LearnPushingConfig("duck", "rubber", goals=4), rows, resets=1)
+    s = doc["summary"]
+    assert (s["first_half_reached"], s["second_half_reached"], s["ratio_to_direct"]) == (0.0, 1.0, 1.25)
+    assert json.loads((tmp_path / "c.json").read_text())["summary"]["pushes_learned"] == 20
+    assert plot_learning_curve(doc, tmp_path / "c.png").stat().st_size > 1000
+
+
+def test_learn_pushing_refuses_bad_options_before_anything_moves(tmp_path):
+    from typer.testing import CliRunner
+
+    from lfd.cli import app
+
+    r = CliRunner().invoke(app, ["learn-pushing", "--object", "duck", "--surface", "rubber", "--goals", "0",
+                                 "--out", str(tmp_path / "o")])
+    assert r.exit_code == 2 and "--goals 0: expected at least 1 goal" in r.output, r.output
+    r = CliRunner().invoke(app, ["learn-pushing", "--object", "duck", "--surface", "rubber", "--model",
+                                 str(tmp_path / "none.h5"), "--out", str(tmp_path / "o")])
+    assert r.exit_code == 2 and "none.h5" in r.output and not (tmp_path / "o" / "experience.h5").exists()

@@ -1,0 +1,156 @@
+"""A learning campaign (``lfd learn-pushing``): push-to over a sequence of seeded goals, learning from every push.
+
+One push cell for the whole campaign. Goal ``k`` is drawn from the campaign's seed (inside the pushable region,
+5 cm in from its edge, at least ``min_goal_distance`` from where the cameras see the object), and push-to runs from
+wherever the previous goal left the object. Every executed push goes into the experience file
+(:class:`~lfd.tasks.ur10.push_experience.PushExperience`) and the next plan uses the updated model. When the
+cameras see the object outside the region, or do not see it, it is put back at a seeded placement (a reset,
+counted). A refused goal (no plan) is recorded and skipped.
+
+The learning curve (``learning_curve.json`` / ``.png``) is one row per goal: the pushes of experience before it,
+reached by ground truth (scoring only), pushes, direct-line count and their ratio. Goals already in
+``learning_curve.json`` are not run again: a rerun continues with the next goal (from a fresh placement) and
+the experience file's pushes.
+"""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Callable
+from dataclasses import asdict, dataclass, replace
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from lfd.errors import InvalidInputError, UnreachableError
+from lfd.sim import ur10_scene
+from lfd.tasks.ur10.feasibility import planner_feasibility
+from lfd.tasks.ur10.push_experience import PushExperience
+from lfd.tasks.ur10.push_geometry import in_region
+from lfd.tasks.ur10.push_to import make_push_cell, place_start, run_push_to
+from lfd.tasks.ur10.push_to_config import PushToConfig
+
+#: The curve's file names in the output folder.
+CURVE_JSON, CURVE_PNG = "learning_curve.json", "learning_curve.png"
+
+
+@dataclass(frozen=True)
+class LearnPushingConfig:
+    """Options of ``lfd learn-pushing`` (validated by :meth:`validate`).
+
+    Attributes:
+        object, surface: what is pushed, on what.
+        goals: goals in the sequence (>= 1).
+        seed: goals, placements, depth noise.
+        tolerance: goal tolerance by vision [m]; max_pushes: per goal.
+        planner: ``inverse`` or ``forward``.
+        min_goal_distance: a goal is at least this far from the object as seen [m].
+    """
+
+    object: str
+    surface: str
+    goals: int = 10
+    seed: int = 0
+    tolerance: float = 0.03
+    max_pushes: int = 10
+    planner: str = "inverse"
+    min_goal_distance: float = 0.15
+
+    def validate(self) -> LearnPushingConfig:
+        if self.goals < 1:
+            raise InvalidInputError(f"--goals {self.goals}: expected at least 1 goal")
+        if not 0.05 <= self.min_goal_distance <= 0.6:
+            raise InvalidInputError(f"min_goal_distance {self.min_goal_distance}: expected 0.05 .. 0.6 m")
+        self.push_to_config((0.3, 0.2)).validate()  # object, surface, tolerance, max pushes, planner
+        return self
+
+    def push_to_config(self, goal: tuple[float, float]) -> PushToConfig:
+        return PushToConfig(self.object, self.surface, goal, tolerance=self.tolerance, max_pushes=self.max_pushes,
+                            planner=self.planner, seed=self.seed)
+
+
+def draw_goal(rng: np.random.Generator, object_name: str, seen_xy: np.ndarray, min_distance: float
+              ) -> tuple[float, float]:
+    """A goal (x, y) [m, world] 5 cm inside the region and at least ``min_distance`` from ``seen_xy``."""
+    for _ in range(1000):
+        g = ur10_scene.random_object_position(rng, object_name, margin=0.05)[:2]
+        if np.linalg.norm(g - seen_xy[:2]) >= min_distance:
+            return float(g[0]), float(g[1])
+    raise UnreachableError(f"no goal {min_distance} m from ({seen_xy[0]:.2f}, {seen_xy[1]:.2f}) in 1000 draws")
+
+
+def learn_pushing(config: LearnPushingConfig, experience: PushExperience, out_dir: str | Path, *,
+                  on_goal: Callable[[int, dict[str, Any]], None] | None = None) -> dict[str, Any]:
+    """Run the campaign (see the module doc); returns the curve document also written to ``learning_curve.json``.
+    ``on_goal(k, row)`` after each goal."""
+    config.validate()
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    curve_path = out / CURVE_JSON
+    rows: list[dict[str, Any]] = json.loads(curve_path.read_text())["goals"] if curve_path.exists() else []
+    ctx = make_push_cell(config.push_to_config((0.3, 0.2)))
+    resets = 0
+    try:
+        rng = np.random.default_rng(np.random.SeedSequence(config.seed, spawn_key=(len(rows),)))
+        place_start(ctx, replace(config.push_to_config((0.3, 0.2)), min_start_distance=0.0), rng)
+        for k in range(len(rows), config.goals):
+            with ctx.cell.ground_truth_fence():
+                det = ctx.vision.locate_now(ctx.threshold, rng)
+            if not det.found or not in_region(det.position[:2], 0.02)[0]:  # by vision: put it back
+                place_start(ctx, replace(config.push_to_config((0.3, 0.2)), min_start_distance=0.0), rng)
+                resets += 1
+                with ctx.cell.ground_truth_fence():
+                    det = ctx.vision.locate_now(ctx.threshold, rng)
+            goal = draw_goal(rng, config.object, det.position, config.min_goal_distance)
+            cfg = config.push_to_config(goal)
+            before = experience.learner.n
+            row: dict[str, Any] = {"goal_index": k, "goal": list(goal), "experience_before": before}
+            try:
+                res = run_push_to(ctx, experience.model(), cfg, rng, feasible=planner_feasibility(ctx, cfg),
+                                  experience=experience)
+            except UnreachableError as exc:
+                row.update(stop_reason="refused", reason=str(exc), reached_true=False, pushes=0, direct_line=0)
+            else:
+                row.update(stop_reason=res.stop_reason, reached_true=res.reached_true,
+                           reached_vision=res.reached_vision, pushes=res.pushes, direct_line=res.direct_line,
+                           final_err_true_m=res.final_err_true_m, model=res.model)
+            row["experience_after"] = experience.learner.n
+            rows.append(row)
+            write_curve(curve_path, config, rows, resets)
+            if on_goal is not None:
+                on_goal(k, row)
+    finally:
+        ctx.close()
+    doc = write_curve(curve_path, config, rows, resets)
+    from lfd.viz.push_learning_plots import plot_learning_curve
+
+    plot_learning_curve(doc, out / CURVE_PNG)
+    return doc
+
+
+def write_curve(path: Path, config: LearnPushingConfig, rows: list[dict[str, Any]], resets: int) -> dict[str, Any]:
+    """The curve document (config, per-goal rows, summary by halves of the sequence) written atomically."""
+    from lfd.io.metrics import write_metrics
+
+    ran = [r for r in rows if r["stop_reason"] != "refused"]
+    half = len(rows) // 2
+
+    def share(rs: list[dict[str, Any]]) -> float:
+        return float(np.mean([r["reached_true"] for r in rs])) if rs else float("nan")
+
+    def ratio(rs: list[dict[str, Any]]) -> float:
+        rs = [r for r in rs if r["stop_reason"] != "refused" and r["direct_line"]]
+        return float(sum(r["pushes"] for r in rs) / sum(r["direct_line"] for r in rs)) if rs else float("nan")
+
+    doc = {"config": asdict(config), "goals": rows, "resets_this_run": resets,
+           "summary": {"goals": len(rows), "refused": len(rows) - len(ran), "reached_true": share(rows),
+                       "ratio_to_direct": ratio(rows), "first_half_reached": share(rows[:half]),
+                       "second_half_reached": share(rows[half:]), "first_half_ratio": ratio(rows[:half]),
+                       "second_half_ratio": ratio(rows[half:]),
+                       "pushes_learned": rows[-1]["experience_after"] if rows else 0}}
+    write_metrics(path, doc)
+    return doc
+
+
+__all__ = ["CURVE_JSON", "CURVE_PNG", "LearnPushingConfig", "draw_goal", "learn_pushing", "write_curve"]
