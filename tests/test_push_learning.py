@@ -152,3 +152,15 @@ def test_learn_pushing_refuses_bad_options_before_anything_moves(tmp_path):
     r = CliRunner().invoke(app, ["learn-pushing", "--object", "duck", "--surface", "rubber", "--model",
                                  str(tmp_path / "none.h5"), "--out", str(tmp_path / "o")])
     assert r.exit_code == 2 and "none.h5" in r.output and not (tmp_path / "o" / "experience.h5").exists()
+
+
+def test_without_update_the_experience_records_and_learns_but_plans_with_the_prior(tmp_path, monkeypatch):
+    from lfd.tasks.ur10 import push_experience as pe
+
+    monkeypatch.setattr(pe, "asdict", vars)
+    prior = travel_prior(RANGE)
+    exp = pe.PushExperience(tmp_path / "x.h5", "ball", "wood", prior, update=False)
+    s, t, d, e = world_pushes(2, seed=4)
+    for k in range(2):
+        exp.record(fake_cycle(s[k], t[k], d[k], e[k]), s[k], e[k], goal=(0.3, 0.2), seed=0)
+    assert exp.model() is prior and exp.learner.n == 2 and len(PushDataset.open(tmp_path / "x.h5")) == 2

@@ -26,6 +26,8 @@ def learn_pushing_cmd(
                                       "[default: <out>/experience.h5]."),
     prior_strength: float = typer.Option(10.0, "--prior-strength", help="How many pushes the starting model "
                                          "counts as against the learned ones."),
+    update: bool = typer.Option(True, "--update/--no-update", help="--no-update: record every push but keep "
+                                "planning with the starting model (the not-learning baseline)."),
     tolerance: float = typer.Option(0.03, "--tolerance", help="Goal tolerance [m] (by vision)."),
     max_pushes: int = typer.Option(10, "--max-pushes", help="Pushes per goal before giving it up."),
     planner: str = typer.Option("inverse", "--planner", help="inverse or forward."),
@@ -64,7 +66,7 @@ def learn_pushing_cmd(
                                     "(lfd train-push --model linear) to update")
     else:
         prior = travel_prior((0.02, 0.12))
-    experience = PushExperience(learn_path, object_name, surface, prior, prior_strength)
+    experience = PushExperience(learn_path, object_name, surface, prior, prior_strength, update=update)
     console = Console()
     console.print(f"learning by doing: {goals} goals for the {object_name} on {surface}, starting from "
                   f"{prior.name} (counts as {prior_strength:g} pushes) and {experience.prior_pushes} pushes in "
@@ -75,9 +77,10 @@ def learn_pushing_cmd(
             report(k + 1, goals, f"goal {k + 1}: {row['stop_reason']} in {row['pushes']} pushes")
 
         doc = learn_pushing(config, experience, out_dir, on_goal=on_goal)
-    model_file = save_push_model(out_dir / "learned_model.h5", experience.model())
+    model_file = save_push_model(out_dir / "learned_model.h5", experience.learner.model())  # learned, even with --no-update
     s = doc["summary"]
     metrics = {"config": doc["config"], **s, "model_start": prior.name, "prior_strength": prior_strength,
+               "update": update,
                "experience": str(learn_path), "experience_pushes": experience.learner.n}
     metrics_file = write_metrics(out_dir / "metrics.json", metrics)
     console.print(f"[green]{s['goals']} goals[/]: reached {s['reached_true'] * 100:.0f} % by ground truth "
@@ -89,5 +92,5 @@ def learn_pushing_cmd(
         "first half reached": round(s["first_half_reached"], 3),
         "second half reached": round(s["second_half_reached"], 3),
         "pushes / direct line": round(s["ratio_to_direct"], 3), "pushes learned": experience.learner.n,
-        "start model": prior.name}, command=command_line_of(ctx))
+        "start model": prior.name, "learning": update}, command=command_line_of(ctx))
     print_wrote([out_dir / CURVE_JSON, out_dir / CURVE_PNG, model_file, metrics_file, page], console=console)

@@ -31,15 +31,17 @@ SOURCE_PUSH_TO = "push-to"
 
 
 class PushExperience:
-    """A push dataset being grown by push-to, and the model learned from it (see the module doc).
+    """A push dataset being grown by push-to, and the model learned from it (see the module doc); ``update``
+    False keeps the prior as the model (pushes still recorded and counted), the not-learning baseline.
 
     Raises (on construction, before anything moves):
         DataFileError: the file is another object's or surface's, of a newer schema, or damaged.
     """
 
     def __init__(self, path: str | Path, object_name: str, surface: str, prior: LinearPushModel,
-                 strength: float = 10.0) -> None:
+                 strength: float = 10.0, *, update: bool = True) -> None:
         self.path = Path(path)
+        self.update = update  # False: record every push but keep planning with the prior (the baseline)
         self.dataset = PushDataset.open(self.path, create={
             "object": object_name, "surface": surface,
             "collection": json.dumps({"source": SOURCE_PUSH_TO})})
@@ -61,8 +63,8 @@ class PushExperience:
         self.recorded = 0
 
     def model(self) -> LinearPushModel:
-        """The model after every push learned so far (the prior before any)."""
-        return self.learner.model()
+        """The model after every push learned so far (the prior before any, and always without ``update``)."""
+        return self.learner.model() if self.update else self.learner.prior
 
     def record(self, cycle: CycleResult, true_start: np.ndarray, true_end: np.ndarray, *, goal: tuple[float, float],
                seed: int) -> None:
