@@ -8,6 +8,7 @@ from lfd.errors import InvalidInputError
 from lfd.sim.cell import Cell
 from lfd.sim.ur10_scene import (
     OBJECTS,
+    PARKING,
     SURFACES,
     ensure_reachable,
     in_pushable_region,
@@ -24,7 +25,10 @@ from lfd.sim.ur10_scene import (
 
 @pytest.fixture(scope="module")
 def cell() -> Cell:
-    return Cell.load("ur10")
+    """The cell with every object: the study's three and the two new ones."""
+    from lfd.sim.ur10_scene import load_push_cell
+
+    return load_push_cell("can")
 
 
 def test_default_halves_and_switch(cell: Cell) -> None:
@@ -38,10 +42,14 @@ def test_default_halves_and_switch(cell: Cell) -> None:
     assert table_surface(cell) == ("wood", "wood")
     with pytest.raises(InvalidInputError, match="Available surfaces"):
         set_table_surface(cell, "glass")
-    # the objects' own friction is below both surfaces, so the surface decides (MuJoCo takes the max)
+    # the objects' own friction is below both surfaces, so the surface decides (MuJoCo takes the max); only the
+    # new slab's grippy base (0.75) is above the wood's, so on wood the slab decides
     for name in OBJECTS:
         for gid in cell.body_geoms([name]):
-            assert cell.model.geom_friction[gid][0] < SURFACES["wood"].friction[0]
+            if name == "slab":
+                assert SURFACES["wood"].friction[0] < cell.model.geom_friction[gid][0] < SURFACES["rubber"].friction[0]
+            else:
+                assert cell.model.geom_friction[gid][0] < SURFACES["wood"].friction[0]
 
 
 def test_random_positions_in_region() -> None:
@@ -89,8 +97,11 @@ def _render_with_segmentation(cell: Cell, camera: str) -> tuple[np.ndarray, np.n
 
 def test_colours_pass_filters(cell: Cell) -> None:
     """In every depth camera, most visible pixels of each object pass its RGB filter and no cell
-    surface pixel (table, walls, frame, arm) away from the objects' edges passes any filter."""
+    surface pixel (table, walls, frame, arm) away from the objects' edges passes any filter. The two new objects
+    are moved from their parking spots into view first."""
     cell.reset()
+    for name, xy in (("can", (0.0, -0.3)), ("slab", (-0.3, 0.3))):
+        cell.set_object_pose(name, [*xy, OBJECTS[name].rest_z], 0.4)
     for cam in ("depth_cam_1", "depth_cam_3"):
         rgb, seg = _render_with_segmentation(cell, cam)
         geom_ids, obj_type = seg[:, :, 0], seg[:, :, 1]
@@ -111,3 +122,20 @@ def test_colours_pass_filters(cell: Cell) -> None:
         background = rgb[~grown]
         for name, obj in OBJECTS.items():
             assert obj.rgb_filter.mask(background).sum() == 0, (cam, name)
+
+
+def test_the_new_objects_join_the_cell_only_when_chosen_and_leave_the_study_scene_as_it_is() -> None:
+    from lfd.sim.ur10_scene import STUDY_OBJECTS, load_push_cell
+
+    study = load_push_cell("duck")
+    assert study.model.nq == Cell.load("ur10").model.nq and "can" not in study.object_names
+    cell = load_push_cell("can")
+    assert {"can", "slab", *STUDY_OBJECTS} <= set(cell.object_names)
+    assert cell.model.nq == study.model.nq + 14  # two free bodies
+    cell.reset()
+    for name in ("can", "slab"):  # the home keyframe parks them at rest
+        np.testing.assert_allclose(cell.body_pose(name).position[:2], PARKING[name], atol=1e-6)
+    np.testing.assert_allclose(cell.data.qpos[:study.model.nq], study.data.qpos)  # the arm and the study's objects
+    cell.step(200)
+    for name in ("can", "slab"):
+        assert np.linalg.norm(cell.body_pose(name).position[:2] - PARKING[name]) < 1e-4

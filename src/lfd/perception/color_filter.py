@@ -49,11 +49,14 @@ class RGBThreshold:
         return ", ".join(parts) or "any colour"
 
 
-#: The study's thresholds: red ball, blue duck, yellow lego block ("brick").
+#: The study's thresholds: red ball, blue duck, yellow lego block ("brick"); and those of the two new objects.
 STUDY_THRESHOLDS: dict[str, RGBThreshold] = {
     "ball": RGBThreshold(red=(60, None), green=(None, 75), blue=(None, 20)),
     "duck": RGBThreshold(red=(None, 75), green=(None, 75), blue=(75, None)),
     "brick": RGBThreshold(red=(100, None), green=(100, None), blue=(None, 75)),
+    # not in the study: the green can and the cyan slab
+    "can": RGBThreshold(red=(None, 80), green=(90, None), blue=(None, 100)),
+    "slab": RGBThreshold(red=(None, 60), green=(90, None), blue=(120, None)),
 }
 
 

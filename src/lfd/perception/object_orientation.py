@@ -23,7 +23,7 @@ import numpy.typing as npt
 from lfd.errors import InvalidInputError
 
 #: symmetry of each push-study object's footprint (see the module docstring)
-OBJECT_SYMMETRY = {"brick": "pi", "duck": "skew", "ball": "round"}
+OBJECT_SYMMETRY = {"brick": "pi", "duck": "skew", "ball": "round", "can": "round", "slab": "pi"}
 SYMMETRIES = ("pi", "skew", "round")
 
 

@@ -58,6 +58,8 @@ class PushObject:
         rest_z: z of the body origin when resting upright on the table [m] (includes penetration).
         push_z: good tool (``ur10_tcp``) height for the study's 45 deg push [m]: the finger pads hit
             the object below its centre of mass, the tips stay > 1 cm above the table.
+        vision_top: the top of the vision's pass-through box above the table [m] (0.10 for the study's
+            objects; above the top of a taller one, or its centre and its toppling are misjudged).
     """
 
     name: str
@@ -66,9 +68,10 @@ class PushObject:
     height: float
     rest_z: float
     push_z: float
+    vision_top: float = 0.10
 
 
-#: The study's three objects and RGB filters (Figure 9 of the study).
+#: The objects and their RGB filters: the study's three (Figure 9 of the study) and two new ones.
 OBJECTS: dict[str, PushObject] = {
     "ball": PushObject("ball", RGBFilter(r_min=60, g_max=75, b_max=20), radius=0.035, height=0.07,
                        rest_z=0.034831, push_z=0.03),
@@ -76,7 +79,14 @@ OBJECTS: dict[str, PushObject] = {
                        rest_z=-0.000007, push_z=0.03),
     "brick": PushObject("brick", RGBFilter(r_min=100, g_min=100, b_max=75), radius=0.045, height=0.056,
                         rest_z=-0.000108, push_z=0.025),
+    # not in the study (pushing objects no model has seen): a tall can that can topple, a low grippy slab
+    "can": PushObject("can", RGBFilter(r_max=80, g_min=90, b_max=100), radius=0.03, height=0.14,
+                      rest_z=-0.000073, push_z=0.03, vision_top=0.16),
+    "slab": PushObject("slab", RGBFilter(r_max=60, g_min=90, b_min=120), radius=0.07, height=0.04,
+                       rest_z=-0.000108, push_z=0.022),
 }
+#: The study's objects (the others are new to it).
+STUDY_OBJECTS = ("ball", "duck", "brick")
 
 
 def get_object(name: str) -> PushObject:
@@ -208,7 +218,52 @@ def object_in_reach(cell: Cell, name: str, margin: float = 0.0) -> bool:
 
 #: Parking spots for objects not used in a dataset: table corners, outside the pushable region
 #: and away from the depth cameras' view of the centre.
-PARKING = {"ball": (0.82, -0.55), "duck": (-0.82, -0.55), "brick": (-0.82, 0.6)}
+PARKING = {"ball": (0.82, -0.55), "duck": (-0.82, -0.55), "brick": (-0.82, 0.6), "can": (0.82, 0.6),
+           "slab": (0.82, 0.0)}
+
+
+#: The MJCF of the objects that are not in the study (added to the cell only when one of them is chosen).
+NEW_OBJECTS_FILE = "ur10/new_objects.xml"
+
+
+def load_push_cell(object_name: str) -> Cell:
+    """The push cell for ``object_name``: the study's scene as it is for the study's objects; for a new one,
+    the same scene with the new objects (:data:`NEW_OBJECTS_FILE`) added at their parking spots, so that the
+    study's scene and the results made in it do not change.
+
+    Raises:
+        InvalidInputError: an unknown object. SceneError: the new objects' file is missing or does not fit.
+    """
+    import warnings
+
+    import mujoco
+
+    from lfd.errors import SceneError
+    from lfd.paths import assets_dir
+
+    get_object(object_name)
+    cell = Cell.load("ur10")
+    if object_name in STUDY_OBJECTS:
+        return cell
+    extra = assets_dir() / NEW_OBJECTS_FILE
+    try:
+        spec, child = cell.spec(), mujoco.MjSpec.from_file(str(extra))
+        home = [float(v) for v in cell.model.key_qpos[0]]
+        frame = spec.worldbody.add_frame()
+        added = [name for name in OBJECTS if name not in STUDY_OBJECTS]
+        for name in added:  # the home keyframe: every added body at rest at its parking spot
+            home += [*PARKING[name], OBJECTS[name].rest_z, 1.0, 0.0, 0.0, 0.0]
+        spec.keys[0].qpos = home
+        with warnings.catch_warnings():  # no prefix: the bodies keep their names (the model is never saved)
+            warnings.simplefilter("ignore")
+            for name in added:
+                frame.attach_body(child.body(name), "", "")
+            model = spec.compile()
+    except (ValueError, AttributeError) as exc:
+        raise SceneError(f"cannot add the new objects of {extra} to the push cell: {exc}") from exc
+    out = Cell(model, None, "ur10")
+    out.path = cell.path  # Cell.spec() (the IK's kinematic model) reads the study's file: the arm is the same
+    return out
 
 
 def park_objects(cell: Cell, keep: str | None = None) -> None:
@@ -239,6 +294,9 @@ def ensure_reachable(cell: Cell, name: str, rng: np.random.Generator, *, margin:
 
 
 __all__ = [
+    "NEW_OBJECTS_FILE",
+    "STUDY_OBJECTS",
+    "load_push_cell",
     "ARM_AXIS_XY",
     "MIN_ARM_DISTANCE",
     "OBJECTS",

@@ -15,9 +15,10 @@ from typing import Any
 
 import numpy as np
 
+from lfd.sim.ur10_scene import OBJECTS
 from lfd.validation import check_choice
 
-OBJECT_NAMES = ("ball", "duck", "brick")
+OBJECT_NAMES = tuple(OBJECTS)  # the study's three and the two new ones (lfd.sim.ur10_scene.OBJECTS)
 SURFACE_NAMES = ("wood", "rubber")
 DEPTH_CAMERAS = ("depth_cam_1", "depth_cam_2", "depth_cam_3", "depth_cam_4")
 IMAGE_CAMERAS = ("ur10_wrist", "side")
@@ -73,15 +74,14 @@ class PushCell:
         from lfd.robots.ik import IKSolver
         from lfd.robots.ur10 import UR10
         from lfd.sim import ur10_scene
-        from lfd.sim.cell import Cell
 
         self.config = config
         self.scene = ur10_scene
-        self.cell = Cell.load("ur10")
+        self.cell = ur10_scene.load_push_cell(config.object)
         ur10_scene.set_table_surface(self.cell, config.surface)
         ur10_scene.park_objects(self.cell, keep=config.object)
         self._parked = {o: (self.cell.body_pose(o).position.copy(), self.cell.body_pose(o).quat.copy())
-                        for o in ur10_scene.OBJECTS if o != config.object}
+                        for o in ur10_scene.OBJECTS if o != config.object and o in self.cell.object_names}
         self.catalogue = ur10_scene.get_object(config.object)
         self.arm = Arm(self.cell, UR10)
         # 0.5 mm / 0.2 deg: waypoint tolerances of the push lines (the default 0.1 mm refused lines
@@ -90,6 +90,7 @@ class PushCell:
         self.home = self.arm.q  # the keyframe's joints
         self.threshold = threshold_for(config.object)
         self.vision = VisionSystem.for_table(self.cell, DEPTH_CAMERAS, table_z=0.0, half_x=0.98, half_y=0.98,
+                                             height_m=self.catalogue.vision_top,
                                              width=config.depth_width, height=config.depth_height,
                                              depth_noise_m=config.depth_noise_m)
         if config.drift_mm > 0 or config.drift_deg > 0:
