@@ -61,6 +61,8 @@ class PushExperience:
                 self.learner.add(arrays.start_xy, arrays.theta, arrays.distance, arrays.end_xy)
                 self.prior_pushes = len(arrays)
         self.recorded = 0
+        indices = self.dataset.indices()
+        self._next_index = indices[-1] + 1 if indices else 0
 
     def model(self) -> LinearPushModel:
         """The model after every push learned so far (the prior before any, and always without ``update``)."""
@@ -90,8 +92,8 @@ class PushExperience:
         }
         arrays = {"object_track/time": np.asarray(cycle.track_time, dtype=float),
                   "object_track/vision_pos": np.asarray(cycle.track_pos, dtype=float).reshape(-1, 3)}
-        indices = self.dataset.indices()
-        self.dataset.write_trial(TrialRecord(indices[-1] + 1 if indices else 0, attrs, arrays))
+        self.dataset.write_trial(TrialRecord(self._next_index, attrs, arrays))
+        self._next_index += 1
         self.recorded += 1
         if cycle.executed and not toppled and not stuck and np.all(np.isfinite(start[:2])) and \
                 np.all(np.isfinite(end[:2])):
