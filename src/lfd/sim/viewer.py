@@ -42,12 +42,18 @@ class LiveViewer:
     simulated seconds per wall second). Closing the window stops the syncing, not the run."""
 
     def __init__(self, cell: Cell, *, every: int = 4, speed: float = 1.0) -> None:
+        import threading
+
         import mujoco.viewer
 
         check_viewer()
         self.cell, self.every, self.speed = cell, max(1, int(every)), float(speed)
+        before = set(threading.enumerate())
         self._handle: Any = mujoco.viewer.launch_passive(cell.model, cell.data, show_left_ui=False,
                                                          show_right_ui=False)
+        # the viewer's own (daemon) thread: joined on close, for a thread still tearing its window down when the
+        # interpreter exits crashes the process (a segmentation fault after the run succeeded)
+        self._threads = [t for t in threading.enumerate() if t not in before]
         self._count = 0
         self._t0 = (time.perf_counter(), cell.time)
 
@@ -73,6 +79,8 @@ class LiveViewer:
             deadline = time.perf_counter() + 5.0
             while handle.is_running() and time.perf_counter() < deadline:
                 time.sleep(0.02)
+            for thread in self._threads:
+                thread.join(timeout=max(0.1, deadline + 5.0 - time.perf_counter()))
             time.sleep(0.2)  # the render thread's last frame
 
 
