@@ -1,5 +1,9 @@
-"""Bad input gets a one-line message and exit code 2, never a traceback, and nothing is written."""
+"""Bad input gets a one-line message and exit code 2, never a traceback, and nothing is written.
 
+Each expected message is a regular expression naming the offending value (or file) and what was expected.
+"""
+
+import re
 from pathlib import Path
 
 import pytest
@@ -13,15 +17,15 @@ runner = CliRunner()
 
 
 @pytest.mark.parametrize(("args", "needle"), [
-    (["scene", "katana", "--out", "{tmp}/snap"], ".png"),
-    (["scene", "katana", "--out", "{tmp}/snap.jpg"], ".png"),
-    (["scene", "nowhere", "--out", "{tmp}/s.png"], "Available cells"),
+    (["scene", "katana", "--out", "{tmp}/snap"], r"--out '.*snap': expected a file ending in \.png"),
+    (["scene", "katana", "--out", "{tmp}/snap.jpg"], r"--out '.*snap\.jpg': expected a file ending in \.png"),
+    (["scene", "nowhere", "--out", "{tmp}/s.png"], r"unknown cell 'nowhere'\. Available cells: \['katana', 'ur10'\]"),
 ])
 def test_scene_bad_input(tmp_path: Path, args: list[str], needle: str):
     before = sorted(tmp_path.iterdir())
     result = runner.invoke(app, [a.format(tmp=tmp_path) for a in args])
     assert result.exit_code == 2, result.output
-    assert needle in result.output
+    assert re.search(needle, result.output), result.output
     assert "Traceback" not in result.output
     assert sorted(tmp_path.iterdir()) == before
 
@@ -52,15 +56,15 @@ def _write_demo_file(tmp_path: Path) -> Path:
 
 
 @pytest.mark.parametrize(("extra", "needle"), [
-    (["--step", "0"], "--step"),
-    (["--max-iter", "-5"], "--max-iter"),
-    (["--margin", "0"], "--margin"),
-    (["--min-rate", "-1"], "--min-rate"),
-    (["--trim-rest", "1.5"], "--trim-rest"),
-    (["--K", "0"], "--K"),
-    (["--out", "{tmp}"], "folder"),
-    (["--out", "{tmp}/model.txt"], ".h5"),
-    (["--out", "{tmp}/demos.h5"], "not a DS model"),
+    (["--step", "0"], r"--step: expected an integer >= 1.*, got 0"),
+    (["--max-iter", "-5"], r"--max-iter: expected an integer >= 1, got -5"),
+    (["--margin", "0"], r"--margin: expected a finite number > 0.*, got 0\.0"),
+    (["--min-rate", "-1"], r"--min-rate: expected a finite number > 0 \[1/s\], got -1"),
+    (["--trim-rest", "1.5"], r"--trim-rest: expected a finite number in \(0, 1\).*, got 1\.5"),
+    (["--K", "0"], r"--K: expected an integer >= 1.*, got 0"),
+    (["--out", "{tmp}"], r"--out '.*' is a folder; give a file path, e\.g\. .*out\.h5"),
+    (["--out", "{tmp}/model.txt"], r"--out '.*model\.txt': expected a file ending in \.h5 or \.hdf5"),
+    (["--out", "{tmp}/demos.h5"], r"--out '.*demos\.h5' exists and is not a DS model file; refusing to overwrite"),
 ])
 def test_train_seds_bad_options(tmp_path: Path, extra: list[str], needle: str):
     demo_file = _write_demo_file(tmp_path)
@@ -68,38 +72,45 @@ def test_train_seds_bad_options(tmp_path: Path, extra: list[str], needle: str):
     result = runner.invoke(app, ["train-seds", "--demos", str(demo_file), "--K", "1", "--max-iter", "5",
                                  *[a.format(tmp=tmp_path) for a in extra]])
     assert result.exit_code == 2, result.output
-    assert needle in result.output
+    assert re.search(needle, result.output), result.output
     assert "Traceback" not in result.output
     assert {p: p.read_bytes() for p in tmp_path.iterdir()} == before
 
 
-@pytest.mark.parametrize(("extra", "needle"), [(["--step", "0"], "--step"), (["--n-random", "-3"], "--n-random")])
+@pytest.mark.parametrize(("extra", "needle"), [
+    (["--step", "0"], r"--step: expected an integer >= 1.*, got 0"),
+    (["--n-random", "-3"], r"--n-random: expected an integer >= 0.*, got -3"),
+])
 def test_eval_seds_bad_options(tmp_path: Path, extra: list[str], needle: str):
     demo_file = _write_demo_file(tmp_path)
     result = runner.invoke(app, ["eval-seds", str(tmp_path / "missing.h5"), "--demos", str(demo_file), *extra])
     assert result.exit_code == 2, result.output
-    assert needle in result.output
+    assert re.search(needle, result.output), result.output
 
 
 @pytest.mark.parametrize(("args", "needle"), [
-    (["collect", "images", "--test-per-object", "-3"], "--test-per-object"),
-    (["collect", "images", "--images-per-object", "0"], "--images-per-object"),
-    (["collect", "images", "--test-fraction", "1.5"], "--test-fraction"),
-    (["collect", "images", "--width", "4"], "--width"),
-    (["collect", "images", "--out", "{tmp}"], "folder"),
-    (["collect", "images", "--out", "{tmp}/demos.h5"], "not an lfd image set"),
-    (["train-pca", "--n-components", "0", "--images", "{tmp}/missing.h5"], "--n-components"),
-    (["train-pca", "--energy", "0", "--images", "{tmp}/missing.h5"], "--energy"),
-    (["collect", "calibration", "--validate", "-1"], "--validate"),
-    (["collect", "calibration", "--points", "1"], "--points"),
-    (["collect", "calibration", "--pixel-noise", "-1"], "noise"),
+    (["collect", "images", "--test-per-object", "-3"], r"--test-per-object: expected an integer >= 0, got -3"),
+    (["collect", "images", "--images-per-object", "0"], r"--images-per-object: expected an integer >= 1, got 0"),
+    (["collect", "images", "--test-fraction", "1.5"],
+     r"--test-fraction: expected a finite number in \(0, 1\), got 1\.5"),
+    (["collect", "images", "--width", "4"], r"--width: expected an integer >= 16, got 4"),
+    (["collect", "images", "--out", "{tmp}"],
+     r"--out '.*' is a folder; give the image-set file, e\.g\. .*image_set\.h5"),
+    (["collect", "images", "--out", "{tmp}/demos.h5"], r"--out '.*demos\.h5' exists and is not an lfd image set"),
+    (["train-pca", "--n-components", "0", "--images", "{tmp}/missing.h5"],
+     r"--n-components: expected an integer >= 1, got 0"),
+    (["train-pca", "--energy", "0", "--images", "{tmp}/missing.h5"],
+     r"--energy: expected a finite number in \(0, 1\], got 0"),
+    (["collect", "calibration", "--validate", "-1"], r"--validate: expected an integer >= 0, got -1"),
+    (["collect", "calibration", "--points", "1"], r"--points: expected an integer >= 2, got 1"),
+    (["collect", "calibration", "--pixel-noise", "-1"], r"--pixel-noise: expected a finite number >= 0 \[px\], got -1"),
 ])
 def test_perception_commands_refuse_bad_options_before_any_work(tmp_path: Path, args: list[str], needle: str):
     _write_demo_file(tmp_path)  # a file of another kind, to be left untouched
     before = {p: p.read_bytes() for p in tmp_path.iterdir()}
     result = runner.invoke(app, [a.format(tmp=tmp_path) for a in args], env={"LFD_DATA": str(tmp_path / "data")})
     assert result.exit_code == 2, result.output
-    assert needle in result.output
+    assert re.search(needle, result.output), result.output
     assert "Traceback" not in result.output
     assert {p: p.read_bytes() for p in tmp_path.iterdir()} == before
 
@@ -150,7 +161,9 @@ def test_run_ds_refuses_demo_file_missing_items_before_moving(tmp_path: Path, dr
     result = runner.invoke(app, ["run-ds", "--task", "pick", "--target", "0.22", "0.05", "-0.095", "--model",
                                  str(model_file), "--demos", str(demos), "--out", str(tmp_path / "run")])
     assert result.exit_code == 2, result.output
-    assert drop in result.output and "Traceback" not in result.output
+    expected = (r"demo_000: missing dataset 't' or 'pos' \(found \[" if drop == "pos"
+                else r"demo_000: lacks the attribute 'target' \(every demo_NNN needs it\)")
+    assert re.search(expected, result.output) and "Traceback" not in result.output, result.output
     assert not (tmp_path / "run").exists()
 
 
@@ -163,12 +176,14 @@ def test_run_ds_refuses_a_2d_model_and_an_out_file(tmp_path: Path):
     model_2d = fit_seds(x, np.gradient(x, 0.05, axis=0), 1, max_iter=5).model.save(tmp_path / "m2.h5")
     base = ["run-ds", "--task", "pick", "--target", "0.22", "0.05", "-0.095"]
     result = runner.invoke(app, [*base, "--model", str(model_2d), "--out", str(tmp_path / "run")])
-    assert result.exit_code == 2 and "2-D" in result.output, result.output
+    assert result.exit_code == 2 and re.search(r"m2\.h5: the model is 2-D; run-ds needs a 3-D model", result.output), \
+        result.output
     x3 = np.linspace(0.1, 0.0, 40)[:, None] * np.ones((1, 3))
     model_3d = fit_seds(x3, np.gradient(x3, 0.05, axis=0), 1, max_iter=5).model.save(tmp_path / "m3.h5")
     (tmp_path / "taken").write_text("keep me")
     result = runner.invoke(app, [*base, "--model", str(model_3d), "--out", str(tmp_path / "taken")])
-    assert result.exit_code == 2 and "is a file" in result.output, result.output
+    assert result.exit_code == 2 and re.search(r"--out '.*taken' is a file; give a folder", result.output), \
+        result.output
     assert (tmp_path / "taken").read_text() == "keep me"
 
 
@@ -185,7 +200,9 @@ def test_push_resume_with_other_settings_is_refused(tmp_path: Path, change: dict
     ds = PushDataset.open(cfg.out, create={"object": "ball", "surface": "wood", "seed": 0,
                                            "collection": cfg.file_attrs()})
     check_resume_options(ds, cfg)  # the same settings resume
-    with pytest.raises(DataFileError, match=next(iter(change))):
+    key, new = next(iter(change.items()))
+    with pytest.raises(DataFileError, match=rf"was collected with {key}=.*, not {re.escape(repr(new))}; resume it with "
+                       "the same setting"):
         check_resume_options(ds, replace(cfg, **change))
 
 
@@ -195,6 +212,7 @@ def test_collect_pushes_refuses_a_corrupt_metrics_file_before_any_work(tmp_path:
     result = runner.invoke(app, ["collect", "pushes", "--object", "ball", "--surface", "wood", "--n", "1",
                                  "--out", str(tmp_path / "pushes.h5")])
     assert result.exit_code == 2, result.output
-    assert "not valid JSON" in result.output and "Traceback" not in result.output
+    assert re.search(r"metrics\.json: not valid JSON \(.*\); move it away", result.output), result.output
+    assert "Traceback" not in result.output
     assert bad.read_text() == "{ not json"
     assert not (tmp_path / "pushes.h5").exists()

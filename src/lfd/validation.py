@@ -33,16 +33,76 @@ def check_array(
         if not ok:
             raise InvalidInputError(f"{name}: expected shape {expected}, got {arr.shape}")
     if finite and not np.all(np.isfinite(arr)):
-        raise InvalidInputError(f"{name}: contains NaN or infinite values")
+        raise InvalidInputError(f"{name}: {describe_nonfinite(arr)}; expected finite numbers")
     return arr
+
+
+def describe_nonfinite(arr: np.ndarray) -> str:
+    """``"contains NaN or infinite values (2 of 100, first nan at index (10, 0))"``: how many and where."""
+    bad = ~np.isfinite(arr)
+    n = int(bad.sum())
+    if n == 0:
+        return "contains no NaN or infinite values"
+    first = tuple(int(i) for i in np.argwhere(bad)[0]) if arr.ndim else ()
+    where = f" at index {first if len(first) != 1 else first[0]}" if arr.ndim else ""
+    return f"contains NaN or infinite values ({n} of {arr.size}, first {float(arr[first])}{where})"
+
+
+def _interval(minimum: float | None, maximum: float | None, min_open: bool, max_open: bool) -> str:
+    """``">= 1"``, ``"> 0"``, ``"<= 5"`` or ``"in (0, 1]"``."""
+    if minimum is not None and maximum is not None:
+        return f"in {'(' if min_open else '['}{minimum:g}, {maximum:g}{')' if max_open else ']'}"
+    if minimum is not None:
+        return f"{'>' if min_open else '>='} {minimum:g}"
+    if maximum is not None:
+        return f"{'<' if max_open else '<='} {maximum:g}"
+    return ""
+
+
+def check_number(
+    value: float,
+    name: str,
+    *,
+    minimum: float | None = None,
+    maximum: float | None = None,
+    min_open: bool = False,
+    max_open: bool = False,
+    integer: bool = False,
+    unit: str = "",
+) -> float:
+    """Return ``value`` if it is a finite number (an integer if ``integer``) in the given range, else raise.
+
+    ``min_open`` / ``max_open`` exclude the bound itself; ``unit`` (``"m"``, ``"px"``) is shown in brackets.
+    The message names the option, what was expected and what was given:
+    ``--n: expected an integer >= 1, got 0``; ``--view-noise: expected a finite number >= 0 [m], got nan``.
+
+    Raises:
+        InvalidInputError: ``value`` is NaN/inf, not an integer where one is needed, or out of range.
+    """
+    kind = "an integer" if integer else "a finite number"
+    rng = _interval(minimum, maximum, min_open, max_open)
+    expected = f"{kind}{' ' + rng if rng else ''}{f' [{unit}]' if unit else ''}"
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        raise InvalidInputError(f"{name}: expected {expected}, got {value!r}") from None
+    ok = bool(np.isfinite(v)) and not (integer and v != int(v))
+    ok = ok and not (minimum is not None and (v < minimum or (min_open and v == minimum)))
+    ok = ok and not (maximum is not None and (v > maximum or (max_open and v == maximum)))
+    if not ok:
+        raise InvalidInputError(f"{name}: expected {expected}, got {value}")
+    return value
+
+
+def check_seed(seed: int, name: str = "--seed") -> int:
+    """Return ``seed`` if it is an integer >= 0 (what ``np.random.default_rng`` accepts), else raise."""
+    check_number(seed, name, minimum=0, integer=True)
+    return int(seed)
 
 
 def check_positive(value: float, name: str) -> float:
     """Return ``value`` as float if it is finite and > 0, else raise :class:`InvalidInputError`."""
-    v = float(value)
-    if not np.isfinite(v) or v <= 0:
-        raise InvalidInputError(f"{name}: expected a positive number, got {value}")
-    return v
+    return float(check_number(value, name, minimum=0, min_open=True))
 
 
 def _check_parents(p: Path, option: str) -> None:

@@ -20,11 +20,15 @@ from lfd.errors import LfdError
 
 def _guard(func: Callable[..., Any]) -> Callable[..., Any]:
     """Turn an :class:`LfdError` (or a refused file-system path) into a one-line red message and exit code 2;
-    Ctrl-C into exit 130."""
+    Ctrl-C into exit 130. Every command's ``--seed`` is checked here (an integer >= 0), before any work."""
 
     @functools.wraps(func)
     def wrapper(*args: Any, **kwargs: Any) -> Any:
         try:
+            if isinstance(kwargs.get("seed"), int):
+                from lfd.validation import check_seed
+
+                check_seed(kwargs["seed"])
             return func(*args, **kwargs)
         except LfdError as exc:
             typer.secho(f"error: {exc}", fg=typer.colors.RED, err=True)

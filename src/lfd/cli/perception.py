@@ -11,7 +11,7 @@ import typer
 from lfd.cli.app import app, collect_app
 from lfd.cli.progress import print_wrote, progress
 from lfd.errors import InvalidInputError
-from lfd.validation import check_choice
+from lfd.validation import check_choice, check_number
 
 _ALL_BLOCKS = "the five catalogue blocks, lfd.sim.katana_scene.BLOCKS"
 
@@ -25,8 +25,7 @@ def _data(*parts: str) -> Path:
 def _at_least(minimum: int, **counts: int) -> None:
     """Refuse a count option below ``minimum`` (named as the command-line option)."""
     for name, value in counts.items():
-        if value < minimum:
-            raise InvalidInputError(f"--{name.replace('_', '-')}: expected >= {minimum}, got {value}")
+        check_number(value, f"--{name.replace('_', '-')}", minimum=minimum, integer=True)
 
 
 def _names(text: str) -> list[str]:
@@ -81,14 +80,13 @@ def collect_images_cmd(
     from lfd.tasks.katana.images import collect_images, load_katana_cell, plan_image_collection
 
     check_choice(test_placement, PLACEMENTS, "--test-placement", plural="placements")
-    if view_noise < 0:
-        raise InvalidInputError(f"--view-noise: expected >= 0, got {view_noise}")
+    check_number(view_noise, "--view-noise", minimum=0, unit="m")
     _at_least(1, images_per_object=images_per_object)
     _at_least(0, test_per_object=test_per_object, unknown_images=unknown_images, empty_images=empty_images,
               table_images_per_object=table_images_per_object)
     _at_least(16, width=width, height=height)
-    if test_fraction is not None and not 0 < test_fraction < 1:
-        raise InvalidInputError(f"--test-fraction: expected a fraction in (0, 1), got {test_fraction}")
+    if test_fraction is not None:
+        check_number(test_fraction, "--test-fraction", minimum=0, maximum=1, min_open=True, max_open=True)
     output = output or _data("images", "image_set.h5")
     check_target(output, "", overwrite=True)  # a folder or another kind of file: refused before the cell loads
     unknown = _names(unknown_objects)
@@ -143,12 +141,10 @@ def train_pca_cmd(
     from lfd.perception.recognition import Preprocessing
     from lfd.tasks.katana.pca_training import TrainSettings, evaluate_on_image_set, train_on_image_set
 
-    if reject_factor <= 0:
-        raise InvalidInputError(f"--reject-factor: expected > 0, got {reject_factor}")
+    check_number(reject_factor, "--reject-factor", minimum=0, min_open=True)
     if n_components is not None:
         _at_least(1, n_components=n_components)
-    if not 0 < energy <= 1:
-        raise InvalidInputError(f"--energy: expected a fraction in (0, 1], got {energy}")
+    check_number(energy, "--energy", minimum=0, maximum=1, min_open=True)
     _at_least(8, width=width, height=height)
     from lfd.validation import check_out_folder
 
@@ -228,9 +224,8 @@ def collect_calibration_cmd(
 
     _at_least(2, points=points)
     _at_least(0, validate=validate)
-    if pixel_noise < 0 or placement_noise < 0:
-        raise InvalidInputError(f"--pixel-noise / --placement-noise: expected >= 0, got {pixel_noise} / "
-                                f"{placement_noise}")
+    check_number(pixel_noise, "--pixel-noise", minimum=0, unit="px")
+    check_number(placement_noise, "--placement-noise", minimum=0, unit="m")
     output = output or _data("calibration", "points.json")
     _check_json_target(output, POINTS_FORMAT, "calibration-points file")
     with progress("calibration points", points + validate) as cb:
@@ -267,8 +262,7 @@ def calibrate_cmd(
     from lfd.learn.calibration import METHODS, fit_calibration
 
     check_choice(method, METHODS, "method")
-    if not (threshold_mm > 0 and np.isfinite(threshold_mm)):
-        raise InvalidInputError(f"--threshold-mm: expected a positive distance [mm], got {threshold_mm}")
+    check_number(threshold_mm, "--threshold-mm", minimum=0, min_open=True, unit="mm")
     points = points or _data("calibration", "points.json")
     output = output or _data("calibration", "calibration.json")
     _check_json_target(output, CALIBRATION_FORMAT, "calibration file")
@@ -314,18 +308,20 @@ def localize_cmd(
     from lfd.io.metrics import write_metrics
     from lfd.perception.localization import MODES, draw_overlay, localize_blobs, match_to_truth
     from lfd.robots.katana import world_to_base
-    from lfd.sim.katana_scene import apply_layout, random_block_layout
+    from lfd.sim.katana_scene import apply_layout, block_info, random_block_layout
     from lfd.tasks.katana.setup import OVERHEAD_CAMERA, katana_cell
     from lfd.validation import check_out_folder
 
     _at_least(1, max_obj=max_obj)
-    if not 0 < threshold < 255:
-        raise InvalidInputError(f"--threshold: expected a difference-image threshold in (0, 255), got {threshold}")
+    check_number(threshold, "--threshold", minimum=0, maximum=255, min_open=True, max_open=True,
+                 unit="difference-image grey level")
     check_choice(mode, MODES, "--mode", plural="modes")
     calibration = calibration or _data("calibration", "calibration.json")
     output = check_out_folder(output or _data("localize"))
     cf = load_calibration(calibration)
     names = _blocks(blocks)
+    for name in names:
+        block_info(name)  # a typo is refused naming the valid blocks, before the cell loads
     cell = katana_cell(with_unknown_block=False).cell
     w, h = cf.image_size
     with progress("localising", 2) as cb:

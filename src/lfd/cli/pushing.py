@@ -17,8 +17,8 @@ from lfd.cli.app import app, collect_app
 def collect_pushes_cmd(
     object_name: str = typer.Option(..., "--object", help="ball, duck or brick."),
     surface: str = typer.Option(..., "--surface", help="wood or rubber (the whole table)."),
-    n: int = typer.Option(50, "--n", min=1, help="Number of trials in the file (resumes up to it)."),
-    workers: int = typer.Option(1, "--workers", min=1, help="Parallel workers (each loads its own cell)."),
+    n: int = typer.Option(50, "--n", help="Number of trials in the file (resumes up to it); >= 1."),
+    workers: int = typer.Option(1, "--workers", help="Parallel workers (each loads its own cell); >= 1."),
     backend: str = typer.Option("local", "--backend", help="local (processes on this machine) or ray (Ray actors; "
                                 "needs pip install -e \".[cluster]\")."),
     ray_address: str | None = typer.Option(None, "--ray-address", help="Ray cluster to join with --backend ray "
@@ -30,14 +30,14 @@ def collect_pushes_cmd(
     out: Path | None = typer.Option(None, "--out", help="HDF5 file [default: data/pushes/<object>_<surface>/"
                                     "pushes.h5]."),
     metrics_path: Path | None = typer.Option(None, "--metrics", help="[default: metrics.json next to the file]"),
-    image_hz: float = typer.Option(2.0, "--image-hz", min=0.0, help="Wrist/side JPEG rate [Hz] (0 = none)."),
-    vision_hz: float = typer.Option(5.0, "--vision-hz", min=0.5, help="Vision tracking rate during a push [Hz]."),
-    depth_noise_mm: float = typer.Option(2.0, "--depth-noise-mm", min=0.0, help="Depth noise std [mm]."),
-    drift_mm: float = typer.Option(0.0, "--drift-mm", min=0.0, help="Camera extrinsics drift [mm]."),
-    drift_deg: float = typer.Option(0.0, "--drift-deg", min=0.0, help="Camera extrinsics drift [deg]."),
-    push_speed: float = typer.Option(0.25, "--push-speed", min=0.01, help="Peak tool speed of the push [m/s]."),
-    episode_len: int = typer.Option(10, "--episode-len", min=1,
-                                    help="Trials per episode (each episode starts from a fresh placement)."),
+    image_hz: float = typer.Option(2.0, "--image-hz", help="Wrist/side JPEG rate [Hz] (0 = none); >= 0."),
+    vision_hz: float = typer.Option(5.0, "--vision-hz", help="Vision tracking rate during a push [Hz]; >= 0.5."),
+    depth_noise_mm: float = typer.Option(2.0, "--depth-noise-mm", help="Depth noise std [mm]; >= 0."),
+    drift_mm: float = typer.Option(0.0, "--drift-mm", help="Camera extrinsics drift [mm]; >= 0."),
+    drift_deg: float = typer.Option(0.0, "--drift-deg", help="Camera extrinsics drift [deg]; >= 0."),
+    push_speed: float = typer.Option(0.25, "--push-speed", help="Peak tool speed of the push [m/s]; >= 0.01."),
+    episode_len: int = typer.Option(10, "--episode-len",
+                                    help="Trials per episode (each episode starts from a fresh placement); >= 1."),
     distance_range: tuple[float, float] | None = typer.Option(
         None, "--distance-range", help="MIN MAX push length [m], drawn uniformly per trial (default: the "
         "study's fixed 0.10); stored in each trial's 'distance'. A file must be resumed with the same setting."),
@@ -58,7 +58,14 @@ def collect_pushes_cmd(
     from lfd.parallel import BackendOptions
     from lfd.paths import default_data_dir
     from lfd.tasks.ur10.collection import CollectionConfig, collect_pushes
+    from lfd.validation import check_number
 
+    for option, value, minimum, integer, unit in (
+            ("--n", n, 1, True, ""), ("--workers", workers, 1, True, ""), ("--episode-len", episode_len, 1, True, ""),
+            ("--image-hz", image_hz, 0.0, False, "Hz"), ("--vision-hz", vision_hz, 0.5, False, "Hz"),
+            ("--depth-noise-mm", depth_noise_mm, 0.0, False, "mm"), ("--drift-mm", drift_mm, 0.0, False, "mm"),
+            ("--drift-deg", drift_deg, 0.0, False, "deg"), ("--push-speed", push_speed, 0.01, False, "m/s")):
+        check_number(value, option, minimum=minimum, integer=integer, unit=unit)
     path = out or default_data_dir() / "pushes" / f"{object_name}_{surface}" / "pushes.h5"
     config = CollectionConfig(
         object=object_name, surface=surface, n=n, out=str(path), seed=seed, directions=directions,

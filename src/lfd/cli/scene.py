@@ -38,17 +38,19 @@ def scene(
     out: Path | None = typer.Option(None, "--out", help="PNG file to write [default: <data>/scenes/scene.png]."),
     camera: str | None = typer.Option(None, "--camera", help="Camera name (default: the cell's overview)."),
     seed: int = typer.Option(0, "--seed", help="Seed of the random object layout."),
-    width: int = typer.Option(640, "--width", min=16, max=1280),
-    height: int = typer.Option(480, "--height", min=16, max=960),
+    width: int = typer.Option(640, "--width", help="Image width [px], 16..1280."),
+    height: int = typer.Option(480, "--height", help="Image height [px], 16..960."),
 ) -> None:
     """Render a snapshot of a cell (objects placed from --seed) to a PNG."""
     from lfd.cli.progress import print_wrote
     from lfd.io.metrics import write_metrics
     from lfd.paths import default_data_dir
     from lfd.sim.cell import CELL_FILES
-    from lfd.validation import check_out_file
+    from lfd.validation import check_number, check_out_file
 
     check_choice(cell, sorted(CELL_FILES), "cell")
+    check_number(width, "--width", minimum=16, maximum=1280, integer=True, unit="px")
+    check_number(height, "--height", minimum=16, maximum=960, integer=True, unit="px")
     out = check_out_file(out or default_data_dir() / "scenes" / "scene.png", (".png",))
     info = render_snapshot(cell, out, camera, seed, width, height)
     mpath = write_metrics(out.with_name(out.stem + "_metrics.json"), info)

@@ -4,7 +4,6 @@ evaluate it."""
 from __future__ import annotations
 
 import json
-import math
 from pathlib import Path
 from typing import TYPE_CHECKING, Annotated
 
@@ -12,6 +11,7 @@ import typer
 
 from lfd.cli.app import app
 from lfd.errors import InvalidInputError
+from lfd.validation import check_choice
 
 if TYPE_CHECKING:
 
@@ -80,7 +80,7 @@ def train_seds(
                              max_rate=max_rate, direction_weight=direction_weight)
     learner.check(options)
     _check_common(step=step, max_iter=max_iter, margin=margin, min_rate=min_rate, trim_rest=trim_rest,
-                  K=K)
+                  K=K, gating=gating, direction_weight=direction_weight)
     _check_out(out)
     loaded = load_demos(demos)
     X, Xd, att = stack_demos(loaded, step=step, trim_rest=trim_rest)
@@ -100,21 +100,29 @@ def train_seds(
     print_wrote([out, png, mpath])
 
 
+#: ``lfd.learn.lpvds.GATINGS`` (not imported here, as above; a test checks they agree).
+GATINGS = ("pc", "em", "damm")
+
+
 def _check_common(*, step: int, max_iter: int = 1, margin: float = DEFAULT_MARGIN, min_rate: float | None = None,
-                  trim_rest: float | None = None, K: int | None = None) -> None:
+                  trim_rest: float | None = None, K: int | None = None, gating: str | None = None,
+                  direction_weight: float = DEFAULT_DIRECTION_WEIGHT) -> None:
     """Refuse out-of-range training/evaluation options before any work (one clear message each)."""
-    if step < 1:
-        raise InvalidInputError(f"--step: expected an integer >= 1 (every step-th sample), got {step}")
-    if max_iter < 1:
-        raise InvalidInputError(f"--max-iter: expected >= 1, got {max_iter}")
-    if not (margin > 0 and math.isfinite(margin)):
-        raise InvalidInputError(f"--margin: expected a positive finite number, got {margin}")
-    if min_rate is not None and not (min_rate > 0 and math.isfinite(min_rate)):
-        raise InvalidInputError(f"--min-rate: expected a positive rate [1/s], got {min_rate}")
-    if trim_rest is not None and not 0 < trim_rest < 1:
-        raise InvalidInputError(f"--trim-rest: expected a fraction of the peak speed in (0, 1), got {trim_rest}")
-    if K is not None and K < 1:
-        raise InvalidInputError(f"--K: expected >= 1 Gaussians, got {K}")
+    from lfd.validation import check_number
+
+    check_number(step, "--step", minimum=1, integer=True, unit="every step-th sample")
+    check_number(max_iter, "--max-iter", minimum=1, integer=True)
+    check_number(margin, "--margin", minimum=0, min_open=True, unit="relative to the data's rate")
+    if min_rate is not None:
+        check_number(min_rate, "--min-rate", minimum=0, min_open=True, unit="1/s")
+    if trim_rest is not None:
+        check_number(trim_rest, "--trim-rest", minimum=0, maximum=1, min_open=True, max_open=True,
+                     unit="fraction of the peak speed")
+    if K is not None:
+        check_number(K, "--K", minimum=1, integer=True, unit="Gaussians")
+    if gating is not None:
+        check_choice(gating, GATINGS, "--gating", plural="gatings")
+    check_number(direction_weight, "--direction-weight", minimum=0)
 
 
 def _check_out(out: Path) -> None:
@@ -152,6 +160,24 @@ def _other_kind_of_hdf5(path: Path) -> bool:
     from lfd.learn.dynamical_system import is_ds_file
 
     return path.is_file() and h5py.is_hdf5(path) and not is_ds_file(path)
+
+
+def not_a_ds_model(path: Path, option: str = "") -> str:
+    """The message refusing ``path`` as a DS model: what it is (unreadable HDF5, another model tag, other data)
+    and what was expected."""
+    import h5py
+
+    from lfd.learn.dynamical_system import model_kind
+
+    try:
+        with h5py.File(path, "r"):
+            pass
+        tag = model_kind(path)
+        found = f"model tag {tag!r}" if tag else "an HDF5 file without a DS model tag"
+    except OSError as exc:
+        found = f"not a readable HDF5 file: {exc}"
+    return (f"{option + ' ' if option else ''}{path} is not a DS model file ({found}); expected a SEDS, LPV-DS or "
+            "CLF-DS model, as `lfd train-seds` writes")
 
 
 def metrics_path(model_file: Path) -> Path:
@@ -200,21 +226,25 @@ def eval_seds(
     import numpy as np
 
     from lfd.io.demos import load_demos
-    from lfd.learn.dynamical_system import load_ds, model_kind, speed_ratio
+    from lfd.learn.dynamical_system import is_ds_file, load_ds, model_kind, speed_ratio
     from lfd.learn.metrics import converged_fraction, data_scale, evaluate_ds, random_starts
 
     _check_common(step=step)
-    if n_random < 0:
-        raise InvalidInputError(f"--n-random: expected >= 0 random starts, got {n_random}")
+    from lfd.validation import check_number
+
+    check_number(n_random, "--n-random", minimum=0, integer=True, unit="random starts")
     for name, tol in (("--arrive-tol", arrive_tol), ("--dtw-tol", dtw_tol)):
-        if not 0 < tol < 1:
-            raise InvalidInputError(f"{name}: expected a fraction of the data's scale in (0, 1), got {tol}")
+        check_number(tol, name, minimum=0, maximum=1, min_open=True, max_open=True, unit="fraction of the data's scale")
     if _other_kind_of_hdf5(model_path):
-        raise InvalidInputError(f"{model_path} is not a DS model file (SEDS or LPV-DS; `lfd train-seds` writes one)")
+        raise InvalidInputError(not_a_ds_model(model_path))
+    if model_path.is_file() and not is_ds_file(model_path):
+        raise InvalidInputError(not_a_ds_model(model_path))
     model = load_ds(model_path)
     loaded = [d.subsample(step) for d in load_demos(demos)]
     if loaded[0].dim != model.d:
-        raise InvalidInputError(f"demos are {loaded[0].dim}-D but the model is {model.d}-D")
+        raise InvalidInputError(f"--demos {', '.join(map(str, demos))}: the demonstrations are {loaded[0].dim}-D but "
+                                f"the model {model_path} is {model.d}-D; expected demonstrations of the model's "
+                                "dimension")
     scale = data_scale([d.pos for d in loaded], [d.target for d in loaded])
     ev = evaluate_ds(model, [(d.pos - d.target + model.attractor, d.vel) for d in loaded], tol=dtw_tol * scale)
     rng = np.random.default_rng(seed)

@@ -26,7 +26,7 @@ def _check_task(task: str) -> str:
 @collect_app.command("demos")
 def collect_demos_cmd(
     task: str = typer.Option(..., "--task", help="pick or place."),
-    n: int = typer.Option(6, "--n", min=1, help="Number of demonstrations (each from another initial posture)."),
+    n: int = typer.Option(6, "--n", help="Number of demonstrations (each from another initial posture); >= 1."),
     seed: int = typer.Option(0, "--seed", help="Seed of initial postures, targets, via points and tremor."),
     out: Path | None = typer.Option(None, "--out", help="HDF5 file [default: data/demos/<task>.h5]."),
     overwrite: bool = typer.Option(False, "--overwrite", help="Start afresh instead of resuming the file."),
@@ -37,6 +37,9 @@ def collect_demos_cmd(
     Every finished demonstration is saved at once; rerunning the same command resumes.
     """
     _check_task(task)
+    from lfd.validation import check_number
+
+    check_number(n, "--n", minimum=1, integer=True)
     import numpy as np
     from rich.console import Console
 
@@ -107,7 +110,7 @@ def run_ds_cmd(
     from rich.console import Console
 
     from lfd.cli.progress import print_wrote
-    from lfd.cli.seds import _other_kind_of_hdf5
+    from lfd.cli.seds import _other_kind_of_hdf5, not_a_ds_model
     from lfd.errors import DataFileError
     from lfd.paths import default_data_dir
     from lfd.tasks.katana.ds.session import DSRunConfig, run_ds_session
@@ -116,8 +119,7 @@ def run_ds_cmd(
                       new_target=new_target, model_path=model_path, demos_path=demos_path, out=out, video=video,
                       max_time=max_time, viewer=viewer).validate()
     if model_path is not None and _other_kind_of_hdf5(model_path):
-        raise DataFileError(f"--model {model_path} is not a DS model file (SEDS or LPV-DS; `lfd train-seds` "
-                            "writes one)")
+        raise DataFileError(not_a_ds_model(model_path, "--model"))
     console = Console()
     session = run_ds_session(cfg, data=default_data_dir(), status=console.status,
                              on_warning=lambda text: typer.secho(text, fg=typer.colors.YELLOW, err=True))

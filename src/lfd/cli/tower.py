@@ -96,7 +96,8 @@ def build_tower_cmd(
     check_out_folder(cfg.out)
     for k, p in given.items():
         if p is not None and not _is_present(k, p):
-            raise DataFileError(f"{p}: no {k} model there")
+            raise DataFileError(f"{p}: no {k} model there (expected " + ("a folder holding preprocessing.h5, as "
+                                "`lfd train-pca` writes)" if k == "pca" else "an existing file)"))
         if p is not None and k == "calibration":
             load_calibration(p)  # a file of another kind or a corrupt one is refused here, before any work
         if p is not None and k in ("pick", "place") and not is_ds_file(p):

@@ -131,9 +131,12 @@ class UR10PushEnv(gym.Env[dict[str, np.ndarray], Any]):
         if not 0.0 <= float(min_goal_distance) <= 0.8:
             raise InvalidInputError(f"min_goal_distance must be in [0, 0.8] m, got {min_goal_distance}")
         if not (16 <= int(render_width) <= 1280 and 16 <= int(render_height) <= 960):
-            raise InvalidInputError("render_width/height must be in 16..1280 / 16..960 px")
+            raise InvalidInputError(f"render_width/height: expected 16..1280 / 16..960 px, got {render_width} / "
+                                    f"{render_height}")
         if float(depth_noise_m) < 0 or float(settle_max_s) <= 0 or float(push_speed) <= 0:
-            raise InvalidInputError("depth_noise_m must be >= 0, settle_max_s and push_speed > 0")
+            raise InvalidInputError(f"depth_noise_m {depth_noise_m}, settle_max_s {settle_max_s}, push_speed "
+                                    f"{push_speed}: expected depth_noise_m >= 0 [m], settle_max_s > 0 [s] and "
+                                    "push_speed > 0 [m/s]")
 
         self.object_name, self.surface = object, surface
         self.action_type, self.n_directions = action_type, int(n_directions)

@@ -102,7 +102,7 @@ def load_calibration(path: str | Path) -> CalibrationFile:
     doc = load_json_document(path, FORMAT, "calibration file", "lfd calibrate")
     missing = [k for k in _REQUIRED if k not in doc]
     if missing:
-        raise DataFileError(f"calibration file {path} lacks keys {missing}")
+        raise DataFileError(f"calibration file {path} lacks keys {missing}; expected every key of {list(_REQUIRED)}")
     try:
         res = np.asarray(doc.get("residuals_m", []), dtype=float)
         inl = np.asarray(doc.get("inliers", [True] * res.size), dtype=bool)
@@ -110,7 +110,8 @@ def load_calibration(path: str | Path) -> CalibrationFile:
                           bool(doc["flip_v"]), str(doc.get("method", "umeyama")), res, inl,
                           int(doc.get("iterations", 0)))
         if not (np.isfinite(cal.scale) and cal.scale > 0 and np.all(np.isfinite(cal.translation))):
-            raise ValueError(f"invalid parameters G={cal.scale}, P={cal.translation}")
+            raise ValueError(f"invalid parameters G={cal.scale}, P={cal.translation.tolist()}; expected a finite "
+                             "scale G > 0 [m/px] and a finite offset P [m]")
         known = {"format", "version", "model", "camera", "image_width", "image_height", "robot_frame", "G",
                  "theta", "cos_t", "sin_t", "Px", "Py", "flip_v", "table_z", "method", "n_points", "rms_m",
                  "residuals_m", "inliers", "iterations", "pixel2robot"}

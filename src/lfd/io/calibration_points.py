@@ -21,6 +21,7 @@ import numpy as np
 from lfd.atomic import atomic_write
 from lfd.errors import DataFileError
 from lfd.io.json_document import load_json_document
+from lfd.validation import describe_nonfinite
 
 FORMAT = "lfd-calibration-points"
 
@@ -62,9 +63,14 @@ def load_points(path: str | Path) -> CalibrationPoints:
         split = np.asarray(doc.get("split", ["fit"] * len(robot)), dtype=object)
         true = np.asarray(doc.get("true_xy", robot.tolist()), dtype=float).reshape(-1, 2)
         if not (len(robot) == len(pix) == len(split) == len(true)):
-            raise ValueError("robot_xy, pixel_uv, split and true_xy differ in length")
+            raise ValueError(f"robot_xy, pixel_uv, split and true_xy differ in length ({len(robot)}, {len(pix)}, "
+                             f"{len(split)}, {len(true)})")
     except (KeyError, TypeError, ValueError) as exc:
-        raise DataFileError(f"{path}: malformed calibration points ({exc})") from exc
+        raise DataFileError(f"{path}: malformed calibration points ({exc}); expected lists robot_xy and pixel_uv "
+                            "of [x, y] pairs, one per point") from exc
+    for key, arr in (("robot_xy", robot), ("pixel_uv", pix), ("true_xy", true)):
+        if not np.all(np.isfinite(arr)):
+            raise DataFileError(f"{path}: {key} {describe_nonfinite(arr)}; expected finite numbers")
     meta = {k: v for k, v in doc.items() if k not in ("robot_xy", "pixel_uv", "split", "true_xy")}
     return CalibrationPoints(robot, pix, split, true, meta)
 

@@ -22,6 +22,7 @@ import numpy as np
 import numpy.typing as npt
 
 from lfd.errors import DataFileError, InvalidInputError
+from lfd.validation import describe_nonfinite
 
 SCHEMA = "lfd.demos/1"
 SUFFIXES = (".mat", ".h5", ".hdf5", ".csv")
@@ -98,23 +99,26 @@ def _make_demo(name: str, t: np.ndarray, pos: np.ndarray, vel: np.ndarray | None
     t = np.asarray(t, dtype=float).ravel()
     pos = np.asarray(pos, dtype=float)
     if pos.ndim != 2 or pos.shape[1] < 1:
-        raise DataFileError(f"{name}: pos must have shape (T, d), got {pos.shape}")
+        raise DataFileError(f"{name}: pos has shape {pos.shape}, expected (T, d): one row per sample")
     T = pos.shape[0]
     if T < MIN_SAMPLES:
         raise DataFileError(f"{name}: too short ({T} samples; need at least {MIN_SAMPLES})")
     if t.shape != (T,):
-        raise DataFileError(f"{name}: t has {t.size} samples but pos has {T}")
+        raise DataFileError(f"{name}: t has {t.size} samples but pos has {T}; expected one time per sample")
     for label, arr in (("t", t), ("pos", pos), ("vel", vel), ("target", target), ("joints", joints),
                        ("quat", quat)):
         if arr is not None and not np.all(np.isfinite(arr)):
-            raise DataFileError(f"{name}: {label} contains NaN or infinite values")
+            raise DataFileError(f"{name}: {label} {describe_nonfinite(np.asarray(arr, dtype=float))}; expected "
+                                "finite numbers")
     if np.any(np.diff(t) <= 0):
-        raise DataFileError(f"{name}: t must be strictly increasing")
+        i = int(np.argmax(np.diff(t) <= 0))
+        raise DataFileError(f"{name}: t is not strictly increasing (t[{i}] = {t[i]:g}, t[{i + 1}] = {t[i + 1]:g}); "
+                            "expected increasing times [s]")
     if vel is None:
         vel = np.gradient(pos, t, axis=0)
     vel = np.asarray(vel, dtype=float)
     if vel.shape != pos.shape:
-        raise DataFileError(f"{name}: vel has shape {vel.shape}, pos {pos.shape}")
+        raise DataFileError(f"{name}: vel has shape {vel.shape}, expected {pos.shape} like pos")
     tgt = pos[-1].copy() if target is None else np.asarray(target, dtype=float).ravel()
     if tgt.shape != (pos.shape[1],):
         raise DataFileError(f"{name}: target has shape {tgt.shape}, expected ({pos.shape[1]},)")
@@ -154,7 +158,7 @@ def load_lasa(path: str | Path) -> list[Demo]:
             raise DataFileError(f"{name}: unexpected struct layout ({exc})") from None
         out.append(_make_demo(name, np.asarray(t, float), np.asarray(pos, float).T, vel, None))
     if not out:
-        raise DataFileError(f"{path}: 'demos' is empty")
+        raise DataFileError(f"{path}: 'demos' is empty; expected at least one demonstration")
     return out
 
 
@@ -174,12 +178,13 @@ def load_csv(path: str | Path) -> Demo:
     try:
         rows = [[float(v) for v in ln.split(",")] for ln in lines]
     except ValueError as exc:
-        raise DataFileError(f"{path}: non-numeric value ({exc})") from None
+        raise DataFileError(f"{path}: non-numeric value ({exc}); expected numbers t, x, y[, z]") from None
     widths = {len(r) for r in rows}
     if not rows:
-        raise DataFileError(f"{path}: no data rows")
-    if len(widths) != 1 or widths.pop() not in (3, 4):
-        raise DataFileError(f"{path}: wrong columns (need 3 or 4 per row: t, x, y[, z])")
+        raise DataFileError(f"{path}: no data rows; expected rows t, x, y[, z]")
+    if len(widths) != 1 or next(iter(widths)) not in (3, 4):
+        raise DataFileError(f"{path}: wrong columns: rows of {sorted(widths)} values; expected 3 or 4 per row: "
+                            "t, x, y[, z]")
     data = np.array(rows)
     return _make_demo(path.name, data[:, 0], data[:, 1:], None, None)
 
@@ -217,10 +222,11 @@ def read_h5(path: str | Path, *, extra: Sequence[str] = (), require_target: bool
     with f:
         attrs = {k: (v.decode() if isinstance(v, bytes) else v) for k, v in f.attrs.items()}
         if attrs.get("lfd_schema") != SCHEMA:
-            raise DataFileError(f"{path}: lfd_schema is {attrs.get('lfd_schema')!r}, expected {SCHEMA!r}")
+            raise DataFileError(f"{path}: not a demonstration file (attribute lfd_schema is "
+                                f"{attrs.get('lfd_schema')!r}, expected {SCHEMA!r}, as `lfd collect demos` writes)")
         names = sorted(k for k in f if k.startswith("demo_"))
         if not names:
-            raise DataFileError(f"{path}: no demo_### groups")
+            raise DataFileError(f"{path}: no demo_### groups (found {sorted(f)}); expected one group per demonstration")
         demos, extras = [], []
         for g_name in names:
             g = f[g_name]
@@ -286,7 +292,10 @@ def load_demos(paths: str | Path | Iterable[str | Path]) -> list[Demo]:
         raise DataFileError("no demonstrations given")
     dims = {d.dim for d in demos}
     if len(dims) > 1:
-        raise DataFileError(f"demonstrations have different dimensions {sorted(dims)}")
+        by_dim = {d: next(x.name for x in demos if x.dim == d) for d in sorted(dims)}
+        raise DataFileError("demonstrations have different dimensions: "
+                            + ", ".join(f"{n} is {d}-D" for d, n in by_dim.items())
+                            + "; expected every demonstration to have the same dimension")
     return demos
 
 

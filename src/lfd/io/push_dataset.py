@@ -144,7 +144,10 @@ class PushDataset:
             try:
                 return h5py.File(path, mode)
             except OSError as exc:
-                locked = "lock" in str(exc).lower() or "resource temporarily unavailable" in str(exc).lower()
+                # HDF5 says "unable to lock file, errno = 11, ... 'Resource temporarily unavailable'"; a bare
+                # "lock" would also match a truncated file's "sblock->base_addr" and wait 5 s for nothing
+                text = str(exc).lower()
+                locked = "unable to lock" in text or "resource temporarily unavailable" in text
                 if locked and attempt < retries:
                     time.sleep(0.2)
                     continue

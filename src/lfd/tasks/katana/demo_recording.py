@@ -286,7 +286,7 @@ def collect_demos(cell: Cell, spec: ArmSpec, setup: TeachingSetup, n: int, path:
         DataFileError: ``path`` holds demonstrations of another task, arm or seed (use ``overwrite``).
     """
     if n < 1:
-        raise InvalidInputError(f"n must be >= 1, got {n}")
+        raise InvalidInputError(f"n: expected an integer >= 1, got {n}")
     path = Path(path)
     demos: list[Demonstration] = []
     attrs = {"lfd_seed": int(seed), "arm": spec.name, "generator": "lfd.tasks.teaching (simulated teacher)"}
@@ -298,8 +298,9 @@ def collect_demos(cell: Cell, spec: ArmSpec, setup: TeachingSetup, n: int, path:
         if mismatch:
             raise DataFileError(
                 f"{path} holds demonstrations with another {', '.join(mismatch)} "
-                f"(task={old_attrs.get('task')!r}, seed={old_attrs.get('lfd_seed')!r}, arm={old_attrs.get('arm')!r}); "
-                "pass --overwrite or another --out")
+                f"(task={old_attrs.get('task')!r}, seed={old_attrs.get('lfd_seed')!r}, arm={old_attrs.get('arm')!r}; "
+                f"this run: task={setup.task!r}, seed={int(seed)}, arm={spec.name!r}); to resume it, rerun with its "
+                "settings, else pass --overwrite or another --out")
         demos = old[:n]
     resumed = len(demos)
     ik = IKSolver(cell, spec)

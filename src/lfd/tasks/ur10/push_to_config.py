@@ -80,7 +80,8 @@ class PushToConfig:
         if not 0.0 < self.tolerance <= 0.2:
             raise InvalidInputError(f"tolerance must be in (0, 0.2] m, got {self.tolerance}")
         if self.max_pushes < 1 or self.max_first_tries < 1 or self.push_back_tries < 1:
-            raise InvalidInputError("max_pushes, max_first_tries and push_back_tries must be >= 1")
+            raise InvalidInputError(f"max_pushes, max_first_tries and push_back_tries: expected integers >= 1, got "
+                                    f"{self.max_pushes}, {self.max_first_tries}, {self.push_back_tries}")
         if not (0.0 <= self.region_margin <= 0.2 and 0.0 <= self.arm_margin <= 0.2):
             raise InvalidInputError(f"region_margin and arm_margin must be in [0, 0.2] m, got "
                                     f"{self.region_margin}, {self.arm_margin}")
@@ -99,7 +100,9 @@ class PushToConfig:
                 f"from the arm's axis at {tuple(float(v) for v in ur10_scene.ARM_AXIS_XY)}): no push can end there; "
                 f"the nearest reachable goal is ({near[0]:.3f}, {near[1]:.3f})")
         if self.start is not None and not in_region(np.asarray(self.start, dtype=float))[0]:
-            raise InvalidInputError(f"start {self.start} is outside the pushable region")
+            raise InvalidInputError(f"start {self.start}: expected two finite numbers X Y [m] inside the pushable "
+                                    f"region (within {ur10_scene.PUSHABLE_RADIUS} m of the table centre, at least "
+                                    f"{ur10_scene.MIN_ARM_DISTANCE} m from the arm's axis)")
         if self.distances is not None and not all(MIN_PUSH_DISTANCE <= d <= 0.2 for d in self.distances):
             raise InvalidInputError(f"distances must be in [{MIN_PUSH_DISTANCE}, 0.2] m, got {self.distances}")
         return self

@@ -52,7 +52,8 @@ class ReachabilityConfig:
         if not 0.0 < self.distance <= 0.2:
             raise InvalidInputError(f"distance must be in (0, 0.2] m, got {self.distance}")
         if self.workers < 1 or self.n_directions < 1:
-            raise InvalidInputError("workers and n_directions must be >= 1")
+            raise InvalidInputError(f"workers and n_directions: expected integers >= 1, got {self.workers}, "
+                                    f"{self.n_directions}")
         return self
 
 

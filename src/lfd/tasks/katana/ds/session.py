@@ -38,7 +38,7 @@ from lfd.tasks.katana.demo_recording import TASKS, katana_teaching_setup, read_d
 from lfd.tasks.katana.ds.constraints import katana_keep_out, table_floor
 from lfd.tasks.katana.ds.loop import DSRun, current_yaw, reach_check, run_ds, simulate_ds, tracking_deviation
 from lfd.tasks.katana.setup import park_blocks
-from lfd.validation import check_array, check_choice, check_out_folder
+from lfd.validation import check_array, check_choice, check_number, check_out_folder
 from lfd.viz.katana_plots import plot_ds_run
 from lfd.viz.video import StreamingVideo
 
@@ -93,12 +93,18 @@ class DSRunConfig:
         check_choice(self.task, TASKS, "task")
         if self.viewer:
             check_viewer()
-        if self.frame not in ("base", "world"):
-            raise InvalidInputError(f"--frame must be one of ['base', 'world'], got '{self.frame}'")
+        check_choice(self.frame, ("base", "world"), "--frame", plural="frames")
         if (self.move_target_at is None) != (self.new_target is None):
-            raise InvalidInputError("--move-target-at and --new-target go together")
-        if not self.max_time > 0:
-            raise InvalidInputError(f"--max-time must be > 0, got {self.max_time}")
+            given, missing = (("--move-target-at", "--new-target") if self.new_target is None
+                              else ("--new-target", "--move-target-at"))
+            raise InvalidInputError(f"{given} was given without {missing}: give both (move the target at T [s] "
+                                    "to X Y Z [m]) or neither")
+        check_number(self.max_time, "--max-time", minimum=0, min_open=True, unit="s")
+        if self.move_target_at is not None:
+            check_number(self.move_target_at, "--move-target-at", minimum=0, maximum=self.max_time, max_open=True,
+                         unit="s")
+        if self.yaw is not None:
+            check_number(self.yaw, "--yaw", unit="rad")
         for name, value in (("--target", self.target), ("--new-target", self.new_target)):
             if value is not None and not np.all(np.isfinite(np.asarray(value, dtype=float))):
                 raise InvalidInputError(f"{name}: expected three finite numbers X Y Z [m], got {tuple(value)}")
@@ -157,7 +163,7 @@ def run_ds_session(config: DSRunConfig, *, data: Path, status: Any = None,
     cfg = config.validate()
     model_file = cfg.model_file(data)
     if not model_file.is_file():
-        raise DataFileError(f"{model_file}: no DS model; train one with `lfd train-seds --demos "
+        raise DataFileError(f"{model_file}: DS model file not found; train one with `lfd train-seds --demos "
                             f"{data / 'demos' / (cfg.task + '.h5')} --out {model_file}` or pass --model "
                             "(a SEDS or LPV-DS file)")
     model = load_ds(model_file)

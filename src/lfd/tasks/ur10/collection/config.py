@@ -56,9 +56,11 @@ class CollectionConfig:
         self.cell_config().validate()
         check_choice(self.directions, DIRECTION_MODES, "direction mode", plural="modes")
         if self.n < 1 or self.workers < 1 or self.episode_len < 1:
-            raise InvalidInputError("n, workers and episode_len must be >= 1")
+            raise InvalidInputError(f"n, workers and episode_len: expected integers >= 1, got {self.n}, "
+                                    f"{self.workers}, {self.episode_len}")
         if self.vision_hz <= 0 or self.image_hz < 0:
-            raise InvalidInputError("vision_hz must be > 0 and image_hz >= 0")
+            raise InvalidInputError(f"vision_hz {self.vision_hz}, image_hz {self.image_hz}: expected vision_hz > 0 "
+                                    "and image_hz >= 0 [Hz]")
         if self.distance_range is not None:
             lo, hi = (float(v) for v in self.distance_range)
             if not MIN_PUSH_DISTANCE <= lo <= hi <= MAX_PUSH_DISTANCE:
