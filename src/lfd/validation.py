@@ -28,7 +28,8 @@ def check_array(
     except (TypeError, ValueError) as exc:
         raise InvalidInputError(f"{name}: expected a numeric array, got {type(value).__name__}") from exc
     if shape is not None:
-        expected = tuple("*" if s is None else s for s in shape)
+        dims = ["*" if s is None else str(s) for s in shape]
+        expected = f"({', '.join(dims)}{',' if len(dims) == 1 else ''})"
         ok = arr.ndim == len(shape) and all(s is None or s == a for s, a in zip(shape, arr.shape, strict=True))
         if not ok:
             raise InvalidInputError(f"{name}: expected shape {expected}, got {arr.shape}")

@@ -15,7 +15,7 @@ from typing import Any
 
 import numpy as np
 
-from lfd.validation import check_choice
+from lfd.validation import check_choice, check_number
 
 OBJECT_NAMES = ("ball", "duck", "brick")
 SURFACE_NAMES = ("wood", "rubber")
@@ -57,6 +57,10 @@ class PushCellConfig:
     def validate(self) -> PushCellConfig:
         check_choice(self.object, OBJECT_NAMES, "object")
         check_choice(self.surface, SURFACE_NAMES, "surface")
+        for name, unit in (("depth_noise_m", "m"), ("drift_mm", "mm"), ("drift_deg", "deg")):
+            check_number(getattr(self, name), name, minimum=0, unit=unit)
+        for name in ("depth_width", "depth_height", "track_width", "track_height", "image_width", "image_height"):
+            check_number(getattr(self, name), name, minimum=16, integer=True, unit="px")
         return self
 
 

@@ -173,7 +173,8 @@ class _PushToLoop:
         plan exists."""
         c, goal, ctx = self.config, self.goal, self.ctx
         if not det.found:
-            raise UnreachableError(f"the {c.object} is not seen by the cameras: nothing to push")
+            raise UnreachableError(f"the {c.object} is not seen by the cameras (off the table or hidden): nothing to "
+                                   "push; expected it on the table, inside the pushable region")
         with ctx.cell.scoring():
             true0 = ctx.true_centre()[0]
         t = time.perf_counter()
