@@ -60,5 +60,6 @@ nav:
       - Robots and cells: reference/robots.md
       - Evaluation protocol: reference/protocol.md
       - Parallel backends: reference/parallel.md
+      - Errors and bad input: reference/errors.md
   - Architecture: architecture.md
   - Design decisions: decisions.md
