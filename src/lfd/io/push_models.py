@@ -304,7 +304,7 @@ def load_push_model(path: str | Path, *, object_name: str | None = None,
     kind = str(attrs.get("kind", ""))
     codec = _BY_KIND.get(kind)
     if codec is None:
-        raise DataFileError(f"{path}: unknown push-model kind {kind!r}")
+        raise DataFileError(f"{path}: unknown push-model kind {kind!r}; expected one of {sorted(_BY_KIND)}")
     return codec.from_file(kind, data, attrs, path, object_name=object_name, surface=surface)
 
 

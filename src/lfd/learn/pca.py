@@ -100,7 +100,7 @@ class PCARecognizer:
         if not np.issubdtype(y.dtype, np.integer) or np.any(y < 0):
             raise InvalidInputError("labels: expected non-negative integers (object indices)")
         if M < 2:
-            raise InvalidInputError("images: need at least 2 training images")
+            raise InvalidInputError(f"images: need at least 2 training images, got {M}")
         self.image_shape, self.n_train = shape, M
         self.mean_ = X.mean(axis=0)
         Xc = X - self.mean_

@@ -40,7 +40,8 @@ class RandomBaseline:
 
     def __post_init__(self) -> None:
         if not self.radius > 0 or self.exclude_radius < 0:
-            raise InvalidInputError("RandomBaseline: radius must be > 0 and exclude_radius >= 0 [m]")
+            raise InvalidInputError(f"RandomBaseline: expected radius > 0 and exclude_radius >= 0 [m], got "
+                                    f"{self.radius}, {self.exclude_radius}")
         if np.linalg.norm(np.subtract(self.exclude_centre, self.centre)) + self.radius <= self.exclude_radius:
             raise InvalidInputError("RandomBaseline: the excluded disc covers the whole region")
 

@@ -100,7 +100,7 @@ def check_inputs(start_xy: npt.ArrayLike, theta: npt.ArrayLike, distance: npt.Ar
                                     f"{-MIN_PUSH_DISTANCE * 100:.0f} cm before the object's centre)")
     for name, a in (("start_xy", s), ("theta", t), ("distance", d)):
         if not np.all(np.isfinite(a)):
-            raise InvalidInputError(f"{name}: contains NaN or inf")
+            raise InvalidInputError(f"{name}: contains NaN or inf; expected finite numbers")
     return s, t, d, single
 
 
@@ -156,7 +156,7 @@ def check_yaw(features: str, object_yaw: npt.ArrayLike | None, n: int) -> np.nda
     if len(y) != n:
         raise InvalidInputError(f"object_yaw: expected {n} yaws, got {len(y)}")
     if np.any(np.isinf(y)):
-        raise InvalidInputError("object_yaw: contains inf")
+        raise InvalidInputError("object_yaw: contains inf; expected finite yaws [rad] (NaN where unknown)")
     return y
 
 

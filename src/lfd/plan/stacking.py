@@ -175,7 +175,7 @@ def plan_stack(blocks: list[BlockGeometry] | tuple[BlockGeometry, ...], strategy
     """
     check_choice(strategy, STRATEGIES, "strategy", plural="strategies")
     if margin < 0 or placement_error < 0:
-        raise InvalidInputError("margin and placement_error must be >= 0")
+        raise InvalidInputError(f"margin and placement_error: expected >= 0 [m], got {margin}, {placement_error}")
     names = [b.name for b in blocks]
     if len(set(names)) != len(names):
         raise InvalidInputError(f"duplicate blocks in {names}")

@@ -89,7 +89,7 @@ class TrainPushConfig:
         if self.distance not in ("auto", "yes", "no"):
             raise InvalidInputError(f"--distance: expected auto, yes or no, got {self.distance!r}")
         if self.curve_repeats < 1:
-            raise InvalidInputError("curve_repeats: expected >= 1")
+            raise InvalidInputError(f"curve_repeats: expected >= 1, got {self.curve_repeats}")
         check_choice(self.fit_on, FIT_ON, "--fit-on", plural="choices")
         if self.pool and self.universal:
             raise InvalidInputError("--pool and --universal exclude each other (a universal model pools every file)")
