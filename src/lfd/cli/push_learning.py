@@ -50,9 +50,10 @@ def learn_pushing_cmd(
     from lfd.paths import default_data_dir
     from lfd.tasks.ur10.learning_campaign import CURVE_JSON, CURVE_PNG, LearnPushingConfig, learn_pushing
     from lfd.tasks.ur10.push_experience import PushExperience
-    from lfd.validation import check_out_file, check_out_folder
+    from lfd.validation import check_number, check_out_file, check_out_folder
     from lfd.viz.report import write_report
 
+    check_number(prior_strength, "--prior-strength", minimum=0, min_open=True)
     config = LearnPushingConfig(object_name, surface, goals=goals, seed=seed, tolerance=tolerance,
                                 max_pushes=max_pushes, planner=planner).validate()
     out_dir = check_out_folder(out or default_data_dir() / "learn_pushing" / f"{object_name}_{surface}")

@@ -96,7 +96,7 @@ def push_to_cmd(
                                       "assumed to travel the commanded length). Writes learned_model.h5."),
     prior_strength: float = typer.Option(10.0, "--prior-strength", help="With --learn: how many pushes the "
                                          "starting model counts as against the learned ones."),
-    setup_workers: int | None = typer.Option(None, "--setup-workers", min=1, help="Processes for the collections "
+    setup_workers: int | None = typer.Option(None, "--setup-workers", help="Processes for the collections "
                                              "that make a missing model [default: the CPUs, at most 4; the "
                                              "trials, and so the model, are the same for any number]."),
     seed: int = typer.Option(0, "--seed", help="Placement, depth noise."),
@@ -121,9 +121,12 @@ def push_to_cmd(
     from lfd.paths import default_data_dir
     from lfd.tasks.ur10.push_to import push_to
     from lfd.tasks.ur10.push_to_config import PushToConfig
-    from lfd.validation import check_out_file, check_out_folder
+    from lfd.validation import check_number, check_out_file, check_out_folder
     from lfd.viz.report import write_report
 
+    if setup_workers is not None:
+        check_number(setup_workers, "--setup-workers", minimum=1, integer=True)
+    check_number(prior_strength, "--prior-strength", minimum=0, min_open=True)
     if goal is None and (x is None or y is None):
         raise InvalidInputError("give the goal as --goal X Y (or as the two arguments X Y)")
     if goal is not None and x is not None:
@@ -139,6 +142,11 @@ def push_to_cmd(
     mpath = model_path or default_model_path(object_name, surface)
     if model_path is not None and not mpath.exists():
         raise DataFileError(f"--model {mpath}: push model not found")
+    rmap = None
+    if reachability is not None:  # read before any model is made: a bad map is refused at once
+        from lfd.io.reachability_map import load_reachability
+
+        rmap = load_reachability(reachability)
     setup_s: dict[str, float] = {}
     experience = None
     if learn is not None:
@@ -170,11 +178,6 @@ def push_to_cmd(
     if experience is not None:
         console.print(f"learning by doing: {experience.prior_pushes} pushes in {learn} to start from, the "
                       f"prior {experience.learner.prior.name} counting as {prior_strength:g}")
-    rmap = None
-    if reachability is not None:
-        from lfd.io.reachability_map import load_reachability
-
-        rmap = load_reachability(reachability)
     first_push_s: list[float] = []
 
     def on_push(done: int, most: int) -> None:
@@ -208,7 +211,7 @@ def push_to_cmd(
 def reachability_cmd(
     object_name: str = typer.Option(..., "--object", help="ball, duck or brick."),
     step: float = typer.Option(0.05, "--step", help="Grid step [m]."),
-    workers: int = typer.Option(1, "--workers", min=1, help="Parallel workers (each loads its own cell)."),
+    workers: int = typer.Option(1, "--workers", help="Parallel workers (each loads its own cell)."),
     backend: str = typer.Option("local", "--backend", help="local (processes on this machine) or ray (Ray actors; "
                                 "needs pip install -e \".[cluster]\")."),
     ray_address: str | None = typer.Option(None, "--ray-address", help="Ray cluster to join with --backend ray "
@@ -227,8 +230,9 @@ def reachability_cmd(
     from lfd.parallel import BackendOptions
     from lfd.paths import default_data_dir
     from lfd.tasks.ur10.reachability import ReachabilityConfig, compute_reachability, write_reachability
-    from lfd.validation import check_out_folder
+    from lfd.validation import check_number, check_out_folder
 
+    check_number(workers, "--workers", minimum=1, integer=True)
     config = ReachabilityConfig(object_name, step=step, workers=workers, distance=distance, seed=seed).validate()
     BackendOptions(backend, workers, ray_address).validate()
     out_dir = check_out_folder(out or default_data_dir() / "reachability" / object_name)
