@@ -133,3 +133,38 @@ def test_clfds_in_3d_decreases_v_and_arrives():
     assert r.model.decrease_on(pts).max() <= 1e-8
     ro = r.model.rollout(pts[::97], max_steps=20_000, tol=0.01, keep_paths=False)
     assert ro.converged.all()
+
+
+def test_wsaqf_condition_bound_holds_and_gradient_matches():
+    from lfd.learn.lyapunov_wsaqf import condition_floor
+
+    rng = np.random.default_rng(4)
+    X = rng.normal(size=(60, 2))
+    Vv = np.stack([-X[:, 0], 0.05 * X[:, 1]], axis=1)  # barely decreasing along x_2: favours a thin x^T P_0 x
+    free = fit_wsaqf(X, Vv, n_asym=0, rate=0.0, n_starts=1)
+    bounded = fit_wsaqf(X, Vv, n_asym=0, rate=0.0, n_starts=1, max_condition=50.0)
+    e_free, e_b = np.linalg.eigvalsh(free.P0), np.linalg.eigvalsh(bounded.P0)
+    assert e_free[1] / e_free[0] > 50.0 and e_b[1] / e_b[0] <= 50.0 * (1 + 1e-9)
+    eps = condition_floor(50.0, 2)
+    th = 0.7 * rng.normal(size=3 + 2 * 5)
+    _, g = _loss_grad(th, 2, 2, X, Vv, 0.05, 1e-3, eps)
+    e = 1e-6
+    num = [(_loss_grad(th + e * u, 2, 2, X, Vv, 0.05, 1e-3, eps)[0]
+            - _loss_grad(th - e * u, 2, 2, X, Vv, 0.05, 1e-3, eps)[0]) / (2 * e) for u in np.eye(len(th))]
+    assert np.allclose(num, g, atol=1e-8)
+
+
+@pytest.mark.parametrize(("cond", "arrives"), [(1e3, False), (100.0, True)])
+def test_euler_rollouts_stall_in_a_valley_narrower_than_a_step(cond, arrives):
+    """V = x^T P_0 x with a weak axis along which the mixture field expands at the data's rate (1/s). The
+    corrected field decreases V in continuous time for any condition number, but forward Euler (0.01 s) only
+    follows the valley when it is wider than a step: cond(P_0) <= 1 / (dt r) = 100."""
+    V = WSAQF(np.diag([1.0, 1.0 / cond]), np.zeros((0, 2, 2)), np.zeros((0, 2)))
+    model = CLFDSModel([1.0], [[0.0, 0.0]], [1e4 * np.eye(2)], [np.diag([-1.0, 1.0])], V, rate=0.1)
+    pts = box_grid(np.array([[-30.0, -30.0], [30.0, 30.0]]), 0.0, 21)
+    pts = pts[np.linalg.norm(pts, axis=1) > 1e-6]
+    assert model.decrease_on(pts).max() <= 1e-8  # the continuous-time guarantee holds either way
+    starts = np.array([[5.0, 30.0], [0.5, -25.0], [-3.0, 20.0]])
+    with np.errstate(all="ignore"):
+        ro = model.rollout(starts, dt=0.01, max_steps=5_000, tol=1.0, keep_paths=False)
+    assert bool(ro.converged.all()) is arrives  # arriving takes about 35 s at the guaranteed rate 0.1 / s

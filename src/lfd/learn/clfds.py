@@ -43,6 +43,9 @@ DEFAULT_FAR_RATE = 1.0
 DEFAULT_DENSITY_FLOOR = 1e-3
 #: Default decrease rate ``rho`` relative to the data's rate ``rms|xdot| / rms|x|``.
 DEFAULT_CLF_RATE = 0.03
+#: Default integration step [s] the field is made for: bounds the condition number of V's quadratic part by
+#: ``1 / (rollout_dt r)`` (``r`` the data's rate), so that V's valleys stay wider than one step.
+DEFAULT_ROLLOUT_DT = 0.01
 
 
 @register_ds(SCHEMA)
@@ -231,6 +234,7 @@ def fit_clfds(
     density_floor: float = DEFAULT_DENSITY_FLOOR,
     damm_options: dict[str, Any] | None = None,
     wsaqf_options: dict[str, Any] | None = None,
+    rollout_dt: float | None = DEFAULT_ROLLOUT_DT,
 ) -> CLFDSResult:
     """Fit a CLF-DS (positions ``X`` relative to the target (N, d), velocities ``Xd`` (N, d), data units).
 
@@ -242,7 +246,13 @@ def fit_clfds(
     ``max_rate``; 0: every A_k non-expanding); ``speed_factor``: cap as a multiple of the fastest training speed;
     ``far_rate``, ``density_floor``: away from the data (gating density below ``density_floor`` times its median
     at the samples) the field turns into ``-far_rate r x`` (``r`` the data's rate; 0: off);
-    ``damm_options`` / ``wsaqf_options``: keyword arguments of the gating and of the WSAQF fit.
+    ``damm_options`` / ``wsaqf_options``: keyword arguments of the gating and of the WSAQF fit;
+    ``rollout_dt``: the integration step [s] the field is made for (None: no bound): the condition number of
+    ``P_0`` is bounded by ``1 / (rollout_dt r)``. Why: along the weak axis of ``x^T P_0 x`` the decrease is
+    enforced only within ``|x| / cond(P_0)`` of the valley floor (elsewhere ``grad V`` points across the
+    valley), while an Euler step moves about ``rollout_dt r |x|``; with a narrower valley the steps jump across
+    it and the field's own component along the valley, which the correction leaves alone, decides where the
+    rollout goes (it can stall or drift out).
     """
     from lfd.learn.lpvds import _scales, fit_gating, fit_p, solve_dynamics
 
@@ -256,7 +266,10 @@ def fit_clfds(
     Xn, Vn = X / sx, Xd / sv
     gmm = fit_gating(Xn, Vn, None, gating=gating, seed=seed, damm_options=damm_options)
     P = fit_p(Xn, Vn, rho)
-    V = fit_wsaqf(Xn, Vn, n_asym=n_asym, rate=rho, P0=P, seed=seed, **(wsaqf_options or {}))
+    wopts = dict(wsaqf_options or {})
+    if rollout_dt is not None:
+        wopts.setdefault("max_condition", max(1.0 / (check_positive(rollout_dt, "rollout_dt") * sv / sx), 2.0))
+    V = fit_wsaqf(Xn, Vn, n_asym=n_asym, rate=rho, P0=P, seed=seed, **wopts)
     Xs, Vs = Xn, Vn
     if tube > 0:
         rng = np.random.default_rng(seed)
@@ -276,7 +289,7 @@ def fit_clfds(
     from lfd.learn.lyapunov_wsaqf import wsaqf_objective
 
     meta = {"gating": gating, "seed": int(seed), "time_s": elapsed, "n_asym": int(n_asym), "scale_x": sx,
-            "scale_v": sv}
+            "scale_v": sv, "max_condition": float(wopts.get("max_condition") or np.inf)}
     floor = -np.inf
     if far_rate > 0 and density_floor > 0:  # log of density_floor times the median density at the samples
         floor = float(np.median(gmm.score_samples(Xn)) + np.log(density_floor) - d * np.log(sx))
@@ -290,4 +303,5 @@ def fit_clfds(
     return CLFDSResult(model, gmm.n_components, elapsed, rmse, corrected, wsaqf_objective(V, Xn, Vn, rho))
 
 
-__all__ = ["DEFAULT_CLF_RATE", "DEFAULT_N_ASYM", "SCHEMA", "CLFDSModel", "CLFDSResult", "fit_clfds"]
+__all__ = ["DEFAULT_CLF_RATE", "DEFAULT_N_ASYM", "DEFAULT_ROLLOUT_DT", "SCHEMA", "CLFDSModel", "CLFDSResult",
+           "fit_clfds"]

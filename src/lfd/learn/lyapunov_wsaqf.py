@@ -65,13 +65,25 @@ class WSAQF:
         return e0, el
 
 
-def _unpack(theta: np.ndarray, d: int, L: int) -> WSAQF:
+def condition_floor(max_condition: float | None, d: int) -> float:
+    """The ``eps`` of ``P_0 = M + eps tr(M) / d I`` (``M`` positive definite) that bounds the condition number of
+    ``P_0`` by ``max_condition``: ``lambda_min >= eps tr M / d`` and ``lambda_max <= (1 + eps / d) tr M``, so
+    ``cond P_0 <= 1 + d / eps``; ``eps = d / (max_condition - 1)`` (0 for None: no bound)."""
+    if max_condition is None:
+        return 0.0
+    if not max_condition > 1.0:
+        raise InvalidInputError(f"max_condition: expected > 1 (or None), got {max_condition}")
+    return d / (float(max_condition) - 1.0)
+
+
+def _unpack(theta: np.ndarray, d: int, L: int, eps: float = 0.0) -> WSAQF:
     rows, cols = np.tril_indices(d)
     n = len(rows)
     L0 = np.zeros((d, d))
     L0[rows, cols] = theta[:n]
     L0[np.diag_indices(d)] = np.exp(L0[np.diag_indices(d)])
     P0 = L0 @ L0.T
+    P0 = P0 + (eps * np.trace(P0) / d) * np.eye(d)
     rest = theta[n:].reshape(L, n + d)
     Ll = np.zeros((L, d, d))
     Ll[:, rows, cols] = rest[:, :n]
@@ -89,13 +101,14 @@ def wsaqf_objective(V: WSAQF, Xn: np.ndarray, Vn: np.ndarray, rate: float) -> fl
 
 
 def _loss_grad(theta: np.ndarray, d: int, L: int, X: np.ndarray, Vv: np.ndarray, rate: float,
-               reg: float) -> tuple[float, np.ndarray]:
+               reg: float, eps: float = 0.0) -> tuple[float, np.ndarray]:
     """:func:`wsaqf_objective` at ``_unpack(theta)`` plus ``reg |theta_asym|^2``, and its analytic gradient.
 
     With ``r = max(0, G.v + rate |x| |G|)``, ``q = |G|^2`` each term ``r^2 / q`` changes by ``w_G . dG``
     (``w_G = 2 r (v + rate |x| G / |G|) / q - 2 r^2 G / q^2``); ``dV``, ``dG`` are linear in ``dP_0``, ``dP_l``,
-    ``dmu_l`` (``ds_l = x^T dP_l (x - mu_l) - x^T P_l dmu_l``), then through the Cholesky factors."""
-    W = _unpack(theta, d, L)
+    ``dmu_l`` (``ds_l = x^T dP_l (x - mu_l) - x^T P_l dmu_l``), then through ``P_0 = M + eps tr(M) / d I`` and the
+    Cholesky factors."""
+    W = _unpack(theta, d, L, eps)
     N = len(X)
     v2 = max(float((Vv * Vv).sum(axis=1).mean()), 1e-300)
     PX = np.einsum("lij,nj->nli", W.P, X)
@@ -115,6 +128,7 @@ def _loss_grad(theta: np.ndarray, d: int, L: int, X: np.ndarray, Vv: np.ndarray,
     wG *= scale
     GP0 = (wV[:, None] * X).T @ X + 2.0 * wG.T @ X
     GP0 = 0.5 * (GP0 + GP0.T)
+    GP0 = GP0 + (eps / d) * np.trace(GP0) * np.eye(d)  # d tr(M) = tr(dM)
     c = 2.0 * sp * wV[:, None] + 2.0 * (s > 0) * np.einsum("ni,nli->nl", wG, Q)  # (N, L)
     Xm = X[:, None, :] - W.mu[None]  # x - mu_l, (N, L, d)
     GP = np.einsum("nl,ni,nlj->lij", c, X, Xm) + np.einsum("nl,ni,nlj->lij", 2.0 * sp, wG, X[:, None, :] + Xm)
@@ -151,6 +165,7 @@ def fit_wsaqf(
     max_iter: int = 150,
     fit_p0: bool = True,
     p0_range: float | None = None,
+    max_condition: float | None = None,
 ) -> WSAQF:
     """A WSAQF with ``n_asym`` asymmetric terms minimising :func:`wsaqf_objective` on the samples (normalised
     units, positions relative to the target) plus ``reg`` times the squared parameters, by L-BFGS-B (analytic
@@ -161,7 +176,12 @@ def fit_wsaqf(
     entry of the factor (log diagonal, off-diagonal) within ``p0_range`` of the start's); False: ``P_0`` stays at
     ``P0``. The condition is ``grad V . f <= -rate |x| |grad V|`` (the speed down V's gradient at least ``rate
     |x|``), which does not depend on V's scale: with ``-rate V`` instead, a ``P_0`` shrunk towards singular made
-    ``V`` so small along a stroke that the decay it guaranteed left rollouts crawling there."""
+    ``V`` so small along a stroke that the decay it guaranteed left rollouts crawling there.
+
+    ``max_condition``: bound on the condition number of ``P_0`` (None: none), by the parametrisation ``P_0 = M +
+    eps tr(M) / d I`` of :func:`condition_floor`, ``M = L_0 L_0^T`` the optimised factor. Without it ``P_0`` can
+    become nearly singular: ``x^T P_0 x`` then has a valley along its weak axis narrower than a rollout step,
+    inside which only the decrease across the valley is enforced (:mod:`lfd.learn.clfds`)."""
     from scipy.optimize import minimize
 
     Xn, Vn = np.asarray(Xn, dtype=float), np.asarray(Vn, dtype=float)
@@ -174,13 +194,18 @@ def fit_wsaqf(
     step = max(1, len(Xk) // int(subsample))
     Xs, Vs = Xk[::step], Vk[::step]
     rows, cols = np.tril_indices(d)
-    L0 = np.linalg.cholesky(P0 if P0 is not None else np.eye(d))
+    eps = condition_floor(max_condition, d)
+    M0 = np.asarray(P0, dtype=float) if P0 is not None else np.eye(d)
+    shift = eps * np.trace(M0) / (d * (1.0 + eps))  # M0 - shift I + eps tr(M0 - shift I) / d I = M0
+    if np.linalg.eigvalsh(M0).min() > 2.0 * shift:
+        M0 = M0 - shift * np.eye(d)
+    L0 = np.linalg.cholesky(M0)
     t0 = L0[rows, cols].copy()
     t0[rows == cols] = np.log(np.diag(L0))
     rng = np.random.default_rng(seed)
 
     def J(theta: np.ndarray) -> tuple[float, np.ndarray]:
-        return _loss_grad(theta, d, L, Xs, Vs, rate, reg)
+        return _loss_grad(theta, d, L, Xs, Vs, rate, reg, eps)
 
     if fit_p0 and p0_range is not None:  # every entry of P_0's factor within p0_range of the start's
         bounds: list[tuple[float | None, float | None]] = [(float(t) - p0_range, float(t) + p0_range) for t in t0]
@@ -200,7 +225,7 @@ def fit_wsaqf(
         if np.isfinite(res.fun) and res.fun < best_J:
             best, best_J = res.x, float(res.fun)
     assert best is not None
-    return _unpack(best, d, L)
+    return _unpack(best, d, L, eps)
 
 
-__all__ = ["WSAQF", "fit_wsaqf", "wsaqf_objective"]
+__all__ = ["WSAQF", "condition_floor", "fit_wsaqf", "wsaqf_objective"]
