@@ -113,7 +113,8 @@ def _fit(method: str, X: np.ndarray, Xd: np.ndarray, att: np.ndarray, args: argp
         cpu0 = time.process_time()
         c = fit_clfds(X, Xd, seed=args.seed, attractor=att, n_asym=args.n_asym, rate=args.clf_rate,
                       max_rate=args.max_rate, speed_factor=args.speed_factor, tube=args.tube,
-                      damm_options=damm_options, rollout_dt=args.clf_rollout_dt or None)
+                      damm_options=damm_options, rollout_dt=args.clf_rollout_dt or None,
+                      lyapunov=args.lyapunov)
         cpu = time.process_time() - cpu0
         return c.model, c.K, c.time_s, {"train_cpu_s": cpu, "max_eig": c.model.check_stability(),
                                         "corrected_fraction": c.corrected_fraction,
@@ -215,6 +216,8 @@ def main() -> int:
     ap.add_argument("--clf-rollout-dt", type=float, default=DEFAULT_ROLLOUT_DT,
                     help="clfds: integration step [s] the field is made for: bounds the condition number of V's "
                          "quadratic part by 1 / (dt r), r the data's rate (0: no bound)")
+    ap.add_argument("--lyapunov", default="wsaqf", choices=["wsaqf", "warp"],
+                    help="clfds: Lyapunov candidate (WSAQF, or a learned diffeomorphism of a quadratic)")
     ap.add_argument("--out", default=None, help="results folder (default data/benchmarks/lasa; "
                     "data/benchmarks/lasa_lpvds for --method lpvds)")
     ap.add_argument("--method", default="both", choices=[*METHODS, "both"])
@@ -376,7 +379,8 @@ def run_seed(args: argparse.Namespace, files: list[Path], methods: list[str]) ->
                                "gating_inits": args.lpv_inits, "gating_em_tol": args.lpv_em_tol,
                                "refine": args.refine, "refine_weight": args.refine_weight},
                      "damm": {"prior_scale": args.damm_prior_scale, "direction_weight": args.damm_direction_weight},
-                     "clfds": {"n_asym": args.n_asym, "rate": args.clf_rate, "rollout_dt": args.clf_rollout_dt}},
+                     "clfds": {"n_asym": args.n_asym, "rate": args.clf_rate, "rollout_dt": args.clf_rollout_dt,
+                               "lyapunov": args.lyapunov}},
     })
     cells = ["**mean**", "", f"{summary['baseline_mean_rmse_test'] or 0:.2f}",
              f"{summary['baseline_mean_edot_test'] or 0:.3f}", f"{summary['baseline_mean_dtwd_test'] or 0:.0f}"]

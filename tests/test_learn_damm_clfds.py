@@ -60,9 +60,11 @@ def test_wsaqf_loss_gradient_matches_finite_differences():
     assert np.allclose(num, g, atol=1e-8)
 
 
-def test_wsaqf_fit_beats_quadratic_where_the_motion_loops():
+def test_wsaqf_and_warp_fits_beat_quadratic_where_the_motion_loops():
     from lasa_data import LASA  # $LFD_LASA or ../shared/lasa; CI fails if missing
     from lfd.io.demos import load_lasa, stack_demos
+    from lfd.learn.lpvds import fit_p
+    from lfd.learn.lyapunov_warp import fit_warp, warp_objective
     from lfd.learn.lyapunov_wsaqf import wsaqf_objective
 
     X, V, _ = stack_demos([d.subsample(2) for d in load_lasa(LASA / "DoubleBendedLine.mat")][:4])
@@ -70,6 +72,11 @@ def test_wsaqf_fit_beats_quadratic_where_the_motion_loops():
     quad = fit_wsaqf(Xn, Vn, n_asym=0, rate=0.05, n_starts=1)
     rich = fit_wsaqf(Xn, Vn, n_asym=3, rate=0.05, n_starts=1)
     assert wsaqf_objective(rich, Xn, Vn, 0.05) < 0.5 * wsaqf_objective(quad, Xn, Vn, 0.05)
+    P = fit_p(Xn, Vn, 0.05)
+    unwarped = fit_warp(Xn, Vn, rate=0.05, P0=P, max_iter=0)  # the P-QLF quadratic itself
+    warped = fit_warp(Xn, Vn, rate=0.05, P0=P, subsample=150, max_iter=60)
+    assert warped.lipschitz() < 0.9
+    assert warp_objective(warped, Xn, Vn, 0.05) < 0.7 * warp_objective(unwarped, Xn, Vn, 0.05)
 
 
 @pytest.fixture(scope="module")
@@ -168,3 +175,44 @@ def test_euler_rollouts_stall_in_a_valley_narrower_than_a_step(cond, arrives):
     with np.errstate(all="ignore"):
         ro = model.rollout(starts, dt=0.01, max_steps=5_000, tol=1.0, keep_paths=False)
     assert bool(ro.converged.all()) is arrives  # arriving takes about 35 s at the guaranteed rate 0.1 / s
+
+
+def test_warped_quadratic_is_a_lyapunov_candidate():
+    from lfd.learn.lyapunov_warp import WarpedQuadratic
+
+    rng = np.random.default_rng(5)
+    C = rng.uniform(-8, 8, (6, 2))
+    W = rng.standard_normal((6, 2))
+    W *= 0.95 * 2.0 * np.exp(0.5) / np.linalg.norm(W, axis=1).sum()  # Lipschitz bound 0.95 at width 2
+    V = WarpedQuadratic(np.array([[2.0, 0.4], [0.4, 0.5]]), C, W, 2.0)
+    assert 0.9 < V.lipschitz() < 1.0
+    X = box_grid(np.array([[-10.0, -10.0], [10.0, 10.0]]), 0.2, 61)
+    X = X[np.linalg.norm(X, axis=1) > 1e-9]
+    val, G = V.value_and_grad(X)
+    lam = np.linalg.eigvalsh(V.P).min() * (1 - V.lipschitz()) ** 2
+    assert V.value_and_grad(np.zeros((1, 2)))[0][0] < 1e-24
+    assert np.all(val >= lam * (X * X).sum(axis=1) * (1 - 1e-9))  # positive definite, radially unbounded
+    assert np.linalg.norm(G, axis=1).min() > 0  # no critical point but the target
+    phi, _ = V.warp(X)
+    i, j = rng.integers(len(X), size=(2, 400))
+    far = np.linalg.norm(X[i] - X[j], axis=1) > 0
+    ratio = np.linalg.norm(phi[i] - phi[j], axis=1)[far] / np.linalg.norm(X[i] - X[j], axis=1)[far]
+    assert ratio.min() >= 1 - V.lipschitz() - 1e-9  # injective: a diffeomorphism onto its image
+    e = 1e-6
+    num = np.stack([(V.value_and_grad(X + e * u)[0] - V.value_and_grad(X - e * u)[0]) / (2 * e)
+                    for u in np.eye(2)], axis=1)
+    assert np.allclose(num, G, rtol=1e-4, atol=1e-5 * np.abs(G).max())
+
+
+def test_clfds_with_warped_quadratic_decreases_v_and_round_trips(tmp_path):
+    from lfd.learn.lyapunov_warp import WarpedQuadratic
+
+    X, V = _spiral()
+    r = fit_clfds(X, V, seed=0, lyapunov="warp")
+    assert isinstance(r.model.lyapunov, WarpedQuadratic) and r.model.lyapunov.lipschitz() < 1.0
+    pts = box_grid(X, 0.2, 51)
+    pts = pts[np.linalg.norm(pts, axis=1) > 1e-6]
+    assert r.model.decrease_on(pts).max() <= 1e-8
+    assert r.model.check_stability(points=pts) < 0
+    m2 = load_ds(r.model.save(tmp_path / "w.h5"))
+    assert np.allclose(m2.velocity(X[::37]), r.model.velocity(X[::37]))

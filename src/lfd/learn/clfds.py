@@ -31,6 +31,7 @@ from lfd.errors import InvalidInputError, TrainingError
 from lfd.learn.dynamical_system import Rollout, box_grid, cap_speed, euler_rollout, register_ds
 from lfd.learn.gmm import GaussianMixture
 from lfd.learn.lpvds import linear_field_gmr
+from lfd.learn.lyapunov_warp import WarpedQuadratic, fit_warp
 from lfd.learn.lyapunov_wsaqf import WSAQF, fit_wsaqf
 from lfd.validation import check_array, check_positive
 
@@ -55,7 +56,8 @@ class CLFDSModel:
     Args:
         priors, means, covariances: gating (means relative to the attractor), shapes (K,), (K, d), (K, d, d).
         A: linear systems (K, d, d) [1/s].
-        lyapunov: the WSAQF ``V`` (data units, relative to the attractor).
+        lyapunov: ``V``, a :class:`WSAQF` or a :class:`lfd.learn.lyapunov_warp.WarpedQuadratic` (data units,
+            relative to the attractor).
         rate: ``rho`` [1/s] (> 0).
         attractor: the target (d,).
         max_speed: speed cap [units/s] (None: none).
@@ -63,7 +65,7 @@ class CLFDSModel:
     """
 
     def __init__(self, priors: npt.ArrayLike, means: npt.ArrayLike, covariances: npt.ArrayLike, A: npt.ArrayLike,
-                 lyapunov: WSAQF, rate: float, attractor: npt.ArrayLike | None = None,
+                 lyapunov: WSAQF | WarpedQuadratic, rate: float, attractor: npt.ArrayLike | None = None,
                  max_speed: float | None = None, metadata: dict[str, Any] | None = None, *,
                  far_rate: float = 0.0, log_density_floor: float = -np.inf) -> None:
         mu = check_array(means, "means", (None, None))
@@ -72,8 +74,8 @@ class CLFDSModel:
         self.means = mu
         self.covariances = check_array(covariances, "covariances", (K, d, d))
         self.A = check_array(A, "A", (K, d, d))
-        if lyapunov.P0.shape != (d, d):
-            raise InvalidInputError(f"lyapunov: expected dimension {d}, got {lyapunov.P0.shape}")
+        if lyapunov.dim != d:
+            raise InvalidInputError(f"lyapunov: expected dimension {d}, got {lyapunov.dim}")
         self.lyapunov = lyapunov
         self.rate = check_positive(rate, "rate")
         self.attractor = np.zeros(d) if attractor is None else check_array(attractor, "attractor", (d,))
@@ -136,7 +138,8 @@ class CLFDSModel:
         return np.einsum("ij,ij->i", G, f) / scale + c * self.rate
 
     def check_stability(self, raise_on_fail: bool = True, points: npt.ArrayLike | None = None) -> float:
-        """``-rho`` when V's structure holds (P_0 > 0, P_l >= 0) and the decrease condition holds on ``points``
+        """``-rho`` when V's structure holds (WSAQF: P_0 > 0, P_l >= 0; warped quadratic: P > 0, warp Lipschitz
+        constant < 1) and the decrease condition holds on ``points``
         (default: the stored box corners' grid, else none) and ``V``'s values; else the violation (>= 0).
 
         Raises:
@@ -154,8 +157,9 @@ class CLFDSModel:
         if not ok:
             worst = float("nan")
             if raise_on_fail:
-                raise TrainingError(f"CLF-DS stability check failed: P_0 min eig {e0:.3g} (> 0), P_l min eig "
-                                    f"{el:.3g} (>= 0), or the decrease condition does not hold on the samples")
+                raise TrainingError(f"CLF-DS stability check failed: P_0 min eig {e0:.3g} (> 0), P_l min eig (WSAQF) "
+                                    f"or 1 - warp Lipschitz bound {el:.3g} (>= 0), or the decrease condition does "
+                                    "not hold on the samples")
         return worst
 
     def save(self, path: str | Path) -> Path:
@@ -169,9 +173,15 @@ class CLFDSModel:
         for key, value in self.metadata.items():
             if key not in attrs and isinstance(value, str | int | float | bool | np.ndarray):
                 attrs[key] = value
-        return write_model_h5(path, {"priors": self.priors, "means": self.means, "covariances": self.covariances,
-                                     "A": self.A, "P0": self.lyapunov.P0, "P": self.lyapunov.P,
-                                     "mu": self.lyapunov.mu}, attrs)
+        data = {"priors": self.priors, "means": self.means, "covariances": self.covariances, "A": self.A}
+        V = self.lyapunov
+        if isinstance(V, WarpedQuadratic):
+            attrs.update({"lyapunov": "warp", "warp_width": V.width})
+            data.update({"warp_P": V.P, "warp_centres": V.centres, "warp_weights": V.weights})
+        else:
+            attrs["lyapunov"] = "wsaqf"
+            data.update({"P0": V.P0, "P": V.P, "mu": V.mu})
+        return write_model_h5(path, data, attrs)
 
     @classmethod
     def load(cls, path: str | Path) -> CLFDSModel:
@@ -184,18 +194,31 @@ class CLFDSModel:
         from lfd.errors import DataFileError
         from lfd.model_files import read_model_h5
 
-        data, attrs = read_model_h5(path, ("priors", "means", "covariances", "A", "P0", "P", "mu"))
+        data, attrs = read_model_h5(path, ("priors", "means", "covariances", "A"))
         if attrs.get("model", "") != SCHEMA:
             raise DataFileError(f"{path}: model tag {attrs.get('model', '')!r}, expected {SCHEMA!r}")
+        kind = str(attrs.pop("lyapunov", "wsaqf"))
+        need = {"wsaqf": ("P0", "P", "mu"), "warp": ("warp_P", "warp_centres", "warp_weights")}.get(kind)
+        if need is None:
+            raise DataFileError(f"{path}: Lyapunov function kind {kind!r}, expected 'wsaqf' or 'warp'")
+        if any(k not in data for k in need):
+            missing = [k for k in need if k not in data]
+            raise DataFileError(f"{path}: missing dataset(s) {missing}; found {sorted(data)}")
         att = np.atleast_1d(attrs.pop("attractor"))
         vmax = attrs.pop("max_speed", None)
         rate = float(attrs.pop("rate"))
         far = {"far_rate": float(attrs.pop("far_rate", 0.0)),
                "log_density_floor": float(attrs.pop("log_density_floor", -np.inf))}
-        P = data["P"].reshape(-1, *data["P0"].shape)
-        mu = data["mu"].reshape(len(P), -1)
         try:
-            model = cls(data["priors"], data["means"], data["covariances"], data["A"], WSAQF(data["P0"], P, mu),
+            V: WSAQF | WarpedQuadratic
+            if kind == "warp":
+                V = WarpedQuadratic(data["warp_P"], data["warp_centres"].reshape(-1, data["warp_P"].shape[0]),
+                                    data["warp_weights"].reshape(-1, data["warp_P"].shape[0]),
+                                    float(attrs.pop("warp_width")))
+            else:
+                P = data["P"].reshape(-1, *data["P0"].shape)
+                V = WSAQF(data["P0"], P, data["mu"].reshape(len(P), -1))
+            model = cls(data["priors"], data["means"], data["covariances"], data["A"], V,
                         rate, att, None if vmax is None else float(vmax), attrs, **far)
         except InvalidInputError as exc:
             raise DataFileError(f"{path}: {exc}") from None
@@ -235,6 +258,7 @@ def fit_clfds(
     damm_options: dict[str, Any] | None = None,
     wsaqf_options: dict[str, Any] | None = None,
     rollout_dt: float | None = DEFAULT_ROLLOUT_DT,
+    lyapunov: str = "wsaqf",
 ) -> CLFDSResult:
     """Fit a CLF-DS (positions ``X`` relative to the target (N, d), velocities ``Xd`` (N, d), data units).
 
@@ -252,7 +276,9 @@ def fit_clfds(
     enforced only within ``|x| / cond(P_0)`` of the valley floor (elsewhere ``grad V`` points across the
     valley), while an Euler step moves about ``rollout_dt r |x|``; with a narrower valley the steps jump across
     it and the field's own component along the valley, which the correction leaves alone, decides where the
-    rollout goes (it can stall or drift out).
+    rollout goes (it can stall or drift out); ``lyapunov``: "wsaqf" (default) or "warp", a learned diffeomorphism
+    of the P-QLF quadratic (:func:`lfd.learn.lyapunov_warp.fit_warp`, ``wsaqf_options`` then its options; no
+    condition bound).
     """
     from lfd.learn.lpvds import _scales, fit_gating, fit_p, solve_dynamics
 
@@ -267,9 +293,15 @@ def fit_clfds(
     gmm = fit_gating(Xn, Vn, None, gating=gating, seed=seed, damm_options=damm_options)
     P = fit_p(Xn, Vn, rho)
     wopts = dict(wsaqf_options or {})
-    if rollout_dt is not None:
-        wopts.setdefault("max_condition", max(1.0 / (check_positive(rollout_dt, "rollout_dt") * sv / sx), 2.0))
-    V = fit_wsaqf(Xn, Vn, n_asym=n_asym, rate=rho, P0=P, seed=seed, **wopts)
+    V: WSAQF | WarpedQuadratic
+    if lyapunov == "warp":
+        V = fit_warp(Xn, Vn, rate=rho, P0=P, **wopts)
+    elif lyapunov == "wsaqf":
+        if rollout_dt is not None:
+            wopts.setdefault("max_condition", max(1.0 / (check_positive(rollout_dt, "rollout_dt") * sv / sx), 2.0))
+        V = fit_wsaqf(Xn, Vn, n_asym=n_asym, rate=rho, P0=P, seed=seed, **wopts)
+    else:
+        raise InvalidInputError(f"lyapunov: expected 'wsaqf' or 'warp', got {lyapunov!r}")
     Xs, Vs = Xn, Vn
     if tube > 0:
         rng = np.random.default_rng(seed)
@@ -281,11 +313,12 @@ def fit_clfds(
         raise InvalidInputError(f"max_expansion: expected >= -max_rate ({-m}), got {max_expansion}")
     An, _ = solve_dynamics(Xs, Vs, gmm.predict_proba(Xs), np.eye(d), -grow, m, m)
     # Back to data units: V(x) = V_n(x / sx) is a WSAQF with P0 / sx^2, P_l / sx^2 and mu_l sx.
-    Vd = WSAQF(V.P0 / sx ** 2, V.P / sx ** 2, V.mu * sx)
+    Vd = V.scaled(sx) if isinstance(V, WarpedQuadratic) else WSAQF(V.P0 / sx ** 2, V.P / sx ** 2, V.mu * sx)
     vmax = None if speed_factor is None else check_positive(speed_factor, "speed_factor") * float(
         np.linalg.norm(Xd, axis=1).max())
     att = np.zeros(d) if attractor is None else check_array(attractor, "attractor", (d,))
     elapsed = time.perf_counter() - t0
+    from lfd.learn.lyapunov_warp import warp_objective
     from lfd.learn.lyapunov_wsaqf import wsaqf_objective
 
     meta = {"gating": gating, "seed": int(seed), "time_s": elapsed, "n_asym": int(n_asym), "scale_x": sx,
@@ -300,7 +333,8 @@ def fit_clfds(
     g = model.mixture_field(X)
     rmse = float(np.sqrt(((v - Xd) ** 2).mean(axis=1)).mean())
     corrected = float(np.mean(np.linalg.norm(v - cap_speed(g.copy(), vmax), axis=1) > 1e-9 * sv))
-    return CLFDSResult(model, gmm.n_components, elapsed, rmse, corrected, wsaqf_objective(V, Xn, Vn, rho))
+    objective = warp_objective(V, Xn, Vn, rho) if isinstance(V, WarpedQuadratic) else wsaqf_objective(V, Xn, Vn, rho)
+    return CLFDSResult(model, gmm.n_components, elapsed, rmse, corrected, objective)
 
 
 __all__ = ["DEFAULT_CLF_RATE", "DEFAULT_N_ASYM", "DEFAULT_ROLLOUT_DT", "SCHEMA", "CLFDSModel", "CLFDSResult",

@@ -46,6 +46,11 @@ class WSAQF:
             raise InvalidInputError(f"WSAQF: expected P0 (d, d), P (L, d, d), mu (L, d); got {self.P0.shape}, "
                                     f"{self.P.shape}, {self.mu.shape}")
 
+    @property
+    def dim(self) -> int:
+        """The dimension d."""
+        return int(self.P0.shape[0])
+
     def value_and_grad(self, X: npt.ArrayLike) -> tuple[np.ndarray, np.ndarray]:
         """``V(x)`` (N,) and ``grad V(x)`` (N, d) at positions ``X`` (N, d) relative to the target."""
         X = np.asarray(X, dtype=float)
