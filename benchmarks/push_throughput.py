@@ -62,8 +62,9 @@ def _cpu_s() -> float:
 def _config(args: argparse.Namespace, out: Path, workers: int, n: int) -> Any:
     from lfd.tasks.ur10.collection import CollectionConfig
 
+    extra = {"record": args.record} if args.record != "full" else {}  # older code has no record option
     return CollectionConfig(object=args.object, surface=args.surface, n=n, out=str(out), seed=args.seed,
-                            workers=workers, episode_len=args.episode_len).validate()
+                            workers=workers, episode_len=args.episode_len, **extra).validate()
 
 
 #: Ablations of the issue-13 changes (in-process runs only): the settings of the push cycle they undo.
@@ -211,6 +212,13 @@ def _md_label(label: str, doc: dict[str, Any]) -> str:
     return "\n".join(lines) + "\n"
 
 
+def _same_number(x: Any, y: Any) -> bool:
+    """Two recorded numbers equal to 1e-9 (both NaN or missing counts as equal)."""
+    fx = float("nan") if x is None else float(x)
+    fy = float("nan") if y is None else float(y)
+    return bool((np.isnan(fx) and np.isnan(fy)) or abs(fx - fy) <= 1e-9)
+
+
 def compare(a: str, b: str) -> dict[str, Any]:
     """Trial-for-trial label agreement and the figures of two labels' results."""
     da = json.loads((OUT_DIR / f"{a}.json").read_text())
@@ -224,9 +232,11 @@ def compare(a: str, b: str) -> dict[str, Any]:
         per_flag = {k: int(sum(la[i][k] == lb[i][k] for i in common)) for k in LABEL_KEYS}
         counts = {k: [int(sum(la[i][k] for i in common)), int(sum(lb[i][k] for i in common))] for k in LABEL_KEYS}
         same_theta = int(sum(abs((la[i]["theta"] or 0) - (lb[i]["theta"] or 0)) < 1e-9 for i in common))
+        end_keys = ("travelled_m", "vision_err_end_mm", "settle_s")
+        same_end = sum(all(_same_number(la[i].get(k), lb[i].get(k)) for k in end_keys) for i in common)
         out["runs"][w] = {
             "trials": len(common), "all_flags_equal": len(same_all), "flag_equal": per_flag,
-            "flag_counts_a_b": counts, "same_direction": same_theta,
+            "flag_counts_a_b": counts, "same_direction": same_theta, "same_travel_end_error_settle": same_end,
             "differing_trials": [i for i in common if i not in same_all],
             "vision_median_err_mm_a_b": [da["runs"][w]["vision_median_err_mm"], db["runs"][w]["vision_median_err_mm"]],
             "vision_start_median_err_mm_a_b": [da["runs"][w]["vision_start_median_err_mm"],
@@ -241,11 +251,13 @@ def compare(a: str, b: str) -> dict[str, Any]:
         out["renders_per_trial_a_b"] = [da["profile"]["renders_per_trial"], db["profile"]["renders_per_trial"]]
     lines = [f"# Push throughput: {a} vs {b}", "",
              "| workers | trials/min wall (a / b) | CPU s/trial (a / b) | all flags equal | same direction | "
-             "success a / b | slipped a / b | vision tracking median mm (a / b) |", "|---|---|---|---|---|---|---|---|"]
+             "same travel, end error, wait | success a / b | slipped a / b | vision tracking median mm (a / b) |",
+             "|---|---|---|---|---|---|---|---|---|"]
     for w, r in out["runs"].items():
         lines.append(f"| {w} | {r['trials_per_min_wall_a_b'][0]:.1f} / {r['trials_per_min_wall_a_b'][1]:.1f} | "
                      f"{r['cpu_s_per_trial_a_b'][0]:.2f} / {r['cpu_s_per_trial_a_b'][1]:.2f} | "
                      f"{r['all_flags_equal']}/{r['trials']} | {r['same_direction']}/{r['trials']} | "
+                     f"{r['same_travel_end_error_settle']}/{r['trials']} | "
                      f"{r['flag_counts_a_b']['success'][0]} / {r['flag_counts_a_b']['success'][1]} | "
                      f"{r['flag_counts_a_b']['slipped'][0]} / {r['flag_counts_a_b']['slipped'][1]} | "
                      f"{r['vision_median_err_mm_a_b'][0]:.2f} / {r['vision_median_err_mm_a_b'][1]:.2f} |")
@@ -275,6 +287,9 @@ def main(argv: list[str] | None = None) -> int:
                    help="trials per episode (1: every trial starts from its own seeded placement, so labels "
                         "compare trial for trial without one trial's end feeding the next)")
     p.add_argument("--profile-n", type=int, default=10, help="trials of the cProfile pass (0: skip)")
+    p.add_argument("--record", choices=("full", "end"), default="full",
+                   help="what each trial records (end: only the start/end poses and labels; no images, joints, "
+                        "tracking or scene clouds)")
     p.add_argument("--variant", choices=list(VARIANTS), default="as-is",
                    help="undo some of the issue-13 changes (ablation; needs --workers 1, runs in this process)")
     p.add_argument("--plans", type=int, default=0,
@@ -300,14 +315,14 @@ def main(argv: list[str] | None = None) -> int:
     git = os.popen(f"git -C {Path(lfd_file).parent} rev-parse --short HEAD 2>/dev/null").read().strip()
     path = OUT_DIR / f"{args.label}.json"
     doc: dict[str, Any] = json.loads(path.read_text()) if path.is_file() else {}
-    defaults = {"episode_len": 10, "variant": "as-is"}
+    defaults = {"episode_len": 10, "variant": "as-is", "record": "full"}
     same = all(doc.get(k, defaults.get(k)) == v for k, v in (
         ("object", args.object), ("surface", args.surface), ("seed", args.seed), ("episode_len", args.episode_len),
-        ("variant", args.variant)))
+        ("variant", args.variant), ("record", args.record)))
     if not same:
         doc = {}
     doc.update({"label": args.label, "object": args.object, "surface": args.surface, "seed": args.seed,
-                "episode_len": args.episode_len, "variant": args.variant,
+                "episode_len": args.episode_len, "variant": args.variant, "record": args.record,
                 "lfd_file": lfd_file, "git": git, "python": sys.version.split()[0],
                 "command": " ".join([os.path.basename(sys.executable), *sys.argv]),
                 "pythonpath": os.environ.get("PYTHONPATH", "")})

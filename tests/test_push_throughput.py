@@ -201,3 +201,25 @@ def test_still_from_the_last_tracking_samples():
     assert _still(at_rest, s)
     assert not _still(at_rest[:2], s)
     assert not _still([np.array([0.1, 0.2]), np.array([0.11, 0.2]), np.array([0.12, 0.2])], s)
+
+
+def test_end_only_record_gives_the_full_records_labels_and_poses(ctx, tmp_path):
+    """``record="end"`` defers the push's tracking renders and skips images, joints and scene clouds:
+    the same trial (same seed, same start) must end with the same labels, poses and vision errors."""
+    from lfd.tasks.ur10.collection import CollectionConfig, run_trial
+
+    cfg = {"object": "brick", "surface": "wood", "n": 1, "out": str(tmp_path / "x.h5"), "seed": 7}
+    full = run_trial(ctx, CollectionConfig(**cfg).validate(), 0, None)
+    end = run_trial(ctx, CollectionConfig(**cfg, record="end").validate(), 0, None)
+    assert full.attrs["executed"]  # a push that ran, tracked by vision before the wait
+    for key, value in full.attrs.items():
+        if key in ("wall_s", "vision_err_median_mm"):  # the tracking's error is not recorded in "end"
+            continue
+        assert np.array_equal(np.asarray(end.attrs[key]), np.asarray(value)), key
+    for key in ("object_start/points", "object_end/points"):
+        assert np.array_equal(end.arrays[key], full.arrays[key])
+    assert len(full.arrays["vision_pos"]) > 3 and len(full.arrays["joints/q"]) > 100
+    for key in ("vision_pos", "joints/q", "cloud_start/points", "cloud_end/points"):
+        assert len(end.arrays[key]) == 0, key
+    assert all(len(frames) == 0 for _, frames in end.images.values())
+    assert np.isnan(end.attrs["vision_err_median_mm"])

@@ -41,6 +41,9 @@ def collect_pushes_cmd(
     distance_range: tuple[float, float] | None = typer.Option(
         None, "--distance-range", help="MIN MAX push length [m], drawn uniformly per trial (default: the "
         "study's fixed 0.10); stored in each trial's 'distance'. A file must be resumed with the same setting."),
+    record: str = typer.Option("full", "--record", help="full (tracking, joints, images, scene clouds) or end "
+                               "(start/end poses, labels and the object's points only: about half the CPU per "
+                               "trial, the same labels)."),
 ) -> None:
     """Push one object in random directions and record every trial (resumable, crash-safe).
 
@@ -66,6 +69,7 @@ def collect_pushes_cmd(
         distance_range=tuple(distance_range) if distance_range else None,  # type: ignore[arg-type]
         vision_hz=vision_hz,
         image_hz=image_hz, depth_noise_m=depth_noise_mm / 1000.0, drift_mm=drift_mm, drift_deg=drift_deg,
+        record=record,
     ).validate()
     backend_options = BackendOptions(backend, workers, ray_address).validate()
     mfile = metrics_path or path.parent / "metrics.json"

@@ -28,6 +28,7 @@ from __future__ import annotations
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 
+import mujoco
 import numpy as np
 import numpy.typing as npt
 from scipy.spatial import cKDTree
@@ -107,9 +108,11 @@ class FastRenderer:
         """Render passes made so far."""
         return self._renderer.renders
 
-    def rgbd(self, camera: str) -> tuple[np.ndarray, np.ndarray]:
-        """RGB (H, W, 3) uint8 and depth (H, W) float32 [m along the optical axis], one pass."""
-        rgb, depth = self._renderer.render(self.cell.data, self.cell.camera_id(camera), depth=True)
+    def rgbd(self, camera: str, data: mujoco.MjData | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """RGB (H, W, 3) uint8 and depth (H, W) float32 [m along the optical axis], one pass, of the
+        cell's live state or of ``data`` (a kept copy of an earlier state of the same model)."""
+        rgb, depth = self._renderer.render(self.cell.data if data is None else data, self.cell.camera_id(camera),
+                                           depth=True)
         assert depth is not None
         return rgb, depth
 
@@ -156,7 +159,8 @@ def render_cloud(cell: Cell, camera: str, width: int = 320, height: int = 240, *
                  rng: np.random.Generator | None = None, max_depth_m: float = 4.0,
                  renderer: FastRenderer | None = None,
                  pixel_mask: Callable[[np.ndarray], np.ndarray] | None = None,
-                 box: tuple[np.ndarray, np.ndarray] | None = None) -> PointCloud:
+                 box: tuple[np.ndarray, np.ndarray] | None = None, noise: np.ndarray | None = None,
+                 data: mujoco.MjData | None = None) -> PointCloud:
     """Render ``camera`` (RGB + depth) and return its points in the world frame.
 
     Args:
@@ -170,14 +174,23 @@ def render_cloud(cell: Cell, camera: str, width: int = 320, height: int = 240, *
             (a colour filter run on the image, so only the object's pixels become points).
         box: optional pass-through box (lower (3,), upper (3,)) [m, world]: only points inside it
             are kept (the same as :func:`passthrough` on the result, without building the rest).
+        noise: the depth noise (H, W) [m] already drawn for this frame (see
+            :meth:`VisionSystem.draw_noise`), added instead of drawing from ``rng``.
+        data: render this kept state of the cell's model instead of the live one (needs ``renderer``).
     """
     if renderer is not None:
-        rgb, depth32 = renderer.rgbd(camera)
+        rgb, depth32 = renderer.rgbd(camera, data)
         depth = depth32.astype(np.float64)
+    elif data is not None:
+        raise InvalidInputError("rendering a kept state (data) needs a FastRenderer (renderer)")
     else:
         rgb = cell.render_rgb(camera, width, height)
         depth = cell.render_depth(camera, width, height).astype(np.float64)
-    if depth_noise_m > 0:
+    if noise is not None:
+        if noise.shape != depth.shape:
+            raise InvalidInputError(f"noise: expected shape {depth.shape}, got {noise.shape}")
+        depth += noise
+    elif depth_noise_m > 0:
         if rng is None:
             raise InvalidInputError("depth_noise_m > 0 needs a seeded rng")
         depth += rng.normal(0.0, depth_noise_m, size=depth.shape)
@@ -348,11 +361,23 @@ class VisionSystem:
                                           depth_noise_m=self.depth_noise_m, rng=rng, renderer=self._renderer,
                                           box=box) for cam in self.cameras])
 
-    def locate_now(self, threshold: RGBThreshold, rng: np.random.Generator | None = None) -> Detection:
+    def draw_noise(self, rng: np.random.Generator | None) -> list[np.ndarray] | None:
+        """The depth noise (H, W) [m] of one frame of every camera, drawn from ``rng`` exactly as
+        :meth:`locate_now` would draw it (None without noise): a frame can then be rendered later
+        (``locate_now(..., noise=..., data=...)``) while ``rng`` moves on as if it had been now."""
+        if self.depth_noise_m <= 0:
+            return None
+        if rng is None:
+            raise InvalidInputError("depth_noise_m > 0 needs a seeded rng")
+        return [rng.normal(0.0, self.depth_noise_m, size=(self.height, self.width)) for _ in self.cameras]
+
+    def locate_now(self, threshold: RGBThreshold, rng: np.random.Generator | None = None, *,
+                   noise: list[np.ndarray] | None = None, data: mujoco.MjData | None = None) -> Detection:
         """Render and locate one object, back-projecting only the pixels that pass its colour filter.
 
         Same result as ``locate(capture(rng), threshold)`` (every filter is per point) at a fraction of
-        the cost; used to track the object at 5+ Hz during a push.
+        the cost; used to track the object at 5+ Hz during a push. ``noise`` (from :meth:`draw_noise`)
+        and ``data`` (a copy of an earlier state): render that frame later, with the noise drawn then.
         """
         def mask(rgb: np.ndarray) -> np.ndarray:
             return threshold.mask(rgb.reshape(-1, 3)).reshape(rgb.shape[:2])
@@ -360,7 +385,8 @@ class VisionSystem:
         box = (self.table_lower, self.table_upper)
         clouds = [render_cloud(self.cell, cam, self.width, self.height, cam2world=self.cam2world.get(cam),
                                depth_noise_m=self.depth_noise_m, rng=rng, renderer=self._renderer,
-                               pixel_mask=mask, box=box) for cam in self.cameras]
+                               pixel_mask=mask, box=box, noise=None if noise is None else noise[i], data=data)
+                  for i, cam in enumerate(self.cameras)]
         return self.locate(merge_clouds(clouds), threshold)
 
     def locate(self, cloud: PointCloud, threshold: RGBThreshold) -> Detection:

@@ -56,8 +56,10 @@ class Arm:
 
     def set_command(self, q: npt.ArrayLike) -> None:
         """Send joint set-points (dof,) [rad] to the position servos (clipped to the joint range)."""
-        q = check_array(q, "q", (self.spec.dof,))
-        self.cell.data.ctrl[self.act_idx] = np.clip(q, self.lower, self.upper)
+        if not (isinstance(q, np.ndarray) and q.dtype == np.float64 and q.shape == (self.spec.dof,)
+                and np.isfinite(q).all()):  # the control loop's rows are already valid: checked only otherwise
+            q = check_array(q, "q", (self.spec.dof,))
+        self.cell.data.ctrl[self.act_idx] = np.minimum(np.maximum(q, self.lower), self.upper)
 
     def teleport(self, q: npt.ArrayLike) -> None:
         """Set the joints to ``q`` at rest and hold them there (scene set-up and tests only)."""

@@ -6,6 +6,7 @@ matrices, angles in radians. The cell does not know about arms: see :mod:`lfd.ro
 
 from __future__ import annotations
 
+import copy
 from collections.abc import Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass
@@ -160,6 +161,14 @@ class Cell:
     def step(self, n: int = 1) -> None:
         """Advance the physics by ``n`` timesteps."""
         mujoco.mj_step(self.model, self.data, nstep=int(n))
+
+    def copy_state(self, into: mujoco.MjData | None = None) -> mujoco.MjData:
+        """A copy of the live state (everything, derived quantities included), into ``into`` (an
+        earlier copy, whose memory is reused) when given: e.g. to render this instant later."""
+        if into is None:
+            return copy.copy(self.data)
+        mujoco.mj_copyData(into, self.model, self.data)
+        return into
 
     def forward(self) -> None:
         """Recompute derived quantities (poses, contacts) without advancing time."""

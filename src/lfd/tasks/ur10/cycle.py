@@ -25,6 +25,7 @@ adds the true pose there, inside ``cell.scoring()``).
 
 from __future__ import annotations
 
+from collections import deque
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
@@ -52,6 +53,10 @@ class CycleSettings:
     still_from_push: bool = True
     #: how the push is planned (:data:`lfd.tasks.ur10.push_primitive.IK_METHODS`)
     ik_method: str = "auto"
+    #: render the push's and retreat's tracking samples only when a decision reads them (the last
+    #: ``still_samples`` of them, once the arm is back up; see :class:`_Tracking`): every decision and
+    #: label is the same as with every sample rendered, the other samples are not recorded
+    defer_tracking: bool = False
 
 
 @dataclass(frozen=True)
@@ -132,10 +137,15 @@ def label_outcome(start: np.ndarray, end_det: Detection, theta: float, *, uprigh
 
 class _Tracking:
     """Observer chain: ``observer`` every control step; vision tracking every ``1 / vision_hz`` s from
-    the push on (and during the wait), with ``on_track`` per sample."""
+    the push on (and during the wait), with ``on_track`` per sample.
+
+    ``keep`` > 0 defers the samples of the push and retreat: at a sample's tick only its depth noise
+    is drawn (so the generator moves on exactly as if it had been rendered) and a copy of the state
+    is kept, the last ``keep`` of them; :meth:`flush` renders those once the retreat is over. The
+    wait then tracks live. A decision that reads only the last ``keep`` samples sees the same ones."""
 
     def __init__(self, ctx: Any, rng: np.random.Generator, hz: float, observer: Callable[[Any], None] | None,
-                 on_track: Callable[[float, Detection], None] | None) -> None:
+                 on_track: Callable[[float, Detection], None] | None, keep: int = 0) -> None:
         self.ctx, self.rng, self.observer, self.on_track = ctx, rng, observer, on_track
         self.every = max(1, int(round(1.0 / (hz * CONTROL_DT))))
         self.active = False
@@ -143,6 +153,9 @@ class _Tracking:
         self.t0 = float("nan")
         self.time: list[float] = []
         self.pos: list[np.ndarray] = []
+        self.keep = int(keep)
+        self.kept: deque[tuple[float, Any, list[np.ndarray] | None]] = deque(maxlen=max(1, self.keep))
+        self.deferred = 0
 
     def phase(self, name: str) -> None:
         if name == "push" and not self.active:
@@ -152,12 +165,29 @@ class _Tracking:
 
     def sample(self) -> Detection:
         det = self.ctx.tracker.locate_now(self.ctx.threshold, self.rng)
-        t = self.ctx.cell.time - self.t0
+        self._add(self.ctx.cell.time - self.t0, det)
+        return det
+
+    def _add(self, t: float, det: Detection) -> None:
         self.time.append(t)
         self.pos.append(det.position)
         if self.on_track is not None:
             self.on_track(t, det)
-        return det
+
+    def defer(self) -> None:
+        """A deferred sample: its noise drawn now, the state kept for :meth:`flush`."""
+        noise = self.ctx.tracker.draw_noise(self.rng)
+        reuse = self.kept.popleft()[1] if len(self.kept) == self.keep else None  # its memory, for the copy
+        self.kept.append((self.ctx.cell.time - self.t0, self.ctx.cell.copy_state(reuse), noise))
+        self.deferred += 1
+
+    def flush(self) -> None:
+        """Render the kept samples (in order) and track live from now on."""
+        for t, data, noise in self.kept:
+            self._add(t, self.ctx.tracker.locate_now(self.ctx.threshold, noise=noise, data=data))
+        self.deferred -= len(self.kept)
+        self.kept.clear()
+        self.keep = 0
 
     def __call__(self, cell: Any) -> None:
         if self.observer is not None:
@@ -165,7 +195,10 @@ class _Tracking:
         if not self.active:
             return
         if self.count % self.every == 0:
-            self.sample()
+            if self.keep:
+                self.defer()
+            else:
+                self.sample()
         self.count += 1
 
 
@@ -174,6 +207,10 @@ def wait_until_still(ctx: Any, tracking: _Tracking, settings: CycleSettings) -> 
     sub = max(1, int(round(CONTROL_DT / ctx.cell.timestep)))
     t0 = ctx.cell.time
     recent: list[np.ndarray] = []
+    if tracking.keep:  # deferred samples of the push: render those the check below reads
+        if not settings.still_from_push:
+            tracking.kept.clear()
+        tracking.flush()
     if not tracking.active:  # nothing was pushed (e.g. a collided approach): track from now on
         tracking.phase("push")
     elif settings.still_from_push:  # the push's and retreat's samples count: an object at rest needs no more
@@ -227,7 +264,8 @@ def run_cycle(ctx: Any, start: Detection, theta: float, distance: float, rng: np
     if not plan.success:
         return CycleResult(False, True, plan.reason, plan, None, float(theta), float(distance),
                            start.position.copy(), start.position.copy(), start, True, 0.0, None)
-    tracking = _Tracking(ctx, rng, s.vision_hz, observer, on_track)
+    tracking = _Tracking(ctx, rng, s.vision_hz, observer, on_track,
+                         keep=s.still_samples if s.defer_tracking else 0)
     result = execute_push(ctx.arm, plan, control_dt=CONTROL_DT, observer=tracking, on_phase=tracking.phase)
     still, waited = wait_until_still(ctx, tracking, s)
     end = ctx.vision.locate_now(ctx.threshold, rng)

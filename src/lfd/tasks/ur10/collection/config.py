@@ -13,6 +13,10 @@ from lfd.tasks.ur10.cell import PushCellConfig
 from lfd.validation import check_choice
 
 DIRECTION_MODES = ("uniform", "32")
+#: What a trial records: ``full`` (tracking samples, joints, images, start/end scene clouds, the objects'
+#: points) or ``end`` (the start and end poses and labels and the objects' points only: no images,
+#: joints, tracking or scene clouds; the push's tracking is rendered only where a decision reads it).
+RECORD_MODES = ("full", "end")
 #: Longest push length accepted [m] (the tool must stay on the table and in the arm's reach).
 MAX_PUSH_DISTANCE = 0.20
 
@@ -51,10 +55,12 @@ class CollectionConfig:
     cloud_voxel_m: float = 0.02
     max_attempts: int = 8
     settle_max_s: float = 4.0
+    record: str = "full"
 
     def validate(self) -> CollectionConfig:
         self.cell_config().validate()
         check_choice(self.directions, DIRECTION_MODES, "direction mode", plural="modes")
+        check_choice(self.record, RECORD_MODES, "record mode", plural="modes")
         if self.n < 1 or self.workers < 1 or self.episode_len < 1:
             raise InvalidInputError("n, workers and episode_len must be >= 1")
         if self.vision_hz <= 0 or self.image_hz < 0:
@@ -96,4 +102,4 @@ def trial_rng(seed: int, index: int) -> np.random.Generator:
     return np.random.default_rng(np.random.SeedSequence(int(seed), spawn_key=(int(index),)))
 
 
-__all__ = ["DIRECTION_MODES", "MAX_PUSH_DISTANCE", "CollectionConfig", "trial_rng"]
+__all__ = ["DIRECTION_MODES", "MAX_PUSH_DISTANCE", "RECORD_MODES", "CollectionConfig", "trial_rng"]

@@ -27,12 +27,15 @@ from lfd.tasks.ur10.push_primitive import SKIP_NOT_FOUND, PushPlan
 
 class _Recorder:
     """Motion observer: joints every control step; images from the push on; at each vision tracking
-    sample of the push cycle (:meth:`on_track`) the vision position and, for scoring, the true pose."""
+    sample of the push cycle (:meth:`on_track`) the vision position and, for scoring, the true pose.
+    With ``record="end"`` it records none of these (the cycle then runs without it)."""
 
     def __init__(self, ctx: PushCell, config: CollectionConfig, rng: np.random.Generator) -> None:
         self.ctx, self.rng = ctx, rng
         c = config
-        self.image_every = max(1, int(round(1.0 / (c.image_hz * CONTROL_DT)))) if c.image_hz > 0 else 0
+        self.full = c.record == "full"
+        self.image_every = max(1, int(round(1.0 / (c.image_hz * CONTROL_DT)))) if c.image_hz > 0 and self.full \
+            else 0
         self.t0 = ctx.cell.time
         self.active = False
         self.count = 0
@@ -130,6 +133,7 @@ def _true_labels(true0: np.ndarray, quat0: np.ndarray, true1: np.ndarray, quat1:
 class _Trial:
     """What one trial saw and did, filled in step by step (positions [m, world], poses (7,))."""
 
+    record: str = "full"
     resets: int = 0
     attempts: list[str] = field(default_factory=list)
     det: Any = None
@@ -164,6 +168,16 @@ def _in_region(ctx: PushCell) -> Callable[[np.ndarray], bool]:
     return in_region
 
 
+def _observe(ctx: PushCell, rng: np.random.Generator, record: str) -> tuple[Any, Any]:
+    """The scene cloud (None when the trial records no scene clouds) and the object found in it: with
+    ``record="end"`` by :meth:`~lfd.perception.pointcloud.VisionSystem.locate_now`, the same detection
+    from the same draws of ``rng`` without building the scene cloud."""
+    if record == "end":
+        return None, ctx.vision.locate_now(ctx.threshold, rng)
+    cloud = ctx.vision.capture(rng)
+    return cloud, ctx.vision.locate(cloud, ctx.threshold)
+
+
 def place_object(ctx: PushCell, rng: np.random.Generator, start: list[float] | None, trial: _Trial) -> None:
     """Put the arm at home and the object at ``start`` (7,: body pos + quat) or, if None, at a fresh
     random placement (a reset), and let it settle."""
@@ -195,8 +209,7 @@ def find_pushable(ctx: PushCell, rng: np.random.Generator, trial: _Trial) -> Non
     with ctx.cell.scoring():  # the true start, for the record
         trial.start_body = ctx.true_body()
         trial.true0, trial.quat0 = ctx.true_centre()
-    trial.cloud0 = ctx.vision.capture(rng)
-    trial.obj0 = ctx.vision.locate(trial.cloud0, ctx.threshold)
+    trial.cloud0, trial.obj0 = _observe(ctx, rng, trial.record)
 
 
 def choose_push(ctx: PushCell, config: CollectionConfig, rng: np.random.Generator, trial: _Trial,
@@ -220,10 +233,11 @@ def push_and_watch(ctx: PushCell, config: CollectionConfig, rng: np.random.Gener
                    settings: CycleSettings) -> None:
     """Run the planned push as one push cycle with the recorder watching (a collided approach is
     recorded as what happened: whatever it knocked stays where it is)."""
-    trial.rec = _Recorder(ctx, config, rng)
+    trial.rec = rec = _Recorder(ctx, config, rng)
     if trial.plan is not None and trial.plan.success:
         trial.cycle = run_cycle(ctx, trial.det, trial.theta, trial.distance, rng, settings=settings,
-                                plan=trial.plan, observer=trial.rec, on_track=trial.rec.on_track)
+                                plan=trial.plan, observer=rec if rec.full else None,
+                                on_track=rec.on_track if rec.full else None)
         if trial.cycle.skipped:
             trial.attempts.append(trial.cycle.reason)
 
@@ -241,8 +255,7 @@ def after_push(ctx: PushCell, rng: np.random.Generator, trial: _Trial) -> None:
             trial.next_body = ctx.true_body()
         ctx.place(*trial.end_body)
         trial.resets += 1
-    trial.cloud1 = ctx.vision.capture(rng)
-    trial.obj1 = ctx.vision.locate(trial.cloud1, ctx.threshold)
+    trial.cloud1, trial.obj1 = _observe(ctx, rng, trial.record)
 
 
 def run_trial(ctx: PushCell, config: CollectionConfig, index: int, start: list[float] | None) -> TrialRecord:
@@ -258,10 +271,10 @@ def run_trial(ctx: PushCell, config: CollectionConfig, index: int, start: list[f
     """
     rng = trial_rng(config.seed, index)
     wall0 = time.perf_counter()
-    trial = _Trial()
+    trial = _Trial(record=config.record)
     place_object(ctx, rng, start, trial)
     settings = CycleSettings(push_speed=config.push_speed, vision_hz=config.vision_hz,
-                             settle_max_s=config.settle_max_s)
+                             settle_max_s=config.settle_max_s, defer_tracking=config.record == "end")
     with ctx.cell.ground_truth_fence():
         find_pushable(ctx, rng, trial)
         trial.distance = config.trial_distance(index)
@@ -327,16 +340,17 @@ def trial_record(ctx: PushCell, config: CollectionConfig, index: int, trial: _Tr
         "wall_s": wall_s, "episode": index // c.episode_len,
         "cameras": cameras,
     }
-    arrays = _trial_arrays(rec, trial, vis, tru, c.cloud_voxel_m)
+    arrays = _trial_arrays(rec, trial, vis, tru, c.cloud_voxel_m, scene_clouds=c.record == "full")
     images = {cam: (np.asarray(t), frames) for cam, (t, frames) in rec.frames.items()}
     return TrialRecord(index, attrs, arrays, images)
 
 
-def _trial_arrays(rec: _Recorder, trial: _Trial, vis: np.ndarray, tru: np.ndarray, voxel_m: float
-                  ) -> dict[str, np.ndarray]:
+def _trial_arrays(rec: _Recorder, trial: _Trial, vis: np.ndarray, tru: np.ndarray, voxel_m: float, *,
+                  scene_clouds: bool = True) -> dict[str, np.ndarray]:
     """The record's arrays: tracking samples (vision ``vis`` and true ``tru`` (T, 3) [m, world]), joints,
-    the start/end clouds (voxel-downsampled to ``voxel_m`` [m]) and the object's points."""
-    from lfd.perception.pointcloud import voxel_downsample
+    the start/end clouds (voxel-downsampled to ``voxel_m`` [m]; empty unless ``scene_clouds``) and the
+    object's points."""
+    from lfd.perception.pointcloud import PointCloud, voxel_downsample
 
     obj0, obj1 = trial.obj0, trial.obj1
     arrays: dict[str, np.ndarray] = {
@@ -348,8 +362,8 @@ def _trial_arrays(rec: _Recorder, trial: _Trial, vis: np.ndarray, tru: np.ndarra
         "joints/dq": np.asarray(rec.joints["dq"], dtype=float).reshape(-1, 6),
         "joints/tcp": np.asarray(rec.joints["tcp"], dtype=float).reshape(-1, 3),
     }
-    arrays.update(_cloud_arrays("cloud_start", voxel_downsample(trial.cloud0, voxel_m)))
-    arrays.update(_cloud_arrays("cloud_end", voxel_downsample(trial.cloud1, voxel_m)))
+    for key, cloud in (("cloud_start", trial.cloud0), ("cloud_end", trial.cloud1)):
+        arrays.update(_cloud_arrays(key, voxel_downsample(cloud, voxel_m) if scene_clouds else PointCloud.empty()))
     arrays.update(_cloud_arrays("object_start", obj0.points))
     arrays.update(_cloud_arrays("object_end", obj1.points))
     return arrays
