@@ -207,6 +207,9 @@ CASES: list[tuple[list[str], str]] = [
     ([*PICK, "--model", "{w}/model3.h5", "--demos", "{w}/nan_pick.h5", "--out", "{w}/run"], "NaN"),
     ([*PICK, "--model", "{w}/model3.h5", "--demos", "{w}/demos.h5", "--out", "{w}/run"], "2-D"),
     ([*PICK, "--model", "{w}/model3.h5", "--out", "{w}/notes.txt"], "is a file"),
+    # ---- push-floor
+    (["push-floor", "--object", "cup", "--surface", "wood"], "object"),
+    (["push-floor", "--object", "brick", "--surface", "wood", "--distance", "0.5"], "push lengths"),
     # ---- train-push
     (["train-push", "{w}/missing.h5"], "not found"),
     (["train-push", "{w}/demos.h5"], "not a push dataset"),

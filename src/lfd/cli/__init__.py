@@ -8,7 +8,7 @@ from lfd.cli.app import app, collect_app
 
 # Stage modules; each registers its commands on `app` or `collect_app`.
 _STAGE_MODULES = ("demo", "scene", "seds", "perception", "teaching", "pushing", "push_models", "push_planning", "tower",
-                  "info")
+                  "info", "push_floor")
 for _name in _STAGE_MODULES:
     try:
         importlib.import_module(f"lfd.cli.{_name}")
