@@ -17,6 +17,11 @@ def test_rmse_and_nmse_by_hand():
     mean_disp = start + (end - start).mean(axis=0)
     assert nmse(mean_disp, end, start) == pytest.approx(1.0)
     assert nmse(end, end, start) == 0.0
+    # push frame: pushes along +x and +y travelling 0.3 and 0.1 m vary by 0.1 m about their mean travel
+    th = np.array([0.0, np.pi / 2])
+    pred2 = start + np.array([[0.1, 0.0], [0.0, 0.1]])  # the mean push-frame travel of pushes of 0.1 and 0.3
+    end3 = np.array([[0.3, 0.0], [0.0, 0.1]])
+    assert nmse(pred2 + [[0.1, 0.0], [0.0, 0.1]], end3, start, th) == pytest.approx(1.0)
 
 
 def test_bootstrap_intervals_cover_the_truth_and_ratios_are_paired():

@@ -4,9 +4,12 @@ For test pushes with start positions ``start`` (N, 2), true ends ``end`` (N, 2) 
 predicted ends (N, 2) [m]:
 
 - **RMSE** ``sqrt(mean |pred - end|^2)`` [m] (the combined Euclidean error of the tables);
-- **NMSE** ``sum |pred - end|^2 / sum |disp - mean(disp)|^2`` with ``disp = end - start``: the mean squared
-  error over the variance of the displacement (the planar-pushing literature's figure: 1 for predicting the
-  mean displacement of the test set, 0 for a perfect model);
+- **NMSE** ``sum |pred - end|^2 / sum |disp - mean(disp)|^2`` with ``disp`` the displacement ``end - start``
+  in the push frame (along, across the push ``theta``; in the world frame without ``theta``): the mean
+  squared error over the variance of the displacement (the planar-pushing literature's figure, whose
+  displacements are in the pusher's frame: 1 for predicting the test set's mean push-frame displacement,
+  0 for a perfect model). In the world frame the displacements of pushes in all directions vary by about
+  the whole travel, and the figure says little;
 - **ratios** of two models' RMSEs (e.g. a model over linear extrapolation).
 
 Every figure gets a percentile bootstrap interval from the same ``n_boot`` resamples of the test pushes
@@ -42,11 +45,24 @@ def rmse(pred: npt.ArrayLike, end: npt.ArrayLike) -> float:
     return float(np.sqrt(np.mean(np.sum((p - e) ** 2, axis=1))))
 
 
-def nmse(pred: npt.ArrayLike, end: npt.ArrayLike, start: npt.ArrayLike) -> float:
+def displacement(end: np.ndarray, start: np.ndarray, theta: npt.ArrayLike | None = None) -> np.ndarray:
+    """``end - start`` (N, 2) [m], in the push frame (along, across ``theta`` (N,) [rad]) if given."""
+    d = end - start
+    if theta is None:
+        return d
+    t = np.asarray(theta, dtype=float).ravel()
+    if t.shape[0] != d.shape[0]:
+        raise InvalidInputError(f"theta: expected {d.shape[0]} directions, got {t.shape[0]}")
+    c, s = np.cos(t), np.sin(t)
+    return np.stack([c * d[:, 0] + s * d[:, 1], -s * d[:, 0] + c * d[:, 1]], axis=1)
+
+
+def nmse(pred: npt.ArrayLike, end: npt.ArrayLike, start: npt.ArrayLike, theta: npt.ArrayLike | None = None
+         ) -> float:
     """Squared error over the displacement's variance (see the module doc); NaN if every push moved alike."""
     e = _xy(end, "end")
     p, s = _xy(pred, "pred", len(e)), _xy(start, "start", len(e))
-    disp = e - s
+    disp = displacement(e, s, theta)
     var = float(np.sum((disp - disp.mean(axis=0)) ** 2))
     return float(np.sum((p - e) ** 2) / var) if var > 0 else float("nan")
 
@@ -74,10 +90,11 @@ def _interval(values: np.ndarray, level: float) -> list[float]:
 
 
 def score_table(start: npt.ArrayLike, end: npt.ArrayLike, predictions: dict[str, npt.ArrayLike], *,
-                reference: str | None = None, n_boot: int = 2000, level: float = 0.95,
-                groups: npt.ArrayLike | None = None, rng: np.random.Generator | None = None) -> dict[str, Any]:
-    """Per model: RMSE and NMSE with their bootstrap intervals and, with a ``reference`` model, the RMSE
-    ratio model / reference with its interval. Returns ``{"n": N, "n_boot": B, "models": {name: {...}}}``."""
+                theta: npt.ArrayLike | None = None, reference: str | None = None, n_boot: int = 2000,
+                level: float = 0.95, groups: npt.ArrayLike | None = None, rng: np.random.Generator | None = None) -> dict[str, Any]:
+    """Per model: RMSE and NMSE (push frame with ``theta``) with their bootstrap intervals and, with a
+    ``reference`` model, the RMSE ratio model / reference with its interval.
+    Returns ``{"n": N, "n_boot": B, "models": {name: {...}}}``."""
     e = _xy(end, "end")
     s = _xy(start, "start", len(e))
     preds = {k: _xy(v, f"predictions[{k!r}]", len(e)) for k, v in predictions.items()}
@@ -85,7 +102,7 @@ def score_table(start: npt.ArrayLike, end: npt.ArrayLike, predictions: dict[str,
         raise InvalidInputError(f"reference {reference!r}: expected one of the models {sorted(preds)}")
     gen = rng if rng is not None else np.random.default_rng(0)
     idx = resample_indices(len(e), n_boot, gen, groups)
-    disp = e - s
+    disp = displacement(e, s, theta)
     sq = {k: np.sum((p - e) ** 2, axis=1) for k, p in preds.items()}
     if groups is None:  # equal sizes: one (B, N) index array, vectorised
         big = np.stack(idx)
@@ -102,7 +119,7 @@ def score_table(start: npt.ArrayLike, end: npt.ArrayLike, predictions: dict[str,
         with np.errstate(divide="ignore", invalid="ignore"):
             b_nmse = boot_mse[k] / boot_var
         row: dict[str, Any] = {"rmse_m": float(np.sqrt(sq[k].mean())), "rmse_ci_m": _interval(b_rmse, level),
-               "nmse": nmse(preds[k], e, s), "nmse_ci": _interval(b_nmse, level)}
+               "nmse": nmse(preds[k], e, s, theta), "nmse_ci": _interval(b_nmse, level)}
         if reference is not None:
             with np.errstate(divide="ignore", invalid="ignore"):
                 ratio = b_rmse / np.sqrt(boot_mse[reference])
@@ -117,4 +134,4 @@ def intervals_disjoint(a: list[float], b: list[float]) -> bool:
     return bool(a[1] < b[0] or b[1] < a[0])
 
 
-__all__ = ["intervals_disjoint", "nmse", "resample_indices", "rmse", "score_table"]
+__all__ = ["displacement", "intervals_disjoint", "nmse", "resample_indices", "rmse", "score_table"]
