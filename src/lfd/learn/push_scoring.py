@@ -91,7 +91,8 @@ def _interval(values: np.ndarray, level: float) -> list[float]:
 
 def score_table(start: npt.ArrayLike, end: npt.ArrayLike, predictions: dict[str, npt.ArrayLike], *,
                 theta: npt.ArrayLike | None = None, reference: str | None = None, n_boot: int = 2000,
-                level: float = 0.95, groups: npt.ArrayLike | None = None, rng: np.random.Generator | None = None) -> dict[str, Any]:
+                level: float = 0.95, groups: npt.ArrayLike | None = None,
+                rng: np.random.Generator | None = None) -> dict[str, Any]:
     """Per model: RMSE and NMSE (push frame with ``theta``) with their bootstrap intervals and, with a
     ``reference`` model, the RMSE ratio model / reference with its interval.
     Returns ``{"n": N, "n_boot": B, "models": {name: {...}}}``."""
