@@ -69,3 +69,19 @@ def test_floor_options_turn_and_report():
         assert rep["by_distance"][key]["floor_m"] == pytest.approx(0.002 * np.sqrt(2))
         assert rep["by_distance"][key]["across_m"] == pytest.approx(0.0, abs=1e-12)
     assert rep["by_distance"]["all"]["vision_err_start_median_m"] == pytest.approx(0.001)
+
+
+def test_a_finished_floor_run_resumes_without_simulating_and_refuses_other_options(tmp_path):
+    import json
+
+    from lfd.errors import DataFileError
+    from lfd.tasks.ur10.floor import FloorConfig, run_floor
+
+    cfg = FloorConfig("brick", "wood", str(tmp_path), states=2, repeats=2)
+    (tmp_path / "options.json").write_text(json.dumps(cfg.options()))
+    rows = [{"state": 0, "repeat": r, "distance": 0.1} for r in range(2)] + [{"state": 1, "no_state": True}]
+    (tmp_path / "rows.jsonl").write_text("".join(json.dumps(r) + "\n" for r in rows) + '{"state": 2, "rep')
+    assert run_floor(cfg) == rows  # every state done: no cell is loaded; the cut-off line is dropped
+    assert (tmp_path / "rows.jsonl").read_text().count("\n") == 3
+    with pytest.raises(DataFileError, match="other options"):
+        run_floor(FloorConfig("brick", "wood", str(tmp_path), states=2, repeats=3))

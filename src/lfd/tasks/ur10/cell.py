@@ -11,11 +11,14 @@ Decisions use its sensing (``vision``, ``tracker``, ``arm``); the truth is read 
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from lfd.validation import check_choice
+
+if TYPE_CHECKING:
+    from lfd.perception.pointcloud import FastRenderer
 
 OBJECT_NAMES = ("ball", "duck", "brick")
 SURFACE_NAMES = ("wood", "rubber")
@@ -68,7 +71,7 @@ class PushCell:
 
     def __init__(self, config: PushCellConfig) -> None:
         from lfd.perception.color_filter import threshold_for
-        from lfd.perception.pointcloud import FastRenderer, VisionSystem
+        from lfd.perception.pointcloud import VisionSystem
         from lfd.robots.arm import Arm
         from lfd.robots.ik import IKSolver
         from lfd.robots.ur10 import UR10
@@ -99,13 +102,23 @@ class PushCell:
         self.tracker = VisionSystem(self.cell, DEPTH_CAMERAS, self.vision.table_lower, self.vision.table_upper,
                                     0.0, width=config.track_width, height=config.track_height,
                                     depth_noise_m=config.depth_noise_m, cam2world=self.vision.cam2world)
-        self.images = FastRenderer(self.cell, config.image_width, config.image_height)
+        self._images: FastRenderer | None = None  # made on first use (a trial that records no images has none)
         self.body = self.cell.body_id(config.object)
         self.centre_local = _local_centre(self.cell, self.body)
         # pan angle of the IK seed pose about the arm's vertical axis, for direction-aware seeds
         p0, _ = self.ik.fk(np.asarray(UR10.ik_seed))
         axis = ur10_scene.ARM_AXIS_XY
         self._seed_azimuth = float(np.arctan2(p0[1] - axis[1], p0[0] - axis[0]))
+
+    @property
+    def images(self) -> FastRenderer:
+        """The colour renderer of :data:`IMAGE_CAMERAS` (a :class:`~lfd.perception.pointcloud.FastRenderer` of
+        the configured image size), made on first use."""
+        if self._images is None:
+            from lfd.perception.pointcloud import FastRenderer
+
+            self._images = FastRenderer(self.cell, self.config.image_width, self.config.image_height)
+        return self._images
 
     # ---------------------------------------------------------------- state helpers
     def true_body(self) -> tuple[np.ndarray, np.ndarray]:
@@ -169,7 +182,8 @@ class PushCell:
     def close(self) -> None:
         self.vision.close()
         self.tracker.close()
-        self.images.close()
+        if self._images is not None:
+            self._images.close()
         self.cell.close()
 
 

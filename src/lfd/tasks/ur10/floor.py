@@ -200,13 +200,14 @@ def run_floor(config: FloorConfig, *, progress: Callable[[int, int], None] | Non
     done = {s for s, rs in by_state.items() if len(rs) == config.repeats or rs[0].get("no_state")}
     rows = [r for s in sorted(done) for r in by_state[s]]
     rows_path.write_text("".join(json.dumps(r) + "\n" for r in rows))  # drop a half-written state
-    ctx = PushCell(config.cell_config())
+    ctx: PushCell | None = None  # loaded only if a state is missing
     try:
         for s in range(config.states):
             if progress:
                 progress(s, config.states)
             if s in done:
                 continue
+            ctx = ctx or PushCell(config.cell_config())
             state = start_state(ctx, config, s)
             new = [{"state": s, "no_state": True}] if state is None else \
                 [repeat_push(ctx, config, state, r) for r in range(config.repeats)]
@@ -216,7 +217,8 @@ def run_floor(config: FloorConfig, *, progress: Callable[[int, int], None] | Non
         if progress:
             progress(config.states, config.states)
     finally:
-        ctx.close()
+        if ctx is not None:
+            ctx.close()
     return [r for r in rows if int(r["state"]) < config.states]
 
 
