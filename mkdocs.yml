@@ -42,6 +42,7 @@ nav:
   - UR-10 pushing:
       - Push collection: ur10/push-collection.md
       - Push-effect models: ur10/push-models.md
+      - Push floor and held-out scoring: ur10/push-floor.md
       - Push planning (push-to): ur10/push-planning.md
       - Gymnasium environment: ur10/env.md
   - Learning:

@@ -159,6 +159,45 @@ def push_collection(d: dict) -> str:
     return _table(["figure", "measured"], rows)
 
 
+def push_floor(d: dict) -> str:
+    rows = []
+    for key, m in d["pairs"].items():
+        for dist, f in m["by_distance"].items():
+            if dist == "all":
+                continue
+            lo, hi = f["floor_ci95_m"]
+            rows.append([key.replace("_", " / "), f"{float(dist) * 100:.0f} cm", f"{f['groups']} x {m['repeats']}",
+                         f"{_f(f['floor_m'] * 1000, 1)} [{_f(lo * 1000, 1)}..{_f(hi * 1000, 1)}]",
+                         f"{_f(f['along_m'] * 1000, 1)} / {_f(f['across_m'] * 1000, 1)}",
+                         f"{_f(f['vision_err_start_median_m'] * 1000, 1)} / "
+                         f"{_f(f['vision_err_end_median_m'] * 1000, 1)}",
+                         _f(f["start_spread_true_m"] * 1000, 1), _f(f["travel_mean_m"] * 100, 1),
+                         _f(f["extrapolation_rmse_m"] * 1000, 1), _f(f["floor_over_extrapolation"])])
+    return _table(["pair", "push", "states x repeats", "floor mm [95 % CI]", "along / across mm",
+                   "vision error start / end, median mm", "start spread mm", "mean travel cm",
+                   "extrapolation RMSE mm", "floor / extrapolation"], rows)
+
+
+def push_heldout(d: dict) -> str:
+    def ci(v: list, scale: float = 100.0) -> str:
+        return f"[{_f(v[0] * scale)}..{_f(v[1] * scale)}]"
+
+    rows = []
+    for key, r in d["pairs"].items():
+        m = r["models"]
+        b = m[r["best_by_cv"]]
+        rows.append([key.replace("_", " / "), f"{r['n_train']} / {r['n_test']}", r["best_by_cv"],
+                     f"{_f(b['rmse_m'] * 100)} {ci(b['rmse_ci_m'])}",
+                     f"{_f(m['extrapolation']['rmse_m'] * 100)} {ci(m['extrapolation']['rmse_ci_m'])}",
+                     f"{_f(m['mean-travel']['rmse_m'] * 100)} {ci(m['mean-travel']['rmse_ci_m'])}",
+                     f"{_f(b['ratio_to_reference'])} {ci(b['ratio_ci'], 1.0)}",
+                     f"{_f(b['nmse'])} {ci(b['nmse_ci'], 1.0)}",
+                     _f(r.get("floor_m", float("nan")) * 100), _f(r.get("best_over_floor"), 1)])
+    return _table(["pair", "train / test pushes", "best (5-fold CV on train)", "RMSE cm [95 % CI]",
+                   "extrapolation cm", "mean travel cm", "best / extrapolation", "NMSE (push frame)",
+                   "floor (10 cm) cm", "best / floor"], rows)
+
+
 #: name in the marker -> (results file in docs/results/data/, renderer)
 TABLES: dict[str, tuple[str, Callable[[Any], str]]] = {
     "lasa-summary": ("lasa", lasa_summary),
@@ -169,6 +208,8 @@ TABLES: dict[str, tuple[str, Callable[[Any], str]]] = {
     "tower-runs": ("tower_eval", tower_runs),
     "push-to-eval": ("push_to_eval_seed2", push_to_eval),
     "push-collection": ("collect30", push_collection),
+    "push-floor": ("push_floor", push_floor),
+    "push-heldout": ("push_heldout", push_heldout),
 }
 
 
