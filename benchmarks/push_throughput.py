@@ -24,6 +24,9 @@ file of that label, so runs with 1 and 2 workers may be made separately), and wi
         --workers 1 --profile-n 0
     python benchmarks/push_throughput.py --label after_ep1 --episode-len 1 --workers 1 --profile-n 0
     python benchmarks/push_throughput.py --compare before_ep1 after_ep1
+    # trials that record only the start/end poses and labels (no images, joints, tracking or scene clouds):
+    python benchmarks/push_throughput.py --label after_end --record end --workers 1 2 --profile-n 10
+    python benchmarks/push_throughput.py --compare before after_end
     python benchmarks/push_throughput.py --plans 80      # plan_push closed form vs iterative, 80 random pushes
     # ablation: the new code with the old iterative planner and the old stillness wait
     python benchmarks/push_throughput.py --label ablation_ep1 --episode-len 1 --workers 1 --profile-n 0 \
