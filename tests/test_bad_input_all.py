@@ -330,6 +330,10 @@ CASES: list[tuple[list[str], str]] = [
     ([*PICK, "--model", "{w}/model3.h5", "--demos", "{w}/demos.h5", "--out", "{w}/run"],
      r"demos\.h5: the demonstrations are 2-D but the model is 3-D"),
     ([*PICK, "--model", "{w}/model3.h5", "--out", "{w}/notes.txt"], r"--out '.*notes\.txt' is a file; give a folder"),
+    # ---- push-floor
+    (["push-floor", "--object", "cup", "--surface", "wood"], r"unknown object 'cup'\. Available objects: \['ball'"),
+    (["push-floor", "--object", "brick", "--surface", "wood", "--distance", "0.5"],
+     r"distances \[0\.5\] m: expected one or more push lengths in -0\.06 \.\. 0\.2 m"),
     # ---- train-push
     (["train-push", "{w}/missing.h5"], r"push dataset not found: .*missing\.h5"),
     (["train-push", "{w}/demos.h5"], r"demos\.h5 is an HDF5 file but not a push dataset \(no object/schema_version"),
