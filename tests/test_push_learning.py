@@ -164,3 +164,15 @@ def test_without_update_the_experience_records_and_learns_but_plans_with_the_pri
     for k in range(2):
         exp.record(fake_cycle(s[k], t[k], d[k], e[k]), s[k], e[k], goal=(0.3, 0.2), seed=0)
     assert exp.model() is prior and exp.learner.n == 2 and len(PushDataset.open(tmp_path / "x.h5")) == 2
+
+
+def test_collect_pushes_refuses_to_resume_into_an_experience_file(tmp_path):
+    from typer.testing import CliRunner
+
+    from lfd.cli import app
+    from lfd.tasks.ur10.push_experience import PushExperience
+
+    PushExperience(tmp_path / "exp.h5", "ball", "wood", travel_prior(RANGE))
+    r = CliRunner().invoke(app, ["collect", "pushes", "--object", "ball", "--surface", "wood", "--n", "2",
+                                 "--out", str(tmp_path / "exp.h5")])
+    assert r.exit_code == 2 and "holds the pushes push-to made (--learn), not a collection" in r.output, r.output

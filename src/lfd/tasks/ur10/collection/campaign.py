@@ -189,6 +189,21 @@ def _comparable(value: Any) -> Any:
         return value
 
 
+def refuse_experience_file(path: str | Path) -> None:
+    """Refuse to collect into a file of the pushes push-to made (``push-to --learn``): its design is not a
+    collection's, so resuming it would mix the two."""
+    if not Path(path).is_file():
+        return
+    raw = PushDataset.open(path).attrs.get("collection", "{}")
+    try:
+        stored = json.loads(raw) if isinstance(raw, str) and raw else {}
+    except ValueError:
+        return  # check_resume_options names a broken header
+    if isinstance(stored, dict) and stored.get("source") == "push-to":
+        raise DataFileError(f"{path} holds the pushes push-to made (--learn), not a collection; collect into "
+                            "another --out (train-push reads both)")
+
+
 def check_resume_options(ds: PushDataset, config: CollectionConfig) -> None:
     """Refuse to resume a file collected with other trial settings (push length, directions, speed,
     vision and image rates, noise, drift, episode length, ...): its trials would mix two designs.
@@ -218,6 +233,7 @@ def collect_pushes(config: CollectionConfig, *, progress: Callable[[int, int], N
     config.validate()
     options = BackendOptions(backend, config.workers, ray_address).validate()
     wall0 = time.perf_counter()
+    refuse_experience_file(config.out)
     ds = PushDataset.open(config.out, create={"object": config.object, "surface": config.surface,
                                                "seed": config.seed, "collection": config.file_attrs()})
     check_resume_options(ds, config)
