@@ -1,11 +1,13 @@
-"""Tower evaluation: ``lfd build-tower`` over seeds 0-19, and a strategy comparison.
+"""Tower evaluation: ``lfd build-tower`` over seeds 0-19 (or any range, e.g. 0-99), and a strategy comparison.
 
 For every seed and strategy (default ``height``, ``given`` and ``random``; ``given`` is the catalogue order
 ``--objects``) one full build runs, exactly as ``lfd build-tower --seed S --strategy X`` runs it (same
 models, no video). Prints one table per strategy: seed, blocks recognised correctly, stacked, height,
 stood, failure class, simulated time, wall time; then a summary per strategy (full five-block towers
-that stood 5 s, median wall / simulated time, recognition rate, mean height). The machine's load
-average is recorded at the start and the end (2 cores shared with other work).
+that stood 5 s with a 95 % Wilson interval, mean stacked fraction, median wall / simulated time,
+recognition rate, mean height) and the median simulated time per phase of a build. A block counts as
+stacked as :mod:`lfd.tasks.katana.tower.scoring` defines it (on the tower within tolerances, at rest,
+released). The machine's load average is recorded at the start and the end (2 cores shared with other work).
 
 Writes ``data/experiments/tower_eval/results.json`` (every run's metrics), ``table.md`` (the tables) and
 each run's outputs under ``runs/<strategy>_seed<S>/``. Models: the stages' default files under
@@ -13,11 +15,15 @@ each run's outputs under ``runs/<strategy>_seed<S>/``. Models: the stages' defau
 
     python experiments/tower_eval.py                       # seeds 0-19, three strategies
     python experiments/tower_eval.py --seeds 0 4 --strategies height
+    python experiments/tower_eval.py --seeds 0 99 --strategies height --workers 2
+    python experiments/tower_eval.py --strategies height --pick-model data/models/lpvds_pick.h5 \
+        --place-model data/models/lpvds_place.h5 --out data/experiments/tower_eval_lpvds
 """
 
 from __future__ import annotations
 
 import argparse
+import math
 import os
 import statistics
 import time
@@ -32,21 +38,49 @@ from lfd.paths import default_data_dir
 OBJECTS = ("block_cube", "block_cylinder", "block_prism", "block_brick", "block_small_cube")
 
 
+#: Phases of a build in the order of the phase table (see ``lfd.tasks.katana.tower.config.PHASES``).
+PHASE_ORDER = ("look", "approach", "descent", "grasp", "lift", "transport", "place", "release", "clear", "check",
+               "home", "other", "wait")
+
+
 def _row(m: dict) -> str:
     return (f"| {m['seed']} | {m['recognised_correctly']}/{len(m['objects'])} | {m['stacked']}/{m['planned']} | "
+            f"{m.get('stacked_fraction', float('nan')):.2f} | "
             f"{m['height_m'] * 100:.1f} | {'yes' if m['stood'] else 'no'} | {m['failure'] or '-'} | "
             f"{m['sim_time_s']:.1f} | {m['wall_time_s']:.1f} | {m['cpu_time_s']:.1f} |")
+
+
+def wilson(k: int, n: int, z: float = 1.96) -> tuple[float, float]:
+    """95 % Wilson score interval of a rate ``k / n``."""
+    if n == 0:
+        return float("nan"), float("nan")
+    p = k / n
+    c = (p + z * z / (2 * n)) / (1 + z * z / n)
+    h = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / (1 + z * z / n)
+    return max(0.0, c - h), min(1.0, c + h)
+
+
+def phase_medians(runs: list[dict]) -> dict[str, float]:
+    """Median simulated time [s] per phase over ``runs`` (and of their sum)."""
+    out = {p: statistics.median(r.get("phase_s", {}).get(p, 0.0) for r in runs) for p in PHASE_ORDER} if runs else {}
+    return out
 
 
 def summarise(runs: list[dict], n_objects: int) -> dict:
     full = [r for r in runs if r["full_tower"]]
     ratios = [r["wall_time_s"] / r["sim_time_s"] for r in runs]
     cpu_ratios = [r["cpu_time_s"] / r["sim_time_s"] for r in runs]
+    lo, hi = wilson(len(full), len(runs))
     return {
         "runs": len(runs), "full_towers": len(full), "full_rate": len(full) / max(len(runs), 1),
+        "full_rate_ci95": [lo, hi],
         "stood": sum(r["stood"] for r in runs),
         "mean_height_m": statistics.fmean(r["height_m"] for r in runs) if runs else float("nan"),
         "mean_stacked": statistics.fmean(r["stacked"] for r in runs) if runs else float("nan"),
+        "mean_stacked_fraction": statistics.fmean(r.get("stacked_fraction", float("nan")) for r in runs)
+        if runs else float("nan"),
+        "stacked_fraction_per_seed": {r["seed"]: r.get("stacked_fraction") for r in runs},
+        "median_phase_s": phase_medians(runs),
         "median_wall_s": statistics.median(r["wall_time_s"] for r in runs) if runs else float("nan"),
         "median_sim_s": statistics.median(r["sim_time_s"] for r in runs) if runs else float("nan"),
         "median_wall_over_sim": statistics.median(ratios) if ratios else float("nan"),
@@ -60,13 +94,14 @@ def summarise(runs: list[dict], n_objects: int) -> dict:
 
 
 def _load_models(paths: dict) -> dict:
-    """Worker state (:mod:`lfd.parallel`): the four models, loaded once per worker."""
+    """Worker state (:mod:`lfd.parallel`): the four models, loaded once per worker (DS models of any
+    registered kind, SEDS or LPV-DS, through ``load_ds``)."""
     from lfd.io.calibration_file import load_calibration
-    from lfd.learn.seds import SEDSModel
+    from lfd.learn.dynamical_system import load_ds
     from lfd.tasks.katana.recognition import load_recognition
 
     return {"calibration": load_calibration(paths["calibration"]), "recognition": load_recognition(paths["pca"]),
-            "pick": SEDSModel.load(paths["pick"]), "place": SEDSModel.load(paths["place"])}
+            "pick": load_ds(paths["pick"]), "place": load_ds(paths["place"])}
 
 
 def _build(models: dict, cfg: Any) -> Iterator[dict]:
@@ -85,6 +120,9 @@ def main() -> None:
                     "by the worker, results.json and table.md by this process")
     ap.add_argument("--workers", type=int, default=1, help="parallel builds (1: in this process)")
     ap.add_argument("--ray-address", default=None, help="Ray cluster [default: $RAY_ADDRESS, else a local Ray]")
+    ap.add_argument("--pick-model", type=Path, default=None, help="DS pick model, SEDS or LPV-DS [default: the "
+                    "stage's seds_pick.h5]")
+    ap.add_argument("--place-model", type=Path, default=None, help="DS place model, SEDS or LPV-DS")
     args = ap.parse_args()
     from lfd.parallel import BackendOptions, WorkerPool, WorkerSpec
 
@@ -96,6 +134,13 @@ def main() -> None:
     data = default_data_dir()
     out = args.out or data / "experiments" / "tower_eval"
     paths = model_paths(data)
+    for key, given in (("pick", args.pick_model), ("place", args.place_model)):
+        if given is not None:
+            from lfd.learn.dynamical_system import is_ds_file
+
+            if not is_ds_file(given):
+                raise SystemExit(f"--{key}-model {given} is not a DS model file (SEDS or LPV-DS)")
+            paths[key] = given
     pool = WorkerPool(WorkerSpec(setup=_load_models, work=_build, arg=paths), backend)
     load_start = os.getloadavg()
     results: dict = {"models": {k: str(v) for k, v in paths.items()}, "objects": list(OBJECTS),
@@ -105,8 +150,9 @@ def main() -> None:
     for strategy in args.strategies:
         runs = []
         lines += [f"\n### strategy `{strategy}`\n",
-                  "| seed | recognised | stacked | height [cm] | stood 5 s | failure | sim [s] | wall [s] | CPU [s] |",
-                  "|---|---|---|---|---|---|---|---|---|"]
+                  "| seed | recognised | stacked | stacked fraction | height [cm] | stood 5 s | failure | sim [s] | "
+                  "wall [s] | CPU [s] |",
+                  "|---|---|---|---|---|---|---|---|---|---|"]
         print(lines[-3].strip(), flush=True)
         cfgs = [TowerConfig(seed=seed, objects=OBJECTS, strategy=strategy, calibration=paths["calibration"],
                             pca=paths["pca"], pick_model=paths["pick"], place_model=paths["place"],
@@ -123,19 +169,28 @@ def main() -> None:
     pool.close()
     results["load_avg_end"] = os.getloadavg()
     results["wall_s"] = time.perf_counter() - t_all
-    lines += ["\n| strategy | full towers stood 5 s | stood | mean stacked | mean height [cm] | recognised | "
-              "median wall / sim [s] | median wall/sim | median CPU/sim |", "|---|---|---|---|---|---|---|---|---|"]
+    lines += ["\n| strategy | full towers stood 5 s [95 % CI] | stood | mean stacked | mean stacked fraction | "
+              "mean height [cm] | recognised | median wall / sim [s] | median wall/sim | median CPU/sim |",
+              "|---|---|---|---|---|---|---|---|---|---|"]
     for strategy, s in results["summary"].items():
-        lines.append(f"| {strategy} | {s['full_towers']}/{s['runs']} | {s['stood']}/{s['runs']} | "
-                     f"{s['mean_stacked']:.2f} | {s['mean_height_m'] * 100:.1f} | "
+        lo, hi = s["full_rate_ci95"]
+        lines.append(f"| {strategy} | {s['full_towers']}/{s['runs']} [{lo * 100:.0f}-{hi * 100:.0f} %] | "
+                     f"{s['stood']}/{s['runs']} | {s['mean_stacked']:.2f} | {s['mean_stacked_fraction']:.2f} | "
+                     f"{s['mean_height_m'] * 100:.1f} | "
                      f"{s['recognised_correctly']}/{s['blocks_seen']} | "
                      f"{s['median_wall_s']:.1f} / {s['median_sim_s']:.1f} | {s['median_wall_over_sim']:.3f} | "
                      f"{s['median_cpu_over_sim']:.3f} |")
+    lines += ["\nMedian simulated time per phase [s]:\n",
+              "| strategy | " + " | ".join(PHASE_ORDER) + " | total |", "|---" * (len(PHASE_ORDER) + 2) + "|"]
+    for strategy, s in results["summary"].items():
+        ph = s["median_phase_s"]
+        lines.append(f"| {strategy} | " + " | ".join(f"{ph.get(p, 0.0):.1f}" for p in PHASE_ORDER)
+                     + f" | {s['median_sim_s']:.1f} |")
     lines.append(f"\nload average (1/5/15 min) at start {tuple(round(x, 2) for x in load_start)}, at end "
                  f"{tuple(round(x, 2) for x in results['load_avg_end'])}; 2 cores")
     write_metrics(out / "results.json", results)
     (out / "table.md").write_text("\n".join(lines) + "\n")
-    print("\n".join(lines[-(len(results['summary']) + 4):]))
+    print("\n".join(lines[-(2 * len(results['summary']) + 9):]))
     print(f"-> {out / 'results.json'}, {out / 'table.md'}")
 
 

@@ -93,18 +93,32 @@ def test_short_tower_end_to_end_with_the_fence_on(small_models, tmp_path):
     assert {"detection", "recognition", "plan", "ds", "grasp", "placement"} <= kinds
 
 
+def _state(x: float, z: float, tilt: float = 0.0, speed: float = 0.0, held: bool = False) -> dict:
+    return {"position": np.array([x, 0.0, z]), "tilt_rad": tilt, "speed_m_s": speed, "spin_rad_s": 0.0, "held": held}
+
+
 def test_score_tower_counts_stacked_height_and_stability():
     from lfd.tasks.katana.tower import score_tower
 
     spot = np.array([0.0, 0.0, 0.0])
-    before = {"block_brick": np.array([0.0, 0.0, 0.015]), "block_cube": np.array([0.001, 0.0, 0.0525]),
-              "block_prism": np.array([0.2, 0.1, 0.0175])}
-    after = dict(before)
-    s = score_tower(before, after, spot)
-    assert sorted(s["stacked"]) == ["block_brick", "block_cube"]
+    # brick (3 cm) on the table, cube (4.5 cm) on it, prism lying elsewhere
+    before = {"block_brick": _state(0.0, 0.015), "block_cube": _state(0.001, 0.0525),
+              "block_prism": _state(0.2, 0.0175)}
+    s = score_tower(before, dict(before), spot)
+    assert s["stacked"] == ["block_brick", "block_cube"]
     assert s["height_m"] == pytest.approx(0.075) and s["stood"]
-    after = {**before, "block_cube": np.array([0.02, 0.0, 0.0525])}
-    assert not score_tower(before, after, spot)["stood"]
+    assert not s["blocks"]["block_prism"]["stacked"]
+    # the cube slid 2 cm during the wait: within the axis tolerance but it moved more than 1 cm
+    assert not score_tower(before, {**before, "block_cube": _state(0.015, 0.0525)}, spot)["stood"]
+    # still held, still moving, tilted, or floating 2 cm above its support: not stacked
+    for bad in (_state(0.0, 0.0525, held=True), _state(0.0, 0.0525, speed=0.02), _state(0.0, 0.0525, tilt=0.3),
+                _state(0.0, 0.0725)):
+        s = score_tower(before, {**before, "block_cube": bad}, spot)
+        assert s["stacked"] == ["block_brick"] and not s["stood"]
+    # a block above a fallen one does not count: the brick knocked off, the cube resting on the table
+    after = {**before, "block_brick": _state(0.1, 0.015), "block_cube": _state(0.0, 0.0225)}
+    s = score_tower(before, after, spot)
+    assert s["stacked"] == ["block_cube"] and not s["stood"]
 
 
 def test_footprint_and_yaw_with_symmetry():
@@ -146,7 +160,8 @@ def test_full_five_block_tower_with_trained_models(tmp_path, monkeypatch):
     res = CliRunner().invoke(app, ["build-tower", "--seed", "3", "--out", str(tmp_path / "tower")])
     assert res.exit_code == 0, res.output
     m = read_metrics(tmp_path / "tower")
-    assert m["stacked"] >= 4 and m["stood"]
+    assert m["full_tower"] and m["stacked"] == 5 and m["stood"]
+    assert all(b["stacked"] and b["at_rest"] and b["released"] for b in m["blocks"].values())
 
 
 def test_bootstrap_steps_are_valid_stage_commands(tmp_path):
@@ -167,3 +182,50 @@ def test_bootstrap_steps_are_valid_stage_commands(tmp_path):
             cmd = cmd.get_command(typer.Context(root), args.pop(0))
             assert cmd is not None, title
         cmd.make_context(argv[0], args)
+
+
+def test_paced_ds_keeps_directions_and_bounds_the_speed():
+    from lfd.tasks.katana.tower.motion import PacedDS
+
+    base = linear_ds(rate=2.0)
+    paced = PacedDS(base, gain=3.0, v_min=0.05, v_max=0.2)
+    X = np.random.default_rng(0).normal(scale=0.1, size=(50, 3))
+    V, W = base.velocity(X), paced.velocity(X)
+    cos = np.sum(V * W, axis=1) / (np.linalg.norm(V, axis=1) * np.linalg.norm(W, axis=1))
+    assert np.allclose(cos, 1.0)  # same streamlines: a positive scalar times f
+    speed = np.linalg.norm(W, axis=1)
+    assert np.all(speed >= 0.05 - 1e-12) and np.all(speed <= 0.2 + 1e-12)
+    assert np.allclose(speed, np.clip(3.0 * np.linalg.norm(V, axis=1), 0.05, 0.2))
+    assert np.allclose(paced.velocity_one(X[0]), W[0])
+
+
+def test_retime_reaches_the_servo_fraction_on_the_same_path():
+    from lfd.tasks.katana.tower.motion import retime
+
+    q0 = np.zeros(2)
+    path = np.linspace([0.01, 0.005], [1.0, 0.5], 100)  # 1 rad/s and 0.5 rad/s at 10 ms steps
+    vmax = np.array([2.0, 2.0])
+    fast = retime(path, q0, 0.01, vmax, 0.8, max_factor=10.0)
+    assert np.allclose(fast[-1], path[-1])
+    peak = np.max(np.abs(np.diff(np.vstack([q0, fast]), axis=0)) / 0.01, axis=0)
+    assert peak[0] == pytest.approx(1.6, rel=0.05) and len(fast) == pytest.approx(63, abs=1)
+    assert len(retime(path, q0, 0.01, vmax, 0.8, max_factor=1.2)) == pytest.approx(84, abs=1)
+    # every retimed point lies on the planned path (joint 2 is half of joint 1 there)
+    assert np.allclose(fast[:, 1], 0.5 * fast[:, 0], atol=1e-3)
+
+
+def test_build_log_charges_time_to_the_innermost_phase():
+    from lfd.tasks.katana.tower import BuildLog
+
+    clock = [0.0]
+    log = BuildLog(clock=lambda: clock[0])
+    log.start()
+    clock[0] = 1.0  # outside any phase: other
+    with log.phase("approach"):
+        clock[0] = 3.0
+        with log.phase("look"):
+            clock[0] = 3.5
+        clock[0] = 4.0
+    ph = log.phases()
+    assert ph["other"] == 1.0 and ph["approach"] == 2.5 and ph["look"] == 0.5
+    assert sum(ph.values()) == pytest.approx(4.0)

@@ -36,7 +36,7 @@ from typing import Any
 
 import numpy as np
 
-from lfd.control.motion import Observer, actuate_gripper, move_to_joints, wait
+from lfd.control.motion import Observer, move_to_joints, wait
 from lfd.io.calibration_file import load_calibration
 from lfd.io.metrics import write_metrics
 from lfd.learn.dynamical_system import DynamicalSystem, load_ds
@@ -63,12 +63,21 @@ from lfd.tasks.katana.tower.config import (
 from lfd.tasks.katana.tower.grasp import block_geometry, grasp_obstacles, grasp_opening, ranked_grasp_yaws
 from lfd.tasks.katana.tower.motion import TowerMotion
 from lfd.tasks.katana.tower.scatter import scatter
-from lfd.tasks.katana.tower.scoring import match_recognition, score_tower, true_positions
+from lfd.tasks.katana.tower.scoring import TOLERANCES, match_recognition, score_tower, true_states
 from lfd.tasks.katana.tower.sensing import TowerSensing
 from lfd.viz.video import StreamingVideo, save_png
 
 #: The build video is a time-lapse: this many simulated seconds per second of video (a build lasts minutes).
 VIDEO_SPEED = 8.0
+#: A grasp is closed once the finger gap changes by less than this [m/s] for :data:`GRIP_STILL_S` [s], after at
+#: least :data:`GRIP_MIN_S` [s] (the fingers then press on the block with the servo's holding force).
+GRIP_STILL_SPEED = 0.002
+GRIP_STILL_S = 0.1
+GRIP_MIN_S = 0.15
+#: A release is done once the finger gap is this much wider than the block [m] (each pad 7.5 mm clear).
+RELEASE_GAP = 0.015
+#: Peak tool speed [m/s] when lowering a block onto the tower.
+PLACE_SPEED = 0.2
 #: The camera of the finished tower's picture (close up beside the tower spot); the video keeps the wide ``front``.
 TOWER_CAMERA = "tower"
 
@@ -88,7 +97,7 @@ class TowerBuilder:
         self.pick_model, self.place_model = pick_model, place_model
         self.observer = observer
         self.progress = progress
-        self.log = BuildLog()
+        self.log = BuildLog(clock=lambda: self.cell.time)
         self.sense = TowerSensing(self.cell, self.arm, self.ik, calibration, recognition, config, self.log, observer)
         self.motion = TowerMotion(self.cell, self.arm, self.ik, config, self.log, observer)
         self.spot = tower_spot_position(self.cell)
@@ -125,6 +134,26 @@ class TowerBuilder:
                                            "reachable along a vertical descent")
         return res
 
+    def grip(self, value: float, max_s: float, open_to: float | None = None) -> float:
+        """Command the finger gap ``value`` [m] and hold the arm until the fingers are done, as the finger joint
+        sensors tell: with ``open_to`` [m], once the gap is at least that wide (a release: the fingers clear
+        the block); otherwise once the gap has stopped changing (:data:`GRIP_STILL_SPEED` for
+        :data:`GRIP_STILL_S`, after at least :data:`GRIP_MIN_S`: closed on the block, or at the command).
+        At most ``max_s`` [s]; returns the time taken [s]."""
+        self.arm.set_gripper(value)
+        t0, dt = self.t, 0.01
+        gap_prev, still = self.sense.finger_gap(), 0.0
+        while self.t - t0 < max_s - 1e-9:
+            wait(self.arm, dt, observer=self.observer)
+            gap = self.sense.finger_gap()
+            if open_to is not None and gap >= open_to:
+                break
+            still = still + dt if abs(gap - gap_prev) < GRIP_STILL_SPEED * dt else 0.0
+            gap_prev = gap
+            if open_to is None and still >= GRIP_STILL_S - 1e-9 and self.t - t0 >= GRIP_MIN_S:
+                break
+        return self.t - t0
+
     # ---------------------------------------------------------------- one block
     def pick(self, est: Estimate) -> float:
         """Grasp ``est`` and lift it; returns the lift height [m, world]."""
@@ -134,20 +163,25 @@ class TowerBuilder:
             self.grasp_attempts += 1
             z_want = max(self.clear_height(), self.tower_top + info.grasp_height + 0.03)
             yaw, z_hover = self.grasp_line(est, z_want)
-            self.motion.rise(self.clear_height())
+            with self.log.phase("clear"):
+                self.motion.rise(self.clear_height())
             self.arm.set_gripper(grasp_opening(spec.gripper_open, est.label))
             hover = np.array([est.xy[0], est.xy[1], z_hover])
-            self.motion.reach(self.pick_model, hover, yaw, f"approach {est.label}")
-            self.motion.straight(info.grasp_height, what=f"descend to {est.label}")
-            actuate_gripper(self.arm, spec.gripper_closed, 0.8, observer=self.observer)
+            with self.log.phase("approach"):
+                self.motion.reach(self.pick_model, hover, yaw, f"approach {est.label}")
+            with self.log.phase("descent"):
+                self.motion.straight(info.grasp_height, what=f"descend to {est.label}")
+            with self.log.phase("grasp"):
+                self.grip(spec.gripper_closed, 0.8)
             gap_closed = self.sense.finger_gap()
-            try:
-                self.motion.straight(z_hover, what=f"lift {est.label}")
-            except BuildFailure as exc:  # the top of the checked line was marginal from the grasped pose
-                if exc.cls != FAIL_REACH:
-                    raise
-                z_hover -= 0.02
-                self.motion.straight(z_hover, what=f"lift {est.label} (2 cm lower)")
+            with self.log.phase("lift"):
+                try:
+                    self.motion.straight(z_hover, what=f"lift {est.label}")
+                except BuildFailure as exc:  # the top of the checked line was marginal from the grasped pose
+                    if exc.cls != FAIL_REACH:
+                        raise
+                    z_hover -= 0.02
+                    self.motion.straight(z_hover, what=f"lift {est.label} (2 cm lower)")
             gap = self.sense.finger_gap()
             ok = abs(gap - info.grasp_width) < 0.008 and abs(gap - gap_closed) < 0.004
             self.log.add("grasp", self.t, label=est.label, attempt=attempt, yaw=yaw, xy_world=est.xy,
@@ -156,10 +190,12 @@ class TowerBuilder:
             if ok:
                 return z_hover
             # missed or slipped: open, look again from above where it was, retry
-            actuate_gripper(self.arm, spec.gripper_open, 0.4, observer=self.observer)
+            with self.log.phase("grasp"):
+                self.grip(spec.gripper_open, 0.4, open_to=info.grasp_width + RELEASE_GAP)
             if attempt == self.cfg.max_grasp_tries:
                 break
-            again = self.sense.recognise(est.index, est.xy)
+            with self.log.phase("look"):
+                again = self.sense.recognise(est.index, est.xy)
             if again.label != est.label:
                 raise BuildFailure(FAIL_GRASP, f"{est.label}: grasp failed and the block is no longer where it was")
             est.xy, est.yaw = again.xy, again.yaw
@@ -178,6 +214,20 @@ class TowerBuilder:
             raise BuildFailure(FAIL_REACH, f"{name}: the tower top at {support_z * 1000:.0f} mm cannot be reached "
                                            "top-down")
         yaw = line[0]
+        with self.log.phase("transport"):
+            self.transport(name, z_carry, yaw)
+        with self.log.phase("place"):
+            self.motion.straight(z_low, speed=PLACE_SPEED, what=f"lower {name}")
+        with self.log.phase("release"):
+            self.grip(self.arm.spec.gripper_open, 0.6, open_to=info.grasp_width + RELEASE_GAP)
+        self.tower.append(name)
+        self.tower_top = support_z + info.height
+        with self.log.phase("clear"):
+            self.motion.rise(self.clear_height())
+
+    def transport(self, name: str, z_carry: float, yaw: float) -> None:
+        """Carry the held block to the point ``z_carry`` [m, world] above the tower spot at tool ``yaw``: by
+        the place DS, via a point where the carry height is reachable if the block was lifted lower."""
         p = self.arm.tool_pose()[0]
         if p[2] < z_carry - 0.005:  # lifted lower than the carry height: rise on the way, before the tower
             for f in np.linspace(0.1, 0.6, 6):
@@ -189,11 +239,6 @@ class TowerBuilder:
                 raise BuildFailure(FAIL_REACH, f"{name}: no reachable point to rise to the carry height "
                                                f"{z_carry * 1000:.0f} mm")
         self.motion.reach(self.place_model, np.array([self.spot[0], self.spot[1], z_carry]), yaw, f"transport {name}")
-        self.motion.straight(z_low, speed=0.05, what=f"lower {name}")
-        actuate_gripper(self.arm, self.arm.spec.gripper_open, 0.6, observer=self.observer)
-        self.tower.append(name)
-        self.tower_top = support_z + info.height
-        self.motion.rise(self.clear_height())
 
     # ---------------------------------------------------------------- the whole build
     def survey(self) -> list[Estimate]:
@@ -201,9 +246,22 @@ class TowerBuilder:
         xys = self.sense.localise(img)
         if not xys:
             raise BuildFailure(FAIL_LOCALISATION, "no block found in the overhead image")
-        ests = [self.sense.recognise(k, xy) for k, xy in enumerate(xys)]
+        with self.log.phase("look"):
+            ests = sorted((self.sense.recognise(k, xys[k]) for k in self.tour(xys)), key=lambda e: e.index)
         self.first_estimates = list(ests)
         return ests
+
+    def tour(self, xys: list[np.ndarray]) -> list[int]:
+        """The order to look at the detections ``xys`` [m, world] in: each time the nearest to the last one,
+        starting from the tool (a shorter path for the wrist views than the detection order)."""
+        left, order = list(range(len(xys))), []
+        here = self.arm.tool_pose()[0][:2]
+        while left:
+            k = min(left, key=lambda i: float(np.linalg.norm(xys[i] - here)))
+            order.append(k)
+            left.remove(k)
+            here = xys[k]
+        return order
 
     def make_plan(self, ests: list[Estimate], base: list[str]) -> StackPlan:
         by_label: dict[str, Estimate] = {}
@@ -231,7 +289,8 @@ class TowerBuilder:
                 self.progress(f"stacking {step.name}", done, total)
             self.pick(by_label[step.name])
             self.place(step.name, self.tower_top)
-            chk = self.sense.verify_top(step.name, self.tower, self.tower_top, self.spot)
+            with self.log.phase("check"):
+                chk = self.sense.verify_top(step.name, self.tower, self.tower_top, self.spot)
             self.log.add("placement", self.t, label=step.name, support_z_m=step.support_z, **chk)
             done += 1
             if not chk["ok"]:
@@ -267,10 +326,12 @@ class TowerBuilder:
         """Arm home, overhead image, and a wrist look at every blob away from the tower spot."""
         self.go_home()
         xys = [xy for xy in self.sense.localise(self.sense.overhead()) if np.linalg.norm(xy - self.spot[:2]) > 0.04]
-        return [self.sense.recognise(100 * self.replans + k, xy) for k, xy in enumerate(xys)]
+        with self.log.phase("look"):
+            return [self.sense.recognise(100 * self.replans + k, xy) for k, xy in enumerate(xys)]
 
     def go_home(self) -> None:
-        self.motion.go_home(self.clear_height())
+        with self.log.phase("home"):
+            self.motion.go_home(self.clear_height())
 
 
 def build_tower(config: TowerConfig, *, progress: Progress | None = None, models: dict[str, Any] | None = None,
@@ -304,6 +365,7 @@ def build_tower(config: TowerConfig, *, progress: Progress | None = None, models
     cell.forward()
     over_before = builder.sense.overhead()
     t0 = cell.time
+    builder.log.start()
     failure, reason = "", ""
     plan_dict: dict[str, Any] = {}
     with cell.ground_truth_fence():
@@ -318,13 +380,15 @@ def build_tower(config: TowerConfig, *, progress: Progress | None = None, models
         try:
             builder.go_home()
         except BuildFailure:
-            move_to_joints(builder.arm, np.asarray(builder.arm.spec.home), speed_scale=0.6, observer=observer,
-                           check_collisions=False)
+            with builder.log.phase("home"):
+                move_to_joints(builder.arm, np.asarray(builder.arm.spec.home), speed_scale=0.6, observer=observer,
+                               check_collisions=False)
         sim_build = cell.time - t0
         names = list(layout)
-        before = true_positions(cell, names)
-        wait(builder.arm, cfg.wait_s, observer=observer)
-        after = true_positions(cell, names)
+        before = true_states(cell, names)
+        with builder.log.phase("wait"):
+            wait(builder.arm, cfg.wait_s, observer=observer)
+        after = true_states(cell, names)
     score = score_tower(before, after, builder.spot, cfg.moved_tol)
     if not plan_dict and builder.log.events:
         plan_dict = next((e for e in builder.log.events if e["kind"] == "plan"), {})
@@ -354,7 +418,8 @@ def build_tower(config: TowerConfig, *, progress: Progress | None = None, models
     res = TowerResult(cfg.seed, cfg.strategy, tuple(cfg.objects), plan_dict, stacked, planned, score["height_m"],
                       score["stood"], score["max_moved_m"], sim_build + cfg.wait_s, wall, cpu, failure, reason,
                       recognised, correct, len([e for e in builder.log.events if e["kind"] == "detection"]),
-                      builder.grasp_attempts, builder.replans, files)
+                      builder.grasp_attempts, builder.replans, files, phase_s=builder.log.phases(),
+                      blocks=score["blocks"], tolerances={**TOLERANCES, "moved_m": cfg.moved_tol})
     if cfg.write_files:
         files["metrics"] = str(write_metrics(out / "metrics.json", res.metrics()))
     return res

@@ -5,7 +5,8 @@ Frames: world [m] unless a name says ``_base``; yaws [rad] about +z.
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
@@ -90,16 +91,60 @@ class TowerConfig:
 
 
 # ------------------------------------------------------------------ log, result, estimates
+#: The phases a build's simulated time is charged to (:meth:`BuildLog.phase`); ``other`` is time outside any.
+PHASES = ("look", "approach", "descent", "grasp", "lift", "transport", "place", "release", "clear", "check",
+          "home", "wait", "other")
+
+
 @dataclass
 class BuildLog:
-    """Every detection, recognition, grasp, placement and check, as JSON-ready dicts in time order."""
+    """Every detection, recognition, grasp, placement and check, as JSON-ready dicts in time order, and the
+    simulated time [s] spent in each phase (:data:`PHASES`).
+
+    ``clock`` returns the simulated time [s]; phases nest, and time is charged to the innermost one."""
 
     events: list[dict[str, Any]] = field(default_factory=list)
+    clock: Callable[[], float] | None = None
+    phase_s: dict[str, float] = field(default_factory=lambda: dict.fromkeys(PHASES, 0.0))
+    _stack: list[str] = field(default_factory=list)
+    _mark: float = 0.0
 
     def add(self, kind: str, t: float, **info: Any) -> dict[str, Any]:
         ev = {"kind": kind, "t": round(float(t), 3), **info}
         self.events.append(ev)
         return ev
+
+    def _charge(self) -> None:
+        assert self.clock is not None
+        now = self.clock()
+        top = self._stack[-1] if self._stack else "other"
+        self.phase_s[top] = self.phase_s.get(top, 0.0) + now - self._mark
+        self._mark = now
+
+    def start(self) -> None:
+        """Start the phase clock now (time before it is not charged)."""
+        if self.clock is not None:
+            self._mark = self.clock()
+
+    @contextmanager
+    def phase(self, name: str) -> Iterator[None]:
+        """Charge the simulated time inside the block to phase ``name`` (one of :data:`PHASES`)."""
+        if self.clock is None:
+            yield
+            return
+        self._charge()
+        self._stack.append(name)
+        try:
+            yield
+        finally:
+            self._charge()
+            self._stack.pop()
+
+    def phases(self) -> dict[str, float]:
+        """Simulated time [s] per phase so far (rounded to the control step's ms)."""
+        if self.clock is not None and not self._stack:
+            self._charge()
+        return {k: round(v, 3) for k, v in self.phase_s.items()}
 
 
 @dataclass(frozen=True)
@@ -126,16 +171,29 @@ class TowerResult:
     grasp_attempts: int
     replans: int
     files: dict[str, str] = field(default_factory=dict)
+    phase_s: dict[str, float] = field(default_factory=dict)
+    blocks: dict[str, dict[str, Any]] = field(default_factory=dict)
+    tolerances: dict[str, float] = field(default_factory=dict)
+
+    @property
+    def n_trained(self) -> int:
+        """Number of trained (catalogue) objects scattered: what a full tower holds."""
+        return sum(o != UNKNOWN_BLOCK for o in self.objects)
 
     @property
     def full(self) -> bool:
-        """Every trained object stacked and the tower stood."""
-        return self.stood and self.stacked == self.planned and self.planned == sum(
-            o != UNKNOWN_BLOCK for o in self.objects)
+        """Every trained object stacked (on the tower, at rest, released) and the tower stood."""
+        return self.stood and self.stacked == self.planned and self.planned == self.n_trained
+
+    @property
+    def stacked_fraction(self) -> float:
+        """Partial credit: stacked blocks over trained objects scattered."""
+        return self.stacked / max(self.n_trained, 1)
 
     def metrics(self) -> dict[str, Any]:
         d = asdict(self)
         d["full_tower"] = self.full
+        d["stacked_fraction"] = self.stacked_fraction
         d["realtime_ratio"] = self.wall_time_s / self.sim_time_s if self.sim_time_s > 0 else float("nan")
         return d
 
@@ -168,6 +226,7 @@ __all__ = [
     "FAIL_LOCALISATION",
     "FAIL_REACH",
     "FAIL_RECOGNITION",
+    "PHASES",
     "UNKNOWN_BLOCK",
     "BuildFailure",
     "BuildLog",

@@ -12,7 +12,7 @@ from typing import Any
 
 import numpy as np
 
-from lfd.control.motion import Observer, move_straight, move_to_joints
+from lfd.control.motion import Observer, follow_joint_path, move_to_joints, plan_straight, wait
 from lfd.errors import UnreachableError
 from lfd.learn.dynamical_system import DynamicalSystem
 from lfd.robots.arm import Arm
@@ -22,6 +22,62 @@ from lfd.sim.cell import Cell
 from lfd.tasks.katana.ds.loop import current_yaw
 from lfd.tasks.katana.ds.session import run_ds_to
 from lfd.tasks.katana.tower.config import FAIL_COLLISION, FAIL_REACH, BuildFailure, BuildLog, TowerConfig
+
+#: Fraction of each servo's velocity limit (the Katana's ``ArmSpec.max_velocity``) a timed move uses at its peak.
+SERVO_FRACTION = 0.7
+#: Straight lines: planned at :data:`LINE_PLAN_SPEED` [m/s] peak tool speed, then re-timed so the fastest joint
+#: peaks at :data:`SERVO_FRACTION` of its limit, but at most :data:`LINE_SPEED_MAX` [m/s] and with the
+#: minimum-jerk profile's peak acceleration at most :data:`LINE_ACCEL_MAX` [m/s^2] (friction grasps hold).
+LINE_PLAN_SPEED = 0.1
+LINE_SPEED_MAX = 0.3
+LINE_ACCEL_MAX = 1.5
+#: Peak acceleration of a minimum-jerk line of length L and peak speed v is this times v^2 / L.
+MIN_JERK_ACCEL = 1.6441
+#: Servo settling after a line [s] (the next step, a grip or a DS run, holds the arm as well).
+LINE_SETTLE_S = 0.1
+#: DS legs: the model's speed times :data:`DS_GAIN`, at least :data:`DS_MIN_SPEED` [m/s] (no slow exponential
+#: tail), at most the servo-derived speed of the leg (see :class:`PacedDS`); servo settling after the last leg [s].
+DS_GAIN = 3.0
+DS_MIN_SPEED = 0.06
+DS_SETTLE_S = 0.1
+
+
+class PacedDS:
+    """A DS re-paced along its own streamlines: ``f'(x) = a(x) f(x)`` with the scalar ``a(x) > 0`` chosen so
+    that the speed is ``clip(gain |f(x)|, v_min, v_max)`` [m/s]. A positive scalar keeps every direction, so a
+    Lyapunov function that decreases along ``f`` decreases along ``f'``: same paths, same attractor, still
+    stable; the floor ``v_min`` makes the arrival finite-time instead of exponential."""
+
+    def __init__(self, model: DynamicalSystem, gain: float, v_min: float, v_max: float) -> None:
+        self.model, self.gain, self.v_min, self.v_max = model, float(gain), float(v_min), float(v_max)
+        self.d, self.attractor, self.metadata = model.d, model.attractor, model.metadata
+
+    def velocity_one(self, x: np.ndarray) -> np.ndarray:
+        v = self.model.velocity_one(x)
+        s = float(np.linalg.norm(v))
+        if s < 1e-12:
+            return v
+        return v * (min(max(self.gain * s, self.v_min), self.v_max) / s)
+
+    def velocity(self, X: Any) -> np.ndarray:
+        V = np.asarray(self.model.velocity(X), dtype=float)
+        s = np.linalg.norm(V, axis=1, keepdims=True)
+        return np.where(s > 1e-12, V * np.clip(self.gain * s, self.v_min, self.v_max) / np.maximum(s, 1e-12), V)
+
+
+def retime(path: np.ndarray, q0: np.ndarray, control_dt: float, max_velocity: np.ndarray, fraction: float,
+           max_factor: float) -> np.ndarray:
+    """Re-time a joint path (n, dof) [rad] sampled every ``control_dt`` [s] from ``q0``: the same geometric path
+    (and the same normalised profile) sped up or slowed down so its fastest joint peaks at ``fraction`` of
+    ``max_velocity`` [rad/s], at most ``max_factor`` times faster than planned."""
+    full = np.vstack([q0, path])
+    use = float(np.max(np.abs(np.diff(full, axis=0)) / (control_dt * max_velocity)))
+    k = min(fraction / max(use, 1e-9), max_factor)
+    n = len(path)
+    m = max(1, int(np.ceil(n / k)))
+    u = np.arange(1, m + 1) * (n / m)
+    idx = np.arange(n + 1)
+    return np.stack([np.interp(u, idx, full[:, j]) for j in range(full.shape[1])], axis=1)
 
 
 class TowerMotion:
@@ -42,11 +98,35 @@ class TowerMotion:
             cls = FAIL_COLLISION if "collision" in res.reason else FAIL_REACH
             raise BuildFailure(cls, f"{what}: {res.reason}")
 
-    def straight(self, z: float, xy: np.ndarray | None = None, speed: float = 0.1, what: str = "line") -> None:
+    def straight(self, z: float, xy: np.ndarray | None = None, speed: float = LINE_SPEED_MAX,
+                 what: str = "line") -> None:
+        """Straight tool line to height ``z`` (and ``xy``) [m, world], orientation kept: planned by IK, re-timed
+        to the servos' limits (:func:`retime`), peak tool speed at most ``speed`` [m/s] and the acceleration
+        bound :data:`LINE_ACCEL_MAX`."""
         p, rot = self.arm.tool_pose()
         target = np.array([*(p[:2] if xy is None else xy), z])
-        res = move_straight(self.arm, self.ik, target, rot, speed=speed, settle_time=0.2, observer=self.observer)
-        self.fail_motion(res, what)
+        plan = plan_straight(self.arm, self.ik, target, rot, speed=LINE_PLAN_SPEED)
+        if not plan.success:
+            raise BuildFailure(FAIL_REACH, f"{what}: {plan.reason}")
+        length = float(np.linalg.norm(target - p))
+        v_cap = min(speed, float(np.sqrt(LINE_ACCEL_MAX * max(length, 1e-6) / MIN_JERK_ACCEL)))
+        path = retime(plan.q_path, self.arm.command, 0.01, np.asarray(self.arm.max_velocity), SERVO_FRACTION,
+                      v_cap / LINE_PLAN_SPEED)
+        hits, reason = follow_joint_path(self.arm, path, observer=self.observer)
+        if hits:
+            raise BuildFailure(FAIL_COLLISION, f"{what}: collision: {reason}")
+        wait(self.arm, LINE_SETTLE_S, observer=self.observer)
+
+    def servo_speed(self, start: np.ndarray, target: np.ndarray, yaw: float) -> float:
+        """Tool speed [m/s] along the chord ``start`` -> ``target`` [m, world] at which the joint that turns most
+        per metre of it runs at :data:`SERVO_FRACTION` of its limit (top-down IK at both ends); at most 0.3."""
+        length = float(np.linalg.norm(target - start))
+        sol = solve_top_down(self.ik, target, yaw, cell=self.cell, q0=self.arm.q)
+        if length < 1e-3 or not sol.success:
+            return 0.3
+        per_m = np.abs(sol.q - self.arm.q) / (length * np.asarray(self.arm.max_velocity))
+        per_m[-1] = 0.0  # the wrist roll turns the yaw, not the path
+        return float(min(0.3, SERVO_FRACTION / max(float(np.max(per_m)), 1e-9)))
 
     def via_points(self, start: np.ndarray, target: np.ndarray, max_turn: float = 0.8) -> list[np.ndarray]:
         """Intermediate tool positions [m, world] on an arc about the base axis when ``start`` and ``target``
@@ -77,16 +157,19 @@ class TowerMotion:
         for i, leg in enumerate(legs):
             last = i == len(legs) - 1
             if self.cfg.use_ds and model is not None:
-                kw: dict[str, Any] = {} if last else {"stop_tol": 0.01, "rest_speed": 10.0, "settle_s": 0.0}
+                kw: dict[str, Any] = {"settle_s": DS_SETTLE_S} if last else \
+                    {"stop_tol": 0.01, "rest_speed": 10.0, "settle_s": 0.0}
+                v_max = self.servo_speed(self.arm.tool_pose()[0], leg, yaw)
+                paced = PacedDS(model, DS_GAIN, DS_MIN_SPEED if last else 0.5 * v_max, v_max)
                 try:
-                    run = run_ds_to(self.cell, self.ik, model, leg, yaw, floor_world=floor,
-                                    max_time=self.cfg.ds_max_time, observer=self.observer, **kw)
+                    run = run_ds_to(self.cell, self.ik, paced, leg, yaw, floor_world=floor,  # type: ignore[arg-type]
+                                    max_time=self.cfg.ds_max_time, observer=self.observer, max_speed=v_max, **kw)
                 except UnreachableError as exc:
                     raise BuildFailure(FAIL_REACH, f"{what}: {exc}") from exc
                 self.log.add("ds", self.t, what=what, leg=i, legs=len(legs), target_world=leg,
                              converged=run.converged, duration_s=run.duration_s,
                              final_error_mm=run.final_error_m * 1000, contact_steps=run.contact_steps,
-                             ik_failures=run.ik_failures, ik_fallbacks=run.ik_fallbacks)
+                             ik_failures=run.ik_failures, ik_fallbacks=run.ik_fallbacks, max_speed_m_s=v_max)
                 if run.contact_steps:
                     raise BuildFailure(FAIL_COLLISION, f"{what}: the arm touched an obstacle during the DS run")
                 if not run.converged and run.final_error_m > (0.005 if last else 0.02):
@@ -97,7 +180,7 @@ class TowerMotion:
             sol = solve_top_down(self.ik, leg, yaw, cell=self.cell, q0=self.arm.q)
             if not sol.success:
                 raise BuildFailure(FAIL_REACH, f"{what}: {sol.reason}")
-            self.fail_motion(move_to_joints(self.arm, sol.q, speed_scale=0.6, observer=self.observer), what)
+            self.fail_motion(move_to_joints(self.arm, sol.q, speed_scale=SERVO_FRACTION, observer=self.observer), what)
 
     def reorient(self, target: np.ndarray, yaw: float, what: str, tilt_tol: float = 0.025,
                  yaw_tol: float = 0.035) -> None:
@@ -114,7 +197,7 @@ class TowerMotion:
         if not sol.success:
             raise BuildFailure(FAIL_REACH, f"{what}: no top-down pose to turn the wrist to: {sol.reason}")
         self.log.add("reorient", self.t, what=what, tilt_rad=tilt, yaw_error_rad=dyaw)
-        self.fail_motion(move_to_joints(self.arm, sol.q, speed_scale=0.6, observer=self.observer), what)
+        self.fail_motion(move_to_joints(self.arm, sol.q, speed_scale=SERVO_FRACTION, observer=self.observer), what)
 
     def highest_reachable(self, xy: np.ndarray, z_low: float, z_high: float, yaw: float) -> float:
         """Highest tool height [m] in [z_low, z_high] (1 cm steps) with a top-down pose above ``xy``."""
@@ -161,7 +244,7 @@ class TowerMotion:
     def go_home(self, clear_z: float) -> None:
         """Lift clear of ``clear_z`` [m, world], then joint-space to the home posture."""
         self.rise(clear_z)
-        self.fail_motion(move_to_joints(self.arm, np.asarray(self.arm.spec.home), speed_scale=0.6,
+        self.fail_motion(move_to_joints(self.arm, np.asarray(self.arm.spec.home), speed_scale=SERVO_FRACTION,
                                         observer=self.observer), "home")
 
 
