@@ -123,6 +123,8 @@ def main() -> None:
     ap.add_argument("--pick-model", type=Path, default=None, help="DS pick model, SEDS or LPV-DS [default: the "
                     "stage's seds_pick.h5]")
     ap.add_argument("--place-model", type=Path, default=None, help="DS place model, SEDS or LPV-DS")
+    ap.add_argument("--pace", default="servo", help="servo (moves timed from the servo limits) or fixed (the "
+                    "earlier fixed speeds and durations: the 'before' of the per-phase comparison)")
     args = ap.parse_args()
     from lfd.parallel import BackendOptions, WorkerPool, WorkerSpec
 
@@ -143,7 +145,7 @@ def main() -> None:
             paths[key] = given
     pool = WorkerPool(WorkerSpec(setup=_load_models, work=_build, arg=paths), backend)
     load_start = os.getloadavg()
-    results: dict = {"models": {k: str(v) for k, v in paths.items()}, "objects": list(OBJECTS),
+    results: dict = {"models": {k: str(v) for k, v in paths.items()}, "objects": list(OBJECTS), "pace": args.pace,
                      "load_avg_start": load_start, "runs": {}, "summary": {}}
     lines = []
     t_all = time.perf_counter()
@@ -155,7 +157,7 @@ def main() -> None:
                   "|---|---|---|---|---|---|---|---|---|---|"]
         print(lines[-3].strip(), flush=True)
         cfgs = [TowerConfig(seed=seed, objects=OBJECTS, strategy=strategy, calibration=paths["calibration"],
-                            pca=paths["pca"], pick_model=paths["pick"], place_model=paths["place"],
+                            pca=paths["pca"], pick_model=paths["pick"], place_model=paths["place"], pace=args.pace,
                             out=out / "runs" / f"{strategy}_seed{seed}")
                 for seed in range(args.seeds[0], args.seeds[1] + 1)]
         for _, m in pool.imap(cfgs):  # in seed order with 1 local worker, else as builds finish
@@ -169,6 +171,7 @@ def main() -> None:
     pool.close()
     results["load_avg_end"] = os.getloadavg()
     results["wall_s"] = time.perf_counter() - t_all
+    tail = len(lines)
     lines += ["\n| strategy | full towers stood 5 s [95 % CI] | stood | mean stacked | mean stacked fraction | "
               "mean height [cm] | recognised | median wall / sim [s] | median wall/sim | median CPU/sim |",
               "|---|---|---|---|---|---|---|---|---|---|"]
@@ -190,7 +193,7 @@ def main() -> None:
                  f"{tuple(round(x, 2) for x in results['load_avg_end'])}; 2 cores")
     write_metrics(out / "results.json", results)
     (out / "table.md").write_text("\n".join(lines) + "\n")
-    print("\n".join(lines[-(2 * len(results['summary']) + 9):]))
+    print("\n".join(lines[tail:]))
     print(f"-> {out / 'results.json'}, {out / 'table.md'}")
 
 

@@ -66,6 +66,8 @@ def build_tower_cmd(
     pick_model: Path | None = typer.Option(None, "--pick-model", help="DS pick model (SEDS or LPV-DS)."),
     place_model: Path | None = typer.Option(None, "--place-model", help="DS place model (SEDS or LPV-DS)."),
     wait_s: float = typer.Option(5.0, "--wait", help="Simulated wait before the stability check [s]."),
+    pace: str = typer.Option("servo", "--pace", help="servo: moves timed from the servos' limits; fixed: the "
+                             "earlier fixed speeds and durations (for comparisons)."),
     viewer: bool = typer.Option(False, "--viewer", help="Watch it live in MuJoCo's viewer, paced to real time "
                                 "(needs a display; refused with the reason when there is none)."),
 ) -> None:
@@ -92,7 +94,7 @@ def build_tower_cmd(
     cfg = TowerConfig(seed=seed, objects=tuple(o.strip() for o in objects.split(",") if o.strip()),
                       strategy=strategy, video=video, out=out or data / "tower" / f"seed{seed}",
                       calibration=paths["calibration"], pca=paths["pca"], pick_model=paths["pick"],
-                      place_model=paths["place"], wait_s=wait_s, viewer=viewer).validate()
+                      place_model=paths["place"], wait_s=wait_s, viewer=viewer, pace=pace).validate()
     check_out_folder(cfg.out)
     for k, p in given.items():
         if p is not None and not _is_present(k, p):

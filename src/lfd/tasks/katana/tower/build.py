@@ -36,7 +36,7 @@ from typing import Any
 
 import numpy as np
 
-from lfd.control.motion import Observer, move_to_joints, wait
+from lfd.control.motion import Observer, actuate_gripper, move_to_joints, wait
 from lfd.io.calibration_file import load_calibration
 from lfd.io.metrics import write_metrics
 from lfd.learn.dynamical_system import DynamicalSystem, load_ds
@@ -140,6 +140,9 @@ class TowerBuilder:
         the block); otherwise once the gap has stopped changing (:data:`GRIP_STILL_SPEED` for
         :data:`GRIP_STILL_S`, after at least :data:`GRIP_MIN_S`: closed on the block, or at the command).
         At most ``max_s`` [s]; returns the time taken [s]."""
+        if self.cfg.pace == "fixed":
+            actuate_gripper(self.arm, value, max_s, observer=self.observer)
+            return max_s
         self.arm.set_gripper(value)
         t0, dt = self.t, 0.01
         gap_prev, still = self.sense.finger_gap(), 0.0
@@ -217,7 +220,7 @@ class TowerBuilder:
         with self.log.phase("transport"):
             self.transport(name, z_carry, yaw)
         with self.log.phase("place"):
-            self.motion.straight(z_low, speed=PLACE_SPEED, what=f"lower {name}")
+            self.motion.straight(z_low, speed=PLACE_SPEED, what=f"lower {name}", gentle=True)
         with self.log.phase("release"):
             self.grip(self.arm.spec.gripper_open, 0.6, open_to=info.grasp_width + RELEASE_GAP)
         self.tower.append(name)
@@ -254,6 +257,8 @@ class TowerBuilder:
     def tour(self, xys: list[np.ndarray]) -> list[int]:
         """The order to look at the detections ``xys`` [m, world] in: each time the nearest to the last one,
         starting from the tool (a shorter path for the wrist views than the detection order)."""
+        if self.cfg.pace == "fixed":
+            return list(range(len(xys)))
         left, order = list(range(len(xys))), []
         here = self.arm.tool_pose()[0][:2]
         while left:

@@ -28,6 +28,8 @@ FAIL_COLLAPSE = "collapse"
 FAILURE_CLASSES = (FAIL_RECOGNITION, FAIL_LOCALISATION, FAIL_GRASP, FAIL_REACH, FAIL_COLLISION, FAIL_COLLAPSE)
 
 Progress = Callable[[str, int, int], None]
+#: How a build times its moves (:attr:`TowerConfig.pace`).
+PACES = ("servo", "fixed")
 
 
 # ------------------------------------------------------------------ configuration
@@ -49,6 +51,9 @@ class TowerConfig:
         overhead_supersample: overhead render scale.
         use_ds: drive approach and transport by the DS models (False: joint-space moves, for tests).
         ds_max_time: give up a DS segment after this long [s].
+        pace: ``servo`` (lines and DS legs timed from the servos' velocity limits, grips ended by the finger
+            gap, wrist looks in a nearest-first tour) or ``fixed`` (the earlier round-number speeds and
+            durations, for before/after comparisons).
     """
 
     seed: int = 0
@@ -70,6 +75,7 @@ class TowerConfig:
     use_ds: bool = True
     ds_max_time: float = 15.0
     write_files: bool = True
+    pace: str = "servo"
 
     def validate(self) -> TowerConfig:
         if self.viewer:
@@ -85,6 +91,7 @@ class TowerConfig:
         if len(set(self.objects)) != len(self.objects):
             raise InvalidInputError(f"--objects lists a block twice: {list(self.objects)}")
         check_choice(self.strategy, STRATEGIES, "strategy", plural="strategies")
+        check_choice(self.pace, PACES, "pace")
         if self.wait_s < 0 or self.moved_tol <= 0 or self.max_grasp_tries < 1 or self.overhead_supersample < 1:
             raise InvalidInputError("wait_s >= 0, moved_tol > 0, max_grasp_tries >= 1, overhead_supersample >= 1")
         return self

@@ -12,7 +12,7 @@ from typing import Any
 
 import numpy as np
 
-from lfd.control.motion import Observer, follow_joint_path, move_to_joints, plan_straight, wait
+from lfd.control.motion import Observer, follow_joint_path, move_straight, move_to_joints, plan_straight, wait
 from lfd.errors import UnreachableError
 from lfd.learn.dynamical_system import DynamicalSystem
 from lfd.robots.arm import Arm
@@ -23,6 +23,8 @@ from lfd.tasks.katana.ds.loop import current_yaw
 from lfd.tasks.katana.ds.session import run_ds_to
 from lfd.tasks.katana.tower.config import FAIL_COLLISION, FAIL_REACH, BuildFailure, BuildLog, TowerConfig
 
+#: ``pace="fixed"`` (the earlier build's round numbers, kept for comparison): joint moves at this fraction.
+FIXED_JOINT_SPEED_SCALE = 0.6
 #: Fraction of each servo's velocity limit (the Katana's ``ArmSpec.max_velocity``) a timed move uses at its peak.
 SERVO_FRACTION = 0.7
 #: Straight lines: planned at :data:`LINE_PLAN_SPEED` [m/s] peak tool speed, then re-timed so the fastest joint
@@ -86,6 +88,9 @@ class TowerMotion:
     def __init__(self, cell: Cell, arm: Arm, ik: IKSolver, config: TowerConfig, log: BuildLog,
                  observer: Observer | None = None) -> None:
         self.cell, self.arm, self.ik, self.cfg, self.log, self.observer = cell, arm, ik, config, log, observer
+        self.paced = config.pace == "servo"
+        #: joint-space moves' peak speed, as a fraction of each servo's limit
+        self.joint_speed_scale = SERVO_FRACTION if self.paced else FIXED_JOINT_SPEED_SCALE
 
     @property
     def t(self) -> float:
@@ -99,12 +104,16 @@ class TowerMotion:
             raise BuildFailure(cls, f"{what}: {res.reason}")
 
     def straight(self, z: float, xy: np.ndarray | None = None, speed: float = LINE_SPEED_MAX,
-                 what: str = "line") -> None:
+                 what: str = "line", gentle: bool = False) -> None:
         """Straight tool line to height ``z`` (and ``xy``) [m, world], orientation kept: planned by IK, re-timed
         to the servos' limits (:func:`retime`), peak tool speed at most ``speed`` [m/s] and the acceleration
-        bound :data:`LINE_ACCEL_MAX`."""
+        bound :data:`LINE_ACCEL_MAX`. With ``pace="fixed"``: 0.1 m/s (0.05 if ``gentle``) and 0.2 s settling."""
         p, rot = self.arm.tool_pose()
         target = np.array([*(p[:2] if xy is None else xy), z])
+        if not self.paced:
+            self.fail_motion(move_straight(self.arm, self.ik, target, rot, speed=0.05 if gentle else 0.1,
+                                           settle_time=0.2, observer=self.observer), what)
+            return
         plan = plan_straight(self.arm, self.ik, target, rot, speed=LINE_PLAN_SPEED)
         if not plan.success:
             raise BuildFailure(FAIL_REACH, f"{what}: {plan.reason}")
@@ -157,12 +166,14 @@ class TowerMotion:
         for i, leg in enumerate(legs):
             last = i == len(legs) - 1
             if self.cfg.use_ds and model is not None:
-                kw: dict[str, Any] = {"settle_s": DS_SETTLE_S} if last else \
-                    {"stop_tol": 0.01, "rest_speed": 10.0, "settle_s": 0.0}
-                v_max = self.servo_speed(self.arm.tool_pose()[0], leg, yaw)
-                paced = PacedDS(model, DS_GAIN, DS_MIN_SPEED if last else 0.5 * v_max, v_max)
+                kw: dict[str, Any] = {} if last else {"stop_tol": 0.01, "rest_speed": 10.0, "settle_s": 0.0}
+                v_max, field = 0.3, model  # fixed pace: the model's own speeds, the loop's cap
+                if self.paced:
+                    v_max = self.servo_speed(self.arm.tool_pose()[0], leg, yaw)
+                    field = PacedDS(model, DS_GAIN, DS_MIN_SPEED if last else 0.5 * v_max, v_max)  # type: ignore[assignment]
+                    kw["settle_s"] = DS_SETTLE_S if last else 0.0
                 try:
-                    run = run_ds_to(self.cell, self.ik, paced, leg, yaw, floor_world=floor,  # type: ignore[arg-type]
+                    run = run_ds_to(self.cell, self.ik, field, leg, yaw, floor_world=floor,
                                     max_time=self.cfg.ds_max_time, observer=self.observer, max_speed=v_max, **kw)
                 except UnreachableError as exc:
                     raise BuildFailure(FAIL_REACH, f"{what}: {exc}") from exc
@@ -180,7 +191,8 @@ class TowerMotion:
             sol = solve_top_down(self.ik, leg, yaw, cell=self.cell, q0=self.arm.q)
             if not sol.success:
                 raise BuildFailure(FAIL_REACH, f"{what}: {sol.reason}")
-            self.fail_motion(move_to_joints(self.arm, sol.q, speed_scale=SERVO_FRACTION, observer=self.observer), what)
+            self.fail_motion(move_to_joints(self.arm, sol.q, speed_scale=self.joint_speed_scale,
+                                        observer=self.observer), what)
 
     def reorient(self, target: np.ndarray, yaw: float, what: str, tilt_tol: float = 0.025,
                  yaw_tol: float = 0.035) -> None:
@@ -197,7 +209,8 @@ class TowerMotion:
         if not sol.success:
             raise BuildFailure(FAIL_REACH, f"{what}: no top-down pose to turn the wrist to: {sol.reason}")
         self.log.add("reorient", self.t, what=what, tilt_rad=tilt, yaw_error_rad=dyaw)
-        self.fail_motion(move_to_joints(self.arm, sol.q, speed_scale=SERVO_FRACTION, observer=self.observer), what)
+        self.fail_motion(move_to_joints(self.arm, sol.q, speed_scale=self.joint_speed_scale,
+                                        observer=self.observer), what)
 
     def highest_reachable(self, xy: np.ndarray, z_low: float, z_high: float, yaw: float) -> float:
         """Highest tool height [m] in [z_low, z_high] (1 cm steps) with a top-down pose above ``xy``."""
@@ -244,7 +257,7 @@ class TowerMotion:
     def go_home(self, clear_z: float) -> None:
         """Lift clear of ``clear_z`` [m, world], then joint-space to the home posture."""
         self.rise(clear_z)
-        self.fail_motion(move_to_joints(self.arm, np.asarray(self.arm.spec.home), speed_scale=SERVO_FRACTION,
+        self.fail_motion(move_to_joints(self.arm, np.asarray(self.arm.spec.home), speed_scale=self.joint_speed_scale,
                                         observer=self.observer), "home")
 
 
