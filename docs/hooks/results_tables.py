@@ -101,8 +101,8 @@ def gmr(d: dict) -> str:
 
 def _tower_rows(runs: list[dict]) -> list[list[str]]:
     return [[str(m["seed"]), f"{m['recognised_correctly']}/{len(m['objects'])}", f"{m['stacked']}/{m['planned']}",
-             _f(m["height_m"] * 100, 1), _f(bool(m["stood"])), m["failure"] or "-", _f(m["sim_time_s"], 0),
-             _f(m["wall_time_s"], 0), _f(m["cpu_time_s"], 1)] for m in runs]
+             _f(m.get("stacked_fraction")), _f(m["height_m"] * 100, 1), _f(bool(m["stood"])), m["failure"] or "-",
+             _f(m["sim_time_s"], 0), _f(m["wall_time_s"], 0), _f(m["cpu_time_s"], 1)] for m in runs]
 
 
 def tower_summary(d: dict) -> str:
@@ -121,10 +121,22 @@ def tower_runs(d: dict) -> str:
     parts = []
     for strategy, runs in d["runs"].items():
         parts.append(f"**Strategy `{strategy}`**\n")
-        parts.append(_table(["seed", "recognised correctly", "stacked / planned", "height [cm]", "stood 5 s",
+        parts.append(_table(["seed", "recognised correctly", "stacked / planned", "stacked fraction", "height [cm]",
+                             "stood 5 s",
                              "failure", "simulated [s]", "wall [s]", "CPU [s]"], _tower_rows(runs)))
         parts.append("")
     return "\n".join(parts)
+
+
+def tower_phases(d: dict) -> str:
+    """Median simulated time per phase of a build, per strategy (results files that record phases)."""
+    rows = []
+    names: list[str] = []
+    for strategy, s in d["summary"].items():
+        ph = s.get("median_phase_s") or {}
+        names = names or list(ph)
+        rows.append([strategy, *(_f(ph.get(n), 1) for n in names), _f(s["median_sim_s"], 1)])
+    return _table(["strategy", *names, "total"], rows) if names else "(no phase times in this results file)"
 
 
 def push_to_eval(d: dict) -> str:
@@ -167,6 +179,7 @@ TABLES: dict[str, tuple[str, Callable[[Any], str]]] = {
     "gmr": ("gmr", gmr),
     "tower-summary": ("tower_eval", tower_summary),
     "tower-runs": ("tower_eval", tower_runs),
+    "tower-phases": ("tower_eval", tower_phases),
     "push-to-eval": ("push_to_eval_seed2", push_to_eval),
     "push-collection": ("collect30", push_collection),
 }
