@@ -126,16 +126,27 @@ class TowerMotion:
             raise BuildFailure(FAIL_COLLISION, f"{what}: collision: {reason}")
         wait(self.arm, LINE_SETTLE_S, observer=self.observer)
 
-    def servo_speed(self, start: np.ndarray, target: np.ndarray, yaw: float) -> float:
+    def servo_speed(self, start: np.ndarray, target: np.ndarray, yaw: float, step: float = 0.01) -> float:
         """Tool speed [m/s] along the chord ``start`` -> ``target`` [m, world] at which the joint that turns most
-        per metre of it runs at :data:`SERVO_FRACTION` of its limit (top-down IK at both ends); at most 0.3."""
+        per metre of it runs at :data:`SERVO_FRACTION` of its limit, at most 0.3 (the DS runner's cap). The
+        turn per metre is measured locally at both ends (top-down IK ``step`` [m] apart on one branch, the
+        wrist roll left out: it turns the yaw, not the path); the slower end sets the speed."""
         length = float(np.linalg.norm(target - start))
-        sol = solve_top_down(self.ik, target, yaw, cell=self.cell, q0=self.arm.q)
-        if length < 1e-3 or not sol.success:
+        if length < 2 * step:
             return 0.3
-        per_m = np.abs(sol.q - self.arm.q) / (length * np.asarray(self.arm.max_velocity))
-        per_m[-1] = 0.0  # the wrist roll turns the yaw, not the path
-        return float(min(0.3, SERVO_FRACTION / max(float(np.max(per_m)), 1e-9)))
+        d = (target - start) / length
+        vmax = np.asarray(self.arm.max_velocity)
+        worst = 0.0
+        for p, q0 in ((start, self.arm.q), (target, None)):
+            a = solve_top_down(self.ik, p, yaw, cell=self.cell, q0=self.arm.q if q0 is None else q0)
+            if not a.success:
+                continue
+            b = solve_top_down(self.ik, p + step * d if q0 is not None else p - step * d, yaw, cell=self.cell,
+                               q0=a.q, symmetric=False)
+            if b.success:
+                per_m = np.abs(b.q - a.q)[:-1] / (step * vmax[:-1])
+                worst = max(worst, float(np.max(per_m)))
+        return float(min(0.3, SERVO_FRACTION / worst)) if worst > 0 else 0.3
 
     def via_points(self, start: np.ndarray, target: np.ndarray, max_turn: float = 0.8) -> list[np.ndarray]:
         """Intermediate tool positions [m, world] on an arc about the base axis when ``start`` and ``target``
