@@ -42,6 +42,9 @@ LINE_SETTLE_S = 0.1
 DS_GAIN = 3.0
 DS_MIN_SPEED = 0.06
 DS_SETTLE_S = 0.1
+#: Lowest servo-derived leg speed [m/s]: below it the chord's joint change is a change of IK branch (a leg from
+#: home, or after IK fallbacks), not the servos' bound, and a slower leg only wanders longer among IK failures.
+DS_SPEED_FLOOR = 0.1
 
 
 class PacedDS:
@@ -126,27 +129,16 @@ class TowerMotion:
             raise BuildFailure(FAIL_COLLISION, f"{what}: collision: {reason}")
         wait(self.arm, LINE_SETTLE_S, observer=self.observer)
 
-    def servo_speed(self, start: np.ndarray, target: np.ndarray, yaw: float, step: float = 0.01) -> float:
+    def servo_speed(self, start: np.ndarray, target: np.ndarray, yaw: float) -> float:
         """Tool speed [m/s] along the chord ``start`` -> ``target`` [m, world] at which the joint that turns most
-        per metre of it runs at :data:`SERVO_FRACTION` of its limit, at most 0.3 (the DS runner's cap). The
-        turn per metre is measured locally at both ends (top-down IK ``step`` [m] apart on one branch, the
-        wrist roll left out: it turns the yaw, not the path); the slower end sets the speed."""
+        per metre of it runs at :data:`SERVO_FRACTION` of its limit (top-down IK at both ends); at most 0.3."""
         length = float(np.linalg.norm(target - start))
-        if length < 2 * step:
+        sol = solve_top_down(self.ik, target, yaw, cell=self.cell, q0=self.arm.q)
+        if length < 1e-3 or not sol.success:
             return 0.3
-        d = (target - start) / length
-        vmax = np.asarray(self.arm.max_velocity)
-        worst = 0.0
-        for p, q0 in ((start, self.arm.q), (target, None)):
-            a = solve_top_down(self.ik, p, yaw, cell=self.cell, q0=self.arm.q if q0 is None else q0)
-            if not a.success:
-                continue
-            b = solve_top_down(self.ik, p + step * d if q0 is not None else p - step * d, yaw, cell=self.cell,
-                               q0=a.q, symmetric=False)
-            if b.success:
-                per_m = np.abs(b.q - a.q)[:-1] / (step * vmax[:-1])
-                worst = max(worst, float(np.max(per_m)))
-        return float(min(0.3, SERVO_FRACTION / worst)) if worst > 0 else 0.3
+        per_m = np.abs(sol.q - self.arm.q) / (length * np.asarray(self.arm.max_velocity))
+        per_m[-1] = 0.0  # the wrist roll turns the yaw, not the path
+        return float(np.clip(SERVO_FRACTION / max(float(np.max(per_m)), 1e-9), DS_SPEED_FLOOR, 0.3))
 
     def via_points(self, start: np.ndarray, target: np.ndarray, max_turn: float = 0.8) -> list[np.ndarray]:
         """Intermediate tool positions [m, world] on an arc about the base axis when ``start`` and ``target``
@@ -178,23 +170,21 @@ class TowerMotion:
             last = i == len(legs) - 1
             if self.cfg.use_ds and model is not None:
                 kw: dict[str, Any] = {} if last else {"stop_tol": 0.01, "rest_speed": 10.0, "settle_s": 0.0}
+                field: Any
                 v_max, field = 0.3, model  # fixed pace: the model's own speeds, the loop's cap
                 if self.paced:
                     v_max = self.servo_speed(self.arm.tool_pose()[0], leg, yaw)
-                    field = PacedDS(model, DS_GAIN, DS_MIN_SPEED if last else 0.5 * v_max, v_max)  # type: ignore[assignment]
+                    field = PacedDS(model, DS_GAIN, DS_MIN_SPEED if last else 0.5 * v_max, v_max)
                     kw["settle_s"] = DS_SETTLE_S if last else 0.0
-                try:
-                    run = run_ds_to(self.cell, self.ik, field, leg, yaw, floor_world=floor,
-                                    max_time=self.cfg.ds_max_time, observer=self.observer, max_speed=v_max, **kw)
-                except UnreachableError as exc:
-                    raise BuildFailure(FAIL_REACH, f"{what}: {exc}") from exc
-                self.log.add("ds", self.t, what=what, leg=i, legs=len(legs), target_world=leg,
-                             converged=run.converged, duration_s=run.duration_s,
-                             final_error_mm=run.final_error_m * 1000, contact_steps=run.contact_steps,
-                             ik_failures=run.ik_failures, ik_fallbacks=run.ik_fallbacks, max_speed_m_s=v_max)
+                tol = 0.005 if last else 0.02
+                run = self._ds_leg(field, leg, yaw, floor, v_max, kw, what, i, len(legs))
+                if self.paced and not run.converged and run.final_error_m > tol and not run.contact_steps:
+                    # a paced leg that did not arrive is finished at the model's own speed (the fixed pace)
+                    run = self._ds_leg(model, leg, yaw, floor, 0.3, {} if last else
+                                       {"stop_tol": 0.01, "rest_speed": 10.0, "settle_s": 0.0}, what, i, len(legs))
                 if run.contact_steps:
                     raise BuildFailure(FAIL_COLLISION, f"{what}: the arm touched an obstacle during the DS run")
-                if not run.converged and run.final_error_m > (0.005 if last else 0.02):
+                if not run.converged and run.final_error_m > tol:
                     raise BuildFailure(FAIL_REACH, f"{what}: {run.reason}")
                 if last:
                     self.reorient(leg, yaw, what)
@@ -204,6 +194,20 @@ class TowerMotion:
                 raise BuildFailure(FAIL_REACH, f"{what}: {sol.reason}")
             self.fail_motion(move_to_joints(self.arm, sol.q, speed_scale=self.joint_speed_scale,
                                         observer=self.observer), what)
+
+    def _ds_leg(self, field: Any, leg: np.ndarray, yaw: float, floor: float, v_max: float, kw: dict[str, Any],
+                what: str, i: int, n: int) -> Any:
+        """One DS leg to ``leg`` [m, world] (see :meth:`reach`), logged; returns the run."""
+        try:
+            run = run_ds_to(self.cell, self.ik, field, leg, yaw, floor_world=floor,
+                            max_time=self.cfg.ds_max_time, observer=self.observer, max_speed=v_max, **kw)
+        except UnreachableError as exc:
+            raise BuildFailure(FAIL_REACH, f"{what}: {exc}") from exc
+        self.log.add("ds", self.t, what=what, leg=i, legs=n, target_world=leg, converged=run.converged,
+                     duration_s=run.duration_s, final_error_mm=run.final_error_m * 1000,
+                     contact_steps=run.contact_steps, ik_failures=run.ik_failures, ik_fallbacks=run.ik_fallbacks,
+                     max_speed_m_s=v_max, paced=isinstance(field, PacedDS))
+        return run
 
     def reorient(self, target: np.ndarray, yaw: float, what: str, tilt_tol: float = 0.025,
                  yaw_tol: float = 0.035) -> None:
