@@ -330,6 +330,7 @@ CASES: list[tuple[list[str], str]] = [
     ([*PICK, "--model", "{w}/model3.h5", "--demos", "{w}/demos.h5", "--out", "{w}/run"],
      r"demos\.h5: the demonstrations are 2-D but the model is 3-D"),
     ([*PICK, "--model", "{w}/model3.h5", "--out", "{w}/notes.txt"], r"--out '.*notes\.txt' is a file; give a folder"),
+    (["build-tower", "--wait", "nan"], r"--wait nan, .*expected --wait >= 0 \[s\]"),
     # ---- push-floor
     (["push-floor", "--object", "cup", "--surface", "wood"], r"unknown object 'cup'\. Available objects: \['ball'"),
     (["push-floor", "--object", "brick", "--surface", "wood", "--distance", "0.5"],

@@ -92,7 +92,7 @@ class TowerConfig:
             raise InvalidInputError(f"--objects lists a block twice: {list(self.objects)}")
         check_choice(self.strategy, STRATEGIES, "strategy", plural="strategies")
         check_choice(self.pace, PACES, "pace")
-        if self.wait_s < 0 or self.moved_tol <= 0 or self.max_grasp_tries < 1 or self.overhead_supersample < 1:
+        if not (self.wait_s >= 0 and self.moved_tol > 0) or self.max_grasp_tries < 1 or self.overhead_supersample < 1:
             raise InvalidInputError(f"--wait {self.wait_s}, moved_tol {self.moved_tol}, max_grasp_tries "
                                     f"{self.max_grasp_tries}, overhead_supersample {self.overhead_supersample}: "
                                     "expected --wait >= 0 [s], moved_tol > 0 [m], max_grasp_tries >= 1, "
