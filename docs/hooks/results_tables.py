@@ -211,6 +211,24 @@ def push_heldout(d: dict) -> str:
 
 
 #: name in the marker -> (results file in docs/results/data/, renderer)
+def learn_by_doing(d: dict) -> str:
+    labels = {"prior": "the travel prior, not learning", "learning": "learning from the travel prior",
+              "reference": "150 random pushes of the object (reference), not learning"}
+    rows = []
+    for key, label in labels.items():
+        c = d["campaigns"].get(key)
+        if c is None:
+            continue
+        a, last = c["all"], c["last10"]
+        lo, hi = last["share_ci95"]
+        rows.append([label, f"{a['reached_true']}/{a['goals']}", _f(a["ratio_to_direct"]),
+                     f"{last['reached_true']}/{last['goals']} ({lo * 100:.0f}-{hi * 100:.0f} %)",
+                     _f(last["ratio_to_direct"])])
+    head = [f"{d['object']} on {d['surface']}, seed {d['seed']}", f"all {d['goals']} goals within 3 cm",
+            "pushes / direct line", "last 10 within 3 cm (95 % CI)", "pushes / direct line (last 10)"]
+    return _table(head, rows)
+
+
 TABLES: dict[str, tuple[str, Callable[[Any], str]]] = {
     "lasa-summary": ("lasa", lasa_summary),
     "lasa-shapes": ("lasa", lasa_shapes),
@@ -223,6 +241,7 @@ TABLES: dict[str, tuple[str, Callable[[Any], str]]] = {
     "push-collection": ("collect30", push_collection),
     "push-floor": ("push_floor", push_floor),
     "push-heldout": ("push_heldout", push_heldout),
+    "learn-by-doing-slab": ("learn_by_doing_slab_wood", learn_by_doing),
 }
 
 
