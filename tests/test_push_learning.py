@@ -176,3 +176,16 @@ def test_collect_pushes_refuses_to_resume_into_an_experience_file(tmp_path):
     r = CliRunner().invoke(app, ["collect", "pushes", "--object", "ball", "--surface", "wood", "--n", "2",
                                  "--out", str(tmp_path / "exp.h5")])
     assert r.exit_code == 2 and "holds the pushes push-to made (--learn), not a collection" in r.output, r.output
+
+
+def test_a_learned_model_file_keeps_what_it_learned_and_its_length_range(tmp_path):
+    from lfd.io.push_models import load_push_model, save_push_model
+    from lfd.learn.push_effect import DISTANCE_RANGE_META
+
+    learner = PushLearner(travel_prior(RANGE))
+    s, t, d, e = world_pushes(6, seed=8)
+    learner.add(s, t, d, e)
+    m = learner.model()
+    back = load_push_model(save_push_model(tmp_path / "m.h5", m, meta=m.extra))
+    np.testing.assert_allclose(back.predict(s, t, d), m.predict(s, t, d))
+    assert back.extra["learned_pushes"] == 6 and back.extra[DISTANCE_RANGE_META] == list(RANGE)

@@ -78,7 +78,8 @@ def learn_pushing_cmd(
             report(k + 1, goals, f"goal {k + 1}: {row['stop_reason']} in {row['pushes']} pushes")
 
         doc = learn_pushing(config, experience, out_dir, on_goal=on_goal)
-    model_file = save_push_model(out_dir / "learned_model.h5", experience.learner.model())
+    learned = experience.learner.model()
+    model_file = save_push_model(out_dir / "learned_model.h5", learned, meta=learned.extra)
     s = doc["summary"]
     metrics = {"config": doc["config"], **s, "model_start": prior.name, "prior_strength": prior_strength,
                "update": update,

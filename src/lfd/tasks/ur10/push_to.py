@@ -410,7 +410,8 @@ def push_to(config: PushToConfig, model: PushEffectModel, out_dir: str | Path, *
         if experience is not None:
             from lfd.io.push_models import save_push_model
 
-            files["learned_model"] = save_push_model(Path(out_dir) / "learned_model.h5", experience.model())
+            learned = experience.model()
+            files["learned_model"] = save_push_model(Path(out_dir) / "learned_model.h5", learned, meta=learned.extra)
     finally:
         ctx.close()
     return result, files
