@@ -21,11 +21,12 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 import os
 import subprocess
 import sys
 from pathlib import Path
+
+from lfd.learn.rates import wilson_interval
 
 CAMPAIGNS = ("prior", "learning", "reference")
 
@@ -41,20 +42,10 @@ def lfd(args: list[str], log: Path) -> None:
         raise SystemExit(f"lfd {' '.join(args[:2])} failed (exit {code}); see {log}")
 
 
-def wilson(k: int, n: int, z: float = 1.96) -> tuple[float, float]:
-    """Wilson score interval of a share k/n."""
-    if n == 0:
-        return float("nan"), float("nan")
-    p = k / n
-    c = (p + z * z / (2 * n)) / (1 + z * z / n)
-    h = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / (1 + z * z / n)
-    return c - h, c + h
-
-
 def window_stats(rows: list[dict]) -> dict:
     ran = [r for r in rows if r["stop_reason"] != "refused" and r["direct_line"]]
     k = sum(bool(r["reached_true"]) for r in rows)
-    lo, hi = wilson(k, len(rows))
+    lo, hi = wilson_interval(k, len(rows))
     ratio = sum(r["pushes"] for r in ran) / sum(r["direct_line"] for r in ran) if ran else float("nan")
     return {"goals": len(rows), "reached_true": k, "share": k / len(rows) if rows else float("nan"),
             "share_ci95": [lo, hi], "ratio_to_direct": ratio}

@@ -23,7 +23,6 @@ each run's outputs under ``runs/<strategy>_seed<S>/``. Models: the stages' defau
 from __future__ import annotations
 
 import argparse
-import math
 import os
 import statistics
 import time
@@ -32,6 +31,7 @@ from pathlib import Path
 from typing import Any
 
 from lfd.io.metrics import write_metrics
+from lfd.learn.rates import wilson_interval
 from lfd.paths import default_data_dir
 
 #: Catalogue order: what ``given`` stacks (the prism third: it shows what ignoring the rules costs).
@@ -50,16 +50,6 @@ def _row(m: dict) -> str:
             f"{m['sim_time_s']:.1f} | {m['wall_time_s']:.1f} | {m['cpu_time_s']:.1f} |")
 
 
-def wilson(k: int, n: int, z: float = 1.96) -> tuple[float, float]:
-    """95 % Wilson score interval of a rate ``k / n``."""
-    if n == 0:
-        return float("nan"), float("nan")
-    p = k / n
-    c = (p + z * z / (2 * n)) / (1 + z * z / n)
-    h = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / (1 + z * z / n)
-    return max(0.0, c - h), min(1.0, c + h)
-
-
 def phase_medians(runs: list[dict]) -> dict[str, float]:
     """Median simulated time [s] per phase over ``runs`` (and of their sum)."""
     out = {p: statistics.median(r.get("phase_s", {}).get(p, 0.0) for r in runs) for p in PHASE_ORDER} if runs else {}
@@ -70,7 +60,7 @@ def summarise(runs: list[dict], n_objects: int) -> dict:
     full = [r for r in runs if r["full_tower"]]
     ratios = [r["wall_time_s"] / r["sim_time_s"] for r in runs]
     cpu_ratios = [r["cpu_time_s"] / r["sim_time_s"] for r in runs]
-    lo, hi = wilson(len(full), len(runs))
+    lo, hi = wilson_interval(len(full), len(runs))
     return {
         "runs": len(runs), "full_towers": len(full), "full_rate": len(full) / max(len(runs), 1),
         "full_rate_ci95": [lo, hi],

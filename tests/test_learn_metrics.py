@@ -29,3 +29,12 @@ def test_rmse_and_edot():
     assert velocity_rmse(p, v) == pytest.approx((np.sqrt(0.5) + np.sqrt(8.0)) / 3)
     # third point has zero velocity: angle undefined, left out
     assert edot(p, v) == pytest.approx((abs(1 - np.cos(np.pi / 4)) + 2.0) / 2)
+
+
+def test_wilson_interval_matches_known_values_and_stays_in_0_1():
+    from lfd.learn.rates import wilson_interval
+
+    lo, hi = wilson_interval(5, 10)
+    assert abs(lo - 0.2366) < 1e-4 and abs(hi - 0.7634) < 1e-4  # the textbook value for 5 of 10
+    assert wilson_interval(30, 30)[1] == 1.0 and 0.88 < wilson_interval(30, 30)[0] < 0.89
+    assert wilson_interval(0, 10)[0] == 0.0
