@@ -104,11 +104,12 @@ def test_the_setup_collections_use_the_given_workers(tmp_path):
 def test_push_to_from_an_empty_data_root_makes_its_model_and_reaches_the_goal(tmp_path, monkeypatch):
     """The command a new user types, end to end: no model, so push-to makes one with lfd commands and pushes.
 
-    The short version of CI: the three collections at about a third of their default sizes (the full-size set-up
-    is timed by ``experiments/push_to_fresh.py``); the same commands, the same pooled train-push."""
+    The short version of CI: the three collections at a third of their default sizes, at least 12 trials each
+    (train-push needs 10 usable); the same commands, the same pooled train-push. The full-size set-up is timed by
+    ``experiments/push_to_fresh.py``."""
     import lfd.cli.push_planning as pp
 
-    short = tuple((name, n // 3, lengths, seed, hz) for name, n, lengths, seed, hz in pp.PUSH_SETS)
+    short = tuple((name, max(12, n // 3), lengths, seed, hz) for name, n, lengths, seed, hz in pp.PUSH_SETS)
     monkeypatch.setattr(pp, "PUSH_SETS", short)
     root = tmp_path / "data"
     r = runner.invoke(app, ["--data-dir", str(root), "push-to", "--goal", "0.3", "0.2", "--object", "ball",
@@ -118,15 +119,15 @@ def test_push_to_from_an_empty_data_root_makes_its_model_and_reaches_the_goal(tm
     assert default_model_path("ball", "rubber", root).exists()
     out = root / "push_to" / "ball_rubber"
     metrics = json.loads((out / "metrics.json").read_text())
-    assert metrics["reached_true"] is True and metrics["final_err_true_m"] <= 0.03
+    assert metrics["reached_true"] is True and metrics["final_err_true_m"] <= 0.03, r.output
     assert sorted(metrics["model_setup_s"]) == sorted(title for title, _ in pp.push_model_steps(root, "ball", "rubber"))
     assert metrics["first_push_after_s"] > 0 and (out / "report.html").exists() and (out / "paths.png").exists()
     assert r.output.strip().splitlines()[-1].startswith("wrote: ")
     assert r.output.strip().splitlines()[-1].startswith("wrote: ")
     # learning by doing from that model: every push lands in the dataset, and the learned model beside the run
     learn, out2 = root / "pushes" / "ball_rubber_learned" / "pushes.h5", root / "push_to" / "learn"
-    r = runner.invoke(app, ["--data-dir", str(root), "push-to", "--goal", "-0.3", "0.25", "--object", "ball",
-                            "--surface", "rubber", "--learn", str(learn), "--model",
+    r = runner.invoke(app, ["--data-dir", str(root), "push-to", "--start", "0.3", "0.2", "--goal", "0.4", "0.0",
+                            "--object", "ball", "--surface", "rubber", "--learn", str(learn), "--model",
                             str(default_model_path("ball", "rubber", root)), "--out", str(out2), "--seed", "1"])
     assert r.exit_code == 0, r.output
     m2 = json.loads((out2 / "metrics.json").read_text())
