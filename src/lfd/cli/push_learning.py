@@ -44,7 +44,7 @@ def learn_pushing_cmd(
     from lfd.cli.progress import print_wrote, progress
     from lfd.cli.stages import command_line_of
     from lfd.io.metrics import write_metrics
-    from lfd.io.push_models import load_push_model, save_push_model
+    from lfd.io.push_models import load_push_model
     from lfd.learn.push_learning import travel_prior
     from lfd.learn.push_regression import LinearPushModel
     from lfd.paths import default_data_dir
@@ -78,8 +78,7 @@ def learn_pushing_cmd(
             report(k + 1, goals, f"goal {k + 1}: {row['stop_reason']} in {row['pushes']} pushes")
 
         doc = learn_pushing(config, experience, out_dir, on_goal=on_goal)
-    learned = experience.learner.model()
-    model_file = save_push_model(out_dir / "learned_model.h5", learned, meta=learned.extra)
+    model_file = experience.save_learned(out_dir / "learned_model.h5")
     s = doc["summary"]
     metrics = {"config": doc["config"], **s, "model_start": prior.name, "prior_strength": prior_strength,
                "update": update,

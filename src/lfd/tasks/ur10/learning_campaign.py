@@ -89,16 +89,17 @@ def learn_pushing(config: LearnPushingConfig, experience: PushExperience, out_di
     out.mkdir(parents=True, exist_ok=True)
     curve_path = out / CURVE_JSON
     rows: list[dict[str, Any]] = json.loads(curve_path.read_text())["goals"] if curve_path.exists() else []
-    ctx = make_push_cell(config.push_to_config((0.3, 0.2)))
+    placing = replace(config.push_to_config((0.3, 0.2)), min_start_distance=0.0)  # a goal-free random placement
+    ctx = make_push_cell(placing)
     resets = 0
     try:
         rng = np.random.default_rng(np.random.SeedSequence(config.seed, spawn_key=(len(rows),)))
-        place_start(ctx, replace(config.push_to_config((0.3, 0.2)), min_start_distance=0.0), rng)
+        place_start(ctx, placing, rng)
         for k in range(len(rows), config.goals):
             with ctx.cell.ground_truth_fence():
                 det = ctx.vision.locate_now(ctx.threshold, rng)
             if not det.found or not in_region(det.position[:2], 0.02)[0]:  # by vision: put it back
-                place_start(ctx, replace(config.push_to_config((0.3, 0.2)), min_start_distance=0.0), rng)
+                place_start(ctx, placing, rng)
                 resets += 1
                 with ctx.cell.ground_truth_fence():
                     det = ctx.vision.locate_now(ctx.threshold, rng)

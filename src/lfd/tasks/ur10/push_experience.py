@@ -68,6 +68,14 @@ class PushExperience:
         """The model after every push learned so far (the prior before any, and always without ``update``)."""
         return self.learner.model() if self.update else self.learner.prior
 
+    def save_learned(self, path: str | Path) -> Path:
+        """Write the model learned from every push (even without ``update``), with its metadata (pushes
+        learned, prior, length range), as a push-model file."""
+        from lfd.io.push_models import save_push_model
+
+        learned = self.learner.model()
+        return save_push_model(path, learned, meta=learned.extra)
+
     def record(self, cycle: CycleResult, true_start: np.ndarray, true_end: np.ndarray, *, goal: tuple[float, float],
                seed: int) -> None:
         """Write one executed push and learn from it (only if both ends were seen and it neither toppled

@@ -408,10 +408,7 @@ def push_to(config: PushToConfig, model: PushEffectModel, out_dir: str | Path, *
             video = recorder.close()
         files = write_outputs(result, out_dir, video=video)
         if experience is not None:
-            from lfd.io.push_models import save_push_model
-
-            learned = experience.model()
-            files["learned_model"] = save_push_model(Path(out_dir) / "learned_model.h5", learned, meta=learned.extra)
+            files["learned_model"] = experience.save_learned(Path(out_dir) / "learned_model.h5")
     finally:
         ctx.close()
     return result, files
