@@ -51,3 +51,15 @@ TINY_ARM_XML = """
 @pytest.fixture
 def tiny_arm_xml() -> str:
     return TINY_ARM_XML
+
+
+def pytest_xdist_auto_num_workers(config: pytest.Config) -> int:
+    """``-n auto`` (pyproject's addopts): one test process per CPU this process may use, at most 8;
+    ``PYTEST_XDIST_AUTO_NUM_WORKERS`` overrides it (``-n 0`` runs everything in one process)."""
+    if os.environ.get("PYTEST_XDIST_AUTO_NUM_WORKERS"):
+        return int(os.environ["PYTEST_XDIST_AUTO_NUM_WORKERS"])
+    try:
+        cpus = len(os.sched_getaffinity(0))
+    except AttributeError:  # not on Linux
+        cpus = os.cpu_count() or 1
+    return max(1, min(cpus, 8))

@@ -24,6 +24,9 @@ def test_every_demo_step_is_a_valid_command_line(tmp_path):
 
 @pytest.mark.slow
 def test_demo_runs_end_to_end(tmp_path):
+    """Every stage of both studies from nothing, with the stages' own commands. Its tower is the full
+    five-block build from the models those stages trained: it must stand, every block stacked, at rest and
+    released."""
     result = CliRunner().invoke(app, ["demo", "--out", str(tmp_path), "--seed", "0"])
     assert result.exit_code == 0, result.output
     metrics = json.loads((tmp_path / "metrics.json").read_text())
@@ -32,7 +35,10 @@ def test_demo_runs_end_to_end(tmp_path):
 
     video = probe_video(tmp_path / "run_pick" / "video.mp4")
     assert video.codec == "h264" and video.frames >= 25  # at least a second of the DS run
-    assert metrics["tower_blocks_stacked"] >= 1 and (tmp_path / "tower" / "tower_front.png").is_file()
+    tower = json.loads((tmp_path / "tower" / "metrics.json").read_text())
+    assert tower["full_tower"] and tower["stacked"] == 5 and tower["stood"], tower.get("failure_reason")
+    assert all(b["stacked"] and b["at_rest"] and b["released"] for b in tower["blocks"].values())
+    assert (tmp_path / "tower" / "tower_front.png").is_file()
     headline = ("pca_accuracy", "pca_reject_rate", "calibration_validation_rms_mm", "localization_max_error_mm",
                 "localization_missed_blocks", "seds_final_error", "ds_pick_final_error_mm", "ds_pick_duration_s",
                 "tower_blocks_stacked", "tower_height_cm", "tower_stood_5s", "tower_sim_s", "tower_wall_s",

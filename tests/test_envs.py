@@ -217,6 +217,7 @@ def test_planner_policy_reaches_a_goal_in_the_cell():
 
 
 @pytest.mark.slow
+@pytest.mark.xdist_group("ray")  # with the other Ray tests, in one test process (tests/test_parallel_backend.py)
 def test_env_travels_to_a_ray_worker(env):
     ray = pytest.importorskip("ray")
 

@@ -21,6 +21,8 @@ except ImportError:  # pragma: no cover - CI installs the test extra, which has 
     ray = None
 
 needs_ray = pytest.mark.skipif(ray is None, reason='ray not installed (pip install -e ".[cluster]")')
+# Under pytest-xdist every test of this module runs in the same test process: one local Ray at a time.
+pytestmark = pytest.mark.xdist_group("ray")
 
 
 # ---------------------------------------------------------------------------------------------- toy workers

@@ -150,18 +150,19 @@ def test_cli_refuses_bad_options_before_any_work(tmp_path):
     assert not any(tmp_path.iterdir())
 
 
-@pytest.mark.slow
-def test_full_five_block_tower_with_trained_models(tmp_path, monkeypatch):
-    """The README's command on a fresh data folder: models produced by the stages, then the build."""
-    from lfd.cli import app
-    from lfd.io.metrics import read_metrics
+def test_bootstrap_steps_write_the_models_build_tower_then_reads(tmp_path):
+    """With no models, build-tower runs stage commands; their outputs are the paths it reads afterwards.
+    (The stages themselves, and a full five-block tower from their models, are the demo's slow test.)"""
+    from lfd.cli.tower import bootstrap_steps, model_paths
 
-    monkeypatch.setenv("LFD_DATA", str(tmp_path / "data"))
-    res = CliRunner().invoke(app, ["build-tower", "--seed", "3", "--out", str(tmp_path / "tower")])
-    assert res.exit_code == 0, res.output
-    m = read_metrics(tmp_path / "tower")
-    assert m["full_tower"] and m["stacked"] == 5 and m["stood"]
-    assert all(b["stacked"] and b["at_rest"] and b["released"] for b in m["blocks"].values())
+    paths = model_paths(tmp_path)
+    outs = {Path(argv[argv.index("--out") + 1]) for _, argv in bootstrap_steps(tmp_path, list(paths))}
+    assert {paths["calibration"], paths["pick"], paths["place"]} <= outs
+    assert paths["pca"] in outs  # train-pca writes the recogniser's folder
+    assert bootstrap_steps(tmp_path, []) == []  # nothing missing: nothing runs
+    (only_place,) = {argv[argv.index("--out") + 1] for _, argv in bootstrap_steps(tmp_path, ["place"])
+                     if argv[0] == "train-seds"}
+    assert Path(only_place) == paths["place"]
 
 
 def test_bootstrap_steps_are_valid_stage_commands(tmp_path):

@@ -1,7 +1,6 @@
 """UR-10 inverse kinematics: closed form against the DH table, and the mink solver on random
 reachable and unreachable 6-D targets, verified by an independent FK recompute."""
 
-import time
 
 import numpy as np
 import pytest
@@ -62,12 +61,10 @@ def _random_reachable(rng: np.random.Generator, n: int) -> list[np.ndarray]:
 
 def _check_random_targets(ik: UR10IKSolver, n: int, seed: int) -> None:
     rng = np.random.default_rng(seed)
-    ok, times, iters = 0, [], []
+    ok, iters = 0, []
     for q in _random_reachable(rng, n):
         target = ur10_tcp_world(q)
-        t0 = time.perf_counter()
         res = ik.solve(target[:3, 3], target[:3, :3])
-        times.append(time.perf_counter() - t0)
         iters.append(res.iterations)
         got = ur10_tcp_world(res.q)  # independent FK recompute
         perr = np.linalg.norm(got[:3, 3] - target[:3, 3])
@@ -77,7 +74,9 @@ def _check_random_targets(ik: UR10IKSolver, n: int, seed: int) -> None:
             assert np.all(res.q >= ik.lower - 1e-9) and np.all(res.q <= ik.upper + 1e-9)
             ok += 1
     assert ok >= 0.99 * n
-    assert np.median(times) < 0.005, f"median IK time {np.median(times) * 1e3:.2f} ms"
+    # Solve time is a figure of benchmarks/foundation_benchmark.py (goal < 5 ms), not of a test: a timed
+    # assertion fails on a loaded machine. What the test can hold is the solver's work: few iterations.
+    assert np.median(iters) <= 5
 
 
 def test_ik_random_reachable_short(ik: UR10IKSolver) -> None:
