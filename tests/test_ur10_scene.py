@@ -139,3 +139,17 @@ def test_the_new_objects_join_the_cell_only_when_chosen_and_leave_the_study_scen
     cell.step(200)
     for name in ("can", "slab"):
         assert np.linalg.norm(cell.body_pose(name).position[:2] - PARKING[name]) < 1e-4
+
+
+def test_adding_the_new_objects_writes_no_mujoco_log(tmp_path, monkeypatch) -> None:
+    """MuJoCo warns about attaching bodies without a prefix; the warning must not become a MUJOCO_LOG.TXT in the
+    user's working folder, and MuJoCo's own warning handler is restored afterwards."""
+    import mujoco
+
+    from lfd.sim.ur10_scene import load_push_cell
+
+    monkeypatch.chdir(tmp_path)
+    before = mujoco.get_mju_user_warning()
+    assert "slab" in load_push_cell("slab").object_names
+    assert not (tmp_path / "MUJOCO_LOG.TXT").exists()
+    assert mujoco.get_mju_user_warning() is before

@@ -254,11 +254,18 @@ def load_push_cell(object_name: str) -> Cell:
         for name in added:  # the home keyframe: every added body at rest at its parking spot
             home += [*PARKING[name], OBJECTS[name].rest_z, 1.0, 0.0, 0.0, 0.0]
         spec.keys[0].qpos = home
-        with warnings.catch_warnings():  # no prefix: the bodies keep their names (the model is never saved)
-            warnings.simplefilter("ignore")
-            for name in added:
-                frame.attach_body(child.body(name), "", "")
-            model = spec.compile()
+        # No prefix: the bodies keep their names (the model is never saved). MuJoCo warns about that through
+        # Python and through its own handler, which would write MUJOCO_LOG.TXT into the working folder.
+        previous_handler, muted = mujoco.get_mju_user_warning(), []
+        mujoco.set_mju_user_warning(muted.append)
+        try:
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore")
+                for name in added:
+                    frame.attach_body(child.body(name), "", "")
+                model = spec.compile()
+        finally:
+            mujoco.set_mju_user_warning(previous_handler)
     except (ValueError, AttributeError) as exc:
         raise SceneError(f"cannot add the new objects of {extra} to the push cell: {exc}") from exc
     out = Cell(model, None, "ur10")
