@@ -8,10 +8,14 @@ the kinematic screen (``--no-screen``: off) and a reachability map only when giv
 from __future__ import annotations
 
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import typer
 
 from lfd.cli.app import app
+
+if TYPE_CHECKING:
+    from lfd.tasks.ur10.push_to_config import PushToConfig
 
 
 def default_model_path(object_name: str, surface: str, data: Path | None = None) -> Path:
@@ -99,7 +103,12 @@ def push_to_cmd(
     setup_workers: int | None = typer.Option(None, "--setup-workers", help="Processes for the collections "
                                              "that make a missing model [default: the CPUs, at most 4; the "
                                              "trials, and so the model, are the same for any number]."),
-    seed: int = typer.Option(0, "--seed", help="Placement, depth noise."),
+    obstacles: int = typer.Option(0, "--obstacles", help="Place this many fixed boxes (0 to 6, sides 6-14 cm, "
+                                  "4-8 cm high) on the table from --seed; the cameras find them and the plans "
+                                  "keep the object's path and the arm's push line clear of them."),
+    ignore_obstacles: bool = typer.Option(False, "--ignore-obstacles", help="With --obstacles: plan as if the "
+                                          "table were empty (the baseline; contacts are still counted)."),
+    seed: int = typer.Option(0, "--seed", help="Placement, depth noise, the obstacles' layout."),
     out: Path | None = typer.Option(None, "--out", help="Output folder [default: data/push_to/<object>_<surface>]."),
     viewer: bool = typer.Option(False, "--viewer", help="Watch it live in MuJoCo's viewer, paced to real time "
                                 "(needs a display; refused with the reason when there is none)."),
@@ -135,7 +144,8 @@ def push_to_cmd(
     config = PushToConfig(object_name, surface, (float(gx), float(gy)), tolerance=tolerance,  # type: ignore[arg-type]
                           max_pushes=max_pushes, planner=planner, seed=seed,
                           start=tuple(start) if start else None,  # type: ignore[arg-type]
-                          video=video, kinematic_screen=screen, viewer=viewer).validate()
+                          video=video, kinematic_screen=screen, viewer=viewer, obstacles=obstacles,
+                          avoid_obstacles=not ignore_obstacles).validate()
     out_dir = check_out_folder(out or default_data_dir() / "push_to" / f"{object_name}_{surface}")
     console = Console()
     t0 = time.perf_counter()
@@ -185,6 +195,8 @@ def push_to_cmd(
             first_push_s.append(time.perf_counter() - t0)
         status.update(f"push {done} of at most {most}")
 
+    for line in _obstacle_redraws(config):
+        console.print(f"[yellow]obstacle layout redrawn: {line}[/]")
     with console.status(f"pushing the {object_name} to ({gx:.3f}, {gy:.3f})") as status:
         result, files = push_to(config, model, out_dir, reachability=rmap, on_push=on_push, experience=experience)
     if setup_s or first_push_s:  # the set-up's cost beside the run's figures (not part of the result itself)
@@ -198,13 +210,31 @@ def push_to_cmd(
                   f"{result.final_err_vision_m * 100:.1f} cm by vision, {result.final_err_true_m * 100:.1f} cm true; "
                   f"map {'used' if rmap is not None else 'none'}"
                   + (f"; first push done {first_push_s[0]:.0f} s after the command started" if first_push_s else ""))
-    page = write_report(out_dir, f"lfd push-to: the {object_name} on {surface} to ({gx:.3f}, {gy:.3f})", {
+    headline = {
         "stop": result.stop_reason, "reached (by ground truth)": result.reached_true, "pushes": result.pushes,
         "direct-line count": result.direct_line,
         "final error by vision [cm]": round(result.final_err_vision_m * 100, 2),
         "final error, true [cm]": round(result.final_err_true_m * 100, 2), "model": result.model,
-        "planner": result.planner}, command=command_line_of(ctx))
+        "planner": result.planner}
+    if obstacles:
+        headline |= {"obstacles (placed / sensed near the region)": f"{obstacles} / {len(result.obstacles_sensed)}",
+                     "planner avoids them": result.avoid_obstacles,
+                     "shortest obstacle-free path count": result.free_path_count,
+                     "object-obstacle contact steps (true)": result.object_obstacle_contact_steps,
+                     "arm-obstacle contact steps (true)": result.arm_obstacle_contact_steps}
+    page = write_report(out_dir, f"lfd push-to: the {object_name} on {surface} to ({gx:.3f}, {gy:.3f})", headline,
+                        command=command_line_of(ctx))
     print_wrote([*files.values(), page], console=console)
+
+
+def _obstacle_redraws(config: PushToConfig) -> list[str]:
+    """The redraws of ``config``'s obstacle layout (the same draw ``push_to`` makes from the seed)."""
+    from lfd.tasks.ur10.push_obstacles import layout_for
+
+    if config.obstacles <= 0:
+        return []
+    return list(layout_for(config.seed, config.obstacles, config.object, config.goal, config.start,
+                           clearance=config.obstacle_clearance).redraws)
 
 
 @app.command("reachability")

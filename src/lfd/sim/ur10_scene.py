@@ -7,7 +7,9 @@ World frame: origin at the centre of the table top, z up, table top at z = 0. Th
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 import numpy.typing as npt
@@ -226,10 +228,11 @@ PARKING = {"ball": (0.82, -0.55), "duck": (-0.82, -0.55), "brick": (-0.82, 0.6),
 NEW_OBJECTS_FILE = "ur10/new_objects.xml"
 
 
-def load_push_cell(object_name: str) -> Cell:
+def load_push_cell(object_name: str, obstacles: Sequence[Any] = ()) -> Cell:
     """The push cell for ``object_name``: the study's scene as it is for the study's objects; for a new one,
     the same scene with the new objects (:data:`NEW_OBJECTS_FILE`) added at their parking spots, so that the
-    study's scene and the results made in it do not change.
+    study's scene and the results made in it do not change. ``obstacles``: fixed boxes
+    (:class:`lfd.sim.obstacles.ObstacleBox`) added to the table (none: the scene as it is).
 
     Raises:
         InvalidInputError: an unknown object. SceneError: the new objects' file is missing or does not fit.
@@ -240,27 +243,33 @@ def load_push_cell(object_name: str) -> Cell:
 
     from lfd.errors import SceneError
     from lfd.paths import assets_dir
+    from lfd.sim.obstacles import add_obstacle_geoms
 
     get_object(object_name)
     cell = Cell.load("ur10")
-    if object_name in STUDY_OBJECTS:
+    if object_name in STUDY_OBJECTS and not obstacles:
         return cell
     extra = assets_dir() / NEW_OBJECTS_FILE
     try:
-        spec, child = cell.spec(), mujoco.MjSpec.from_file(str(extra))
-        home = [float(v) for v in cell.model.key_qpos[0]]
-        frame = spec.worldbody.add_frame()
-        added = [name for name in OBJECTS if name not in STUDY_OBJECTS]
-        for name in added:  # the home keyframe: every added body at rest at its parking spot
-            home += [*PARKING[name], OBJECTS[name].rest_z, 1.0, 0.0, 0.0, 0.0]
-        spec.keys[0].qpos = home
-        with warnings.catch_warnings():  # no prefix: the bodies keep their names (the model is never saved)
+        spec = cell.spec()
+        if object_name not in STUDY_OBJECTS:
+            child = mujoco.MjSpec.from_file(str(extra))
+            home = [float(v) for v in cell.model.key_qpos[0]]
+            frame = spec.worldbody.add_frame()
+            added = [name for name in OBJECTS if name not in STUDY_OBJECTS]
+            for name in added:  # the home keyframe: every added body at rest at its parking spot
+                home += [*PARKING[name], OBJECTS[name].rest_z, 1.0, 0.0, 0.0, 0.0]
+            spec.keys[0].qpos = home
+            with warnings.catch_warnings():  # no prefix: the bodies keep their names (the model is never saved)
+                warnings.simplefilter("ignore")
+                for name in added:
+                    frame.attach_body(child.body(name), "", "")
+        add_obstacle_geoms(spec, obstacles)
+        with warnings.catch_warnings():
             warnings.simplefilter("ignore")
-            for name in added:
-                frame.attach_body(child.body(name), "", "")
             model = spec.compile()
     except (ValueError, AttributeError) as exc:
-        raise SceneError(f"cannot add the new objects of {extra} to the push cell: {exc}") from exc
+        raise SceneError(f"cannot add the new objects of {extra} or the obstacles to the push cell: {exc}") from exc
     out = Cell(model, None, "ur10")
     out.path = cell.path  # Cell.spec() (the IK's kinematic model) reads the study's file: the arm is the same
     return out

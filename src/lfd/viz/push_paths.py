@@ -20,9 +20,29 @@ def _table(ax: Any) -> None:
     ax.set_ylabel("y [m, world]")
 
 
+def _obstacles(ax: Any, result: Any) -> list[np.ndarray]:
+    """The true boxes (filled grey) and the footprints the cameras sensed (dashed outlines); their corners."""
+    from matplotlib.patches import Polygon
+
+    from lfd.plan.obstacle_clearance import Footprint
+
+    corners = []
+    for i, b in enumerate(getattr(result, "obstacles_true", [])):
+        c = Footprint(tuple(b["centre"]), tuple(b["half"]), b["yaw"]).corners()
+        ax.add_patch(Polygon(c, closed=True, color="0.45", alpha=0.6, label="obstacle (true)" if i == 0 else None))
+        corners.append(c)
+    for i, f in enumerate(getattr(result, "obstacles_sensed", [])):
+        c = Footprint(tuple(f["centre"]), tuple(f["half"]), f["yaw"]).corners()
+        ax.add_patch(Polygon(c, closed=True, fill=False, ls="--", lw=1.0, color="tab:purple",
+                             label=("obstacle (sensed)" if getattr(result, "avoid_obstacles", True)
+                                    else "obstacle (sensed, ignored)") if i == 0 else None))
+    return corners
+
+
 def plot_push_paths(result: Any, path: str | Path) -> Path:
     """PNG of one ``push-to`` run (a :class:`~lfd.tasks.ur10.push_to.PushToResult`): every plan made (thin,
-    the first bold), the executed pushes (vision rest positions), the vision track and the true path."""
+    the first bold), the executed pushes (vision rest positions), the vision track and the true path, and the
+    obstacles (true boxes filled, the sensed footprints dashed) when there are any."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -31,6 +51,7 @@ def plot_push_paths(result: Any, path: str | Path) -> Path:
 
     fig, ax = plt.subplots(figsize=(6.5, 6.5))
     _table(ax)
+    boxes = _obstacles(ax, result)
     for i, p in enumerate(result.planned_paths):
         a = np.asarray(p)
         ax.plot(a[:, 0], a[:, 1], "o--", ms=3, lw=2.0 if i == 0 else 0.8, color="tab:blue",
@@ -46,14 +67,17 @@ def plot_push_paths(result: Any, path: str | Path) -> Path:
     g = result.goal
     ax.add_patch(Circle((g[0], g[1]), result.tolerance, fill=False, color="tab:green", lw=1.5))
     ax.plot([g[0]], [g[1]], "*", ms=12, color="tab:green", label="goal")
-    pts = np.vstack([ex, np.asarray([g], dtype=float), *[np.asarray(p, dtype=float) for p in result.planned_paths]])
+    pts = np.vstack([ex, np.asarray([g], dtype=float), *[np.asarray(p, dtype=float) for p in result.planned_paths],
+                     *boxes])
     lo, hi = pts.min(axis=0) - 0.1, pts.max(axis=0) + 0.1
     ax.set_xlim(lo[0], hi[0])
     ax.set_ylim(lo[1], hi[1])
     ax.set_title(f"{result.object} on {result.surface}, {result.planner} planner ({result.model}): "
                  f"{result.pushes} pushes (direct {result.direct_line}, first plan {result.first_plan_pushes}),\n"
                  f"final error {result.final_err_true_m * 100:.1f} cm (true), "
-                 f"{result.final_err_vision_m * 100:.1f} cm (vision)", fontsize=9)
+                 f"{result.final_err_vision_m * 100:.1f} cm (vision)"
+                 + (f"; obstacle contacts: object {result.object_obstacle_contact_steps}, arm "
+                    f"{result.arm_obstacle_contact_steps} steps" if boxes else ""), fontsize=9)
     ax.legend(fontsize=7, loc="best")
     out = Path(path)
     out.parent.mkdir(parents=True, exist_ok=True)

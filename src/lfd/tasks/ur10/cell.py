@@ -43,6 +43,7 @@ class PushCellConfig:
         depth_noise_m: depth noise std of every depth image.
         drift_mm, drift_deg: the believed camera poses are off the true ones by up to this much.
         image_width, image_height: the colour images recorded from :data:`IMAGE_CAMERAS`.
+        obstacles: fixed boxes on the table (:class:`lfd.sim.obstacles.ObstacleBox`; none: the study's scene).
     """
 
     object: str
@@ -57,6 +58,7 @@ class PushCellConfig:
     drift_deg: float = 0.0
     image_width: int = 160
     image_height: int = 120
+    obstacles: tuple[Any, ...] = ()
 
     def validate(self) -> PushCellConfig:
         check_choice(self.object, OBJECT_NAMES, "object")
@@ -84,7 +86,7 @@ class PushCell:
 
         self.config = config
         self.scene = ur10_scene
-        self.cell = ur10_scene.load_push_cell(config.object)
+        self.cell = ur10_scene.load_push_cell(config.object, config.obstacles)
         ur10_scene.set_table_surface(self.cell, config.surface)
         ur10_scene.park_objects(self.cell, keep=config.object)
         self._parked = {o: (self.cell.body_pose(o).position.copy(), self.cell.body_pose(o).quat.copy())

@@ -46,6 +46,15 @@ from lfd.tasks.ur10.cell import PushCell, PushCellConfig
 from lfd.tasks.ur10.cycle import CycleResult, CycleSettings, plan_cycle_push, run_cycle
 from lfd.tasks.ur10.feasibility import planner_feasibility, with_margin
 from lfd.tasks.ur10.push_experience import PushExperience
+from lfd.tasks.ur10.push_obstacles import (
+    ContactCounter,
+    clearance_settings,
+    free_path_count,
+    free_path_length,
+    layout_for,
+    obstacle_feasibility_for,
+    sense_obstacles,
+)
 from lfd.tasks.ur10.push_to_config import PushToConfig, planner_config
 from lfd.tasks.ur10.replanning import (
     direct_line_count,
@@ -111,6 +120,16 @@ class PushToResult:
     planned_paths: list[list[list[float]]] = field(default_factory=list)
     track: list[list[float]] = field(default_factory=list)
     true_path: list[list[float]] = field(default_factory=list)
+    # obstacles (none without --obstacles): sensed footprints (what the planner knew), the true boxes and the
+    # contacts with them (ground truth, for scoring), the shortest obstacle-free path by the true boxes
+    avoid_obstacles: bool = True
+    obstacles_sensed: list[dict[str, Any]] = field(default_factory=list)
+    obstacles_true: list[dict[str, Any]] = field(default_factory=list)
+    obstacle_layout_redraws: list[str] = field(default_factory=list)
+    object_obstacle_contact_steps: int = 0
+    arm_obstacle_contact_steps: int = 0
+    free_path_m: float = float("nan")
+    free_path_count: int = 0
 
     def metrics(self) -> dict[str, Any]:
         d = asdict(self)
@@ -158,6 +177,14 @@ class _PushToLoop:
         self.planning_s = 0.0
         self.history: list[tuple[np.ndarray, tuple[float, float]]] = []  # (start xy by vision, key) per push
         self.t_offset = 0.0
+        self.footprints: tuple[Any, ...] = ()  # the obstacles sensed before the first plan
+        self.clearance = clearance_settings(ctx, config.obstacle_clearance, config.obstacle_spread_k)
+
+    def avoiding(self, base: Feasibility) -> Feasibility:
+        """``base`` with the sensed obstacles kept clear (``base`` itself without obstacles or when ignoring them)."""
+        if not self.footprints or not self.config.avoid_obstacles:
+            return base
+        return obstacle_feasibility_for(base, self.plan_model, self.footprints, self.clearance)
 
     def replan(self, xy: np.ndarray, exclude: list[tuple[float, float]] | None = None) -> PushPlanResult:
         """A plan whose intermediate positions keep ``region_margin`` inside the region; without the
@@ -165,11 +192,12 @@ class _PushToLoop:
         c, ex = self.config, exclude or []
         if c.region_margin > 0 or c.arm_margin > 0:
             p = plan_pushes(c.planner, self.plan_model, xy, self.goal, config=self.pcfg, exclude_first=ex,
-                            feasible=with_margin(self.feas, xy, c.region_margin, arm_margin=c.arm_margin))
+                            feasible=self.avoiding(with_margin(self.feas, xy, c.region_margin,
+                                                               arm_margin=c.arm_margin)))
             if p.success:
                 return p
-        return plan_pushes(c.planner, self.plan_model, xy, self.goal, config=self.pcfg, feasible=self.feas,
-                           exclude_first=ex)
+        return plan_pushes(c.planner, self.plan_model, xy, self.goal, config=self.pcfg,
+                           feasible=self.avoiding(self.feas), exclude_first=ex)
 
     def first_plan(self, det: Any) -> tuple[PushPlanResult, np.ndarray]:
         """The plan from the first observation ``det`` and the true start (3,) [m, world] for scoring;
@@ -182,10 +210,20 @@ class _PushToLoop:
         with ctx.cell.scoring():
             true0 = ctx.true_centre()[0]
         t = time.perf_counter()
+        if c.obstacles > 0:  # told how many were placed, never where: the cameras find them
+            from lfd.plan.obstacle_clearance import goal_clearance_reason
+
+            self.footprints = sense_obstacles(ctx, det, self.rng)
+            why = goal_clearance_reason(goal, self.footprints, self.clearance.object_band) \
+                if c.avoid_obstacles else ""
+            if why:
+                raise UnreachableError(f"goal ({goal[0]:.3f}, {goal[1]:.3f}) refused before moving: {why}")
         plan = self.replan(det.position.copy()[:2])
         self.planning_s += time.perf_counter() - t
         if not plan.success:
-            raise UnreachableError(f"goal ({goal[0]:.3f}, {goal[1]:.3f}) refused before moving: {plan.reason} "
+            around = f" (no obstacle-free path around the {len(self.footprints)} obstacles sensed)" \
+                if self.footprints and c.avoid_obstacles else ""
+            raise UnreachableError(f"goal ({goal[0]:.3f}, {goal[1]:.3f}) refused before moving: {plan.reason}{around} "
                                    f"with the {self.model.name} model and the {c.planner} planner")
         self.true_path.append(true0[:2].tolist())
         self.track.append([0.0, *det.position[:2].tolist()])
@@ -241,9 +279,13 @@ class _PushToLoop:
         """Outside the region, or no executable plan: the best executable push toward the goal."""
         att.push_back = True
         det = att.det
+        clear = self.avoiding(lambda s, th, d: np.ones(len(np.atleast_2d(s)), dtype=bool))
         for cand, th_b, d_b in push_back_candidates(self.ctx, self.plan_model, det, self.goal, self.pcfg,
                                                     self.settings, self.config.push_back_tries, att.rejected,
                                                     self.config.arm_margin):
+            if not clear(det.position[None, :2], np.array([th_b]), np.array([d_b]))[0]:
+                att.rejected.append("obstacle")
+                continue
             att.start_det = att.det
             c = run_cycle(self.ctx, att.det, th_b, d_b, self.rng, settings=self.settings, plan=cand,
                           observer=self.observer)
@@ -294,7 +336,8 @@ def run_push_to(ctx: PushCell, model: PushEffectModel, config: PushToConfig, rng
     ``on_push(done, max)`` after every push; ``experience``: record every executed push there and plan with
     the model learned from it (``model`` is then unused: the experience's prior takes its place)."""
     wall0 = time.perf_counter()
-    loop = _PushToLoop(ctx, model, config, rng, feasible, observer, experience)
+    counter = ContactCounter(ctx, ctx.config.obstacles, observer)  # ground truth, for scoring only
+    loop = _PushToLoop(ctx, model, config, rng, feasible, counter, experience)
     goal, cell = loop.goal, ctx.cell
     with cell.ground_truth_fence():
         det = ctx.vision.locate_now(ctx.threshold, rng)
@@ -330,13 +373,17 @@ def run_push_to(ctx: PushCell, model: PushEffectModel, config: PushToConfig, rng
             det = end
         with cell.scoring():
             true1 = ctx.true_centre()[0]
+            boxes = [b.footprint() for b in ctx.config.obstacles]
+            free_m = free_path_length(true0[:2], goal, boxes, loop.clearance.object_band) if boxes else float("nan")
     err_vis = float(np.linalg.norm(det.position[:2] - goal)) if det.found else float("nan")
     err_true = float(np.linalg.norm(true1[:2] - goal))
     return PushToResult(config.object, config.surface, config.planner, loop.model.name, goal.tolist(),
                         start_vis.tolist(), true0.tolist(), config.tolerance, len(loop.steps), direct, first_count,
                         travel, err_vis, err_true, bool(err_vis <= config.tolerance),
                         bool(err_true <= config.tolerance), stop, time.perf_counter() - wall0, loop.planning_s,
-                        loop.steps, loop.planned, loop.track, loop.true_path)
+                        loop.steps, loop.planned, loop.track, loop.true_path, config.avoid_obstacles,
+                        [f.as_dict() for f in loop.footprints], [b.as_dict() for b in ctx.config.obstacles], [],
+                        counter.object_steps, counter.arm_steps, free_m, free_path_count(free_m, travel))
 
 
 def place_start(ctx: PushCell, config: PushToConfig, rng: np.random.Generator) -> None:
@@ -346,9 +393,12 @@ def place_start(ctx: PushCell, config: PushToConfig, rng: np.random.Generator) -
     if config.start is not None:
         xy = np.asarray(config.start, dtype=float)
     else:
-        for _ in range(1000):
+        from lfd.sim.obstacles import layout_room_reason
+
+        for _ in range(1000):  # set-up: the placement keeps clear of the boxes it placed
             xy = ur10_scene.random_object_position(rng, config.object)[:2]
-            if np.linalg.norm(xy - np.asarray(config.goal)) >= config.min_start_distance:
+            if np.linalg.norm(xy - np.asarray(config.goal)) >= config.min_start_distance and not \
+                    layout_room_reason(ctx.config.obstacles, obj.radius, [xy, config.goal]):
                 break
     yaw = float(rng.uniform(-np.pi, np.pi)) if config.start_yaw is None else float(config.start_yaw)
     quat = np.array([np.cos(yaw / 2), 0.0, 0.0, np.sin(yaw / 2)])
@@ -356,10 +406,12 @@ def place_start(ctx: PushCell, config: PushToConfig, rng: np.random.Generator) -
     ctx.settle(0.3)
 
 
-def make_push_cell(config: PushToConfig) -> PushCell:
-    """The push cell for ``config`` (its object and surface, its depth noise)."""
+def make_push_cell(config: PushToConfig, layout: Any | None = None) -> PushCell:
+    """The push cell for ``config`` (its object and surface, its depth noise) with the obstacles of ``layout``
+    (an :class:`~lfd.sim.obstacles.ObstacleLayout`; none: the study's scene)."""
+    boxes = tuple(layout.boxes) if layout is not None else ()
     return PushCell(PushCellConfig(config.object, config.surface, seed=config.seed,
-                                   depth_noise_m=config.depth_noise_m))
+                                   depth_noise_m=config.depth_noise_m, obstacles=boxes))
 
 
 def write_outputs(result: PushToResult, out_dir: str | Path, *, video: Path | None = None) -> dict[str, Path]:
@@ -378,13 +430,18 @@ def write_outputs(result: PushToResult, out_dir: str | Path, *, video: Path | No
 
 def push_to(config: PushToConfig, model: PushEffectModel, out_dir: str | Path, *,
             reachability: Any | None = None, on_push: Callable[[int, int], None] | None = None,
-            experience: PushExperience | None = None) -> tuple[PushToResult, dict[str, Path]]:
+            experience: PushExperience | None = None, layout: Any | None = None
+            ) -> tuple[PushToResult, dict[str, Path]]:
     """Set up the cell, place the object, run the closed loop, write the outputs (see the module doc); with
     ``experience``, every push is recorded and learned from, and the learned model is written as
-    ``learned_model.h5``."""
+    ``learned_model.h5``. ``layout``: the obstacles (default: ``config.obstacles`` boxes drawn from the seed,
+    :func:`~lfd.tasks.ur10.push_obstacles.layout_for`)."""
     config.validate()
     rng = np.random.default_rng(config.seed)
-    ctx = make_push_cell(config)
+    if layout is None and config.obstacles > 0:
+        layout = layout_for(config.seed, config.obstacles, config.object, config.goal, config.start,
+                            clearance=config.obstacle_clearance)
+    ctx = make_push_cell(config, layout)
     try:
         place_start(ctx, config, rng)
         recorder = None
@@ -400,6 +457,8 @@ def push_to(config: PushToConfig, model: PushEffectModel, out_dir: str | Path, *
         live = LiveViewer(ctx.cell) if config.viewer else None
         result = run_push_to(ctx, model, config, rng, feasible=planner_feasibility(ctx, config, reachability),
                              observer=chain(recorder, live), on_push=on_push, experience=experience)
+        if layout is not None:
+            result.obstacle_layout_redraws = list(layout.redraws)
         if live is not None:
             live.close()
         video = None

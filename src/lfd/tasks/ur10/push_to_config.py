@@ -41,6 +41,11 @@ class PushToConfig:
             (:func:`kinematic_feasibility`); off: only the pushable region (and a map) bound them.
         adapt_model: plan with the model corrected by the residuals of this run's own executed pushes
             (:class:`~lfd.learn.push_adaptation.CorrectedPushModel`); off: the trained model as it is.
+        obstacles: fixed boxes placed on the table from ``seed`` (:mod:`lfd.sim.obstacles`); the loop then
+            senses obstacles with the cameras before planning (never told where they are).
+        avoid_obstacles: plan around the sensed obstacles (off: the baseline that ignores them).
+        obstacle_clearance: the free band [m] kept between the obstacles and the object (beyond its radius)
+            and the tool; obstacle_spread_k: the band grows by this many predictive standard deviations.
     """
 
     object: str
@@ -68,6 +73,10 @@ class PushToConfig:
     depth_noise_m: float = 0.002
     video: bool = False
     viewer: bool = False
+    obstacles: int = 0
+    avoid_obstacles: bool = True
+    obstacle_clearance: float = 0.02
+    obstacle_spread_k: float = 2.0
 
     def validate(self) -> PushToConfig:
         if self.viewer:
@@ -103,6 +112,13 @@ class PushToConfig:
             raise InvalidInputError(f"start {self.start}: expected two finite numbers X Y [m] inside the pushable "
                                     f"region (within {ur10_scene.PUSHABLE_RADIUS} m of the table centre, at least "
                                     f"{ur10_scene.MIN_ARM_DISTANCE} m from the arm's axis)")
+        from lfd.sim.obstacles import MAX_OBSTACLES
+
+        if not 0 <= self.obstacles <= MAX_OBSTACLES:
+            raise InvalidInputError(f"obstacles: expected an integer 0 to {MAX_OBSTACLES}, got {self.obstacles}")
+        if not (0.0 <= self.obstacle_clearance <= 0.1 and 0.0 <= self.obstacle_spread_k <= 5.0):
+            raise InvalidInputError(f"obstacle_clearance must be in [0, 0.1] m and obstacle_spread_k in [0, 5], got "
+                                    f"{self.obstacle_clearance}, {self.obstacle_spread_k}")
         if self.distances is not None and not all(MIN_PUSH_DISTANCE <= d <= 0.2 for d in self.distances):
             raise InvalidInputError(f"distances must be in [{MIN_PUSH_DISTANCE}, 0.2] m, got {self.distances}")
         return self
