@@ -35,6 +35,9 @@ DECISION_MODULES = (
     "tasks/ur10/push_to.py",
     "tasks/ur10/push_to_config.py",
     "tasks/ur10/push_geometry.py",
+    "tasks/ur10/push_obstacles.py",
+    "perception/obstacles.py",
+    "plan/obstacle_clearance.py",
     "envs/policies.py",
     "envs/ur10_push.py",
 )

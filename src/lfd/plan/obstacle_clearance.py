@@ -12,7 +12,8 @@ An obstacle is a :class:`Footprint`: an oriented rectangle on the table [m, worl
   A start already closer than that (a push landed near an obstacle) may only be left by a push that gets no
   closer than the start already is;
 - the tool's line, from the pre-push pose ``approach_offset`` behind the object to ``distance`` past its
-  centre, keeps ``tool_radius + clearance`` from every footprint (the tool descends vertically at the
+  centre, extended back by ``tool_behind`` (the gripper's body behind the tool point, low enough to hit an
+  obstacle), keeps ``tool_radius + tool_clearance`` from every footprint (the tool descends vertically at the
   pre-push pose and retreats straight up, so this line is all of its path near the table).
 
 :func:`goal_clearance_reason` names why a goal is refused: inside an obstacle or too close to one for the
@@ -94,17 +95,21 @@ class ClearanceSettings:
 
     Attributes:
         object_radius: the object's footprint radius.
-        clearance: the free band beyond the object's (and the tool's) own extent.
+        clearance: the free band beyond the object's own extent.
         spread_k: the band grows by this many predictive standard deviations of the push's end.
-        tool_radius: half the width of the tool's finger pads seen from above.
+        tool_radius: half the width of the gripper seen from above, across the push.
         approach_offset: the pre-push pose's distance behind the object's centre.
+        tool_behind: how far the gripper's body reaches behind the tool point, below the obstacles' tops.
+        tool_clearance: the free band beyond the gripper's extent (its path is commanded, not predicted).
     """
 
     object_radius: float
     clearance: float = 0.02
-    spread_k: float = 2.0
-    tool_radius: float = 0.03
+    spread_k: float = 1.0
+    tool_radius: float = 0.045
     approach_offset: float = 0.10
+    tool_behind: float = 0.06
+    tool_clearance: float = 0.01
 
     @property
     def object_band(self) -> float:
@@ -133,19 +138,21 @@ def obstacle_feasibility(base: Feasibility, model: PushEffectModel, footprints: 
         s = np.atleast_2d(np.asarray(start_xy, dtype=float))[:, :2]
         th = np.broadcast_to(np.asarray(theta, dtype=float), (len(s),))
         d = np.broadcast_to(np.asarray(distance, dtype=float), (len(s),))
-        ok = np.asarray(base(s, th, d), dtype=bool).copy()
-        if not ok.any():
-            return ok
-        idx = np.flatnonzero(ok)
-        si, ti, di = s[idx], th[idx], d[idx]
-        u = np.column_stack([np.cos(ti), np.sin(ti)])
-        tool = segment_clearance(si - st.approach_offset * u, si + di[:, None] * u, fps) >= st.tool_radius \
-            + st.clearance
-        end = np.asarray(model.predict(si, ti, di if model.uses_distance else None), dtype=float).reshape(-1, 2)
-        need = st.object_band + st.spread_k * push_spread(model, si, ti, di)
-        here = footprint_distance(si, fps)
-        band = segment_clearance(si, end, fps) >= np.minimum(need, here - 1e-3)
-        ok[idx] = tool & band
+        if len(s) == 0:
+            return np.zeros(0, dtype=bool)
+        # the obstacles first: cheaper than most bases (the kinematic screen), which then see fewer pushes
+        u = np.column_stack([np.cos(th), np.sin(th)])
+        back = st.approach_offset + st.tool_behind
+        ok = segment_clearance(s - back * u, s + d[:, None] * u, fps) >= st.tool_radius + st.tool_clearance
+        if ok.any():
+            idx = np.flatnonzero(ok)
+            si, ti, di = s[idx], th[idx], d[idx]
+            end = np.asarray(model.predict(si, ti, di if model.uses_distance else None), dtype=float).reshape(-1, 2)
+            need = st.object_band + st.spread_k * push_spread(model, si, ti, di)
+            here = footprint_distance(si, fps)
+            ok[idx] = segment_clearance(si, end, fps) >= np.minimum(need, here - 1e-3)
+        if ok.any():
+            ok[ok] = np.asarray(base(s[ok], th[ok], d[ok]), dtype=bool)
         return ok
     return feasible
 

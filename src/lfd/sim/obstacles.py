@@ -110,8 +110,10 @@ def draw_boxes(rng: np.random.Generator, n: int,
             continue
         boxes.append(box)
     if len(boxes) < n:
-        raise InvalidInputError(f"cannot place {n} obstacles at least {MIN_GAP} m apart; expected at most "
-                                f"{MAX_OBSTACLES}")
+        on = "" if through is None else ", the first on the line between the start and the goal"
+        raise InvalidInputError(f"cannot place {n} obstacles at least {MIN_GAP} m apart with centres at least "
+                                f"{MIN_ARM_CENTRE} m from the arm's axis{on}; expected at most {MAX_OBSTACLES} "
+                                "obstacles and a line that keeps off the arm")
     return tuple(boxes)
 
 
@@ -128,7 +130,7 @@ def layout_room_reason(boxes: Sequence[ObstacleBox], object_radius: float, point
     """Why ``boxes`` leave the object no room (``""`` if they do): one of ``points`` (its start, its goal;
     (2,) [m, world]) nearer than ``object_radius + clearance`` [m] to a box, or not joined to the others by
     table where the object's centre keeps that band from every box and stays in the pushable region."""
-    from lfd.sim.ur10_scene import in_pushable_region
+    from lfd.sim.ur10_scene import ARM_AXIS_XY, MIN_ARM_DISTANCE, PUSHABLE_RADIUS, TABLE_CENTRE
 
     fps = [b.footprint() for b in boxes]
     band = object_radius + clearance
@@ -145,7 +147,8 @@ def layout_room_reason(boxes: Sequence[ObstacleBox], object_radius: float, point
     xx, yy = np.meshgrid(g, g, indexing="ij")
     grid = np.column_stack([xx.ravel(), yy.ravel()])
     free = footprint_distance(grid, fps) >= band
-    free &= np.array([in_pushable_region(q) for q in grid])
+    free &= (np.linalg.norm(grid - TABLE_CENTRE, axis=1) <= PUSHABLE_RADIUS) & \
+        (np.linalg.norm(grid - ARM_AXIS_XY, axis=1) >= MIN_ARM_DISTANCE)
     labels, _ = label(free.reshape(xx.shape))
 
     def label_of(p: np.ndarray) -> int:

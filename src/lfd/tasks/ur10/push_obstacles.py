@@ -63,7 +63,9 @@ def sense_obstacles(ctx: Any, det: Any, rng: np.random.Generator) -> tuple[Footp
 
 
 def clearance_settings(ctx: Any, clearance: float, spread_k: float) -> ClearanceSettings:
-    """The clearance of the cell's object and tool (:class:`~lfd.plan.obstacle_clearance.ClearanceSettings`)."""
+    """The clearance of the cell's object and tool (:class:`~lfd.plan.obstacle_clearance.ClearanceSettings`):
+    the gripper is 8.6 cm wide across the push (its front cylinder, 4.5 cm each side with the pads), and at the
+    study's 45 deg tool pitch its front reaches about 6 cm behind the tool point at 5-8 cm above the table."""
     return ClearanceSettings(object_radius=float(ctx.catalogue.radius), clearance=clearance, spread_k=spread_k,
                              approach_offset=float(PushCommand.approach_offset))
 

@@ -76,7 +76,7 @@ class PushToConfig:
     obstacles: int = 0
     avoid_obstacles: bool = True
     obstacle_clearance: float = 0.02
-    obstacle_spread_k: float = 2.0
+    obstacle_spread_k: float = 1.0
 
     def validate(self) -> PushToConfig:
         if self.viewer:
