@@ -44,6 +44,7 @@ nav:
       - Push-effect models: ur10/push-models.md
       - Push floor and held-out scoring: ur10/push-floor.md
       - Push planning (push-to): ur10/push-planning.md
+      - Obstacles (minigolf): ur10/obstacles.md
       - Learning by doing: ur10/push-learning.md
       - Gymnasium environment: ur10/env.md
   - Learning:

@@ -119,3 +119,15 @@ def test_a_goal_inside_an_obstacle_is_refused_before_anything_moves(duck_cell):
         run_push_to(ctx, MeanTravelBaseline(0.1), config, np.random.default_rng(0))
     np.testing.assert_allclose(ctx.arm.q, q0, atol=1e-9)
     np.testing.assert_allclose(ctx.true_centre()[0], p0, atol=1e-9)
+
+
+def test_bad_obstacle_counts_are_refused_by_the_commands():
+    from typer.testing import CliRunner
+
+    from lfd.cli import app
+
+    res = CliRunner().invoke(app, ["push-to", "0.3", "-0.3", "--object", "ball", "--surface", "wood", "--obstacles",
+                                   "7"])
+    assert res.exit_code == 2 and "obstacles: expected an integer 0 to 6, got 7" in res.output
+    res = CliRunner().invoke(app, ["scene", "katana", "--obstacles", "2"])
+    assert res.exit_code == 2 and "expected cell ur10" in res.output

@@ -229,6 +229,28 @@ def learn_by_doing(d: dict) -> str:
     return _table(head, rows)
 
 
+def push_obstacles(d: dict) -> str:
+    rows = []
+    for key, r in d.items():
+        obj, cond, split = key.split("/")
+        if split == "all":
+            continue
+        lo, hi = r["wilson95"]
+        rows.append([obj, "avoids them" if cond == "avoid" else "ignores them (baseline)", split,
+                     f"{r['runs']} ({_pairs(r['pairs'])})", str(r["refused"]),
+                     f"{r['reached_true']} ({r['reached_share'] * 100:.0f} %)", f"{lo * 100:.0f}-{hi * 100:.0f} %",
+                     f"{_f(r['mean_pushes_per_free_path_count'])} / {_f(r['mean_pushes_per_free_path_count_reached'])}",
+                     str(r["runs_with_object_contact"]), str(r["runs_with_arm_contact"])])
+    return _table(["object", "planner", "pairs", "runs (pair seeds)", "refused", "within 3 cm (true)",
+                   "95 % interval", "pushes / free-path count (all / reached)", "runs with object-obstacle contact",
+                   "runs with arm-obstacle contact"], rows)
+
+
+def _pairs(seeds: list[int]) -> str:
+    s = sorted(seeds)
+    return f"{s[0]}-{s[-1]}" if s and s == list(range(s[0], s[-1] + 1)) else ", ".join(map(str, s))
+
+
 TABLES: dict[str, tuple[str, Callable[[Any], str]]] = {
     "lasa-summary": ("lasa", lasa_summary),
     "lasa-shapes": ("lasa", lasa_shapes),
@@ -242,6 +264,7 @@ TABLES: dict[str, tuple[str, Callable[[Any], str]]] = {
     "push-floor": ("push_floor", push_floor),
     "push-heldout": ("push_heldout", push_heldout),
     "learn-by-doing-slab": ("learn_by_doing_slab_wood", learn_by_doing),
+    "push-obstacles": ("push_obstacles", push_obstacles),
 }
 
 

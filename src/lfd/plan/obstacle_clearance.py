@@ -106,10 +106,10 @@ class ClearanceSettings:
     object_radius: float
     clearance: float = 0.02
     spread_k: float = 1.0
-    tool_radius: float = 0.045
+    tool_radius: float = 0.06
     approach_offset: float = 0.10
     tool_behind: float = 0.06
-    tool_clearance: float = 0.01
+    tool_clearance: float = 0.015
 
     @property
     def object_band(self) -> float:

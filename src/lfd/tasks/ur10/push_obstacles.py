@@ -64,8 +64,9 @@ def sense_obstacles(ctx: Any, det: Any, rng: np.random.Generator) -> tuple[Footp
 
 def clearance_settings(ctx: Any, clearance: float, spread_k: float) -> ClearanceSettings:
     """The clearance of the cell's object and tool (:class:`~lfd.plan.obstacle_clearance.ClearanceSettings`):
-    the gripper is 8.6 cm wide across the push (its front cylinder, 4.5 cm each side with the pads), and at the
-    study's 45 deg tool pitch its front reaches about 6 cm behind the tool point at 5-8 cm above the table."""
+    the gripper is 8.6-8.8 cm wide across the push (its front cylinder and housing), its housing's corners reach
+    about 6 cm to the side of the push line at 6-8 cm above the table (the study's 45 deg tool pitch; touched
+    in a run with 4.5 cm), and its front reaches about 6 cm behind the tool point."""
     return ClearanceSettings(object_radius=float(ctx.catalogue.radius), clearance=clearance, spread_k=spread_k,
                              approach_offset=float(PushCommand.approach_offset))
 

@@ -71,6 +71,8 @@ STOP_MAX_PUSHES = "max_pushes"
 STOP_NO_PUSH = "no_executable_push"
 STOP_OBJECT_LOST = "object_lost"
 STOP_REASONS = (STOP_REACHED, STOP_MAX_PUSHES, STOP_NO_PUSH, STOP_OBJECT_LOST)
+#: a planned push refused from where the object is because it would sweep it or the arm into a sensed obstacle
+SKIP_OBSTACLE = "obstacle"
 
 
 @dataclass(frozen=True)
@@ -186,6 +188,12 @@ class _PushToLoop:
             return base
         return obstacle_feasibility_for(base, self.plan_model, self.footprints, self.clearance)
 
+    def clear_of_obstacles(self, xy: np.ndarray, theta: float, distance: float) -> bool:
+        """The push from ``xy`` (2,) [m, world] keeps the object's band and the tool's line clear of the sensed
+        obstacles (always, without obstacles or when ignoring them)."""
+        clear = self.avoiding(lambda s, th, d: np.ones(len(np.atleast_2d(s)), dtype=bool))
+        return bool(clear(np.asarray(xy, dtype=float).reshape(1, 2), np.array([theta]), np.array([distance]))[0])
+
     def replan(self, xy: np.ndarray, exclude: list[tuple[float, float]] | None = None) -> PushPlanResult:
         """A plan whose intermediate positions keep ``region_margin`` inside the region; without the
         margin if there is none."""
@@ -253,6 +261,12 @@ class _PushToLoop:
             att.tries += 1
             det = att.det
             first = plan.pushes[0]
+            if not self.clear_of_obstacles(det.position[:2], first.theta, first.distance):
+                # the search judged the push at a graph node up to ``match`` away: from here it is not clear
+                att.rejected.append(SKIP_OBSTACLE)
+                exclude += [first.key]
+                plan = self.replan(det.position[:2], exclude)
+                continue
             cand = plan_cycle_push(self.ctx, det.position[:2], first.theta, first.distance, self.settings)
             if cand.success:
                 att.start_det = det
@@ -279,12 +293,11 @@ class _PushToLoop:
         """Outside the region, or no executable plan: the best executable push toward the goal."""
         att.push_back = True
         det = att.det
-        clear = self.avoiding(lambda s, th, d: np.ones(len(np.atleast_2d(s)), dtype=bool))
         for cand, th_b, d_b in push_back_candidates(self.ctx, self.plan_model, det, self.goal, self.pcfg,
                                                     self.settings, self.config.push_back_tries, att.rejected,
                                                     self.config.arm_margin):
-            if not clear(det.position[None, :2], np.array([th_b]), np.array([d_b]))[0]:
-                att.rejected.append("obstacle")
+            if not self.clear_of_obstacles(det.position[:2], th_b, d_b):
+                att.rejected.append(SKIP_OBSTACLE)
                 continue
             att.start_det = att.det
             c = run_cycle(self.ctx, att.det, th_b, d_b, self.rng, settings=self.settings, plan=cand,
