@@ -5,8 +5,9 @@ Per object (brick on wood, duck on rubber, ball on rubber) and pair seed k: the 
 region's edge) and the goal (5 cm inside it) 30 to 60 cm apart, then ``2 + k % 3`` obstacles (2 to 4) from seed k
 with the first one on the straight line between them (:func:`lfd.tasks.ur10.push_obstacles.layout_for` with
 ``crossing``; a layout that leaves no room is redrawn and the redraws are recorded). Both conditions run from the
-same placement with the same settings (at most ``--max-pushes`` pushes, the 3 cm tolerance, the clearance and the
-spread factor of :class:`lfd.tasks.ur10.push_to_config.PushToConfig`). The planner knows only what the cameras
+same placement with the same settings (at most ``--max-pushes`` pushes, the 3 cm tolerance, ``--max-expansions``
+per search and ``--push-back-tries``, the clearance and the spread factor of
+:class:`lfd.tasks.ur10.push_to_config.PushToConfig`). The planner knows only what the cameras
 sense; the true boxes are used for scoring: within 3 cm by ground truth, control steps with the object or the arm
 touching an obstacle, and the shortest obstacle-free path (the object's radius plus the clearance from every box,
 inside the pushable region) over the mean travel per push: the "free-path count".
@@ -83,7 +84,8 @@ def run_one(spec: str, k: int, condition: str, args: argparse.Namespace) -> dict
         return json.loads(row_file.read_text())
     p = pair(obj, k)
     cfg = PushToConfig(obj, surface, tuple(p["goal"]), start=tuple(p["start"]), start_yaw=p["yaw"], seed=k,
-                       max_pushes=args.max_pushes, obstacles=p["obstacles"], avoid_obstacles=condition == "avoid")
+                       max_pushes=args.max_pushes, obstacles=p["obstacles"], avoid_obstacles=condition == "avoid",
+                       max_expansions=args.max_expansions, push_back_tries=args.push_back_tries)
     layout = layout_for(k, p["obstacles"], obj, p["goal"], p["start"], clearance=cfg.obstacle_clearance,
                         crossing=True)
     fps = layout.footprints()
@@ -94,6 +96,7 @@ def run_one(spec: str, k: int, condition: str, args: argparse.Namespace) -> dict
            "goal": p["goal"], "obstacles": p["obstacles"], "redraws": len(layout.redraws),
            "line_crosses": bool(crossing < ur10_scene.get_object(obj).radius),
            "split": "tuning" if k in TUNING_PAIRS else "confirmation", "max_pushes": args.max_pushes,
+           "max_expansions": args.max_expansions, "push_back_tries": args.push_back_tries,
            "clearance": cfg.obstacle_clearance, "spread_k": cfg.obstacle_spread_k}
     t0 = time.perf_counter()
     try:
@@ -163,6 +166,10 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--pairs", default="0-4", help="pair seeds, e.g. 0-4 or 5-24 or 5,7,9")
     ap.add_argument("--conditions", nargs="+", default=list(CONDITIONS), choices=CONDITIONS)
     ap.add_argument("--max-pushes", type=int, default=12)
+    ap.add_argument("--max-expansions", type=int, default=2500,
+                    help="A* expansions per search (push-to's default 5000: a search that fails around obstacles "
+                    "costs about 20 ms per expansion)")
+    ap.add_argument("--push-back-tries", type=int, default=24, help="push-back candidates planned at most")
     ap.add_argument("--model-dir", default=None)
     ap.add_argument("--out", default=None)
     ap.add_argument("--report", action="store_true", help="only rebuild the summary from the recorded runs")

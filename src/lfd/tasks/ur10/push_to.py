@@ -293,12 +293,11 @@ class _PushToLoop:
         """Outside the region, or no executable plan: the best executable push toward the goal."""
         att.push_back = True
         det = att.det
+        clear = self.avoiding(lambda s, th, d: np.ones(len(np.atleast_2d(s)), dtype=bool))
         for cand, th_b, d_b in push_back_candidates(self.ctx, self.plan_model, det, self.goal, self.pcfg,
                                                     self.settings, self.config.push_back_tries, att.rejected,
-                                                    self.config.arm_margin):
-            if not self.clear_of_obstacles(det.position[:2], th_b, d_b):
-                att.rejected.append(SKIP_OBSTACLE)
-                continue
+                                                    self.config.arm_margin,
+                                                    allowed=clear if self.footprints else None):
             att.start_det = att.det
             c = run_cycle(self.ctx, att.det, th_b, d_b, self.rng, settings=self.settings, plan=cand,
                           observer=self.observer)

@@ -11,7 +11,7 @@ import numpy as np
 import numpy.typing as npt
 
 from lfd.learn.push_effect import DEFAULT_PUSH_DISTANCE, PushEffectModel
-from lfd.plan.push_graph import push_directions
+from lfd.plan.push_graph import Feasibility, push_directions
 from lfd.plan.push_planner import PlannerConfig
 from lfd.tasks.ur10.cycle import plan_cycle_push
 from lfd.tasks.ur10.push_geometry import in_region_margins
@@ -68,13 +68,16 @@ def pushes_by_predicted_end(model: PushEffectModel, xy: npt.ArrayLike, goal: np.
 
 
 def push_back_candidates(ctx: Any, model: PushEffectModel, det: Any, goal: np.ndarray, cfg: PlannerConfig,
-                          settings: Any, tries: int, rejected: list[str], arm_margin: float = 0.05
-                          ) -> Iterator[tuple[Any, float, float]]:
+                          settings: Any, tries: int, rejected: list[str], arm_margin: float = 0.05,
+                          allowed: Feasibility | None = None) -> Iterator[tuple[Any, float, float]]:
     """Executable pushes (plan, theta, distance), best first: predicted end inside the region (5 cm
     inside the rim, ``arm_margin`` off the arm's disc) and nearest the goal; the reasons of unplannable
-    ones go to ``rejected``."""
+    ones go to ``rejected``. ``allowed``: only the pushes it passes are tried (e.g. clear of obstacles)."""
     th, d, order = pushes_by_predicted_end(model, det.position[:2], goal, cfg.thetas, cfg.distances,
                                            lambda end: in_region_margins(end, 0.05, arm_margin))
+    if allowed is not None:
+        ok = np.asarray(allowed(np.tile(det.position[:2], (len(th), 1)), th, d), dtype=bool)
+        order = order[ok[order]]
     dead: set[float] = set()  # directions whose pre-push pose or approach failed (any length fails)
     n = 0
     for k in order:
