@@ -43,6 +43,7 @@ nav:
       - Push collection: ur10/push-collection.md
       - Push-effect models: ur10/push-models.md
       - Push floor and held-out scoring: ur10/push-floor.md
+      - Push physics, learning curves, camera features: ur10/push-physics.md
       - Push planning (push-to): ur10/push-planning.md
       - Learning by doing: ur10/push-learning.md
       - Gymnasium environment: ur10/env.md

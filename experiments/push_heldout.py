@@ -85,7 +85,7 @@ def feature_gp(train: Any, test: Any, x_train: np.ndarray, x_test: np.ndarray, s
 
 
 def score_pair(train_path: Path, test_path: Path, floor_path: Path, n_boot: int, seed: int,
-               features: bool = True) -> dict[str, Any]:
+               features: bool = True, cv_known: dict[str, float] | None = None) -> dict[str, Any]:
     from lfd.io.push_dataset import stack_pushes
     from lfd.learn.push_features import feature_matrix, fill_missing
     from lfd.learn.push_regression import to_push_frame
@@ -102,7 +102,8 @@ def score_pair(train_path: Path, test_path: Path, floor_path: Path, n_boot: int,
         def fit(a: Any, kind: str = kind, feats: str = feats) -> Any:
             return fit_model(kind, feats, a, seed=seed)
 
-        cv[name] = cross_validate([train], fit, seed=seed, folds=5)["rmse"]
+        cv[name] = (cv_known[name] if cv_known and name in cv_known
+                    else cross_validate([train], fit, seed=seed, folds=5)["rmse"])
         models[name] = fit(train)
     base = fit_baselines(train, seed=seed)
     models["extrapolation"], models["mean-travel"] = base["extrapolation"], base["mean-travel"]
@@ -213,6 +214,8 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--out", type=Path, default=ROOT / "data" / "heldout")
     p.add_argument("--no-features", action="store_true", help="skip the camera-feature study")
     p.add_argument("--merge", action="store_true", help="keep the other pairs already in the output's metrics.json")
+    p.add_argument("--cv-from", type=Path, default=None,
+                   help="take the candidates' CV RMSE from an earlier metrics.json of the same datasets and --seed")
     args = p.parse_args(argv)
     res: dict[str, Any] = {"command": " ".join(["python", *sys.argv]), "train_seed": args.train_seed,
                            "test_seed": args.test_seed, "n_train": args.n_train, "n_test": args.n_test,
@@ -230,8 +233,11 @@ def main(argv: list[str] | None = None) -> int:
         if not all(pth.is_file() for pth in paths.values()):
             print(f"{key}: datasets missing, skipped")
             continue
+        known = None
+        if args.cv_from is not None:
+            known = json.loads(args.cv_from.read_text()).get("pairs", {}).get(key, {}).get("cv_rmse")
         res["pairs"][key] = score_pair(paths["train"], paths["test"], ROOT / "data" / "floor" / key / "metrics.json",
-                                       args.n_boot, args.seed, features=not args.no_features)
+                                       args.n_boot, args.seed, features=not args.no_features, cv_known=known)
         args.out.mkdir(parents=True, exist_ok=True)
         (args.out / "metrics.json").write_text(json.dumps(res, indent=2) + "\n")
     (args.out / "heldout.md").write_text(markdown(res))

@@ -9,9 +9,14 @@ analytical model with its travel offset, fitted on the same subsets; linear extr
 model (nothing fitted) as flat lines; the pair's 10 cm floor. The training sets hold 137-150 pushes, not 300:
 the curve ends there.
 
-The crossing is the number of training pushes at which the learned model's mean RMSE falls below the
-analytical model's, linearly interpolated between the two sizes around it ("<= 10" if it is below already at
-10; none if it never is).
+A diagnostic beside it (``nearest_yaw``): for each test push of the brick and the duck, the training push whose
+vision yaw relative to the push is nearest (modulo the outline's symmetry) and the correlation of their true
+sideways displacements; if the sideways slip were a function of the relative yaw, neighbours less than a
+degree apart would agree.
+
+The crossing is the number of training pushes from which the learned model's mean RMSE stays below the
+analytical model's at every larger size, linearly interpolated between the two sizes around it ("<= 10" if it
+is below at every size; none if it is not below with all the training pushes).
 
     python experiments/push_learning_curve.py [--pairs brick:wood ...] [--repeats 5] [--seed 0]
 
@@ -38,14 +43,16 @@ def rmse(pred: np.ndarray, true: np.ndarray) -> float:
 
 
 def crossing(sizes: list[int], learned: list[float], target: float) -> float | str | None:
-    """First training size at which ``learned`` (per size) drops below ``target``, interpolated."""
-    for k, (n, v) in enumerate(zip(sizes, learned, strict=True)):
-        if v < target:
-            if k == 0:
-                return f"<= {n}"
-            n0, v0 = sizes[k - 1], learned[k - 1]
-            return float(n0 + (v0 - target) / (v0 - v) * (n - n0))
-    return None
+    """The training size from which ``learned`` (per size) stays below ``target`` at every larger size,
+    interpolated between the last size at or above it and the next one; None if the last size is not below."""
+    above = [k for k, v in enumerate(learned) if v >= target]
+    if not above:
+        return f"<= {sizes[0]}"
+    k = above[-1]
+    if k == len(sizes) - 1:
+        return None
+    n0, v0, n1, v1 = sizes[k], learned[k], sizes[k + 1], learned[k + 1]
+    return float(n0 + (v0 - target) / (v0 - v1) * (n1 - n0))
 
 
 def curve_pair(key: str, heldout: Path, best: str, repeats: int, seed: int) -> dict[str, Any]:
@@ -88,6 +95,20 @@ def curve_pair(key: str, heldout: Path, best: str, repeats: int, seed: int) -> d
             "limit-surface": rmse(phys.predict(test.start_xy, test.theta, test.distance, object_yaw=yaw_te),
                                   test.end_true)}
     learned = curves[f"learned ({best})"]["rmse"]
+    nearest: dict[str, float] | None = None
+    if obj in ("brick", "duck"):
+        span = np.pi if obj == "brick" else 2 * np.pi
+        rt, re = (train.yaw_or_nan() - train.theta) % span, (yaw_te - test.theta) % span
+        side_tr = to_push_frame(train.start_true, train.end_true, train.theta)[:, 1]
+        side_te = to_push_frame(test.start_true, test.end_true, test.theta)[:, 1]
+        gap = np.abs((re[:, None] - rt[None, :] + span / 2) % span - span / 2)
+        gap = np.where(np.isfinite(gap), gap, np.inf)
+        k = np.argmin(gap, axis=1)
+        ok = np.isfinite(gap[np.arange(len(k)), k])
+        nearest = {"median_gap_deg": float(np.degrees(np.median(gap[np.arange(len(k)), k][ok]))),
+                   "side_correlation": float(np.corrcoef(side_te[ok], side_tr[k][ok])[0, 1]),
+                   "side_rmse_m": float(np.sqrt(np.mean((side_te[ok] - side_tr[k][ok]) ** 2))),
+                   "side_rms_m": float(np.sqrt(np.mean(side_te[ok] ** 2)))}
     floor_path = ROOT / "data" / "floor" / key / "metrics.json"
     floor = None
     if floor_path.is_file():
@@ -96,7 +117,7 @@ def curve_pair(key: str, heldout: Path, best: str, repeats: int, seed: int) -> d
     cross = crossing(sizes, learned, flat["limit-surface"])
     cross_cal = crossing(sizes, learned, curves["limit-surface+offset"]["rmse"][-1])
     return {"n_train": n, "n_test": len(test), "best": best, "sizes": sizes, "curves": curves, "flat": flat,
-            "floor_m": floor, "crossing": cross if isinstance(cross, float) else None,
+            "floor_m": floor, "nearest_yaw": nearest, "crossing": cross if isinstance(cross, float) else None,
             "crossing_label": cross if cross is not None else f"not within {n}",
             "crossing_vs_offset_label": cross_cal if cross_cal is not None else f"not within {n}"}
 

@@ -210,6 +210,69 @@ def push_heldout(d: dict) -> str:
                    "floor (10 cm) cm", "best / floor"], rows)
 
 
+def push_physics(d: dict) -> str:
+    def ci(v: list, scale: float = 100.0) -> str:
+        return f"[{_f(v[0] * scale)}..{_f(v[1] * scale)}]"
+
+    rows = []
+    for key, r in d["pairs"].items():
+        m = r["models"]
+        b = m[r["best_by_cv"]]
+        p, q, o = m["limit-surface"], m["limit-surface/no-yaw"], m["limit-surface+offset"]
+        below = r.get("best_ci_disjoint_from_limit-surface") and b["rmse_m"] < p["rmse_m"]
+        rows.append([key.replace("_", " / "), f"{_f(p['rmse_m'] * 100)} {ci(p['rmse_ci_m'])}",
+                     f"{_f(q['rmse_m'] * 100)} {ci(q['rmse_ci_m'])}",
+                     f"{_f(o['rmse_m'] * 100)} {ci(o['rmse_ci_m'])} ({_f(r['along_offset_m'] * 100, 1)})",
+                     f"{_f(p['nmse'])} / {_f(o['nmse'])}", f"{_f(p['ratio_to_reference'])} {ci(p['ratio_ci'], 1.0)}",
+                     _f(p.get("over_floor"), 1), f"{_f(b['rmse_m'] * 100)} {ci(b['rmse_ci_m'])}", _f(bool(below))])
+    return _table(["pair", "limit-surface cm [95 % CI]", "yaw unknown cm", "+ travel offset cm (offset cm)",
+                   "NMSE limit-surface / + offset", "limit-surface / extrapolation", "limit-surface / floor",
+                   "best learned cm", "best below limit-surface (CIs disjoint)"], rows)
+
+
+def push_features(d: dict) -> str:
+    pairs = {k: r for k, r in d["pairs"].items() if "features_vs_none" in r}
+    if not pairs:
+        return "No feature study in this results file."
+    names = list(next(iter(pairs.values()))["features_vs_none"])
+    rows = []
+    for key, r in pairs.items():
+        f = r["features_vs_none"]
+        cells = []
+        for n in names:
+            lo, hi = f[n]["ratio_ci"]
+            cells.append(f"{_f(f[n]['rmse_m'] * 100)} ({_f(f[n]['ratio_to_reference'])} [{_f(lo)}..{_f(hi)}])")
+        rows.append([key.replace("_", " / ")] + cells + [_f(r.get("floor_m", float("nan")) * 100)])
+    head = ["pair"] + [n.removeprefix("feat:").replace("+", " + ") for n in names] + ["floor cm"]
+    return _table(head, rows)
+
+
+def push_learning_curve(d: dict) -> str:
+    rows = []
+    for key, r in d["pairs"].items():
+        learned = next(c for k, c in r["curves"].items() if k.startswith("learned"))
+        mt, off = r["curves"]["mean-travel"], r["curves"]["limit-surface+offset"]
+        rows.append([key.replace("_", " / "), r["best"], str(r["n_train"]),
+                     " / ".join(_f(v * 100) for v in learned["rmse"]),
+                     f"{_f(mt['rmse'][0] * 100)} / {_f(mt['rmse'][-1] * 100)}",
+                     f"{_f(off['rmse'][0] * 100)} / {_f(off['rmse'][-1] * 100)}",
+                     _f(r["flat"]["limit-surface"] * 100), _f(r["flat"]["extrapolation"] * 100),
+                     _f((r.get("floor_m") or float("nan")) * 100),
+                     str(r["crossing_label"] if not isinstance(r["crossing_label"], float)
+                         else f"{r['crossing_label']:.0f}"),
+                     str(r["crossing_vs_offset_label"] if not isinstance(r["crossing_vs_offset_label"], float)
+                         else f"{r['crossing_vs_offset_label']:.0f}"),
+                     "-" if not r.get("nearest_yaw") else
+                     f"{_f(r['nearest_yaw']['side_correlation'])} ({_f(r['nearest_yaw']['median_gap_deg'], 1)} deg)"])
+    sizes = next(iter(d["pairs"].values()))["sizes"]
+    return _table(["pair", "learned model", "training pushes",
+                   f"learned cm at {', '.join(str(s) for s in sizes[:-1])}, all",
+                   "mean travel cm (10 / all)", "limit-surface + offset cm (10 / all)", "limit-surface cm",
+                   "extrapolation cm", "floor cm", "learned passes limit-surface at",
+                   "learned passes limit-surface + offset (all pushes) at",
+                   "nearest-yaw sideways correlation (median yaw gap)"], rows)
+
+
 #: name in the marker -> (results file in docs/results/data/, renderer)
 def learn_by_doing(d: dict) -> str:
     labels = {"prior": "the travel prior, not learning", "learning": "learning from the travel prior",
@@ -241,6 +304,9 @@ TABLES: dict[str, tuple[str, Callable[[Any], str]]] = {
     "push-collection": ("collect30", push_collection),
     "push-floor": ("push_floor", push_floor),
     "push-heldout": ("push_heldout", push_heldout),
+    "push-physics": ("push_heldout", push_physics),
+    "push-features": ("push_heldout", push_features),
+    "push-learning-curve": ("push_learning_curve", push_learning_curve),
     "learn-by-doing-slab": ("learn_by_doing_slab_wood", learn_by_doing),
 }
 
