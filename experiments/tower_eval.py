@@ -18,6 +18,12 @@ each run's outputs under ``runs/<strategy>_seed<S>/``. Models: the stages' defau
     python experiments/tower_eval.py --seeds 0 99 --strategies height --workers 2
     python experiments/tower_eval.py --strategies height --pick-model data/models/lpvds_pick.h5 \
         --place-model data/models/lpvds_place.h5 --out data/experiments/tower_eval_lpvds
+    python experiments/tower_eval.py --strategies height --disturb move knock nudge --seeds 40 49 \
+        --out data/experiments/tower_disturb
+
+With ``--disturb`` every scene is built once per kind (``lfd build-tower --disturb K``): the table and summary
+then have one row per strategy and kind, with the disturbances applied and noticed, the DS target moves made
+while the arm moved, the re-approaches and the re-placements.
 """
 
 from __future__ import annotations
@@ -40,7 +46,7 @@ OBJECTS = ("block_cube", "block_cylinder", "block_prism", "block_brick", "block_
 
 #: Phases of a build in the order of the phase table (see ``lfd.tasks.katana.tower.config.PHASES``).
 PHASE_ORDER = ("look", "approach", "descent", "grasp", "lift", "transport", "place", "release", "clear", "check",
-               "home", "other", "wait")
+               "repair", "home", "other", "wait")
 
 
 def _row(m: dict) -> str:
@@ -80,6 +86,10 @@ def summarise(runs: list[dict], n_objects: int) -> dict:
         "blocks_seen": n_objects * len(runs),
         "failures": {c: sum(r["failure"] == c for r in runs)
                      for c in sorted({r["failure"] for r in runs if r["failure"]})},
+        "disturbances_applied": sum(r.get("disturbances_applied", 0) for r in runs),
+        "disturbances_noticed": sum(r.get("disturbances_noticed", 0) for r in runs),
+        "responses": {k: sum(r.get("responses", {}).get(k, 0) for r in runs)
+                      for k in ("retargets", "reacquisitions", "repairs")},
     }
 
 
@@ -113,6 +123,10 @@ def main() -> None:
     ap.add_argument("--pick-model", type=Path, default=None, help="DS pick model, SEDS or LPV-DS [default: the "
                     "stage's seds_pick.h5]")
     ap.add_argument("--place-model", type=Path, default=None, help="DS place model, SEDS or LPV-DS")
+    ap.add_argument("--disturb", nargs="+", default=["none"], help="disturbance kinds, each run on every scene: "
+                    "none, move, knock, nudge (lfd build-tower --disturb)")
+    ap.add_argument("--watch", default=None, choices=["on", "off"], help="the looks that notice disturbances "
+                    "[default: on with a disturbance]")
     ap.add_argument("--pace", default="servo", help="servo (moves timed from the servo limits) or fixed (the "
                     "earlier fixed speeds and durations: the 'before' of the per-phase comparison)")
     args = ap.parse_args()
@@ -136,27 +150,30 @@ def main() -> None:
     pool = WorkerPool(WorkerSpec(setup=_load_models, work=_build, arg=paths), backend)
     load_start = os.getloadavg()
     results: dict = {"models": {k: str(v) for k, v in paths.items()}, "objects": list(OBJECTS), "pace": args.pace,
+                     "disturb": list(args.disturb), "watch": args.watch,
                      "load_avg_start": load_start, "runs": {}, "summary": {}}
     lines = []
     t_all = time.perf_counter()
-    for strategy in args.strategies:
+    watch = None if args.watch is None else args.watch == "on"
+    for strategy, disturb in [(s, d) for s in args.strategies for d in args.disturb]:
+        key = strategy if disturb == "none" else f"{strategy}+{disturb}"
         runs = []
-        lines += [f"\n### strategy `{strategy}`\n",
+        lines += [f"\n### strategy `{strategy}`" + ("" if disturb == "none" else f", disturbance `{disturb}`") + "\n",
                   "| seed | recognised | stacked | stacked fraction | height [cm] | stood 5 s | failure | sim [s] | "
                   "wall [s] | CPU [s] |",
                   "|---|---|---|---|---|---|---|---|---|---|"]
         print(lines[-3].strip(), flush=True)
         cfgs = [TowerConfig(seed=seed, objects=OBJECTS, strategy=strategy, calibration=paths["calibration"],
                             pca=paths["pca"], pick_model=paths["pick"], place_model=paths["place"], pace=args.pace,
-                            out=out / "runs" / f"{strategy}_seed{seed}")
+                            disturb=disturb, watch=watch, out=out / "runs" / f"{key.replace('+', '_')}_seed{seed}")
                 for seed in range(args.seeds[0], args.seeds[1] + 1)]
         for _, m in pool.imap(cfgs):  # in seed order with 1 local worker, else as builds finish
             runs.append(m)
             print(_row(m), flush=True)
         runs.sort(key=lambda m: m["seed"])
         lines += [_row(m) for m in runs]
-        results["runs"][strategy] = runs
-        results["summary"][strategy] = summarise(runs, len(OBJECTS))
+        results["runs"][key] = runs
+        results["summary"][key] = summarise(runs, len(OBJECTS))
         write_metrics(out / "results.json", results)
     pool.close()
     results["load_avg_end"] = os.getloadavg()
@@ -173,6 +190,13 @@ def main() -> None:
                      f"{s['recognised_correctly']}/{s['blocks_seen']} | "
                      f"{s['median_wall_s']:.1f} / {s['median_sim_s']:.1f} | {s['median_wall_over_sim']:.3f} | "
                      f"{s['median_cpu_over_sim']:.3f} |")
+    if any(d != "none" for d in args.disturb):
+        lines += ["\n| strategy | disturbances applied | noticed | DS target moves while moving | re-approaches | "
+                  "re-placements |", "|---|---|---|---|---|---|"]
+        for key, s in results["summary"].items():
+            r = s["responses"]
+            lines.append(f"| {key} | {s['disturbances_applied']} | {s['disturbances_noticed']} | {r['retargets']} | "
+                         f"{r['reacquisitions']} | {r['repairs']} |")
     lines += ["\nMedian simulated time per phase [s]:\n",
               "| strategy | " + " | ".join(PHASE_ORDER) + " | total |", "|---" * (len(PHASE_ORDER) + 2) + "|"]
     for strategy, s in results["summary"].items():

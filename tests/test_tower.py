@@ -229,3 +229,191 @@ def test_build_log_charges_time_to_the_innermost_phase():
     ph = log.phases()
     assert ph["other"] == 1.0 and ph["approach"] == 2.5 and ph["look"] == 0.5
     assert sum(ph.values()) == pytest.approx(4.0)
+
+
+# ---------------------------------------------------------------- disturbances (all on small fixtures, no builds)
+@pytest.fixture(scope="module")
+def scattered():
+    """The Katana set-up with the five blocks scattered by seed 0 (the truth for the disturbance tests)."""
+    from types import SimpleNamespace
+
+    from lfd.robots.arm import Arm
+    from lfd.robots.katana import KATANA
+    from lfd.sim.cell import Cell
+    from lfd.tasks.katana.tower.scatter import scatter
+
+    cell = Cell.load("katana")
+    layout = scatter(cell, tuple(BLOCKS), 0)
+    cell.forward()
+    yield SimpleNamespace(cell=cell, arm=Arm(cell, KATANA)), layout
+    cell.close()
+
+
+def _yaw(quat):
+    w, _, _, z = quat / np.linalg.norm(quat)
+    return 2.0 * np.arctan2(z, w)
+
+
+def test_a_moved_block_lands_3_to_6_cm_away_turned_at_rest_and_clear(scattered):
+    from lfd.tasks.katana.tower.disturb import Disturber
+    from lfd.tasks.katana.tower.scatter import SPOT_CLEARANCE
+
+    setup, layout = scattered
+    cell = setup.cell
+    snap = cell.copy_state()
+    try:
+        d = Disturber(cell, setup.arm, "move", seed=5)
+        for name in ("block_cube", "block_prism", "block_brick"):
+            rec = d.displace(name, "move", "approach")
+            with cell.scoring():
+                pose = cell.body_pose(name)
+                others = {n: cell.body_pose(n).position for n in BLOCKS if n != name}
+            moved = float(np.linalg.norm(pose.position[:2] - rec["from_world"][:2]))
+            assert 0.03 - 1e-9 <= moved <= 0.06 + 1e-9 and moved == pytest.approx(rec["shift_m"])
+            turn = abs((_yaw(pose.quat) - rec["yaw_from"] + np.pi) % (2 * np.pi) - np.pi)
+            assert np.radians(15) - 1e-6 <= turn <= np.radians(60) + 1e-6
+            assert pose.position[2] == pytest.approx(BLOCKS[name].rest_z)
+            spot = cell.site_pose("tower_spot")[0]
+            assert np.linalg.norm(pose.position[:2] - spot[:2]) >= BLOCKS[name].footprint_radius + SPOT_CLEARANCE
+            for n, p in others.items():  # its footprint circle keeps 2 cm from every other block's
+                assert np.linalg.norm(pose.position[:2] - p[:2]) >= \
+                    BLOCKS[name].footprint_radius + BLOCKS[n].footprint_radius + 0.02 - 1e-9
+        assert not np.any(cell.data.qvel)  # direct pose changes at rest
+        assert [r["block"] for r in d.records] == ["block_cube", "block_prism", "block_brick"]
+    finally:
+        _restore(cell, snap)
+
+
+def test_the_disturber_fires_at_its_drawn_fraction_of_the_approach_once_per_block(scattered):
+    from lfd.tasks.katana.tower.disturb import Disturber
+
+    setup, _ = scattered
+    cell = setup.cell
+    snap = cell.copy_state()
+    try:
+        d = Disturber(cell, setup.arm, "move", seed=1)
+        tool = setup.arm.tool_pose()[0]
+        d.begin("transport", "block_cube", tool + 0.2)  # another phase: nothing drawn
+        assert d._pending is None
+        d.begin("approach", "block_cube", tool + np.array([0.2, 0.0, 0.0]))
+        p = d._pending
+        frac = p["fraction"]
+        assert 0.05 <= frac <= 0.95
+        d(cell)  # the tool is still at the start: too early
+        assert not d.records
+        for left, fires in ((1 - frac + 0.02, False), (1 - frac - 0.02, True)):  # share of the distance left
+            p["target"] = tool + np.array([left * 0.2, 0.0, 0.0])
+            p["start"] = p["target"] - np.array([0.2, 0.0, 0.0])
+            d(cell)
+            assert bool(d.records) == fires
+        assert d.records[0]["block"] == "block_cube" and d._pending is None
+        d.begin("approach", "block_cube", tool + 0.1)  # the same block's next approach: moved once per pick
+        assert d._pending is None
+    finally:
+        _restore(cell, snap)
+
+
+def _restore(cell, snap):
+    import mujoco
+
+    mujoco.mj_copyData(cell.data, cell.model, snap)
+    cell.forward()
+
+
+def test_a_nudged_top_shifts_but_stays_on_its_support(scattered):
+    from lfd.tasks.katana.tower.disturb import NUDGE_MARGIN, Disturber
+    from lfd.tasks.katana.tower.scoring import on_tower, true_states
+
+    setup, _ = scattered
+    cell = setup.cell
+    snap = cell.copy_state()
+    try:
+        spot = cell.site_pose("tower_spot")[0]
+        cell.set_object_pose("block_cylinder", spot + [0, 0, 0.0225])
+        cell.set_object_pose("block_small_cube", spot + [0, 0, 0.045 + 0.015])
+        rec = Disturber(cell, setup.arm, "nudge", seed=2).displace("block_small_cube", "nudge", "clear_tower",
+                                                                    support="block_cylinder")
+        assert 0.01 - 1e-9 <= rec["shift_m"] <= 0.0225 - NUDGE_MARGIN + 1e-9  # capped by the support's top
+        cell.step(250)  # half a second
+        st = true_states(cell, ["block_cylinder", "block_small_cube"])
+        assert on_tower(st, spot) == ["block_cylinder", "block_small_cube"]  # shifted, not toppled
+        assert np.linalg.norm(st["block_small_cube"]["position"][:2] - spot[:2]) == pytest.approx(rec["shift_m"],
+                                                                                                  abs=0.002)
+    finally:
+        _restore(cell, snap)
+
+
+def test_a_wrist_look_finds_the_block_of_its_colour_where_it_lies(scattered):
+    from lfd.robots.ik import IKSolver
+    from lfd.robots.katana import KATANA, solve_top_down
+    from lfd.sim.katana_scene import radial_yaw
+    from lfd.tasks.katana.tower.sensing import find_coloured_block
+
+    setup, layout = scattered
+    cell, arm = setup.cell, setup.arm
+    snap = cell.copy_state()
+    try:
+        pos, _ = layout["block_cube"]
+        hover = np.array([pos[0] + 0.02, pos[1], 0.16])  # the tool 2 cm off the block, as on an approach
+        arm.teleport(solve_top_down(IKSolver(cell, KATANA), hover, radial_yaw(cell, hover), cell=cell).q)
+        cell.forward()
+        img = cell.render_rgb("katana_wrist", 160, 120)
+        intr = cell.camera_intrinsics("katana_wrist", 160, 120)
+        fp = find_coloured_block(img, arm.camera_pose("katana_wrist"), intr, 0.045, 1.0, pos[:2] + 0.03, 0.09)
+        assert fp is not None and np.linalg.norm(fp.xy - pos[:2]) < 0.003  # red: the cube
+        assert find_coloured_block(img, arm.camera_pose("katana_wrist"), intr, 0.045, 224.0, pos[:2], 0.09) is None
+    finally:
+        _restore(cell, snap)
+
+
+def test_run_ds_follows_a_target_moved_while_it_runs():
+    from lfd.robots.ik import IKSolver
+    from lfd.robots.katana import KATANA, world_to_base
+    from lfd.sim.cell import Cell
+    from lfd.tasks.katana.ds.loop import run_ds
+
+    with Cell.load("katana") as cell:
+        ik = IKSolver(cell, KATANA)
+        start = world_to_base(cell, np.array([-0.2, 0.15, 0.16]))
+        from lfd.robots.arm import Arm
+        from lfd.robots.katana import solve_top_down
+
+        arm = Arm(cell, KATANA)
+        arm.teleport(solve_top_down(ik, np.array([-0.2, 0.15, 0.16]), 0.0, cell=cell).q)
+        first, moved = start + [0.0, 0.05, 0.0], start + [0.0, 0.09, 0.0]
+        run = run_ds(cell, KATANA, linear_ds(4.0), first, ik=ik, yaw=0.0, max_time=3.0, settle_s=0.1,
+                     retarget=lambda t, p: moved if t >= 0.25 else None)
+    assert run.converged and run.extra["retargets"] == 1
+    assert np.allclose(run.target, moved) and run.final_error_m < 0.003
+    k = int(np.argmax(np.linalg.norm(run.target_t - moved, axis=1) < 1e-9))  # the step the target moved
+    speed = np.linalg.norm(np.diff(run.pos, axis=0), axis=1) / 0.01
+    assert 0.2 <= run.t[k] <= 0.27 and np.min(speed[k - 3:k + 3]) > 0.02  # no stop at the switch
+
+
+def test_placement_check_decisions_and_scoring_of_the_disturbances():
+    from lfd.tasks.katana.tower.build import top_action
+    from lfd.tasks.katana.tower.scoring import noticed
+
+    fp = {"xy": [0.0, 0.0]}
+    assert top_action({"ok": True, "standing": 3, "xy_error_m": 0.003, "footprint": fp}, 3) == "ok"
+    assert top_action({"ok": False, "standing": 3, "xy_error_m": 0.015, "footprint": fp}, 3) == "repair"
+    assert top_action({"ok": False, "standing": 2, "xy_error_m": 0.015, "footprint": fp}, 3) == "replan"
+    recs = [{"kind": "move", "block": "block_cube", "t": 10.0},
+            {"kind": "move", "block": "block_brick", "t": 30.0},
+            {"kind": "nudge", "block": "block_cube", "t": 40.0, "axis_offset_after_m": 0.012}]
+    events = [{"kind": "tracked", "label": "block_cube", "t": 10.4, "retarget": True},
+              {"kind": "grasp", "label": "block_cube", "t": 12.0},
+              {"kind": "grasp", "label": "block_brick", "t": 31.0},  # grasped without noticing
+              {"kind": "placement", "label": "block_cube", "t": 41.0, "xy_error_m": 0.0125},
+              {"kind": "repair", "label": "block_cube", "t": 42.0}]
+    a, b, c = noticed(recs, events)
+    assert a["noticed"] and a["retargeted"] and a["noticed_after_s"] == pytest.approx(0.4)
+    assert not b["noticed"]
+    assert c["noticed"] and c["repaired"] and c["check_offset_m"] == 0.0125
+
+
+def test_cli_refuses_an_unknown_disturbance(tmp_path):
+    from lfd.cli import app
+
+    res = CliRunner().invoke(app, ["build-tower", "--disturb", "wobble", "--out", str(tmp_path)])
+    assert res.exit_code == 2 and "Available disturbances" in res.output and "nudge" in res.output

@@ -68,6 +68,11 @@ def build_tower_cmd(
     wait_s: float = typer.Option(5.0, "--wait", help="Simulated wait before the stability check [s]."),
     pace: str = typer.Option("servo", "--pace", help="servo: moves timed from the servos' limits; fixed: the "
                              "earlier fixed speeds and durations (for comparisons)."),
+    disturb: str = typer.Option("none", "--disturb", help="Scripted disturbance, seeded by --seed: none, move (the "
+                                "approached block moved 3-6 cm and turned), knock (a block on the table knocked "
+                                "away) or nudge (the tower's top shifted after each placement)."),
+    watch: bool | None = typer.Option(None, "--watch/--no-watch", help="The looks that notice disturbances "
+                                      "[default: on with --disturb]."),
     viewer: bool = typer.Option(False, "--viewer", help="Watch it live in MuJoCo's viewer, paced to real time "
                                 "(needs a display; refused with the reason when there is none)."),
 ) -> None:
@@ -94,7 +99,8 @@ def build_tower_cmd(
     cfg = TowerConfig(seed=seed, objects=tuple(o.strip() for o in objects.split(",") if o.strip()),
                       strategy=strategy, video=video, out=out or data / "tower" / f"seed{seed}",
                       calibration=paths["calibration"], pca=paths["pca"], pick_model=paths["pick"],
-                      place_model=paths["place"], wait_s=wait_s, viewer=viewer, pace=pace).validate()
+                      place_model=paths["place"], wait_s=wait_s, viewer=viewer, pace=pace, disturb=disturb,
+                      watch=watch).validate()
     check_out_folder(cfg.out)
     for k, p in given.items():
         if p is not None and not _is_present(k, p):
@@ -122,12 +128,19 @@ def build_tower_cmd(
                   f"{res.sim_time_s:.1f} s, wall {res.wall_time_s:.1f} s "
                   f"({res.wall_time_s / max(res.sim_time_s, 1e-9):.2f} of simulated; CPU {res.cpu_time_s:.1f} s)"
                   + (f"; failure: {res.failure} ({res.failure_reason})" if res.failure else ""))
+    if res.disturbances:
+        m = res.metrics()
+        console.print(f"disturbances ({disturb}): {m['disturbances_applied']} applied, {m['disturbances_noticed']} "
+                      f"noticed; {res.responses.get('retargets', 0)} DS target moves while moving, "
+                      f"{res.responses.get('reacquisitions', 0)} re-approaches, {res.responses.get('repairs', 0)} "
+                      "re-placements")
     out_dir = Path(cfg.out)
     page = write_report(out_dir, f"lfd build-tower (seed {seed}, strategy {strategy})", {
         "blocks stacked": f"{res.stacked} of {res.planned}", "height [cm]": round(res.height_m * 100, 1),
         "stood": res.stood, "recognised correctly": f"{res.recognised_correctly} of {len(res.objects)}",
         "simulated time [s]": round(res.sim_time_s, 1), "wall time [s]": round(res.wall_time_s, 1),
-        "failure": res.failure or "none"}, command=command_line_of(ctx))
+        "failure": res.failure or "none", **({"disturbance": disturb} if disturb != "none" else {})},
+        command=command_line_of(ctx))
     print_wrote([p for p in (out_dir / n for n in ("metrics.json", "plan.json", "log.json", "tower_front.png",
                                                    "overhead_before.png", "overhead_after.png", "video.mp4"))
                  if p.is_file()] + [page], console=console)

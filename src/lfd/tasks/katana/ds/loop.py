@@ -247,6 +247,7 @@ def run_ds(
     keep_out: KeepOut | None = None,
     check_reach: bool = True,
     observer: Observer | None = None,
+    retarget: Callable[[float, np.ndarray], npt.ArrayLike | None] | None = None,
 ) -> DSRun:
     """Drive the arm from its current state to ``target`` [m, base frame] with the DS ``model``.
 
@@ -270,6 +271,10 @@ def run_ds(
             :class:`~lfd.tasks.katana.ds.constraints.ReferenceProjection`: the DS still converges); if
             there is none (start or target inside the region), only the floor applies and ``extra`` says so.
         check_reach: refuse (``UnreachableError``) targets with no top-down IK solution, before moving.
+        retarget: called every control step with the time [s] and the measured tool position (3,) [m, base
+            frame]; a returned position [m, base frame] becomes the target from this step on (the DS keeps
+            running from its current reference: no stop, no re-plan), None keeps it. The caller decides how
+            often it senses (e.g. a camera look every few steps).
 
     Raises:
         UnreachableError: a target cannot be reached with the gripper pointing down.
@@ -291,7 +296,7 @@ def run_ds(
     proj = ReferenceProjection(floor_z, keep_out)
     proj.retarget(x_ref, tgt)
     q_cmd = arm.q
-    fallbacks = failures = resyncs = 0
+    fallbacks = failures = resyncs = retargets = 0
     vstep = arm.max_velocity * control_dt
     rec.record(0.0, x_ref, tgt)
     ps = rec.ps
@@ -306,6 +311,15 @@ def run_ds(
                 and not np.array_equal(tgt, new_tgt):
             tgt = new_tgt.copy()
             proj.retarget(x_ref, tgt)
+        if retarget is not None:
+            moved_to = retarget(t, ps[-1])
+            if moved_to is not None and not np.allclose(moved_to, tgt):
+                tgt = check_array(moved_to, "retarget", (3,)).copy()
+                proj.retarget(x_ref, tgt)
+                retargets += 1
+                if converged:  # moved after arriving: go on to the new target
+                    converged, duration = False, max_time
+                    n_end = n_max + int(round(settle_s / control_dt))
         if np.linalg.norm(ps[-1] - x_ref) > resync_m:
             x_ref = ps[-1].copy()
             resyncs += 1
@@ -336,7 +350,7 @@ def run_ds(
                  converged=converged, final_error_m=final_error, duration_s=duration,
                  joint_limit_violations=int(rec.violations), max_limit_excess_rad=rec.max_excess,
                  contact_steps=int(rec.contacts), ik_fallbacks=fallbacks, ik_failures=failures, resyncs=resyncs,
-                 reason=reason, extra={"yaw": yaw, **proj.info()})
+                 reason=reason, extra={"yaw": yaw, "retargets": retargets, **proj.info()})
 
 
 def tracking_deviation(executed: np.ndarray, simulated: np.ndarray) -> dict[str, float]:

@@ -31,6 +31,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
@@ -60,11 +61,18 @@ from lfd.tasks.katana.tower.config import (
     TowerConfig,
     TowerResult,
 )
-from lfd.tasks.katana.tower.grasp import block_geometry, grasp_obstacles, grasp_opening, ranked_grasp_yaws
+from lfd.tasks.katana.tower.disturb import Disturber
+from lfd.tasks.katana.tower.grasp import (
+    block_geometry,
+    grasp_obstacles,
+    grasp_opening,
+    ranked_grasp_yaws,
+    yaw_period,
+)
 from lfd.tasks.katana.tower.motion import TowerMotion
 from lfd.tasks.katana.tower.scatter import scatter
-from lfd.tasks.katana.tower.scoring import TOLERANCES, match_recognition, score_tower, true_states
-from lfd.tasks.katana.tower.sensing import TowerSensing
+from lfd.tasks.katana.tower.scoring import TOLERANCES, match_recognition, noticed, score_tower, true_states
+from lfd.tasks.katana.tower.sensing import CHECK_SIZE, TowerSensing
 from lfd.viz.video import StreamingVideo, save_png
 
 #: The build video is a time-lapse: this many simulated seconds per second of video (a build lasts minutes).
@@ -78,6 +86,25 @@ GRIP_MIN_S = 0.15
 RELEASE_GAP = 0.015
 #: Peak tool speed [m/s] when lowering a block onto the tower.
 PLACE_SPEED = 0.2
+#: Watching (``TowerConfig.watching``): the look from the hover point before a descent calls the block moved
+#: when it lies more than :data:`MOVED_XY` [m] or :data:`MOVED_YAW` [rad] from the estimate (the look's error on
+#: the optical axis is below 1 mm; the wrist recognition's fine pose agrees to about 2 mm); at most
+#: :data:`MAX_REACQUIRE` re-approaches per pick.
+MOVED_XY = 0.004
+MOVED_YAW = np.radians(6.0)
+MAX_REACQUIRE = 3
+#: Overhead re-check before a pick (an estimate older than the last carry): the block is still there when a
+#: blob lies within :data:`STILL_THERE` [m] of it; a blob up to :data:`SEARCH_RADIUS` [m] away that no other
+#: estimate explains (within :data:`EXPLAINED` [m]) and that is not at the tower (:data:`TOWER_ZONE` [m]) is it.
+STILL_THERE = 0.015
+SEARCH_RADIUS = 0.15
+EXPLAINED = 0.02
+TOWER_ZONE = 0.07
+#: After a placement, a top block standing but more than :data:`REPAIR_TOL` [m] off the tower axis is picked
+#: up again and re-placed (at most :data:`MAX_REPAIRS` times per placement). Undisturbed placements measured
+#: at most 5.7 mm off (150 placements, scenes 10-39).
+REPAIR_TOL = 0.008
+MAX_REPAIRS = 2
 #: The camera of the finished tower's picture (close up beside the tower spot); the video keeps the wide ``front``.
 TOWER_CAMERA = "tower"
 
@@ -90,7 +117,8 @@ class TowerBuilder:
 
     def __init__(self, setup: KatanaSetup, config: TowerConfig, calibration: Any, recognition: Any,
                  pick_model: DynamicalSystem | None, place_model: DynamicalSystem | None,
-                 observer: Observer | None = None, progress: Progress | None = None) -> None:
+                 observer: Observer | None = None, progress: Progress | None = None,
+                 disturber: Disturber | None = None) -> None:
         self.s = setup
         self.cell, self.arm, self.ik = setup.cell, setup.arm, setup.ik
         self.cfg = config
@@ -107,6 +135,14 @@ class TowerBuilder:
         self.grasp_attempts = 0
         self.replans = 0
         self.first_estimates: list[Estimate] = []  # the first survey's (scored for recognition)
+        self.disturber = disturber  # the simulation's side: told what the arm does, tells nothing back
+        self.watching = config.watching
+        self.carries = 0  # blocks carried so far
+        self.seen_at: dict[int, int] = {}  # estimate index -> carries when it was last seen
+        self.reacquisitions = 0
+        self.moved_ids: set[int] = set()  # estimates moved since their last recognition view
+        self.repairs = 0
+        self.remaining: list[Estimate] = []  # estimates of the blocks still to pick
 
     @property
     def t(self) -> float:
@@ -116,6 +152,14 @@ class TowerBuilder:
     def estimates(self) -> list[Estimate]:
         """Every recognition so far."""
         return self.sense.estimates
+
+    def _begin(self, phase: str, label: str, target: np.ndarray, support: str | None = None) -> None:
+        if self.disturber is not None:
+            self.disturber.begin(phase, label, target, support)
+
+    def _end(self, phase: str) -> None:
+        if self.disturber is not None:
+            self.disturber.end(phase)
 
     def clear_height(self) -> float:
         """Tool height [m] at which the fingertips clear the believed tower top by 3 cm."""
@@ -159,19 +203,38 @@ class TowerBuilder:
 
     # ---------------------------------------------------------------- one block
     def pick(self, est: Estimate) -> float:
-        """Grasp ``est`` and lift it; returns the lift height [m, world]."""
+        """Grasp ``est`` and lift it; returns the lift height [m, world].
+
+        Watching: an estimate older than the last carry is first checked with an overhead look
+        (:meth:`recheck_overhead`); the approach's target follows the block as the wrist camera sees it
+        (:class:`~lfd.tasks.katana.tower.sensing.TargetTracker`); from the hover point a last wrist look
+        (:meth:`still_there`) re-plans the grasp when the block is not where it was believed."""
         info = block_info(est.label)
         spec = self.arm.spec
-        for attempt in range(1, self.cfg.max_grasp_tries + 1):
-            self.grasp_attempts += 1
+        if self.watching and self.seen_at.get(est.index, 0) < self.carries:
+            self.recheck_overhead(est)
+        attempt = reacquired = 0
+        while True:
             z_want = max(self.clear_height(), self.tower_top + info.grasp_height + 0.03)
             yaw, z_hover = self.grasp_line(est, z_want)
             with self.log.phase("clear"):
                 self.motion.rise(self.clear_height())
             self.arm.set_gripper(grasp_opening(spec.gripper_open, est.label))
             hover = np.array([est.xy[0], est.xy[1], z_hover])
+            tracker = self.sense.tracker(est, hover, yaw) if self.watching else None
+            self._begin("approach", est.label, hover)
             with self.log.phase("approach"):
-                self.motion.reach(self.pick_model, hover, yaw, f"approach {est.label}")
+                self.motion.reach(self.pick_model, hover, yaw, f"approach {est.label}", tracker=tracker)
+            self._end("approach")
+            if tracker is not None and tracker.moves:
+                est.xy = tracker.xy.copy()
+                self.moved_ids.add(est.index)
+            if self.watching and reacquired < MAX_REACQUIRE and not self.still_there(est):
+                reacquired += 1
+                self.reacquisitions += 1
+                continue
+            attempt += 1
+            self.grasp_attempts += 1
             with self.log.phase("descent"):
                 self.motion.straight(info.grasp_height, what=f"descend to {est.label}")
             with self.log.phase("grasp"):
@@ -206,6 +269,64 @@ class TowerBuilder:
                                        f"(finger gap {self.sense.finger_gap() * 1000:.1f} mm, expected "
                                        f"{info.grasp_width * 1000:.1f} mm)")
 
+    def still_there(self, est: Estimate) -> bool:
+        """The wrist look from the hover point (:data:`~lfd.tasks.katana.tower.sensing.CHECK_SIZE`, no motion):
+        True when the block lies where ``est`` says (:data:`MOVED_XY`, :data:`MOVED_YAW`); otherwise ``est``
+        takes the seen pose (or, not seen, the overhead's) and the grasp is planned again."""
+        info = block_info(est.label)
+        with self.log.phase("look"):
+            seen = self.sense.wrist_look(est.label, est.xy, SEARCH_RADIUS, size=CHECK_SIZE, only_in_view=False)
+        if seen is None:
+            self.log.add("moved", self.t, label=est.label, sensor="wrist", seen=False, believed_xy=est.xy)
+            self.recheck_overhead(est, force=True)
+            return False
+        fp, yaw = seen
+        d = float(np.linalg.norm(fp.xy - est.xy))
+        period = yaw_period(info)  # the prism's near-square outline gives no yaw from this height: xy only
+        dyaw = 0.0 if period == 0.0 or info.shape == "prism" else abs((yaw - est.yaw + period / 2) % period
+                                                                      - period / 2)
+        yaw_known = info.shape != "prism" or est.index not in self.moved_ids  # the prism's: from a recognition view
+        if d <= MOVED_XY and dyaw <= MOVED_YAW and yaw_known:
+            self.moved_ids.discard(est.index)
+            return True
+        self.moved_ids.discard(est.index)
+        self.log.add("moved", self.t, label=est.label, sensor="wrist", seen=True, believed_xy=est.xy,
+                     seen_xy=fp.xy, believed_yaw=est.yaw, seen_yaw=yaw, shift_m=d, turn_rad=dyaw)
+        est.xy, est.yaw, est.footprint = fp.xy.copy(), yaw, fp.to_dict()
+        with self.log.phase("look"):  # the recognition view: identity again, and the fine pose it was tested on
+            again = self.sense.recognise(est.index, est.xy)
+        if again.label == est.label:
+            est.xy, est.yaw, est.footprint = again.xy, again.yaw, again.footprint
+        self.seen_at[est.index] = self.carries
+        return False
+
+    def recheck_overhead(self, est: Estimate, force: bool = False) -> None:
+        """An overhead look at the blocks still to pick, ``est`` first: each estimate with no blob within
+        :data:`STILL_THERE` of it (``est`` always, with ``force``) takes the nearest blob within
+        :data:`SEARCH_RADIUS` that no other estimate explains and that is not at the tower (the arm may hide
+        part of the table). A moved estimate gets a recognition view before its grasp (:meth:`still_there`)."""
+        xys = self.sense.overhead_xys()
+        ests = [est, *[e for e in self.remaining if e is not est]]
+        for e in ests:
+            self.seen_at[e.index] = self.carries
+        explained = {e.index: any(np.linalg.norm(xy - e.xy) < STILL_THERE for xy in xys) for e in ests}
+        if force:
+            explained[est.index] = False
+        free = [xy for xy in xys if np.linalg.norm(xy - self.spot[:2]) > TOWER_ZONE
+                and not any(explained[e.index] and np.linalg.norm(xy - e.xy) < EXPLAINED for e in ests)]
+        for e in ests:
+            if explained[e.index]:
+                continue
+            cands = [xy for xy in free if np.linalg.norm(xy - e.xy) < SEARCH_RADIUS]
+            if not cands:
+                self.log.add("moved", self.t, label=e.label, sensor="overhead", found=False, believed_xy=e.xy)
+                continue
+            new = min(cands, key=lambda xy: float(np.linalg.norm(xy - e.xy)))
+            free = [xy for xy in free if xy is not new]
+            self.log.add("moved", self.t, label=e.label, sensor="overhead", found=True, believed_xy=e.xy, seen_xy=new)
+            e.xy = np.asarray(new, dtype=float).copy()
+            self.moved_ids.add(e.index)
+
     def place(self, name: str, support_z: float) -> None:
         """Carry the held block over the tower (via a point where the carry height is reachable, if the
         block was lifted lower), lower it onto ``support_z`` [m] and let go."""
@@ -217,16 +338,48 @@ class TowerBuilder:
             raise BuildFailure(FAIL_REACH, f"{name}: the tower top at {support_z * 1000:.0f} mm cannot be reached "
                                            "top-down")
         yaw = line[0]
+        self._begin("transport", name, np.array([self.spot[0], self.spot[1], z_carry]))
         with self.log.phase("transport"):
             self.transport(name, z_carry, yaw)
+        self._end("transport")
         with self.log.phase("place"):
             self.motion.straight(z_low, speed=PLACE_SPEED, what=f"lower {name}", gentle=True)
         with self.log.phase("release"):
             self.grip(self.arm.spec.gripper_open, 0.6, open_to=info.grasp_width + RELEASE_GAP)
         self.tower.append(name)
         self.tower_top = support_z + info.height
+        self.carries += 1
+        self._begin("clear_tower", name, np.array([self.spot[0], self.spot[1], self.clear_height()]),
+                    self.tower[-2] if len(self.tower) > 1 else None)
         with self.log.phase("clear"):
             self.motion.rise(self.clear_height())
+        self._end("clear_tower")
+
+    def repair_top(self, name: str, chk: dict[str, Any]) -> bool:
+        """Re-place the tower's top block ``name``, standing but off the axis by the check ``chk``: down at the
+        seen position, grasp, lift 1.5 cm, across to the axis, lower, release, rise. False if the grasp failed
+        (the fingers open again and the build goes on to the next check)."""
+        info = block_info(name)
+        support_z = self.tower_top - info.height
+        xy = np.asarray(chk["footprint"]["xy"], dtype=float)
+        z_grasp = support_z + info.grasp_height + 0.002
+        z_low = support_z + info.grasp_height + self.cfg.release_clearance
+        self.repairs += 1
+        with self.log.phase("repair"):
+            self.arm.set_gripper(grasp_opening(self.arm.spec.gripper_open, name))
+            self.motion.straight(self.arm.tool_pose()[0][2], xy=xy, what=f"over {name} (repair)")
+            self.motion.straight(z_grasp, what=f"descend to {name} (repair)")
+            self.grip(self.arm.spec.gripper_closed, 0.8)
+            gap = self.sense.finger_gap()
+            ok = abs(gap - info.grasp_width) < 0.008
+            self.log.add("repair", self.t, label=name, seen_xy=xy, offset_m=chk["xy_error_m"], gap_m=gap, ok=ok)
+            if ok:
+                self.motion.straight(z_grasp + 0.015, what=f"lift {name} (repair)")
+                self.motion.straight(z_grasp + 0.015, xy=self.spot[:2], what=f"carry {name} to the axis (repair)")
+                self.motion.straight(z_low, speed=PLACE_SPEED, what=f"lower {name} (repair)", gentle=True)
+            self.grip(self.arm.spec.gripper_open, 0.6, open_to=info.grasp_width + RELEASE_GAP)
+            self.motion.rise(self.clear_height())
+        return ok
 
     def transport(self, name: str, z_carry: float, yaw: float) -> None:
         """Carry the held block to the point ``z_carry`` [m, world] above the tower spot at tool ``yaw``: by
@@ -251,7 +404,7 @@ class TowerBuilder:
             raise BuildFailure(FAIL_LOCALISATION, "no block found in the overhead image")
         with self.log.phase("look"):
             ests = sorted((self.sense.recognise(k, xys[k]) for k in self.tour(xys)), key=lambda e: e.index)
-        self.first_estimates = list(ests)
+        self.first_estimates = [replace(e, xy=e.xy.copy()) for e in ests]  # as first seen (scored)
         return ests
 
     def tour(self, xys: list[np.ndarray]) -> list[int]:
@@ -292,11 +445,19 @@ class TowerBuilder:
             step = queue.pop(0)
             if self.progress:
                 self.progress(f"stacking {step.name}", done, total)
+            self.remaining = [by_label[st.name] for st in [step, *queue]]
             self.pick(by_label[step.name])
             self.place(step.name, self.tower_top)
             with self.log.phase("check"):
                 chk = self.sense.verify_top(step.name, self.tower, self.tower_top, self.spot)
             self.log.add("placement", self.t, label=step.name, support_z_m=step.support_z, **chk)
+            for _ in range(MAX_REPAIRS):
+                if top_action(chk, len(self.tower)) != "repair":
+                    break
+                self.repair_top(step.name, chk)
+                with self.log.phase("check"):
+                    chk = self.sense.verify_top(step.name, self.tower, self.tower_top, self.spot)
+                self.log.add("placement", self.t, label=step.name, support_z_m=step.support_z, repaired=True, **chk)
             done += 1
             if not chk["ok"]:
                 ests, by_label, plan = self._replan(chk)
@@ -332,11 +493,24 @@ class TowerBuilder:
         self.go_home()
         xys = [xy for xy in self.sense.localise(self.sense.overhead()) if np.linalg.norm(xy - self.spot[:2]) > 0.04]
         with self.log.phase("look"):
-            return [self.sense.recognise(100 * self.replans + k, xy) for k, xy in enumerate(xys)]
+            ests = [self.sense.recognise(100 * self.replans + k, xy) for k, xy in enumerate(xys)]
+        self.seen_at.update({e.index: self.carries for e in ests})
+        return ests
 
     def go_home(self) -> None:
         with self.log.phase("home"):
             self.motion.go_home(self.clear_height())
+
+
+def top_action(chk: dict[str, Any], n_tower: int) -> str:
+    """What a placement check ``chk`` (:meth:`~lfd.tasks.katana.tower.sensing.TowerSensing.verify_top`) of a
+    tower believed to hold ``n_tower`` blocks calls for: ``ok`` (go on), ``repair`` (all standing, the top
+    more than :data:`REPAIR_TOL` off the axis: re-place it) or ``replan`` (a block is missing)."""
+    if chk.get("standing", 0) != n_tower:
+        return "replan"
+    if chk.get("xy_error_m", np.inf) > REPAIR_TOL and chk.get("footprint") is not None:
+        return "repair"
+    return "ok" if chk.get("ok") else "replan"
 
 
 def build_tower(config: TowerConfig, *, progress: Progress | None = None, models: dict[str, Any] | None = None,
@@ -363,8 +537,11 @@ def build_tower(config: TowerConfig, *, progress: Progress | None = None, models
         out.mkdir(parents=True, exist_ok=True)
         rec_video = StreamingVideo(cell, out / "video.mp4", speed=VIDEO_SPEED)
     live = LiveViewer(cell) if cfg.viewer else None
-    observer = chain(rec_video, live)
-    builder = TowerBuilder(setup, cfg, cal, rec, pick, place, observer=observer, progress=progress)
+    disturber = Disturber(cell, setup.arm, cfg.disturb, cfg.seed, names=tuple(n for n in cfg.objects if n in BLOCKS)) \
+        if cfg.disturb != "none" else None
+    observer = chain(rec_video, live, disturber)
+    builder = TowerBuilder(setup, cfg, cal, rec, pick, place, observer=observer, progress=progress,
+                           disturber=disturber)
     builder.sense.background = builder.sense.overhead()  # the empty table, arm home (the practical's bknd)
     layout = scatter(cell, cfg.objects, cfg.seed)
     cell.forward()
@@ -403,6 +580,7 @@ def build_tower(config: TowerConfig, *, progress: Progress | None = None, models
         failure, reason = FAIL_COLLAPSE, (f"{stacked} of {planned} blocks on the tower after the wait; largest move "
                                           f"{score['max_moved_m'] * 1000:.1f} mm")
     recognised, correct = match_recognition(layout, builder.first_estimates)
+    disturbances = noticed(disturber.records if disturber is not None else [], builder.log.events)
     if not failure and correct < len(layout):
         failure, reason = FAIL_RECOGNITION, f"recognised {recognised}"
     wall, cpu = time.perf_counter() - wall0, time.process_time() - cpu0
@@ -413,8 +591,9 @@ def build_tower(config: TowerConfig, *, progress: Progress | None = None, models
         files["overhead_after"] = str(save_png(out / "overhead_after.png", builder.sense.overhead()))
         files["tower_front"] = str(save_png(out / "tower_front.png", cell.render_rgb(TOWER_CAMERA, 640, 480)))
         files["plan"] = str(write_metrics(out / "plan.json", plan_dict))
-        files["log"] = str(write_metrics(out / "log.json", {"events": builder.log.events, "layout_truth": {
-            n: {"position": p, "yaw": y} for n, (p, y) in layout.items()}}))
+        events = sorted(builder.log.events + [{"kind": "disturbance", **r} for r in disturbances], key=lambda e: e["t"])
+        files["log"] = str(write_metrics(out / "log.json", {"events": events, "layout_truth": {
+            n: {"position": p, "yaw": y} for n, (p, y) in layout.items()}, "disturbances_truth": disturbances}))
         if rec_video is not None:
             files["video"] = str(rec_video.close())
     if live is not None:
@@ -424,10 +603,14 @@ def build_tower(config: TowerConfig, *, progress: Progress | None = None, models
                       score["stood"], score["max_moved_m"], sim_build + cfg.wait_s, wall, cpu, failure, reason,
                       recognised, correct, len([e for e in builder.log.events if e["kind"] == "detection"]),
                       builder.grasp_attempts, builder.replans, files, phase_s=builder.log.phases(),
-                      blocks=score["blocks"], tolerances={**TOLERANCES, "moved_m": cfg.moved_tol})
+                      blocks=score["blocks"], tolerances={**TOLERANCES, "moved_m": cfg.moved_tol},
+                      disturb=cfg.disturb, watching=cfg.watching, disturbances=disturbances,
+                      responses={"reacquisitions": builder.reacquisitions, "repairs": builder.repairs,
+                                 "retargets": sum(e.get("retarget", False) for e in builder.log.events
+                                                  if e["kind"] == "tracked")})
     if cfg.write_files:
         files["metrics"] = str(write_metrics(out / "metrics.json", res.metrics()))
     return res
 
 
-__all__ = ["TowerBuilder", "build_tower"]
+__all__ = ["MOVED_XY", "REPAIR_TOL", "TowerBuilder", "build_tower", "top_action"]

@@ -28,6 +28,8 @@ FAIL_COLLAPSE = "collapse"
 FAILURE_CLASSES = (FAIL_RECOGNITION, FAIL_LOCALISATION, FAIL_GRASP, FAIL_REACH, FAIL_COLLISION, FAIL_COLLAPSE)
 
 Progress = Callable[[str, int, int], None]
+#: Kinds of scripted disturbance (:attr:`TowerConfig.disturb`; applied by :mod:`lfd.tasks.katana.tower.disturb`).
+DISTURBANCES = ("none", "move", "knock", "nudge")
 #: How a build times its moves (:attr:`TowerConfig.pace`).
 PACES = ("servo", "fixed")
 
@@ -51,6 +53,11 @@ class TowerConfig:
         overhead_supersample: overhead render scale.
         use_ds: drive approach and transport by the DS models (False: joint-space moves, for tests).
         ds_max_time: give up a DS segment after this long [s].
+        disturb: ``none``, ``move``, ``knock`` or ``nudge`` (:mod:`lfd.tasks.katana.tower.disturb`, seeded by
+            ``seed``).
+        watch: the extra looks that notice disturbances (an overhead look before a pick whose estimate is older
+            than the last carry, wrist looks on the approach, a wrist look from the hover point); None: on when
+            ``disturb`` is not ``none``.
         pace: ``servo`` (lines and DS legs timed from the servos' velocity limits, grips ended by the finger
             gap, wrist looks in a nearest-first tour) or ``fixed`` (the earlier round-number speeds and
             durations, for before/after comparisons).
@@ -76,6 +83,13 @@ class TowerConfig:
     ds_max_time: float = 15.0
     write_files: bool = True
     pace: str = "servo"
+    disturb: str = "none"
+    watch: bool | None = None
+
+    @property
+    def watching(self) -> bool:
+        """Whether the build takes the looks that notice disturbances (see ``watch``)."""
+        return self.disturb != "none" if self.watch is None else bool(self.watch)
 
     def validate(self) -> TowerConfig:
         if self.viewer:
@@ -92,6 +106,7 @@ class TowerConfig:
             raise InvalidInputError(f"--objects lists a block twice: {list(self.objects)}")
         check_choice(self.strategy, STRATEGIES, "strategy", plural="strategies")
         check_choice(self.pace, PACES, "pace")
+        check_choice(self.disturb, DISTURBANCES, "disturb", plural="disturbances")
         if not (self.wait_s >= 0 and self.moved_tol > 0) or self.max_grasp_tries < 1 or self.overhead_supersample < 1:
             raise InvalidInputError(f"--wait {self.wait_s}, moved_tol {self.moved_tol}, max_grasp_tries "
                                     f"{self.max_grasp_tries}, overhead_supersample {self.overhead_supersample}: "
@@ -103,7 +118,7 @@ class TowerConfig:
 # ------------------------------------------------------------------ log, result, estimates
 #: The phases a build's simulated time is charged to (:meth:`BuildLog.phase`); ``other`` is time outside any.
 PHASES = ("look", "approach", "descent", "grasp", "lift", "transport", "place", "release", "clear", "check",
-          "home", "wait", "other")
+          "repair", "home", "wait", "other")
 
 
 @dataclass
@@ -184,6 +199,10 @@ class TowerResult:
     phase_s: dict[str, float] = field(default_factory=dict)
     blocks: dict[str, dict[str, Any]] = field(default_factory=dict)
     tolerances: dict[str, float] = field(default_factory=dict)
+    disturb: str = "none"
+    watching: bool = False
+    disturbances: list[dict[str, Any]] = field(default_factory=list)
+    responses: dict[str, int] = field(default_factory=dict)
 
     @property
     def n_trained(self) -> int:
@@ -204,6 +223,8 @@ class TowerResult:
         d = asdict(self)
         d["full_tower"] = self.full
         d["stacked_fraction"] = self.stacked_fraction
+        d["disturbances_applied"] = sum("skipped" not in r for r in self.disturbances)
+        d["disturbances_noticed"] = sum(bool(r.get("noticed")) for r in self.disturbances)
         d["realtime_ratio"] = self.wall_time_s / self.sim_time_s if self.sim_time_s > 0 else float("nan")
         return d
 
@@ -229,6 +250,7 @@ class Estimate:
 
 
 __all__ = [
+    "DISTURBANCES",
     "FAILURE_CLASSES",
     "FAIL_COLLAPSE",
     "FAIL_COLLISION",

@@ -8,7 +8,7 @@ World frame [m]; yaws [rad] about +z.
 
 from __future__ import annotations
 
-from typing import Any
+from typing import Any, Protocol
 
 import numpy as np
 
@@ -45,6 +45,14 @@ DS_SETTLE_S = 0.1
 #: Lowest servo-derived leg speed [m/s]: below it the chord's joint change is a change of IK branch (a leg from
 #: home, or after IK fallbacks), not the servos' bound, and a slower leg only wanders longer among IK failures.
 DS_SPEED_FLOOR = 0.1
+
+
+class Tracker(Protocol):
+    """What :meth:`TowerMotion.reach` needs of a target tracker: the current target and a look per step."""
+
+    target: np.ndarray
+
+    def look(self) -> np.ndarray | None: ...
 
 
 class PacedDS:
@@ -159,17 +167,29 @@ class TowerMotion:
             out.append(base_to_world(self.cell, np.array([r * np.cos(th), r * np.sin(th), z])))
         return out
 
-    def reach(self, model: DynamicalSystem | None, target: np.ndarray, yaw: float, what: str) -> None:
+    def reach(self, model: DynamicalSystem | None, target: np.ndarray, yaw: float, what: str,
+              tracker: Tracker | None = None) -> None:
         """Move the tool to ``target`` [m, world], gripper down at ``yaw``: by the DS (floor at the lower
         of the start and target heights; via points on an arc round the base for large turns, passed
-        through without stopping) or, without DS, by joint-space moves to top-down IK solutions."""
+        through without stopping) or, without DS, by joint-space moves to top-down IK solutions.
+
+        With a ``tracker`` (e.g. :class:`~lfd.tasks.katana.tower.sensing.TargetTracker`), its ``look()`` runs
+        every control step of the DS legs; a target it returns replaces the final target while the arm moves
+        (the DS re-converges from where it is: no stop, no re-plan)."""
         start = self.arm.tool_pose()[0]
         legs = [*self.via_points(start, target), np.asarray(target, dtype=float)]
         floor = float(min(start[2], target[2]))
         for i, leg in enumerate(legs):
             last = i == len(legs) - 1
+            if last and tracker is not None:
+                leg = np.asarray(tracker.target, dtype=float)  # moved during the via legs
             if self.cfg.use_ds and model is not None:
+                if tracker is not None:
+                    kw_track: dict[str, Any] = {"retarget": self._retarget(tracker, last)}
+                else:
+                    kw_track = {}
                 kw: dict[str, Any] = {} if last else {"stop_tol": 0.01, "rest_speed": 10.0, "settle_s": 0.0}
+                kw.update(kw_track)
                 field: Any
                 v_max, field = 0.3, model  # fixed pace: the model's own speeds, the loop's cap
                 if self.paced:
@@ -180,20 +200,32 @@ class TowerMotion:
                 run = self._ds_leg(field, leg, yaw, floor, v_max, kw, what, i, len(legs))
                 if self.paced and not run.converged and run.final_error_m > tol and not run.contact_steps:
                     # a paced leg that did not arrive is finished at the model's own speed (the fixed pace)
-                    run = self._ds_leg(model, leg, yaw, floor, 0.3, {} if last else
-                                       {"stop_tol": 0.01, "rest_speed": 10.0, "settle_s": 0.0}, what, i, len(legs))
+                    if last and tracker is not None:
+                        leg = np.asarray(tracker.target, dtype=float)
+                    run = self._ds_leg(model, leg, yaw, floor, 0.3, {**kw_track, **({} if last else
+                                       {"stop_tol": 0.01, "rest_speed": 10.0, "settle_s": 0.0})}, what, i, len(legs))
                 if run.contact_steps:
                     raise BuildFailure(FAIL_COLLISION, f"{what}: the arm touched an obstacle during the DS run")
                 if not run.converged and run.final_error_m > tol:
                     raise BuildFailure(FAIL_REACH, f"{what}: {run.reason}")
                 if last:
-                    self.reorient(leg, yaw, what)
+                    self.reorient(tracker.target if tracker is not None else leg, yaw, what)
                 continue
             sol = solve_top_down(self.ik, leg, yaw, cell=self.cell, q0=self.arm.q)
             if not sol.success:
                 raise BuildFailure(FAIL_REACH, f"{what}: {sol.reason}")
             self.fail_motion(move_to_joints(self.arm, sol.q, speed_scale=self.joint_speed_scale,
                                         observer=self.observer), what)
+
+    def _retarget(self, tracker: Tracker, last: bool) -> Any:
+        """The DS loop's ``retarget`` callback for a leg: the tracker looks every step; on the last leg a new
+        target it returns (world) becomes the leg's target (base frame)."""
+
+        def retarget(_t: float, _tool_base: np.ndarray) -> np.ndarray | None:
+            new = tracker.look()
+            return world_to_base(self.cell, new) if (new is not None and last) else None
+
+        return retarget
 
     def _ds_leg(self, field: Any, leg: np.ndarray, yaw: float, floor: float, v_max: float, kw: dict[str, Any],
                 what: str, i: int, n: int) -> Any:
@@ -206,7 +238,7 @@ class TowerMotion:
         self.log.add("ds", self.t, what=what, leg=i, legs=n, target_world=leg, converged=run.converged,
                      duration_s=run.duration_s, final_error_mm=run.final_error_m * 1000,
                      contact_steps=run.contact_steps, ik_failures=run.ik_failures, ik_fallbacks=run.ik_fallbacks,
-                     max_speed_m_s=v_max, paced=isinstance(field, PacedDS))
+                     max_speed_m_s=v_max, paced=isinstance(field, PacedDS), retargets=run.extra.get("retargets", 0))
         return run
 
     def reorient(self, target: np.ndarray, yaw: float, what: str, tilt_tol: float = 0.025,

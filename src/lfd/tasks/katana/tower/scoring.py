@@ -111,6 +111,44 @@ def score_tower(before: dict[str, dict[str, Any]], after: dict[str, dict[str, An
             "stood": stood, "blocks": blocks, "on_tower_before_wait": chain_before}
 
 
+#: A nudge counts as noticed when the placement check's measured offset of the top from the axis is within
+#: this [m] of the true one.
+NUDGE_SEEN_TOL = 0.004
+
+
+def noticed(records: list[dict[str, Any]], events: list[dict[str, Any]]) -> list[dict[str, Any]]:
+    """Scoring: each applied disturbance (the disturber's truth ``records``) with whether and how the build's
+    log ``events`` show it was noticed: for a moved or knocked block, a ``tracked`` retarget or a ``moved``
+    event about it after the disturbance and before its next grasp (``noticed_after_s``, ``retargeted``,
+    ``sensors``); for a nudge, the next placement check's measured offset (``check_offset_m``, noticed within
+    :data:`NUDGE_SEEN_TOL` of the truth) and whether the top was re-placed (``repaired``)."""
+    out = []
+    times = [r["t"] for r in records]
+    for i, r in enumerate(records):
+        r = dict(r)
+        t_next = min((t for t in times[i + 1:] if t > r["t"]), default=np.inf)
+        if "skipped" in r:
+            out.append(r)
+            continue
+        later = [e for e in events if e["t"] >= r["t"] - 1e-9 and e.get("label") == r["block"]]
+        if r["kind"] == "nudge":
+            chk = next((e for e in later if e["kind"] == "placement"), None)
+            off = None if chk is None else chk.get("xy_error_m")
+            r["check_offset_m"] = off
+            r["noticed"] = off is not None and abs(off - r["axis_offset_after_m"]) <= NUDGE_SEEN_TOL
+            r["repaired"] = any(e["kind"] == "repair" and e["t"] < t_next for e in later)
+        else:
+            t_grasp = next((e["t"] for e in later if e["kind"] == "grasp"), np.inf)
+            seen = [e for e in later if e["t"] <= t_grasp and ((e["kind"] == "tracked" and e.get("retarget"))
+                    or (e["kind"] == "moved" and (e.get("found") or e.get("seen"))))]
+            r["noticed"] = bool(seen)
+            r["noticed_after_s"] = round(seen[0]["t"] - r["t"], 3) if seen else None
+            r["retargeted"] = any(e["kind"] == "tracked" for e in seen)
+            r["sensors"] = sorted({"wrist (tracking)" if e["kind"] == "tracked" else e["sensor"] for e in seen})
+        out.append(r)
+    return out
+
+
 def match_recognition(layout: dict[str, tuple[np.ndarray, float]], ests: list[Estimate]) -> tuple[dict[str, str], int]:
     """Scoring: for every scattered object, the label given to the estimate nearest its true position."""
     out, correct = {}, 0
@@ -124,4 +162,4 @@ def match_recognition(layout: dict[str, tuple[np.ndarray, float]], ests: list[Es
 
 
 __all__ = ["AXIS_TOL", "LEVEL_TOL", "REST_SPEED", "REST_SPIN", "TILT_TOL", "TOLERANCES", "match_recognition",
-           "on_tower", "score_tower", "true_positions", "true_states"]
+           "noticed", "on_tower", "score_tower", "true_positions", "true_states"]
