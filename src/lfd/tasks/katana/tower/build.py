@@ -367,8 +367,16 @@ class TowerBuilder:
         self.repairs += 1
         with self.log.phase("repair"):
             self.arm.set_gripper(grasp_opening(self.arm.spec.gripper_open, name))
-            self.motion.straight(self.arm.tool_pose()[0][2], xy=xy, what=f"over {name} (repair)")
-            self.motion.straight(z_grasp, what=f"descend to {name} (repair)")
+            try:
+                self.motion.straight(self.arm.tool_pose()[0][2], xy=xy, what=f"over {name} (repair)")
+                self.motion.straight(z_grasp, what=f"descend to {name} (repair)")
+            except BuildFailure as exc:
+                if exc.cls != FAIL_REACH:
+                    raise
+                self.log.add("repair", self.t, label=name, seen_xy=xy, offset_m=chk["xy_error_m"], ok=False,
+                             reason=exc.reason)
+                self.motion.rise(self.clear_height())
+                return False
             self.grip(self.arm.spec.gripper_closed, 0.8)
             gap = self.sense.finger_gap()
             ok = abs(gap - info.grasp_width) < 0.008
@@ -591,7 +599,8 @@ def build_tower(config: TowerConfig, *, progress: Progress | None = None, models
         files["overhead_after"] = str(save_png(out / "overhead_after.png", builder.sense.overhead()))
         files["tower_front"] = str(save_png(out / "tower_front.png", cell.render_rgb(TOWER_CAMERA, 640, 480)))
         files["plan"] = str(write_metrics(out / "plan.json", plan_dict))
-        events = sorted(builder.log.events + [{"kind": "disturbance", **r} for r in disturbances], key=lambda e: e["t"])
+        truth_events = [{**r, "kind": "disturbance", "disturbance": r["kind"]} for r in disturbances]
+        events = sorted(builder.log.events + truth_events, key=lambda e: e["t"])
         files["log"] = str(write_metrics(out / "log.json", {"events": events, "layout_truth": {
             n: {"position": p, "yaw": y} for n, (p, y) in layout.items()}, "disturbances_truth": disturbances}))
         if rec_video is not None:

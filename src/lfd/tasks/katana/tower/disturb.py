@@ -13,9 +13,10 @@ Kinds (:data:`DISTURBANCES`):
   up to 90 degrees, at a random fraction of the transport (after it was localised, before it is picked);
 - ``nudge``: after each placement, the tower's top block is shifted 10-18 mm (never so far that its centre
   leaves its support's top less 7 mm: it shifts, it does not topple) and turned up to 8 degrees, at a random
-  fraction of the rise that clears the tower (before the placement check).
+  fraction of the rise that clears the tower, once the fingertips are 1 cm above it (before the placement check).
 
-A moved or knocked block lands on a free spot: inside the top-down reach annulus, graspable
+A moved or knocked block lands on a free spot, as the scatter draws them: inside the top-down reach annulus and
+its bearings, graspable
 (:func:`~lfd.sim.katana_scene.block_reachable`), 2 cm clear of the other blocks' footprints and
 :data:`~lfd.tasks.katana.tower.scatter.SPOT_CLEARANCE` from the tower spot. World frame [m]; yaws [rad].
 """
@@ -34,6 +35,7 @@ from lfd.sim.katana_scene import (
     BLOCKS,
     REACH_R_MAX,
     REACH_R_MIN,
+    TOOL_TO_FINGERTIP,
     block_info,
     block_reachable,
     tower_spot_position,
@@ -52,6 +54,10 @@ TURN_RAD = {"move": (np.radians(15.0), np.radians(60.0)), "knock": (0.0, np.radi
 NUDGE_MARGIN = 0.007
 #: Free distance [m] between a moved block's footprint circle and the other blocks'.
 GAP = 0.02
+#: Bearings [rad, base frame] a moved block may land at: the scatter's (the front and sides, away from the pedestal).
+BEARINGS = (-1.9, 1.9)
+#: A nudge waits until the fingertips are this far [m] above the top block (open fingers sit 7.5 mm from it).
+FINGER_CLEAR = 0.01
 
 
 def _yaw_of(quat: np.ndarray) -> float:
@@ -91,6 +97,10 @@ class Disturber:
         frac = float(self.rng.uniform(0.05, 0.95))
         self._pending = {"phase": phase, "label": label, "support": support, "start": start,
                          "target": np.asarray(target, dtype=float), "fraction": frac}
+        if self.kind == "nudge":  # not into the fingers: once they are above the block's top
+            with self.cell.scoring():
+                top = float(self.cell.body_pose(label).position[2]) + block_info(label).height / 2
+            self._pending["clear_z"] = top + FINGER_CLEAR
 
     def end(self, phase: str) -> None:
         """Phase ``phase`` ended: a disturbance not fired yet fires now (the motion was shorter than drawn)."""
@@ -101,9 +111,10 @@ class Disturber:
         p = self._pending
         if p is None:
             return
+        tool = self.arm.tool_pose()[0]
         d0 = float(np.linalg.norm(p["target"] - p["start"]))
-        d = float(np.linalg.norm(p["target"] - self.arm.tool_pose()[0]))
-        if d <= (1.0 - p["fraction"]) * d0:
+        d = float(np.linalg.norm(p["target"] - tool))
+        if d <= (1.0 - p["fraction"]) * d0 and tool[2] - TOOL_TO_FINGERTIP >= p.get("clear_z", -np.inf):
             self._fire()
 
     # ---------------------------------------------------------------- the disturbances
@@ -140,6 +151,8 @@ class Disturber:
         info = block_info(name)
         b = world_to_base(self.cell, pos)
         if not REACH_R_MIN <= float(np.hypot(b[0], b[1])) <= REACH_R_MAX:
+            return False
+        if not BEARINGS[0] <= float(np.arctan2(b[1], b[0])) <= BEARINGS[1]:
             return False
         if np.linalg.norm(pos[:2] - self.spot[:2]) < info.footprint_radius + SPOT_CLEARANCE:
             return False

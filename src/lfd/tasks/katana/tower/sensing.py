@@ -185,16 +185,32 @@ class TowerSensing:
 
         The top outline is cast onto the plane of the planned top; for each prefix of the believed tower,
         the outline its top block would give there (its known size, scaled by the camera's distance) is
-        compared with the measured one, and the best match is the number of blocks still standing.
+        compared with the measured one, and the best match is the number of blocks still standing. The believed
+        top block is first looked for by its colour (within 4 cm of the axis): found with its size, all stand.
         ``ok``: all of them stand and the top block is within 12 mm of the tower axis. ``tower``: the
         believed content, bottom first; ``tower_top``: its planned top [m]; ``spot``: the tower axis (3,)."""
         img = self.cell.render_rgb(WRIST_CAMERA, 640, 480)
         pose = self.arm.camera_pose(WRIST_CAMERA)
         plane = tower_top
+        cam_z = float(pose[2, 3])
+        if tower:  # the believed top first, by its colour: a top shifted off the axis leaves its support under it
+            info = block_info(tower[-1])
+            hue = COLOUR_HUE_DEG.get(info.colour)
+            intr = self.cell.camera_intrinsics(WRIST_CAMERA, 640, 480)
+            top = None if hue is None else find_coloured_block(img, pose, intr, plane, hue, spot[:2], 0.04,
+                                                               min_area=150)
+            if top is not None:
+                ax, ay = apparent_size_xy(info, cam_z - (tower_top - info.height))
+                err = abs(max(ax, ay) - top.length) + abs(min(ax, ay) - top.width)
+                xy_err = float(np.linalg.norm(top.xy - spot[:2]))
+                if err < 0.012:
+                    ok = xy_err < 0.012
+                    return {"ok": ok, "standing": len(tower), "size_error_m": float(err), "xy_error_m": xy_err,
+                            "footprint": top.to_dict(), "top_z_planned_m": tower_top, "found_by": "colour",
+                            "reason": "" if ok else f"{name} {xy_err * 1000:.0f} mm off the tower axis"}
         fp = self.wrist_footprint(img, pose, plane)
         if fp is None:
             return {"ok": False, "standing": 0, "reason": "no block seen on the tower"}
-        cam_z = float(pose[2, 3])
         best_k, best_err = 0, np.inf
         z = 0.0
         for k, n in enumerate(tower, 1):
