@@ -238,6 +238,7 @@ def scattered():
     from types import SimpleNamespace
 
     from lfd.robots.arm import Arm
+    from lfd.robots.ik import IKSolver
     from lfd.robots.katana import KATANA
     from lfd.sim.cell import Cell
     from lfd.tasks.katana.tower.scatter import scatter
@@ -245,7 +246,7 @@ def scattered():
     cell = Cell.load("katana")
     layout = scatter(cell, tuple(BLOCKS), 0)
     cell.forward()
-    yield SimpleNamespace(cell=cell, arm=Arm(cell, KATANA)), layout
+    yield SimpleNamespace(cell=cell, arm=Arm(cell, KATANA), ik=IKSolver(cell, KATANA)), layout
     cell.close()
 
 
@@ -344,8 +345,7 @@ def test_a_nudged_top_shifts_but_stays_on_its_support(scattered):
 
 
 def test_a_wrist_look_finds_the_block_of_its_colour_where_it_lies(scattered):
-    from lfd.robots.ik import IKSolver
-    from lfd.robots.katana import KATANA, solve_top_down
+    from lfd.robots.katana import solve_top_down
     from lfd.sim.katana_scene import radial_yaw
     from lfd.tasks.katana.tower.sensing import find_coloured_block
 
@@ -355,7 +355,7 @@ def test_a_wrist_look_finds_the_block_of_its_colour_where_it_lies(scattered):
     try:
         pos, _ = layout["block_cube"]
         hover = np.array([pos[0] + 0.02, pos[1], 0.16])  # the tool 2 cm off the block, as on an approach
-        arm.teleport(solve_top_down(IKSolver(cell, KATANA), hover, radial_yaw(cell, hover), cell=cell).q)
+        arm.teleport(solve_top_down(setup.ik, hover, radial_yaw(cell, hover), cell=cell).q)
         cell.forward()
         img = cell.render_rgb("katana_wrist", 160, 120)
         intr = cell.camera_intrinsics("katana_wrist", 160, 120)
@@ -417,3 +417,28 @@ def test_cli_refuses_an_unknown_disturbance(tmp_path):
 
     res = CliRunner().invoke(app, ["build-tower", "--disturb", "wobble", "--out", str(tmp_path)])
     assert res.exit_code == 2 and "Available disturbances" in res.output and "nudge" in res.output
+
+
+def test_the_placement_check_sees_a_shifted_top_that_left_its_support_under_the_axis(scattered):
+    from lfd.robots.katana import solve_top_down
+    from lfd.sim.katana_scene import radial_yaw
+    from lfd.tasks.katana.tower import BuildLog, TowerConfig, TowerSensing
+    from lfd.tasks.katana.tower.build import top_action
+
+    setup, _ = scattered
+    cell, arm = setup.cell, setup.arm
+    snap = cell.copy_state()
+    try:
+        spot = cell.site_pose("tower_spot")[0]
+        shift = np.array([0.011, 0.011, 0.0])  # 15.6 mm: the small cube's edge now at the axis
+        cell.set_object_pose("block_cylinder", spot + [0, 0, 0.0225])
+        cell.set_object_pose("block_small_cube", spot + shift + [0, 0, 0.06])
+        above = spot + [0, 0, 0.16]
+        arm.teleport(solve_top_down(setup.ik, above, radial_yaw(cell, above), cell=cell).q)
+        cell.forward()
+        sense = TowerSensing(cell, arm, setup.ik, None, None, TowerConfig(), BuildLog())
+        chk = sense.verify_top("block_small_cube", ["block_cylinder", "block_small_cube"], 0.075, spot)
+        assert chk["standing"] == 2 and chk["xy_error_m"] == pytest.approx(0.0156, abs=0.003)
+        assert top_action(chk, 2) == "repair"
+    finally:
+        _restore(cell, snap)
