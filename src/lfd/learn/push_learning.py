@@ -107,6 +107,19 @@ class PushLearner:
         self._along_sum += float(np.sum(to_push_frame(s, e, t)[:, 0]))
         self.n += len(s)
 
+    def with_prior(self, prior: LinearPushModel) -> PushLearner:
+        """A learner from ``prior`` (same features and length input) that has learned the same pushes.
+
+        Raises:
+            InvalidInputError: ``prior`` has other design columns.
+        """
+        out = PushLearner(prior, self.strength)
+        if out._xtx.shape != self._xtx.shape:
+            raise InvalidInputError(f"prior {prior.name!r}: {out._xtx.shape[0]} design columns, the pushes learned "
+                                    f"so far have {self._xtx.shape[0]}")
+        out._xtx, out._xty, out._along_sum, out.n = self._xtx.copy(), self._xty.copy(), self._along_sum, self.n
+        return out
+
     def model(self) -> LinearPushModel:
         """The posterior model (the prior itself before any push)."""
         if self.n == 0:

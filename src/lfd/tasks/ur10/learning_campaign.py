@@ -2,7 +2,10 @@
 
 One push cell for the whole campaign. Goal ``k`` is drawn from the campaign's seed (inside the pushable region,
 5 cm in from its edge, at least ``min_goal_distance`` from where the cameras see the object), and push-to runs from
-wherever the previous goal left the object. Every executed push goes into the experience file
+wherever the previous goal left the object. The goals, the placements and each goal's push-to draws come from
+separate streams of the seed (:func:`campaign_rng`), so campaigns with the same seed and different models get the
+same goal sequence: goal ``k`` is the first of its seeded candidates far enough from the object as seen, which is
+the same candidate unless the object happens to sit near it. Every executed push goes into the experience file
 (:class:`~lfd.tasks.ur10.push_experience.PushExperience`) and the next plan uses the updated model. When the
 cameras see the object outside the region, or do not see it, it is put back at a seeded placement (a reset,
 counted). A refused goal (no plan) is recorded and skipped.
@@ -24,7 +27,10 @@ from typing import Any
 import numpy as np
 
 from lfd.errors import InvalidInputError, UnreachableError
+from lfd.learn.push_priors import ShapePrior
+from lfd.perception.object_shape import MIN_SHAPE_POINTS, ObjectShape, measure_shape, median_shape
 from lfd.sim import ur10_scene
+from lfd.tasks.ur10.cell import PushCell
 from lfd.tasks.ur10.feasibility import planner_feasibility
 from lfd.tasks.ur10.push_experience import PushExperience
 from lfd.tasks.ur10.push_geometry import in_region
@@ -70,6 +76,17 @@ class LearnPushingConfig:
                             planner=self.planner, seed=self.seed)
 
 
+#: The seed's streams: each goal's push-to run, each goal's candidates, each placement, the shape's looks.
+STREAM_PUSH, STREAM_GOAL, STREAM_PLACE, STREAM_SHAPE = 0, 1, 2, 3
+#: Looks at the object to measure its shape for a shape prior (the median is kept).
+SHAPE_LOOKS = 3
+
+
+def campaign_rng(seed: int, stream: int, k: int) -> np.random.Generator:
+    """The random stream ``stream`` (:data:`STREAM_PUSH`, ...) of goal ``k`` of a campaign with ``seed``."""
+    return np.random.default_rng(np.random.SeedSequence(seed, spawn_key=(stream, k)))
+
+
 def draw_goal(rng: np.random.Generator, object_name: str, seen_xy: np.ndarray, min_distance: float
               ) -> tuple[float, float]:
     """A goal (x, y) [m, world] 5 cm inside the region and at least ``min_distance`` from ``seen_xy``."""
@@ -80,10 +97,30 @@ def draw_goal(rng: np.random.Generator, object_name: str, seen_xy: np.ndarray, m
     raise UnreachableError(f"no goal {min_distance} m from ({seen_xy[0]:.2f}, {seen_xy[1]:.2f}) in 1000 draws")
 
 
+def sense_shape(ctx: PushCell, rng: np.random.Generator, looks: int = SHAPE_LOOKS) -> ObjectShape:
+    """The object's shape as the cameras measure it: the median over ``looks`` views of its segmented points.
+
+    Raises:
+        UnreachableError: the cameras do not see the object.
+    """
+    shapes = []
+    with ctx.cell.ground_truth_fence():
+        for _ in range(looks):
+            det = ctx.vision.locate_now(ctx.threshold, rng)
+            if det.found and len(det.points) >= MIN_SHAPE_POINTS:
+                shapes.append(measure_shape(np.asarray(det.points.points, dtype=float),
+                                            table_z=ctx.vision.table_z))
+    if not shapes:
+        raise UnreachableError(f"the cameras do not see the {ctx.config.object}: no shape to map a prior through")
+    return median_shape(shapes)
+
+
 def learn_pushing(config: LearnPushingConfig, experience: PushExperience, out_dir: str | Path, *,
-                  on_goal: Callable[[int, dict[str, Any]], None] | None = None) -> dict[str, Any]:
+                  on_goal: Callable[[int, dict[str, Any]], None] | None = None,
+                  shape_prior: ShapePrior | None = None, prior_info: dict[str, Any] | None = None) -> dict[str, Any]:
     """Run the campaign (see the module doc); returns the curve document also written to ``learning_curve.json``.
-    ``on_goal(k, row)`` after each goal."""
+    ``on_goal(k, row)`` after each goal. ``shape_prior``: once the object is placed, measure its shape
+    (:func:`sense_shape`) and start from the shape prior's model of it. ``prior_info``: kept in the document."""
     config.validate()
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
@@ -92,18 +129,24 @@ def learn_pushing(config: LearnPushingConfig, experience: PushExperience, out_di
     placing = replace(config.push_to_config((0.3, 0.2)), min_start_distance=0.0)  # a goal-free random placement
     ctx = make_push_cell(placing)
     resets = 0
+    info = dict(prior_info or {})
     try:
-        rng = np.random.default_rng(np.random.SeedSequence(config.seed, spawn_key=(len(rows),)))
-        place_start(ctx, placing, rng)
+        place_start(ctx, placing, campaign_rng(config.seed, STREAM_PLACE, len(rows)))
+        if shape_prior is not None:
+            shape = sense_shape(ctx, campaign_rng(config.seed, STREAM_SHAPE, len(rows)))
+            experience.set_prior(shape_prior.at(shape.features()))
+            info["shape"] = shape.as_dict()
         for k in range(len(rows), config.goals):
+            rng = campaign_rng(config.seed, STREAM_PUSH, k)
             with ctx.cell.ground_truth_fence():
                 det = ctx.vision.locate_now(ctx.threshold, rng)
             if not det.found or not in_region(det.position[:2], 0.02)[0]:  # by vision: put it back
-                place_start(ctx, placing, rng)
+                place_start(ctx, placing, campaign_rng(config.seed, STREAM_PLACE, k + 1))
                 resets += 1
                 with ctx.cell.ground_truth_fence():
                     det = ctx.vision.locate_now(ctx.threshold, rng)
-            goal = draw_goal(rng, config.object, det.position, config.min_goal_distance)
+            goal = draw_goal(campaign_rng(config.seed, STREAM_GOAL, k), config.object, det.position,
+                             config.min_goal_distance)
             cfg = config.push_to_config(goal)
             before = experience.learner.n
             row: dict[str, Any] = {"goal_index": k, "goal": list(goal), "experience_before": before}
@@ -118,20 +161,21 @@ def learn_pushing(config: LearnPushingConfig, experience: PushExperience, out_di
                            final_err_true_m=res.final_err_true_m, model=res.model)
             row["experience_after"] = experience.learner.n
             rows.append(row)
-            write_curve(curve_path, config, rows, resets)
+            write_curve(curve_path, config, rows, resets, info)
             if on_goal is not None:
                 on_goal(k, row)
     finally:
         ctx.close()
-    doc = write_curve(curve_path, config, rows, resets)
+    doc = write_curve(curve_path, config, rows, resets, info)
     from lfd.viz.push_learning_plots import plot_learning_curve
 
     plot_learning_curve(doc, out / CURVE_PNG)
     return doc
 
 
-def write_curve(path: Path, config: LearnPushingConfig, rows: list[dict[str, Any]], resets: int) -> dict[str, Any]:
-    """The curve document (config, per-goal rows, summary by halves of the sequence) written atomically."""
+def write_curve(path: Path, config: LearnPushingConfig, rows: list[dict[str, Any]], resets: int,
+                prior_info: dict[str, Any] | None = None) -> dict[str, Any]:
+    """The curve document (config, prior, per-goal rows, summary by halves of the sequence) written atomically."""
     from lfd.io.metrics import write_metrics
 
     ran = [r for r in rows if r["stop_reason"] != "refused"]
@@ -144,7 +188,7 @@ def write_curve(path: Path, config: LearnPushingConfig, rows: list[dict[str, Any
         rs = [r for r in rs if r["stop_reason"] != "refused" and r["direct_line"]]
         return float(sum(r["pushes"] for r in rs) / sum(r["direct_line"] for r in rs)) if rs else float("nan")
 
-    doc = {"config": asdict(config), "goals": rows, "resets_this_run": resets,
+    doc = {"config": asdict(config), "prior": dict(prior_info or {}), "goals": rows, "resets_this_run": resets,
            "summary": {"goals": len(rows), "refused": len(rows) - len(ran), "reached_true": share(rows),
                        "ratio_to_direct": ratio(rows), "first_half_reached": share(rows[:half]),
                        "second_half_reached": share(rows[half:]), "first_half_ratio": ratio(rows[:half]),
@@ -154,4 +198,5 @@ def write_curve(path: Path, config: LearnPushingConfig, rows: list[dict[str, Any
     return doc
 
 
-__all__ = ["CURVE_JSON", "CURVE_PNG", "LearnPushingConfig", "draw_goal", "learn_pushing", "write_curve"]
+__all__ = ["CURVE_JSON", "CURVE_PNG", "SHAPE_LOOKS", "STREAM_GOAL", "STREAM_PLACE", "STREAM_PUSH", "STREAM_SHAPE",
+           "LearnPushingConfig", "campaign_rng", "draw_goal", "learn_pushing", "sense_shape", "write_curve"]

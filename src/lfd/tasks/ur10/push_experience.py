@@ -21,7 +21,7 @@ from typing import Any
 import numpy as np
 
 from lfd.errors import DataFileError
-from lfd.io.push_dataset import SCHEMA_VERSION, PushDataset, TrialRecord, stack_pushes
+from lfd.io.push_dataset import SCHEMA_VERSION, PushArrays, PushDataset, TrialRecord, stack_pushes
 from lfd.learn.push_learning import PushLearner
 from lfd.learn.push_regression import LinearPushModel
 from lfd.tasks.ur10.cycle import CycleResult
@@ -39,7 +39,7 @@ class PushExperience:
     """
 
     def __init__(self, path: str | Path, object_name: str, surface: str, prior: LinearPushModel,
-                 strength: float = 10.0, *, update: bool = True) -> None:
+                 strength: float = 10.0, *, update: bool = True, own: PushArrays | None = None) -> None:
         self.path = Path(path)
         self.update = update  # False: record every push but keep planning with the prior (the baseline)
         self.dataset = PushDataset.open(self.path, create={
@@ -51,6 +51,10 @@ class PushExperience:
                                 f"({SCHEMA_VERSION}); upgrade lfd or choose another --learn file")
         self.learner = PushLearner(prior, strength)
         self.prior_pushes = 0
+        self.own_pushes = 0  # pushes of the object learned before the first goal (--prior own), not in the file
+        if own is not None and len(own):
+            self.learner.add(own.start_xy, own.theta, own.distance, own.end_xy)
+            self.own_pushes = len(own)
         if len(self.dataset):
             try:
                 arrays = stack_pushes(self.dataset)
@@ -63,6 +67,10 @@ class PushExperience:
         self.recorded = 0
         indices = self.dataset.indices()
         self._next_index = indices[-1] + 1 if indices else 0
+
+    def set_prior(self, prior: LinearPushModel) -> None:
+        """Start from ``prior`` instead, keeping every push learned so far (a prior made once the object is seen)."""
+        self.learner = self.learner.with_prior(prior)
 
     def model(self) -> LinearPushModel:
         """The model after every push learned so far (the prior before any, and always without ``update``)."""
