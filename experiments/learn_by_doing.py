@@ -21,14 +21,14 @@ the shape prior's ridge by leave-one-object-out over the ``--others`` (each pred
 how the shape prior's ridge was chosen, once, on the study's three objects on wood.
 
 Each campaign writes its own folder (``learning_curve.json/png``, ``report.html``); this script adds
-``summary.json`` / ``summary.md``: per campaign the share within 3 cm by ground truth and pushes per direct-line
-count over all goals and over the last 10, with Wilson 95 % intervals for the shares, the pushes of the object's
-own experience at the end, and for a learning run the experience when its last-10 window first reached >= 95 %
-(if it did).
+``summary.json`` / ``summary.md`` and ``campaigns.png`` (their curves side by side): per campaign the share
+within 3 cm by ground truth and pushes per direct-line count over all goals and over the last 10, with Wilson 95 %
+intervals for the shares, the pushes of the object's own experience at the end, and for a learning run the
+experience when its last-10 window first reached >= 95 % (if it did).
 
-    python experiments/learn_by_doing.py --object slab --surface wood --goals 20 --seed 0 \\
+    python experiments/learn_by_doing.py --object slab --surface wood --goals 10 --seed 0 \\
         --campaigns learning,shape,own --score-priors
-    python experiments/learn_by_doing.py --object brick --surface wood --others ball,duck --goals 20 --seed 0 \\
+    python experiments/learn_by_doing.py --object brick --surface wood --others ball,duck --goals 10 --seed 0 \\
         --campaigns shape-prior,shape,reference
 """
 
@@ -212,6 +212,12 @@ def main(argv: list[str] | None = None) -> int:
         lines.append(f"| {c} | {s_all['reached_true']}/{s_all['goals']} | {s_all['ratio_to_direct']:.2f} | "
                      f"{s_last['reached_true']}/{s_last['goals']} ({lo * 100:.0f}-{hi * 100:.0f} %) | "
                      f"{s_last['ratio_to_direct']:.2f} | {entry['experience_end']} |")
+    docs = {c: json.loads((out / c / "learning_curve.json").read_text()) for c in CAMPAIGNS
+            if (out / c / "learning_curve.json").exists()}
+    if docs:
+        from lfd.viz.push_learning_plots import plot_campaigns
+
+        plot_campaigns(docs, out / "campaigns.png")
     summary_path.write_text(json.dumps(summary, indent=1) + "\n")
     (out / "summary.md").write_text("\n".join(lines) + "\n")
     print("\n".join(lines))
