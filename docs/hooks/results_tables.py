@@ -211,22 +211,43 @@ def push_heldout(d: dict) -> str:
 
 
 #: name in the marker -> (results file in docs/results/data/, renderer)
+LEARN_BY_DOING_LABELS = {
+    "prior": "the travel prior, not learning", "learning": "learning from the travel prior",
+    "shape-prior": "the shape prior (other objects), not learning", "shape": "learning from the shape prior",
+    "own": "learning from the object's own first pushes",
+    "reference": "150 random pushes of the object (reference), not learning"}
+
+
 def learn_by_doing(d: dict) -> str:
-    labels = {"prior": "the travel prior, not learning", "learning": "learning from the travel prior",
-              "reference": "150 random pushes of the object (reference), not learning"}
     rows = []
-    for key, label in labels.items():
+    for key, label in LEARN_BY_DOING_LABELS.items():
         c = d["campaigns"].get(key)
         if c is None:
             continue
         a, last = c["all"], c["last10"]
         lo, hi = last["share_ci95"]
+        own = c.get("experience_end", "")
+        if key in ("prior", "shape-prior", "reference"):
+            own = f"({own} made, not learned)"
         rows.append([label, f"{a['reached_true']}/{a['goals']}", _f(a["ratio_to_direct"]),
                      f"{last['reached_true']}/{last['goals']} ({lo * 100:.0f}-{hi * 100:.0f} %)",
-                     _f(last["ratio_to_direct"])])
+                     _f(last["ratio_to_direct"]), str(own)])
     head = [f"{d['object']} on {d['surface']}, seed {d['seed']}", f"all {d['goals']} goals within 3 cm",
-            "pushes / direct line", "last 10 within 3 cm (95 % CI)", "pushes / direct line (last 10)"]
+            "pushes / direct line", "last 10 within 3 cm (95 % CI)", "pushes / direct line (last 10)",
+            "own pushes at the end"]
     return _table(head, rows)
+
+
+def learn_by_doing_priors(d: dict) -> str:
+    """The priors scored offline on the object's reference pushes, and leave-one-object-out over the others."""
+    p = d["prior_scores"]
+    loo = p.get("loo_rmse_m", {})
+    rows = []
+    for name, v in p["rmse_m"].items():
+        per = loo.get(name)
+        rows.append([name, _f(v * 100), ", ".join(f"{o} {x * 100:.1f}" for o, x in per.items()) if per else ""])
+    return _table(["prior", f"RMSE on the {p['object']}'s {p['pushes']} reference pushes [cm]",
+                   "leave one study object out, RMSE [cm]"], rows)
 
 
 TABLES: dict[str, tuple[str, Callable[[Any], str]]] = {
@@ -242,6 +263,10 @@ TABLES: dict[str, tuple[str, Callable[[Any], str]]] = {
     "push-floor": ("push_floor", push_floor),
     "push-heldout": ("push_heldout", push_heldout),
     "learn-by-doing-slab": ("learn_by_doing_slab_wood", learn_by_doing),
+    "learn-by-doing-slab-priors": ("learn_by_doing_slab_wood_seed0", learn_by_doing),
+    "learn-by-doing-slab-prior-scores": ("learn_by_doing_slab_wood_seed0", learn_by_doing_priors),
+    "learn-by-doing-brick": ("learn_by_doing_brick_wood_seed0", learn_by_doing),
+    "learn-by-doing-brick-prior-scores": ("learn_by_doing_brick_wood_seed0", learn_by_doing_priors),
 }
 
 
