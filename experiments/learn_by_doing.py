@@ -29,7 +29,7 @@ experience when its last-10 window first reached >= 95 % (if it did).
     python experiments/learn_by_doing.py --object slab --surface wood --goals 10 --seed 0 \\
         --campaigns learning,shape,own --score-priors
     python experiments/learn_by_doing.py --object brick --surface wood --others ball,duck --goals 10 --seed 0 \\
-        --campaigns shape-prior,shape,reference
+        --campaigns shape,reference --score-priors
 """
 
 from __future__ import annotations
