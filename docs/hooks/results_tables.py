@@ -265,6 +265,7 @@ TABLES: dict[str, tuple[str, Callable[[Any], str]]] = {
     "learn-by-doing-slab": ("learn_by_doing_slab_wood", learn_by_doing),
     "learn-by-doing-slab-priors": ("learn_by_doing_slab_wood_seed0", learn_by_doing),
     "learn-by-doing-slab-prior-scores": ("learn_by_doing_slab_wood_seed0", learn_by_doing_priors),
+    "learn-by-doing-slab-confirm": ("learn_by_doing_slab_wood_seed1", learn_by_doing),
     "learn-by-doing-brick": ("learn_by_doing_brick_wood_seed0", learn_by_doing),
     "learn-by-doing-brick-prior-scores": ("learn_by_doing_brick_wood_seed0", learn_by_doing_priors),
 }
