@@ -335,6 +335,15 @@ def learn_by_doing_priors(d: dict) -> str:
                    "leave one study object out, RMSE [cm]"], rows)
 
 
+def tower_ray_two_nodes(d: dict) -> str:
+    """The tower evaluation on two Ray nodes: each scene's outcome, and whether it equals the local backend's."""
+    same = "yes" if d["identical"] else "no"
+    rows = [[seed, "yes" if r["full_tower"] else "no", str(r["stacked"]), _f(r["sim_time_s"], 1), same]
+            for seed, r in sorted(d["ray_outcomes"].items(), key=lambda kv: int(kv[0]))]
+    return _table(["scene", "full tower (Ray)", "stacked", "simulated [s]", "every field as the local backend"],
+                  rows)
+
+
 TABLES: dict[str, tuple[str, Callable[[Any], str]]] = {
     "lasa-summary": ("lasa", lasa_summary),
     "lasa-shapes": ("lasa", lasa_shapes),
@@ -343,6 +352,7 @@ TABLES: dict[str, tuple[str, Callable[[Any], str]]] = {
     "tower-summary": ("tower_eval", tower_summary),
     "tower-runs": ("tower_eval", tower_runs),
     "tower-phases": ("tower_eval", tower_phases),
+    "tower-ray-two-nodes": ("tower_ray_two_nodes", tower_ray_two_nodes),
     "push-to-eval": ("push_to_eval_seed2", push_to_eval),
     "push-collection": ("collect30", push_collection),
     "push-floor": ("push_floor", push_floor),
