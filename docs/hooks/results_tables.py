@@ -190,20 +190,22 @@ def push_floor(d: dict) -> str:
                    "extrapolation RMSE mm", "floor / extrapolation"], rows)
 
 
-def push_heldout(d: dict) -> str:
-    def ci(v: list, scale: float = 100.0) -> str:
-        return f"[{_f(v[0] * scale)}..{_f(v[1] * scale)}]"
+def _ci(v: list, scale: float = 100.0) -> str:
+    """A 95 % interval ``[lo..hi]``, scaled (metres to cm by default)."""
+    return f"[{_f(v[0] * scale)}..{_f(v[1] * scale)}]"
 
+
+def push_heldout(d: dict) -> str:
     rows = []
     for key, r in d["pairs"].items():
         m = r["models"]
         b = m[r["best_by_cv"]]
         rows.append([key.replace("_", " / "), f"{r['n_train']} / {r['n_test']}", r["best_by_cv"],
-                     f"{_f(b['rmse_m'] * 100)} {ci(b['rmse_ci_m'])}",
-                     f"{_f(m['extrapolation']['rmse_m'] * 100)} {ci(m['extrapolation']['rmse_ci_m'])}",
-                     f"{_f(m['mean-travel']['rmse_m'] * 100)} {ci(m['mean-travel']['rmse_ci_m'])}",
-                     f"{_f(b['ratio_to_reference'])} {ci(b['ratio_ci'], 1.0)}",
-                     f"{_f(b['nmse'])} {ci(b['nmse_ci'], 1.0)}",
+                     f"{_f(b['rmse_m'] * 100)} {_ci(b['rmse_ci_m'])}",
+                     f"{_f(m['extrapolation']['rmse_m'] * 100)} {_ci(m['extrapolation']['rmse_ci_m'])}",
+                     f"{_f(m['mean-travel']['rmse_m'] * 100)} {_ci(m['mean-travel']['rmse_ci_m'])}",
+                     f"{_f(b['ratio_to_reference'])} {_ci(b['ratio_ci'], 1.0)}",
+                     f"{_f(b['nmse'])} {_ci(b['nmse_ci'], 1.0)}",
                      _f(r.get("floor_m", float("nan")) * 100), _f(r.get("best_over_floor"), 1)])
     return _table(["pair", "train / test pushes", "best (5-fold CV on train)", "RMSE cm [95 % CI]",
                    "extrapolation cm", "mean travel cm", "best / extrapolation", "NMSE (push frame)",
@@ -211,20 +213,17 @@ def push_heldout(d: dict) -> str:
 
 
 def push_physics(d: dict) -> str:
-    def ci(v: list, scale: float = 100.0) -> str:
-        return f"[{_f(v[0] * scale)}..{_f(v[1] * scale)}]"
-
     rows = []
     for key, r in d["pairs"].items():
         m = r["models"]
         b = m[r["best_by_cv"]]
         p, q, o = m["limit-surface"], m["limit-surface/no-yaw"], m["limit-surface+offset"]
         below = r.get("best_ci_disjoint_from_limit-surface") and b["rmse_m"] < p["rmse_m"]
-        rows.append([key.replace("_", " / "), f"{_f(p['rmse_m'] * 100)} {ci(p['rmse_ci_m'])}",
-                     f"{_f(q['rmse_m'] * 100)} {ci(q['rmse_ci_m'])}",
-                     f"{_f(o['rmse_m'] * 100)} {ci(o['rmse_ci_m'])} ({_f(r['along_offset_m'] * 100, 1)})",
-                     f"{_f(p['nmse'])} / {_f(o['nmse'])}", f"{_f(p['ratio_to_reference'])} {ci(p['ratio_ci'], 1.0)}",
-                     _f(p.get("over_floor"), 1), f"{_f(b['rmse_m'] * 100)} {ci(b['rmse_ci_m'])}", _f(bool(below))])
+        rows.append([key.replace("_", " / "), f"{_f(p['rmse_m'] * 100)} {_ci(p['rmse_ci_m'])}",
+                     f"{_f(q['rmse_m'] * 100)} {_ci(q['rmse_ci_m'])}",
+                     f"{_f(o['rmse_m'] * 100)} {_ci(o['rmse_ci_m'])} ({_f(r['along_offset_m'] * 100, 1)})",
+                     f"{_f(p['nmse'])} / {_f(o['nmse'])}", f"{_f(p['ratio_to_reference'])} {_ci(p['ratio_ci'], 1.0)}",
+                     _f(p.get("over_floor"), 1), f"{_f(b['rmse_m'] * 100)} {_ci(b['rmse_ci_m'])}", _f(bool(below))])
     return _table(["pair", "limit-surface cm [95 % CI]", "yaw unknown cm", "+ travel offset cm (offset cm)",
                    "NMSE limit-surface / + offset", "limit-surface / extrapolation", "limit-surface / floor",
                    "best learned cm", "best below limit-surface (CIs disjoint)"], rows)
