@@ -9,6 +9,10 @@
 - :class:`ContactCounter`: an observer that counts, by ground truth inside ``cell.scoring()``, the control steps
   with the object or the arm touching an obstacle (scoring only).
 - :func:`free_path_count`: pushes along the shortest obstacle-free path (its length over the mean travel per push).
+- :func:`steady_plan`: a push's joint paths kept slow enough for the servos to hold the tool on its line
+  near the obstacles (the push refused when its line needs fast joints, the retreat slowed).
+- :func:`clear_first_push`: the push from the observed position, clear of the obstacles, that best lands
+  where a plan's first push was to land (the plan's push judged at a graph node may not be clear from here).
 """
 
 from __future__ import annotations
@@ -33,7 +37,7 @@ from lfd.plan.push_graph import Feasibility
 from lfd.sim import ur10_scene
 from lfd.sim.obstacles import ObstacleLayout, draw_layout, obstacle_contacts
 from lfd.tasks.ur10.push_geometry import in_region
-from lfd.tasks.ur10.push_primitive import PushCommand
+from lfd.tasks.ur10.push_primitive import PushCommand, PushPlan
 
 #: sensed footprints farther than this from the table centre [m] are out of every push's reach (the pushable
 #: region's radius plus the pre-push offset and the longest push, with a margin)
@@ -63,12 +67,77 @@ def sense_obstacles(ctx: Any, det: Any, rng: np.random.Generator) -> tuple[Footp
 
 
 def clearance_settings(ctx: Any, clearance: float, spread_k: float) -> ClearanceSettings:
-    """The clearance of the cell's object and tool (:class:`~lfd.plan.obstacle_clearance.ClearanceSettings`):
-    the gripper is 8.6-8.8 cm wide across the push (its front cylinder and housing), its housing's corners reach
-    about 6 cm to the side of the push line at 6-8 cm above the table (the study's 45 deg tool pitch; touched
-    in a run with 4.5 cm), and its front reaches about 6 cm behind the tool point."""
+    """The clearance of the cell's object and tool (:class:`~lfd.plan.obstacle_clearance.ClearanceSettings`),
+    from the gripper's geometry at the study's 45 deg tool pitch: below 9 cm above the table its fingers reach
+    5.0 cm to either side of the push line (the housing 4.4 cm), its front cylinder 9.9 cm and its housing
+    12.8 cm behind the tool point (the line's extension of 8 cm plus the 6.5 cm band covers both)."""
     return ClearanceSettings(object_radius=float(ctx.catalogue.radius), clearance=clearance, spread_k=spread_k,
+                             tool_radius=0.05, tool_behind=0.08,
                              approach_offset=float(PushCommand.approach_offset))
+
+
+#: the servos lag fast joint motion: along a push line whose joints move more than this per control step
+#: [rad] the tool left its line by up to 15 cm (by ground truth, in a diagnosis), under 1.5 cm below it
+MAX_PUSH_JOINT_STEP = 0.014
+#: the retreat (commanded at 0.3 m/s) is slowed to at most this joint step per control step [rad] near
+#: obstacles: at 0.012-0.015 rad its tool swung 5-10 cm to the side while still low
+MAX_RETREAT_JOINT_STEP = 0.006
+#: a push refused because its line needs joints faster than :data:`MAX_PUSH_JOINT_STEP`
+SKIP_JOINT_SWEEP = "joint_sweep"
+
+
+def joint_step(q_path: np.ndarray) -> float:
+    """The largest change of any joint between consecutive set-points of ``q_path`` (n, dof) [rad]."""
+    q = np.asarray(q_path, dtype=float)
+    return float(np.abs(np.diff(q, axis=0)).max(initial=0.0)) if len(q) > 1 else 0.0
+
+
+def slowed(q_path: np.ndarray, max_step: float) -> np.ndarray:
+    """``q_path`` (n, dof) [rad] resampled (linearly, same ends) so that no joint moves more than
+    ``max_step`` [rad] per set-point; unchanged if it already does not."""
+    q = np.asarray(q_path, dtype=float)
+    step = joint_step(q)
+    if step <= max_step:
+        return q
+    n = int(np.ceil((len(q) - 1) * step / max_step - 1e-9)) + 1
+    t_old, t_new = np.linspace(0.0, 1.0, len(q)), np.linspace(0.0, 1.0, n)
+    return np.column_stack([np.interp(t_new, t_old, q[:, j]) for j in range(q.shape[1])])
+
+
+def steady_plan(plan: PushPlan, max_push_step: float = MAX_PUSH_JOINT_STEP,
+                max_retreat_step: float = MAX_RETREAT_JOINT_STEP) -> tuple[PushPlan, str]:
+    """``plan`` with its retreat slowed to ``max_retreat_step`` [rad per control step], and ``""``; or
+    ``plan`` and :data:`SKIP_JOINT_SWEEP` if its push line needs joint steps over ``max_push_step`` (slowing
+    the push would change what the model predicts)."""
+    from dataclasses import replace
+
+    if not plan.success or plan.push is None or plan.retreat is None:
+        return plan, ""
+    if joint_step(plan.push.q_path) > max_push_step:
+        return plan, SKIP_JOINT_SWEEP
+    q = slowed(plan.retreat.q_path, max_retreat_step)
+    if len(q) == len(plan.retreat.q_path):
+        return plan, ""
+    t_old, t_new = np.linspace(0.0, 1.0, len(plan.retreat.positions)), np.linspace(0.0, 1.0, len(q))
+    pos = np.column_stack([np.interp(t_new, t_old, plan.retreat.positions[:, j]) for j in range(3)])
+    return replace(plan, retreat=replace(plan.retreat, q_path=q, positions=pos)), ""
+
+
+def clear_first_push(model: PushEffectModel, xy: np.ndarray, target: np.ndarray, thetas: npt.ArrayLike,
+                     distances: Sequence[float], clear: Feasibility, within: float
+                     ) -> tuple[float, float] | None:
+    """The push (theta [rad], distance [m]) from ``xy`` (2,) [m, world] that ``clear`` passes and whose
+    predicted end is nearest ``target`` (2,) [m, world], if that end is within ``within`` [m] of it."""
+    th = np.repeat(np.asarray(thetas, dtype=float), len(distances))
+    d = np.tile(np.asarray(distances, dtype=float), len(np.atleast_1d(thetas)))
+    s = np.tile(np.asarray(xy, dtype=float).reshape(1, 2), (len(th), 1))
+    ok = np.asarray(clear(s, th, d), dtype=bool)
+    if not ok.any():
+        return None
+    end = np.asarray(model.predict(s[ok], th[ok], d[ok] if model.uses_distance else None), dtype=float)
+    miss = np.linalg.norm(end.reshape(-1, 2) - np.asarray(target, dtype=float).reshape(2), axis=1)
+    k = int(np.argmin(miss))
+    return (float(th[ok][k]), float(d[ok][k])) if miss[k] <= within else None
 
 
 def obstacle_feasibility_for(base: Feasibility, model: PushEffectModel, footprints: Sequence[Footprint],
@@ -114,12 +183,19 @@ def free_path_count(length_m: float, travel_m: float) -> int:
 
 __all__ = [
     "ARM_ROOT",
+    "MAX_PUSH_JOINT_STEP",
+    "MAX_RETREAT_JOINT_STEP",
+    "SKIP_JOINT_SWEEP",
     "REACH_OF_PUSHES",
     "ContactCounter",
+    "clear_first_push",
     "clearance_settings",
     "free_path_count",
     "free_path_length",
     "layout_for",
     "obstacle_feasibility_for",
+    "joint_step",
     "sense_obstacles",
+    "slowed",
+    "steady_plan",
 ]

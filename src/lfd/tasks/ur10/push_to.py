@@ -30,7 +30,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
@@ -48,12 +48,14 @@ from lfd.tasks.ur10.feasibility import planner_feasibility, with_margin
 from lfd.tasks.ur10.push_experience import PushExperience
 from lfd.tasks.ur10.push_obstacles import (
     ContactCounter,
+    clear_first_push,
     clearance_settings,
     free_path_count,
     free_path_length,
     layout_for,
     obstacle_feasibility_for,
     sense_obstacles,
+    steady_plan,
 )
 from lfd.tasks.ur10.push_to_config import PushToConfig, planner_config
 from lfd.tasks.ur10.replanning import (
@@ -194,6 +196,19 @@ class _PushToLoop:
         clear = self.avoiding(lambda s, th, d: np.ones(len(np.atleast_2d(s)), dtype=bool))
         return bool(clear(np.asarray(xy, dtype=float).reshape(1, 2), np.array([theta]), np.array([distance]))[0])
 
+    @property
+    def steady(self) -> bool:
+        """Near sensed obstacles (when avoiding them) the push lines must not need fast joints and the
+        retreat is slowed (:func:`~lfd.tasks.ur10.push_obstacles.steady_plan`)."""
+        return bool(self.footprints) and self.config.avoid_obstacles
+
+    def clear_alternative(self, xy: np.ndarray, plan: PushPlanResult) -> tuple[float, float] | None:
+        """The push from ``xy`` clear of the sensed obstacles that lands nearest the plan's next position
+        (within the planner's ``match``), or None."""
+        clear = self.avoiding(self.feas)
+        return clear_first_push(self.plan_model, xy, plan.path[1], self.pcfg.thetas, self.pcfg.distances, clear,
+                                self.pcfg.match)
+
     def replan(self, xy: np.ndarray, exclude: list[tuple[float, float]] | None = None) -> PushPlanResult:
         """A plan whose intermediate positions keep ``region_margin`` inside the region; without the
         margin if there is none."""
@@ -261,19 +276,28 @@ class _PushToLoop:
             att.tries += 1
             det = att.det
             first = plan.pushes[0]
-            if not self.clear_of_obstacles(det.position[:2], first.theta, first.distance):
-                # the search judged the push at a graph node up to ``match`` away: from here it is not clear
-                att.rejected.append(SKIP_OBSTACLE)
-                exclude += [first.key]
-                plan = self.replan(det.position[:2], exclude)
-                continue
-            cand = plan_cycle_push(self.ctx, det.position[:2], first.theta, first.distance, self.settings)
+            theta, dist = first.theta, first.distance
+            if not self.clear_of_obstacles(det.position[:2], theta, dist):
+                # the search judged the push at a graph node up to ``match`` away: from here it is not clear;
+                # the clear push from here that lands nearest the plan's next position, else replan without it
+                alt = self.clear_alternative(det.position[:2], plan)
+                if alt is None:
+                    att.rejected.append(SKIP_OBSTACLE)
+                    exclude += [first.key]
+                    plan = self.replan(det.position[:2], exclude)
+                    continue
+                theta, dist = alt
+            cand = plan_cycle_push(self.ctx, det.position[:2], theta, dist, self.settings)
+            if cand.success and self.steady:
+                cand, why = steady_plan(cand)
+                if why:
+                    cand = replace(cand, success=False, reason=why)
             if cand.success:
                 att.start_det = det
-                c = run_cycle(self.ctx, det, first.theta, first.distance, self.rng, settings=self.settings,
+                c = run_cycle(self.ctx, det, theta, dist, self.rng, settings=self.settings,
                               plan=cand, observer=self.observer)
                 if c.executed:
-                    att.cycle, att.theta, att.distance, att.n_plan = c, first.theta, first.distance, plan.n_pushes
+                    att.cycle, att.theta, att.distance, att.n_plan = c, theta, dist, plan.n_pushes
                     self.planned.append(plan.path.tolist())
                     self.history.append((det.position[:2].copy(), first.key))
                     return
@@ -298,6 +322,11 @@ class _PushToLoop:
                                                     self.settings, self.config.push_back_tries, att.rejected,
                                                     self.config.arm_margin,
                                                     allowed=clear if self.footprints else None):
+            if self.steady:
+                cand, why = steady_plan(cand)
+                if why:
+                    att.rejected.append(why)
+                    continue
             att.start_det = att.det
             c = run_cycle(self.ctx, att.det, th_b, d_b, self.rng, settings=self.settings, plan=cand,
                           observer=self.observer)
