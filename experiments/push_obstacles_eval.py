@@ -108,7 +108,8 @@ def run_one(spec: str, k: int, condition: str, args: argparse.Namespace) -> dict
                 "pushes": res.pushes, "free_path_count": res.free_path_count, "free_path_m": res.free_path_m,
                 "direct_line": res.direct_line, "stop_reason": res.stop_reason,
                 "object_contact_steps": res.object_obstacle_contact_steps,
-                "arm_contact_steps": res.arm_obstacle_contact_steps, "sensed": len(res.obstacles_sensed)}
+                "arm_contact_steps": res.arm_obstacle_contact_steps, "sensed": len(res.obstacles_sensed),
+                "stop_rejected": res.stop_rejected}
     row["wall_s"] = time.perf_counter() - t0
     out_dir.mkdir(parents=True, exist_ok=True)
     row_file.write_text(json.dumps(row, indent=1))

@@ -89,3 +89,17 @@ def test_a_goal_inside_or_next_to_an_obstacle_is_named():
     assert "inside the obstacle" in goal_clearance_reason((0.0, 0.0), [SQUARE], 0.06)
     assert "needs 6.0 cm" in goal_clearance_reason((0.14, 0.0), [SQUARE], 0.06)
     assert goal_clearance_reason((0.3, 0.0), [SQUARE], 0.06) == ""
+
+
+def test_a_push_must_leave_the_gripper_room_at_its_end_unless_it_ends_at_the_goal():
+    model = MeanTravelBaseline(0.10)
+    box = Footprint((0.0, 0.2), (0.05, 0.05), 0.0)
+    st = ClearanceSettings(object_radius=0.03, clearance=0.0, tool_radius=0.0, approach_offset=0.0, tool_behind=0.0,
+                           end_room=0.08)
+    s = np.array([[-0.15, 0.11], [-0.15, 0.11]])  # pushed along +x: the end (-0.05, 0.11) is 4 cm from the box
+    th, d = np.zeros(2), np.full(2, 0.1)
+    assert obstacle_feasibility(_all, model, [box], st)(s[:1], th[:1], d[:1]).tolist() == [False]
+    at_goal = ClearanceSettings(**{**st.__dict__, "goal": (-0.05, 0.11), "goal_tolerance": 0.03})
+    assert obstacle_feasibility(_all, model, [box], at_goal)(s[:1], th[:1], d[:1]).tolist() == [True]
+    far = np.array([[-0.15, 0.0]])  # 15 cm from the box at its end: room
+    assert obstacle_feasibility(_all, model, [box], st)(far, th[:1], d[:1]).tolist() == [True]

@@ -14,7 +14,9 @@ An obstacle is a :class:`Footprint`: an oriented rectangle on the table [m, worl
 - the tool's line, from the pre-push pose ``approach_offset`` behind the object to ``distance`` past its
   centre, extended back by ``tool_behind`` (the gripper's body behind the tool point, low enough to hit an
   obstacle), keeps ``tool_radius + tool_clearance`` from every footprint (the tool descends vertically at the
-  pre-push pose and retreats straight up, so this line is all of its path near the table).
+  pre-push pose and retreats straight up, so this line is all of its path near the table);
+- with ``end_room``, the predicted end keeps that much from every footprint (room for the gripper's next
+  push), unless it is at the goal or the start is already closer (then no closer than the start).
 
 :func:`goal_clearance_reason` names why a goal is refused: inside an obstacle or too close to one for the
 object to rest there.
@@ -101,6 +103,11 @@ class ClearanceSettings:
         approach_offset: the pre-push pose's distance behind the object's centre.
         tool_behind: how far the gripper's body reaches behind the tool point, below the obstacles' tops.
         tool_clearance: the free band beyond the gripper's extent (its path is commanded, not predicted).
+        end_room: a push's predicted end keeps this much from every footprint (0: no such test), so that the
+            gripper has room to push the object on from there, unless the end is within ``goal_tolerance``
+            of ``goal`` (where the object stays).
+        goal: the goal (x, y) [m, world] for ``end_room`` (None: every end keeps it).
+        goal_tolerance: [m].
     """
 
     object_radius: float
@@ -110,6 +117,9 @@ class ClearanceSettings:
     approach_offset: float = 0.10
     tool_behind: float = 0.06
     tool_clearance: float = 0.015
+    end_room: float = 0.0
+    goal: tuple[float, float] | None = None
+    goal_tolerance: float = 0.03
 
     @property
     def object_band(self) -> float:
@@ -151,6 +161,11 @@ def obstacle_feasibility(base: Feasibility, model: PushEffectModel, footprints: 
             need = st.object_band + st.spread_k * push_spread(model, si, ti, di)
             here = footprint_distance(si, fps)
             ok[idx] = segment_clearance(si, end, fps) >= np.minimum(need, here - 1e-3)
+            if st.end_room > 0:
+                room = footprint_distance(end, fps) >= np.minimum(st.end_room, here - 1e-3)
+                if st.goal is not None:
+                    room |= np.linalg.norm(end - np.asarray(st.goal), axis=1) <= st.goal_tolerance
+                ok[idx] &= room
         if ok.any():
             ok[ok] = np.asarray(base(s[ok], th[ok], d[ok]), dtype=bool)
         return ok

@@ -66,14 +66,21 @@ def sense_obstacles(ctx: Any, det: Any, rng: np.random.Generator) -> tuple[Footp
     return tuple(f for f in fps if float(footprint_distance(centre, [f])[0]) <= REACH_OF_PUSHES)
 
 
-def clearance_settings(ctx: Any, clearance: float, spread_k: float) -> ClearanceSettings:
+def clearance_settings(ctx: Any, clearance: float, spread_k: float, goal: Sequence[float] | None = None,
+                       goal_tolerance: float = 0.03) -> ClearanceSettings:
     """The clearance of the cell's object and tool (:class:`~lfd.plan.obstacle_clearance.ClearanceSettings`),
     from the gripper's geometry at the study's 45 deg tool pitch: below 9 cm above the table its fingers reach
     5.0 cm to either side of the push line (the housing 4.4 cm), its front cylinder 9.9 cm and its housing
-    12.8 cm behind the tool point (the line's extension of 8 cm plus the 6.5 cm band covers both)."""
+    12.8 cm behind the tool point (the line's extension of 8 cm plus the 6.5 cm band covers both). A push's
+    predicted end keeps the tool's band plus ``clearance`` from every obstacle (short of the goal): an object
+    that came to rest nearer could not be pushed along or away without the gripper touching it."""
+    tool_radius, tool_clearance = 0.05, 0.015
     return ClearanceSettings(object_radius=float(ctx.catalogue.radius), clearance=clearance, spread_k=spread_k,
-                             tool_radius=0.05, tool_behind=0.08,
-                             approach_offset=float(PushCommand.approach_offset))
+                             tool_radius=tool_radius, tool_behind=0.08, tool_clearance=tool_clearance,
+                             approach_offset=float(PushCommand.approach_offset),
+                             end_room=tool_radius + tool_clearance + clearance,
+                             goal=None if goal is None else (float(goal[0]), float(goal[1])),
+                             goal_tolerance=goal_tolerance)
 
 
 #: the servos lag fast joint motion: along a push line whose joints move more than this per control step

@@ -134,6 +134,8 @@ class PushToResult:
     arm_obstacle_contact_steps: int = 0
     free_path_m: float = float("nan")
     free_path_count: int = 0
+    # why the last attempt found no executable push (the rejected pushes' reasons; empty otherwise)
+    stop_rejected: list[str] = field(default_factory=list)
 
     def metrics(self) -> dict[str, Any]:
         d = asdict(self)
@@ -182,13 +184,16 @@ class _PushToLoop:
         self.history: list[tuple[np.ndarray, tuple[float, float]]] = []  # (start xy by vision, key) per push
         self.t_offset = 0.0
         self.footprints: tuple[Any, ...] = ()  # the obstacles sensed before the first plan
-        self.clearance = clearance_settings(ctx, config.obstacle_clearance, config.obstacle_spread_k)
+        self.clearance = clearance_settings(ctx, config.obstacle_clearance, config.obstacle_spread_k,
+                                            goal=config.goal, goal_tolerance=config.tolerance)
 
-    def avoiding(self, base: Feasibility) -> Feasibility:
-        """``base`` with the sensed obstacles kept clear (``base`` itself without obstacles or when ignoring them)."""
+    def avoiding(self, base: Feasibility, room: bool = False) -> Feasibility:
+        """``base`` with the sensed obstacles kept clear (``base`` itself without obstacles or when ignoring them);
+        ``room``: every push's predicted end also leaves the gripper room for the next push."""
         if not self.footprints or not self.config.avoid_obstacles:
             return base
-        return obstacle_feasibility_for(base, self.plan_model, self.footprints, self.clearance)
+        st = self.clearance if room else replace(self.clearance, end_room=0.0)
+        return obstacle_feasibility_for(base, self.plan_model, self.footprints, st)
 
     def clear_of_obstacles(self, xy: np.ndarray, theta: float, distance: float) -> bool:
         """The push from ``xy`` (2,) [m, world] keeps the object's band and the tool's line clear of the sensed
@@ -211,16 +216,25 @@ class _PushToLoop:
 
     def replan(self, xy: np.ndarray, exclude: list[tuple[float, float]] | None = None) -> PushPlanResult:
         """A plan whose intermediate positions keep ``region_margin`` inside the region; without the
-        margin if there is none."""
+        margin if there is none. Among sensed obstacles (when avoiding them) a plan whose pushes all end with
+        room for the gripper is tried first."""
+        if self.footprints and self.config.avoid_obstacles:
+            p = self._replan(xy, exclude, room=True)
+            if p.success:
+                return p
+        return self._replan(xy, exclude)
+
+    def _replan(self, xy: np.ndarray, exclude: list[tuple[float, float]] | None = None,
+                room: bool = False) -> PushPlanResult:
         c, ex = self.config, exclude or []
         if c.region_margin > 0 or c.arm_margin > 0:
             p = plan_pushes(c.planner, self.plan_model, xy, self.goal, config=self.pcfg, exclude_first=ex,
                             feasible=self.avoiding(with_margin(self.feas, xy, c.region_margin,
-                                                               arm_margin=c.arm_margin)))
+                                                               arm_margin=c.arm_margin), room))
             if p.success:
                 return p
         return plan_pushes(c.planner, self.plan_model, xy, self.goal, config=self.pcfg,
-                           feasible=self.avoiding(self.feas), exclude_first=ex)
+                           feasible=self.avoiding(self.feas, room), exclude_first=ex)
 
     def first_plan(self, det: Any) -> tuple[PushPlanResult, np.ndarray]:
         """The plan from the first observation ``det`` and the true start (3,) [m, world] for scoring;
@@ -387,6 +401,7 @@ def run_push_to(ctx: PushCell, model: PushEffectModel, config: PushToConfig, rng
         travel = mean_travel(loop.model, start_vis)
         direct = direct_line_count(float(np.linalg.norm(start_vis[:2] - goal)), travel)
         first_count = plan.n_pushes
+        stop_rejected: list[str] = []
         while True:
             stop = loop.stop_reason(det)
             if stop:
@@ -403,6 +418,7 @@ def run_push_to(ctx: PushCell, model: PushEffectModel, config: PushToConfig, rng
             if att.cycle is None:
                 loop.planning_s += time.perf_counter() - t
                 stop = STOP_NO_PUSH
+                stop_rejected = list(att.rejected)
                 break
             loop.record(att, t)
             if on_push is not None:
@@ -416,6 +432,7 @@ def run_push_to(ctx: PushCell, model: PushEffectModel, config: PushToConfig, rng
             true1 = ctx.true_centre()[0]
             boxes = [b.footprint() for b in ctx.config.obstacles]
             free_m = free_path_length(true0[:2], goal, boxes, loop.clearance.object_band) if boxes else float("nan")
+    result_stop_rejected = stop_rejected if stop == STOP_NO_PUSH else []
     err_vis = float(np.linalg.norm(det.position[:2] - goal)) if det.found else float("nan")
     err_true = float(np.linalg.norm(true1[:2] - goal))
     return PushToResult(config.object, config.surface, config.planner, loop.model.name, goal.tolist(),
@@ -424,7 +441,8 @@ def run_push_to(ctx: PushCell, model: PushEffectModel, config: PushToConfig, rng
                         bool(err_true <= config.tolerance), stop, time.perf_counter() - wall0, loop.planning_s,
                         loop.steps, loop.planned, loop.track, loop.true_path, config.avoid_obstacles,
                         [f.as_dict() for f in loop.footprints], [b.as_dict() for b in ctx.config.obstacles], [],
-                        counter.object_steps, counter.arm_steps, free_m, free_path_count(free_m, travel))
+                        counter.object_steps, counter.arm_steps, free_m, free_path_count(free_m, travel),
+                        result_stop_rejected)
 
 
 def place_start(ctx: PushCell, config: PushToConfig, rng: np.random.Generator) -> None:
