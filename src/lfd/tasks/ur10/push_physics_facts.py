@@ -36,12 +36,14 @@ from lfd.learn.push_physics import (
     limit_surface_c,
 )
 from lfd.sim.ur10_scene import SURFACES, get_object
+from lfd.tasks.ur10.collection.config import CollectionConfig
+from lfd.tasks.ur10.push_primitive import PushCommand
 from lfd.validation import check_choice
 
 BRICK_HALF = (0.04, 0.02)
 DUCK_BODY_SEMI = (0.052, 0.04)
 DUCK_BASE_RADIUS = 0.04
-BALL_RADIUS = 0.035
+BALL_RADIUS = get_object("ball").radius
 BALL_OWN_ROLLING = 0.0
 PAD_HALF_WIDTH = 0.011
 PAD_FRICTION = 0.8
@@ -65,8 +67,8 @@ def pushed_body(object_name: str, surface: str) -> PushedBody:
                       rolling_friction=max(BALL_OWN_ROLLING, float(surf.friction[2])))
 
 
-def physics_model(object_name: str, surface: str, *, speed: float = 0.25, approach: float = 0.10,
-                  step: float = 1e-3) -> LimitSurfacePushModel:
+def physics_model(object_name: str, surface: str, *, speed: float = CollectionConfig.push_speed,
+                  approach: float = PushCommand.approach_offset, step: float = 1e-3) -> LimitSurfacePushModel:
     """The analytical push model of ``object_name`` on ``surface`` (push line peak ``speed`` [m/s], the tool
     starting ``approach`` [m] behind the centre, integrated in ``step`` [m] of pusher travel)."""
     pusher = Pusher(half_width=PAD_HALF_WIDTH, lead=float(PAD_LEAD), friction=PAD_FRICTION, approach=approach,
