@@ -21,6 +21,9 @@ each run's outputs under ``runs/<strategy>_seed<S>/``. Models: the stages' defau
     python experiments/tower_eval.py --strategies height --disturb move knock nudge --seeds 40 49 \
         --out data/experiments/tower_disturb
 
+An interrupted evaluation resumes: a rerun with the same ``--out`` keeps every build whose ``metrics.json`` is
+there (the settings, models and pace, must match; ``--fresh`` starts again, as it must after a code change).
+
 With ``--disturb`` every scene is built once per kind (``lfd build-tower --disturb K``): the table and summary
 then have one row per strategy and kind, with the disturbances applied and noticed, the DS target moves made
 while the arm moved, the re-approaches and the re-placements.
@@ -29,7 +32,9 @@ while the arm moved, the re-approaches and the re-placements.
 from __future__ import annotations
 
 import argparse
+import json
 import os
+import shutil
 import statistics
 import time
 from collections.abc import Iterator
@@ -93,6 +98,35 @@ def summarise(runs: list[dict], n_objects: int) -> dict:
     }
 
 
+def finished_run(run_dir: Path, seed: int, strategy: str, disturb: str) -> dict | None:
+    """The metrics of a build already finished in ``run_dir`` (its ``metrics.json``, written last) for this
+    seed, strategy and disturbance, else None: a rerun of an interrupted evaluation resumes."""
+    path = run_dir / "metrics.json"
+    if not path.is_file():
+        return None
+    try:
+        m = json.loads(path.read_text())
+    except (OSError, json.JSONDecodeError):
+        return None
+    same = m.get("seed") == seed and m.get("strategy") == strategy and m.get("disturb", "none") == disturb
+    return m if same else None
+
+
+def check_settings(out: Path, settings: dict, fresh: bool) -> None:
+    """Keep ``settings`` (models, pace, watch) in ``out/settings.json``; refuse to resume runs made with other
+    settings, unless ``fresh`` (then the earlier runs are removed)."""
+    path = out / "settings.json"
+    if path.is_file() and not fresh:
+        old = json.loads(path.read_text())
+        if old != settings:
+            raise SystemExit(f"{out} holds runs made with other settings ({old}); pass --fresh to start again "
+                             "or choose another --out")
+    if fresh and (out / "runs").is_dir():
+        shutil.rmtree(out / "runs")
+    out.mkdir(parents=True, exist_ok=True)
+    path.write_text(json.dumps(settings, indent=1))
+
+
 def _load_models(paths: dict) -> dict:
     """Worker state (:mod:`lfd.parallel`): the four models, loaded once per worker (DS models of any
     registered kind, SEDS or LPV-DS, through ``load_ds``)."""
@@ -129,6 +163,8 @@ def main() -> None:
                     "[default: on with a disturbance]")
     ap.add_argument("--pace", default="servo", help="servo (moves timed from the servo limits) or fixed (the "
                     "earlier fixed speeds and durations: the 'before' of the per-phase comparison)")
+    ap.add_argument("--fresh", action="store_true", help="remove the runs already in --out and start again "
+                    "[default: a build whose metrics.json is there is kept, so a rerun resumes]")
     args = ap.parse_args()
     from lfd.parallel import BackendOptions, WorkerPool, WorkerSpec
 
@@ -147,6 +183,8 @@ def main() -> None:
             if not is_ds_file(given):
                 raise SystemExit(f"--{key}-model {given} is not a DS model file (SEDS or LPV-DS)")
             paths[key] = given
+    check_settings(out, {"models": {k: str(v) for k, v in paths.items()}, "pace": args.pace, "watch": args.watch,
+                         "objects": list(OBJECTS)}, args.fresh)
     pool = WorkerPool(WorkerSpec(setup=_load_models, work=_build, arg=paths), backend)
     load_start = os.getloadavg()
     results: dict = {"models": {k: str(v) for k, v in paths.items()}, "objects": list(OBJECTS), "pace": args.pace,
@@ -167,7 +205,11 @@ def main() -> None:
                             pca=paths["pca"], pick_model=paths["pick"], place_model=paths["place"], pace=args.pace,
                             disturb=disturb, watch=watch, out=out / "runs" / f"{key.replace('+', '_')}_seed{seed}")
                 for seed in range(args.seeds[0], args.seeds[1] + 1)]
-        for _, m in pool.imap(cfgs):  # in seed order with 1 local worker, else as builds finish
+        done = {c.seed: m for c in cfgs if (m := finished_run(c.out, c.seed, strategy, disturb)) is not None}
+        for m in done.values():
+            runs.append(m)
+            print(_row(m) + " (resumed)", flush=True)
+        for _, m in pool.imap([c for c in cfgs if c.seed not in done]):  # seed order with 1 local worker
             runs.append(m)
             print(_row(m), flush=True)
         runs.sort(key=lambda m: m["seed"])

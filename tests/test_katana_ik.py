@@ -5,10 +5,12 @@ import pytest
 
 from lfd.robots.ik import IKSolver, top_down_rotation
 from lfd.robots.katana import (
+    GRIPPER_OPEN,
     JOINT_LOWER,
     JOINT_UPPER,
     KATANA,
     base_to_world,
+    finger_joint_positions,
     solve_top_down,
     tool_yaw,
     top_down_candidates,
@@ -92,3 +94,59 @@ def test_symmetric_yaw_keeps_j5_inside_limits(cell, ik):
     sym = solve_top_down(ik, pos, np.pi, cell=cell, symmetric=True)
     assert not strict.success
     assert sym.success and abs(sym.q[4]) < 0.1
+
+
+def _contact_with(cell, geoms_a, geoms_b) -> bool:
+    """MuJoCo's own collision detection at the cell's current state: any contact between the two geom sets."""
+    import mujoco
+
+    mujoco.mj_forward(cell.model, cell.data)
+    return bool(cell.contacts_between(geoms_a, geoms_b))
+
+
+def test_clearance_agrees_with_the_simulators_contacts_near_the_pedestal():
+    """Top-down poses down a vertical line next to the pedestal: the IK model's clearance is negative exactly where
+    the simulated arm, set to the same joints, touches the pedestal, and the near-miss poses are not in contact."""
+    from lfd.tasks.katana.setup import katana_cell
+    from lfd.tasks.katana.tower.motion import raised_obstacle_geoms
+
+    setup = katana_cell()
+    cell, arm, ik = setup.cell, setup.arm, setup.ik
+    pedestal = raised_obstacle_geoms(cell, arm.obstacle_geoms)
+    assert len(pedestal) == 1  # the table top is not raised above itself
+    qadr = [cell.model.jnt_qposadr[cell.joint_id(j)] for j in KATANA.joints]
+    signs = []
+    for opening in (GRIPPER_OPEN, 0.055):
+        fingers = finger_joint_positions(opening)
+        for name, value in fingers.items():
+            cell.data.qpos[cell.model.jnt_qposadr[cell.joint_id(name)]] = value
+        for yaw, z in [(y, z) for y in (-1.18, -0.39, 0.39) for z in (0.06, 0.04, 0.02, 0.015)]:
+            res = solve_top_down(ik, np.array([-0.124, 0.127, z]), yaw, cell=cell, q0=arm.q, symmetric=False)
+            assert res.success
+            gap = ik.clearance(res.q, arm.arm_geoms, pedestal, joints=fingers)
+            cell.data.qpos[qadr] = res.q
+            touching = _contact_with(cell, arm.arm_geoms, pedestal)
+            if abs(gap) > 1e-3:
+                assert touching == (gap < 0), (opening, yaw, z, gap)
+            signs.append(gap < 0)
+    assert any(signs) and not all(signs)  # the line passes both kinds of pose
+    cell.close()
+
+
+def test_grasp_lines_keep_the_arm_off_the_pedestal():
+    """A block beside the pedestal: of the grasp yaws offered, the line check takes one whose descent keeps every
+    pose 5 mm from the pedestal, and refuses the yaw whose wrist would touch it at the bottom."""
+    from lfd.tasks.katana.setup import katana_cell
+    from lfd.tasks.katana.tower import BuildLog, TowerConfig, TowerMotion
+    from lfd.tasks.katana.tower.motion import LINE_CLEARANCE
+
+    setup = katana_cell()
+    motion = TowerMotion(setup.cell, setup.arm, setup.ik, TowerConfig(), BuildLog())
+    xy = np.array([-0.124, 0.127])
+    assert not motion._line_ok(xy, 0.08, 0.015, -1.18)
+    yaw, top = motion.line_yaw(xy, 0.08, 0.015, [-1.18, 0.39])
+    assert abs(yaw - 0.39) < 1e-6 or abs(abs(yaw - 0.39) - np.pi) < 1e-6
+    for z in np.arange(top, 0.015, -0.01):
+        res = solve_top_down(setup.ik, np.array([*xy, z]), yaw, cell=setup.cell, q0=setup.arm.q, symmetric=False)
+        assert setup.ik.clearance(res.q, setup.arm.arm_geoms, motion.raised_obstacles) >= LINE_CLEARANCE
+    setup.cell.close()

@@ -15,6 +15,7 @@ an unreachable target unless the caller asks (:meth:`IKResult.raise_if_failed`).
 
 from __future__ import annotations
 
+from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
 
 import mink
@@ -22,7 +23,7 @@ import mujoco
 import numpy as np
 import numpy.typing as npt
 
-from lfd.errors import UnreachableError
+from lfd.errors import SceneError, UnreachableError
 from lfd.robots.spec import ArmSpec
 from lfd.sim.cell import Cell
 from lfd.sim.transforms import rot_y, rot_z, rotation_angle
@@ -118,6 +119,28 @@ class IKSolver:
         mujoco.mj_kinematics(self.model, self._fk_data)
         return (self._fk_data.site_xpos[self.site_id].copy(),
                 self._fk_data.site_xmat[self.site_id].reshape(3, 3).copy())
+
+    def clearance(self, q: npt.ArrayLike, geoms_a: Iterable[int], geoms_b: Iterable[int], *,
+                  joints: Mapping[str, float] | None = None, distmax: float = 0.05) -> float:
+        """Smallest distance [m] between any geom of ``geoms_a`` and any of ``geoms_b`` (ids of the cell's
+        model: the kinematic model keeps its geoms) with the arm at joints ``q`` [rad], other joints named in
+        ``joints`` (e.g. the finger slides [m]) at their given positions and the rest at the model's reference,
+        fixed objects where the model puts them. At most ``distmax`` (farther pairs are not measured);
+        negative: penetration."""
+        q = check_array(q, "q", (self.spec.dof,))
+        self._fk_data.qpos[:] = self._q_full
+        self._fk_data.qpos[self.qpos_idx] = q
+        for name, value in (joints or {}).items():
+            jid = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_JOINT, name)
+            if jid < 0:
+                raise SceneError(f"joint '{name}' is not in the model of arm '{self.spec.name}'")
+            self._fk_data.qpos[self.model.jnt_qposadr[jid]] = value
+        mujoco.mj_kinematics(self.model, self._fk_data)
+        best = distmax
+        for a in geoms_a:
+            for b in geoms_b:
+                best = min(best, float(mujoco.mj_geomDistance(self.model, self._fk_data, a, b, distmax, None)))
+        return best
 
     def _errors(self, q: np.ndarray, position: np.ndarray, rotation: np.ndarray | None,
                 axis: np.ndarray | None) -> tuple[float, float]:

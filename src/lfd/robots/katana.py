@@ -54,6 +54,13 @@ from lfd.validation import check_array
 #: Gripper command (gap between the pads [m]) when open / closed.
 GRIPPER_OPEN = 0.095
 GRIPPER_CLOSED = 0.0
+#: The two finger slides; each opens from the centre line by half the finger gap (the gripper tendon sums them).
+FINGER_JOINTS = ("katana_finger_left_joint", "katana_finger_right_joint")
+
+
+def finger_joint_positions(gap: float) -> dict[str, float]:
+    """Finger slide positions [m] for a finger gap of ``gap`` [m] (e.g. :data:`GRIPPER_OPEN`)."""
+    return {j: 0.5 * float(gap) for j in FINGER_JOINTS}
 
 #: Arm posture at the ``home`` keyframe: upright, leaning back behind the base, out of the overhead camera's way.
 HOME_Q = (0.0, 2.0, -0.4, 0.0, 0.0)
@@ -150,9 +157,11 @@ def solve_top_down(
 
 
 __all__ = [
+    "FINGER_JOINTS",
     "BASE_TO_J2",
     "FOREARM",
     "GRIPPER_CLOSED",
+    "finger_joint_positions",
     "GRIPPER_OPEN",
     "HOME_Q",
     "IK_SEED_Q",

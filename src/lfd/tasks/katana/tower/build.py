@@ -171,8 +171,10 @@ class TowerBuilder:
         line up to ``z_want`` (at least 6 cm above the grasp)."""
         info = block_info(est.label)
         obst = grasp_obstacles(est, self.tower, self.spot[:2], self.estimates)
-        cands = ranked_grasp_yaws(est, self.place_yaw, grasp_opening(self.arm.spec.gripper_open, est.label), obst)
-        res = self.motion.line_yaw(est.xy, z_want, info.grasp_height, cands, z_min_high=info.grasp_height + 0.06)
+        opening = grasp_opening(self.arm.spec.gripper_open, est.label)
+        cands = ranked_grasp_yaws(est, self.place_yaw, opening, obst)
+        res = self.motion.line_yaw(est.xy, z_want, info.grasp_height, cands, z_min_high=info.grasp_height + 0.06,
+                                   opening=opening)
         if res is None:
             raise BuildFailure(FAIL_REACH, f"{est.label} at ({est.xy[0]:.3f}, {est.xy[1]:.3f}): no top-down grasp "
                                            "reachable along a vertical descent")

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 from typing import Any, Protocol
 
+import mujoco
 import numpy as np
 
 from lfd.control.motion import Observer, follow_joint_path, move_straight, move_to_joints, plan_straight, wait
@@ -17,7 +18,7 @@ from lfd.errors import UnreachableError
 from lfd.learn.dynamical_system import DynamicalSystem
 from lfd.robots.arm import Arm
 from lfd.robots.ik import IKSolver
-from lfd.robots.katana import base_to_world, solve_top_down, world_to_base
+from lfd.robots.katana import base_to_world, finger_joint_positions, solve_top_down, world_to_base
 from lfd.sim.cell import Cell
 from lfd.tasks.katana.ds.loop import current_yaw
 from lfd.tasks.katana.ds.session import run_ds_to
@@ -45,6 +46,9 @@ DS_SETTLE_S = 0.1
 #: Lowest servo-derived leg speed [m/s]: below it the chord's joint change is a change of IK branch (a leg from
 #: home, or after IK fallbacks), not the servos' bound, and a slower leg only wanders longer among IK failures.
 DS_SPEED_FLOOR = 0.1
+#: Vertical grasp and place lines: every IK pose on the line keeps the arm's collision geoms this far [m] from the
+#: fixed obstacles standing on the table (the pedestal), on the robot's own kinematic model.
+LINE_CLEARANCE = 0.005
 
 
 class Tracker(Protocol):
@@ -93,6 +97,21 @@ def retime(path: np.ndarray, q0: np.ndarray, control_dt: float, max_velocity: np
     return np.stack([np.interp(u, idx, full[:, j]) for j in range(full.shape[1])], axis=1)
 
 
+def raised_obstacle_geoms(cell: Cell, geoms: set[int], table_z: float = 0.0) -> list[int]:
+    """The geoms of ``geoms`` that stand above the table top at world ``table_z`` [m] (the pedestal, not the
+    table itself), from the model's bounding boxes at the current state."""
+    m, d = cell.model, cell.data
+    mujoco.mj_kinematics(m, d)
+    out = []
+    for g in sorted(geoms):
+        half = m.geom_aabb[g, 3:]
+        corners = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)]) * half
+        top = float(((m.geom_aabb[g, :3] + corners) @ d.geom_xmat[g].reshape(3, 3).T + d.geom_xpos[g])[:, 2].max())
+        if top > table_z + 1e-3:
+            out.append(g)
+    return out
+
+
 class TowerMotion:
     """The arm's moves during a build; ``cell`` is used for time, stepping and kinematic frames only."""
 
@@ -102,6 +121,7 @@ class TowerMotion:
         self.paced = config.pace == "servo"
         #: joint-space moves' peak speed, as a fraction of each servo's limit
         self.joint_speed_scale = SERVO_FRACTION if self.paced else FIXED_JOINT_SPEED_SCALE
+        self.raised_obstacles = raised_obstacle_geoms(cell, arm.obstacle_geoms)
 
     @property
     def t(self) -> float:
@@ -276,27 +296,38 @@ class TowerMotion:
                 self.straight(z, what="lift clear")
 
     def line_yaw(self, xy: np.ndarray, z_high: float, z_low: float, yaws: list[float],
-                 z_min_high: float | None = None) -> tuple[float, float] | None:
+                 z_min_high: float | None = None, opening: float | None = None) -> tuple[float, float] | None:
         """A tool yaw of ``yaws`` (or that yaw + pi: the same two-finger grasp) with top-down IK solutions at
         both ends of the vertical line above ``xy`` [m, world] from ``z_low`` up to the highest top in
-        [``z_min_high``, ``z_high``] (1 cm steps), on one wrist branch: (exact yaw [rad, world], top [m])."""
+        [``z_min_high``, ``z_high``] (1 cm steps), on one wrist branch, and the arm (fingers ``opening`` [m]
+        apart, default fully open) :data:`LINE_CLEARANCE` off the pedestal: (exact yaw [rad, world], top [m])."""
+        fingers = finger_joint_positions(self.arm.spec.gripper_open if opening is None else opening)
         tops = np.arange(z_high, (z_high if z_min_high is None else z_min_high) - 1e-9, -0.01)
         for top in tops:
             for y in yaws:
                 for cand in (y, y + np.pi):
-                    if self._line_ok(xy, top, z_low, cand):
+                    if self._line_ok(xy, top, z_low, cand, fingers=fingers):
                         return float((cand + np.pi) % (2 * np.pi) - np.pi), float(top)
         return None
 
-    def _line_ok(self, xy: np.ndarray, z_high: float, z_low: float, yaw: float, step: float = 0.02) -> bool:
+    def _line_ok(self, xy: np.ndarray, z_high: float, z_low: float, yaw: float, step: float = 0.02,
+                 fingers: dict[str, float] | None = None) -> bool:
         """Top-down IK solutions every ``step`` [m] down the vertical line, each warm-started from the one
-        above and no joint jumping more than 0.3 rad between them (one wrist branch all the way)."""
+        above and no joint jumping more than 0.3 rad between them (one wrist branch all the way), each keeping
+        the arm (finger slides at ``fingers`` [m], default fully open) :data:`LINE_CLEARANCE` [m] from the
+        raised fixed obstacles on the robot's kinematic model."""
+        if fingers is None:
+            fingers = finger_joint_positions(self.arm.spec.gripper_open)
         zs = np.unique(np.concatenate([np.arange(z_high, z_low, -step), [z_low]]))[::-1]
         q_prev = None
         for z in zs:
             res = solve_top_down(self.ik, np.array([xy[0], xy[1], z]), yaw, cell=self.cell,
                                  q0=self.arm.q if q_prev is None else q_prev, symmetric=False)
             if not res.success or (q_prev is not None and np.max(np.abs(res.q - q_prev)) > 0.3):
+                return False
+            if self.raised_obstacles and \
+                    self.ik.clearance(res.q, self.arm.arm_geoms, self.raised_obstacles,
+                                      joints=fingers) < LINE_CLEARANCE:
                 return False
             q_prev = res.q
         return True
