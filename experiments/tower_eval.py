@@ -95,6 +95,9 @@ def summarise(runs: list[dict], n_objects: int) -> dict:
         "disturbances_noticed": sum(r.get("disturbances_noticed", 0) for r in runs),
         "responses": {k: sum(r.get("responses", {}).get(k, 0) for r in runs)
                       for k in ("retargets", "reacquisitions", "repairs")},
+        "with_untrained": sum(bool(r.get("untrained_moved_m")) for r in runs),
+        "untrained_left_alone": sum(bool(r.get("untrained_moved_m")) and r.get("untrained_left_alone", False)
+                                    for r in runs),
     }
 
 
@@ -163,9 +166,12 @@ def main() -> None:
                     "[default: on with a disturbance]")
     ap.add_argument("--pace", default="servo", help="servo (moves timed from the servo limits) or fixed (the "
                     "earlier fixed speeds and durations: the 'before' of the per-phase comparison)")
+    ap.add_argument("--objects", default=",".join(OBJECTS), help="comma-separated objects to scatter (add "
+                    "block_unknown for an untrained one) [default: the five trained blocks]")
     ap.add_argument("--fresh", action="store_true", help="remove the runs already in --out and start again "
                     "[default: a build whose metrics.json is there is kept, so a rerun resumes]")
     args = ap.parse_args()
+    objects = tuple(o.strip() for o in args.objects.split(",") if o.strip())
     from lfd.parallel import BackendOptions, WorkerPool, WorkerSpec
 
     backend = BackendOptions(args.backend, args.workers, args.ray_address).validate()
@@ -184,10 +190,10 @@ def main() -> None:
                 raise SystemExit(f"--{key}-model {given} is not a DS model file (SEDS or LPV-DS)")
             paths[key] = given
     check_settings(out, {"models": {k: str(v) for k, v in paths.items()}, "pace": args.pace, "watch": args.watch,
-                         "objects": list(OBJECTS)}, args.fresh)
+                         "objects": list(objects)}, args.fresh)
     pool = WorkerPool(WorkerSpec(setup=_load_models, work=_build, arg=paths), backend)
     load_start = os.getloadavg()
-    results: dict = {"models": {k: str(v) for k, v in paths.items()}, "objects": list(OBJECTS), "pace": args.pace,
+    results: dict = {"models": {k: str(v) for k, v in paths.items()}, "objects": list(objects), "pace": args.pace,
                      "disturb": list(args.disturb), "watch": args.watch,
                      "load_avg_start": load_start, "runs": {}, "summary": {}}
     lines = []
@@ -201,7 +207,7 @@ def main() -> None:
                   "wall [s] | CPU [s] |",
                   "|---|---|---|---|---|---|---|---|---|---|"]
         print(lines[-3].strip(), flush=True)
-        cfgs = [TowerConfig(seed=seed, objects=OBJECTS, strategy=strategy, calibration=paths["calibration"],
+        cfgs = [TowerConfig(seed=seed, objects=objects, strategy=strategy, calibration=paths["calibration"],
                             pca=paths["pca"], pick_model=paths["pick"], place_model=paths["place"], pace=args.pace,
                             disturb=disturb, watch=watch, out=out / "runs" / f"{key.replace('+', '_')}_seed{seed}")
                 for seed in range(args.seeds[0], args.seeds[1] + 1)]
@@ -215,7 +221,7 @@ def main() -> None:
         runs.sort(key=lambda m: m["seed"])
         lines += [_row(m) for m in runs]
         results["runs"][key] = runs
-        results["summary"][key] = summarise(runs, len(OBJECTS))
+        results["summary"][key] = summarise(runs, len(objects))
         write_metrics(out / "results.json", results)
     pool.close()
     results["load_avg_end"] = os.getloadavg()
@@ -239,6 +245,10 @@ def main() -> None:
             r = s["responses"]
             lines.append(f"| {key} | {s['disturbances_applied']} | {s['disturbances_noticed']} | {r['retargets']} | "
                          f"{r['reacquisitions']} | {r['repairs']} |")
+    if any(s["with_untrained"] for s in results["summary"].values()):
+        lines += ["\n| strategy | builds with an untrained object | left alone (moved <= 1 cm) |", "|---|---|---|"]
+        lines += [f"| {key} | {s['with_untrained']} | {s['untrained_left_alone']}/{s['with_untrained']} |"
+                  for key, s in results["summary"].items()]
     lines += ["\nMedian simulated time per phase [s]:\n",
               "| strategy | " + " | ".join(PHASE_ORDER) + " | total |", "|---" * (len(PHASE_ORDER) + 2) + "|"]
     for strategy, s in results["summary"].items():

@@ -135,7 +135,7 @@ def test_clearance_agrees_with_the_simulators_contacts_near_the_pedestal():
 
 def test_grasp_lines_keep_the_arm_off_the_pedestal():
     """A block beside the pedestal: of the grasp yaws offered, the line check takes one whose descent keeps every
-    pose 5 mm from the pedestal, and refuses the yaw whose wrist would touch it at the bottom."""
+    pose LINE_CLEARANCE from the pedestal, and refuses the yaw whose wrist would touch it at the bottom."""
     from lfd.tasks.katana.setup import katana_cell
     from lfd.tasks.katana.tower import BuildLog, TowerConfig, TowerMotion
     from lfd.tasks.katana.tower.motion import LINE_CLEARANCE

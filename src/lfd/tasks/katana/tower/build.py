@@ -582,6 +582,8 @@ def build_tower(config: TowerConfig, *, progress: Progress | None = None, models
             wait(builder.arm, cfg.wait_s, observer=observer)
         after = true_states(cell, names)
     score = score_tower(before, after, builder.spot, cfg.moved_tol)
+    untrained = {n: float(np.linalg.norm(np.asarray(after[n]["position"])[:2] - np.asarray(layout[n][0])[:2]))
+                 for n in names if n == UNKNOWN_BLOCK}
     if not plan_dict and builder.log.events:
         plan_dict = next((e for e in builder.log.events if e["kind"] == "plan"), {})
     planned = len(plan_dict.get("order", []))
@@ -618,7 +620,8 @@ def build_tower(config: TowerConfig, *, progress: Progress | None = None, models
                       disturb=cfg.disturb, watching=cfg.watching, disturbances=disturbances,
                       responses={"reacquisitions": builder.reacquisitions, "repairs": builder.repairs,
                                  "retargets": sum(e.get("retarget", False) for e in builder.log.events
-                                                  if e["kind"] == "tracked")})
+                                                  if e["kind"] == "tracked")},
+                      untrained_moved_m=untrained)
     if cfg.write_files:
         files["metrics"] = str(write_metrics(out / "metrics.json", res.metrics()))
     return res

@@ -32,6 +32,8 @@ Progress = Callable[[str, int, int], None]
 DISTURBANCES = ("none", "move", "knock", "nudge")
 #: How a build times its moves (:attr:`TowerConfig.pace`).
 PACES = ("servo", "fixed")
+#: Scoring: an untrained object counts as left alone when it ends at most this far [m] from where it lay.
+UNTRAINED_MOVED_TOL = 0.01
 
 
 # ------------------------------------------------------------------ configuration
@@ -203,6 +205,13 @@ class TowerResult:
     watching: bool = False
     disturbances: list[dict[str, Any]] = field(default_factory=list)
     responses: dict[str, int] = field(default_factory=dict)
+    #: scoring: how far [m, table plane] each untrained object ended from where it was scattered
+    untrained_moved_m: dict[str, float] = field(default_factory=dict)
+
+    @property
+    def left_alone(self) -> bool:
+        """Every untrained object ended within :data:`UNTRAINED_MOVED_TOL` of where it lay (never carried off)."""
+        return all(d <= UNTRAINED_MOVED_TOL for d in self.untrained_moved_m.values())
 
     @property
     def n_trained(self) -> int:
@@ -222,6 +231,7 @@ class TowerResult:
     def metrics(self) -> dict[str, Any]:
         d = asdict(self)
         d["full_tower"] = self.full
+        d["untrained_left_alone"] = self.left_alone
         d["stacked_fraction"] = self.stacked_fraction
         d["disturbances_applied"] = sum("skipped" not in r for r in self.disturbances)
         d["disturbances_noticed"] = sum(bool(r.get("noticed")) for r in self.disturbances)

@@ -47,8 +47,9 @@ DS_SETTLE_S = 0.1
 #: home, or after IK fallbacks), not the servos' bound, and a slower leg only wanders longer among IK failures.
 DS_SPEED_FLOOR = 0.1
 #: Vertical grasp and place lines: every IK pose on the line keeps the arm's collision geoms this far [m] from the
-#: fixed obstacles standing on the table (the pedestal), on the robot's own kinematic model.
-LINE_CLEARANCE = 0.005
+#: fixed obstacles standing on the table (the pedestal), on the robot's own kinematic model: the servos' tracking
+#: error on a line (a pose 1.5 mm into the pedestal touched it by 0.6 mm; lines 2.1 mm off it did not touch).
+LINE_CLEARANCE = 0.001
 
 
 class Tracker(Protocol):
