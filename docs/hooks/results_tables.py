@@ -128,6 +128,34 @@ def tower_runs(d: dict) -> str:
     return "\n".join(parts)
 
 
+def tower_kinds(d: dict) -> str:
+    """One row per strategy and disturbance of a tower evaluation: full towers with the 95 % Wilson interval,
+    stacked fraction, simulated and CPU time, disturbances noticed, untrained objects left alone, failures."""
+    rows = []
+    for key, s in d["summary"].items():
+        lo, hi = s["full_rate_ci95"]
+        failures = ", ".join(f"{k} {v}" for k, v in s["failures"].items()) or "-"
+        noticed = (f"{s.get('disturbances_noticed', 0)}/{s.get('disturbances_applied', 0)}"
+                   if s.get("disturbances_applied") else "-")
+        alone = f"{s['untrained_left_alone']}/{s['with_untrained']}" if s.get("with_untrained") else "-"
+        rows.append([key, f"{s['full_towers']}/{s['runs']} [{lo * 100:.0f}-{hi * 100:.0f} %]",
+                     _f(s["mean_stacked_fraction"], 3), _f(s["median_sim_s"], 1), _f(s["median_cpu_over_sim"], 3),
+                     noticed, alone, failures])
+    return _table(["strategy + disturbance", "full towers stood 5 s [95 % CI]", "mean stacked fraction",
+                   "median simulated [s]", "median CPU / simulated", "disturbances noticed / applied",
+                   "untrained object left alone", "failures"], rows)
+
+
+def tower_failed_runs(d: dict) -> str:
+    """Every build of a tower evaluation that was not a full tower: scene, blocks stacked, the failure."""
+    rows = [[key, str(m["seed"]), f"{m['stacked']}/{m['planned']}", m["failure"] or "-",
+             (m.get("failure_reason") or "-").replace("|", "/")]
+            for key, runs in d["runs"].items() for m in runs if not m["full_tower"]]
+    if not rows:
+        return "Every build was a full tower."
+    return _table(["strategy + disturbance", "scene", "stacked / planned", "failure", "reason"], rows)
+
+
 def tower_phases(d: dict) -> str:
     """Median simulated time per phase of a build, per strategy (results files that record phases)."""
     rows = []
@@ -343,6 +371,14 @@ def tower_ray_two_nodes(d: dict) -> str:
                   rows)
 
 
+def tower_cpu_profile(d: dict) -> str:
+    """Shares of a tower build's CPU time per part (benchmarks/tower_cpu_profile.py)."""
+    rows = [[k.strip(), f"{100 * v:.0f} %", _f(1000 * d["cpu_per_call_s"][k], 2)] for k, v in d["mean_shares"].items()]
+    seeds = ", ".join(str(r["seed"]) for r in d["runs"])
+    return (_table(["part", "share of a build's CPU (mean)", "CPU per call [ms]"], rows)
+            + f"\n\nScenes {seeds}; CPU / simulated {_f(d['mean_cpu_over_sim'], 3)} (mean, with the timers).")
+
+
 TABLES: dict[str, tuple[str, Callable[[Any], str]]] = {
     "lasa-summary": ("lasa", lasa_summary),
     "lasa-shapes": ("lasa", lasa_shapes),
@@ -352,6 +388,15 @@ TABLES: dict[str, tuple[str, Callable[[Any], str]]] = {
     "tower-runs": ("tower_eval", tower_runs),
     "tower-phases": ("tower_eval", tower_phases),
     "tower-ray-two-nodes": ("tower_ray_two_nodes", tower_ray_two_nodes),
+    "tower-100-none": ("tower_100_none", tower_kinds),
+    "tower-100-none-failed": ("tower_100_none", tower_failed_runs),
+    "tower-100-move": ("tower_100_move", tower_kinds),
+    "tower-100-move-failed": ("tower_100_move", tower_failed_runs),
+    "tower-100-nudge": ("tower_100_nudge", tower_kinds),
+    "tower-100-nudge-failed": ("tower_100_nudge", tower_failed_runs),
+    "tower-untrained": ("tower_untrained", tower_kinds),
+    "tower-untrained-failed": ("tower_untrained", tower_failed_runs),
+    "tower-cpu-profile": ("tower_cpu_profile", tower_cpu_profile),
     "push-to-eval": ("push_to_eval_seed2", push_to_eval),
     "push-collection": ("collect30", push_collection),
     "push-floor": ("push_floor", push_floor),
