@@ -44,6 +44,10 @@ def collect_pushes_cmd(
     record: str = typer.Option("full", "--record", help="full (tracking, joints, images, scene clouds) or end "
                                "(start/end poses, labels and the object's points only: about half the CPU per "
                                "trial, the same labels)."),
+    obstacles: int = typer.Option(0, "--obstacles", help="Place this many fixed boxes (0 to 6) on the table from "
+                                  "--seed (the same boxes as push-to's); placements and the arm keep clear of the "
+                                  "boxes the cameras sense, and each trial records whether the object ended against "
+                                  "one. Such a file is for obstacle-aware use: train-push refuses it."),
 ) -> None:
     """Push one object in random directions and record every trial (resumable, crash-safe).
 
@@ -69,6 +73,7 @@ def collect_pushes_cmd(
             ("--depth-noise-mm", depth_noise_mm, 0.0, False, "mm"), ("--drift-mm", drift_mm, 0.0, False, "mm"),
             ("--drift-deg", drift_deg, 0.0, False, "deg"), ("--push-speed", push_speed, 0.01, False, "m/s")):
         check_number(value, option, minimum=minimum, integer=integer, unit=unit)
+    check_number(obstacles, "--obstacles", minimum=0, maximum=6, integer=True)
     path = out or default_data_dir() / "pushes" / f"{object_name}_{surface}" / "pushes.h5"
     config = CollectionConfig(
         object=object_name, surface=surface, n=n, out=str(path), seed=seed, directions=directions,
@@ -76,7 +81,7 @@ def collect_pushes_cmd(
         distance_range=tuple(distance_range) if distance_range else None,  # type: ignore[arg-type]
         vision_hz=vision_hz,
         image_hz=image_hz, depth_noise_m=depth_noise_mm / 1000.0, drift_mm=drift_mm, drift_deg=drift_deg,
-        record=record,
+        record=record, obstacles=obstacles,
     ).validate()
     backend_options = BackendOptions(backend, workers, ray_address).validate()
     mfile = metrics_path or path.parent / "metrics.json"
@@ -89,7 +94,7 @@ def collect_pushes_cmd(
     metrics = summary.metrics()
     metrics.update({"object": object_name, "surface": surface, "seed": seed, **backend_options.describe(),
                     "directions": directions, "keep_reachable": keep_reachable, "wall_s": wall,
-                    "distance_range": list(distance_range) if distance_range else None,
+                    "distance_range": list(distance_range) if distance_range else None, "obstacles": obstacles,
                     "trials_per_min": summary.new_trials / (wall / 60.0) if summary.new_trials else 0.0})
     if summary.new_trials == 0:  # nothing to do: keep the throughput of the run that worked
         for key in ("trials_per_min", "wall_s", "workers", "backend", "ray_address"):
@@ -103,6 +108,11 @@ def collect_pushes_cmd(
     console.print(f"wall {wall:.1f} s, {metrics['trials_per_min']:.1f} trials/min; vision error median "
                   f"{summary.vision_median_err_mm:.1f} mm during pushes, "
                   f"{summary.vision_start_median_err_mm:.1f} mm at rest; outcomes {summary.outcomes}")
+    if summary.obstacle_outcomes:
+        o = summary.obstacle_outcomes
+        console.print(f"obstacles: of {o['executed']} executed pushes {o['against_vision']} ended against a box by "
+                      f"vision, {o['against_true']} by ground truth ({o['agree']} agree), {o['touched_true']} "
+                      f"touched one; trials with the arm touching a box: {o['arm_touched_true']}")
     print_wrote([path, mpath], console=console)
 
 

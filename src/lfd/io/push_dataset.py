@@ -454,17 +454,45 @@ def _xy(value: Any) -> np.ndarray:
     return a[:2] if a.size >= 2 else np.full(2, np.nan)
 
 
-def stack_pushes(dataset: PushDataset | str | Path, *, min_trials: int = 1) -> PushArrays:
+def dataset_obstacles(dataset: PushDataset) -> int:
+    """How many fixed obstacles a push dataset was collected with (its ``obstacles`` attribute; 0: the empty
+    table, as every file without the attribute)."""
+    try:
+        return int(dataset.attrs.get("obstacles", 0) or 0)
+    except (TypeError, ValueError):
+        raise DataFileError(f"{dataset.path}: its 'obstacles' attribute is not a number") from None
+
+
+def refuse_obstacles(dataset: PushDataset, use: str = "a push model") -> None:
+    """Refuse a dataset collected with obstacles where ``use`` cannot take them into account.
+
+    Raises:
+        DataFileError: naming the file, its obstacles and what is expected."""
+    n = dataset_obstacles(dataset)
+    if n:
+        raise DataFileError(f"{dataset.path} was collected with {n} obstacles on the table: its pushes that ended "
+                            f"against a box would teach {use} what the boxes did; expected a dataset collected "
+                            "without --obstacles")
+
+
+def stack_pushes(dataset: PushDataset | str | Path, *, min_trials: int = 1, allow_obstacles: bool = False
+                 ) -> PushArrays:
     """Training arrays from a push dataset's executed trials (like ``stack_demos`` for demos).
 
     Left out, and counted in ``counts``: skipped trials (no push was executed), toppled and stuck
     pushes, and pushes whose start or end the vision did not see. Slipped pushes are kept: they are
     what the object does.
 
+    A dataset collected with obstacles is refused unless ``allow_obstacles`` (the push models know nothing
+    of boxes).
+
     Raises:
-        DataFileError: the file is missing/not a push dataset, or fewer than ``min_trials`` pushes are usable.
+        DataFileError: the file is missing/not a push dataset, was collected with obstacles, or fewer than
+            ``min_trials`` pushes are usable.
     """
     ds = dataset if isinstance(dataset, PushDataset) else PushDataset.open(dataset)
+    if not allow_obstacles:
+        refuse_obstacles(ds)
     attrs = ds.trial_attrs()
     counts = {"trials": len(attrs), "used": 0, "skipped": 0, "toppled": 0, "stuck": 0, "no_vision": 0}
     rows: list[tuple[Any, ...]] = []
@@ -522,4 +550,4 @@ def _start_yaws(ds: PushDataset, indices: list[int], object_name: str) -> np.nda
     return out
 
 
-__all__ += ["PushArrays", "stack_pushes"]
+__all__ += ["PushArrays", "dataset_obstacles", "refuse_obstacles", "stack_pushes"]

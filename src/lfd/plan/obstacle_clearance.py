@@ -135,6 +135,21 @@ def push_spread(model: PushEffectModel, start_xy: np.ndarray, theta: np.ndarray,
     return np.asarray(std, dtype=float).reshape(len(start_xy), -1).max(axis=1)
 
 
+def tool_line_clear(start_xy: npt.ArrayLike, theta: npt.ArrayLike, distance: npt.ArrayLike,
+                    footprints: Sequence[Footprint], settings: ClearanceSettings) -> np.ndarray:
+    """Whether each push's tool line keeps ``tool_radius + tool_clearance`` from every footprint (N,) bool: the
+    line from ``approach_offset + tool_behind`` behind the start (N, 2) [m, world] to ``distance`` (N,) [m]
+    past it along ``theta`` (N,) [rad] (see the module doc). The object's path is not tested."""
+    s = np.atleast_2d(np.asarray(start_xy, dtype=float))[:, :2]
+    th = np.broadcast_to(np.asarray(theta, dtype=float), (len(s),))
+    d = np.broadcast_to(np.asarray(distance, dtype=float), (len(s),))
+    st = settings
+    u = np.column_stack([np.cos(th), np.sin(th)])
+    back = st.approach_offset + st.tool_behind
+    return np.asarray(segment_clearance(s - back * u, s + d[:, None] * u, tuple(footprints))
+                      >= st.tool_radius + st.tool_clearance)
+
+
 def obstacle_feasibility(base: Feasibility, model: PushEffectModel, footprints: Sequence[Footprint],
                          settings: ClearanceSettings) -> Feasibility:
     """``base``, and every push keeps the object's swept band and the tool's line clear of ``footprints``
@@ -151,9 +166,7 @@ def obstacle_feasibility(base: Feasibility, model: PushEffectModel, footprints: 
         if len(s) == 0:
             return np.zeros(0, dtype=bool)
         # the obstacles first: cheaper than most bases (the kinematic screen), which then see fewer pushes
-        u = np.column_stack([np.cos(th), np.sin(th)])
-        back = st.approach_offset + st.tool_behind
-        ok = segment_clearance(s - back * u, s + d[:, None] * u, fps) >= st.tool_radius + st.tool_clearance
+        ok = tool_line_clear(s, th, d, fps, st)
         if ok.any():
             idx = np.flatnonzero(ok)
             si, ti, di = s[idx], th[idx], d[idx]
@@ -243,4 +256,5 @@ __all__ = [
     "push_spread",
     "segment_clearance",
     "shortest_free_path",
+    "tool_line_clear",
 ]

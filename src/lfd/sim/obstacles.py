@@ -204,6 +204,23 @@ def obstacle_contacts(cell: object, boxes: Sequence[ObstacleBox], bodies: Sequen
     return len(cell.contacts_between(ob, other))  # type: ignore[attr-defined]
 
 
+def obstacle_gap(cell: object, boxes: Sequence[ObstacleBox], body: str, distmax: float = 0.05) -> float:
+    """The smallest distance [m] between the geoms of ``body`` and the boxes (``distmax`` if farther or no
+    boxes; 0 when touching): ground truth, for scoring only (call inside ``cell.scoring()``)."""
+    import mujoco
+
+    if not boxes:
+        return float(distmax)
+    m, d = cell.model, cell.data  # type: ignore[attr-defined]
+    mine = sorted(cell.body_geoms([body]))  # type: ignore[attr-defined]
+    best = float(distmax)
+    for b in boxes:
+        g = cell.geom_id(b.name)  # type: ignore[attr-defined]
+        for k in mine:
+            best = min(best, float(mujoco.mj_geomDistance(m, d, k, g, distmax, None)))
+    return max(best, 0.0)
+
+
 __all__ = [
     "CENTRE_RADIUS",
     "HALF_SIDE_RANGE",
@@ -218,4 +235,5 @@ __all__ = [
     "draw_layout",
     "layout_room_reason",
     "obstacle_contacts",
+    "obstacle_gap",
 ]

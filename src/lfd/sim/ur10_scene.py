@@ -7,7 +7,7 @@ World frame: origin at the centre of the table top, z up, table top at z = 0. Th
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -172,10 +172,12 @@ def in_pushable_region(xy: npt.ArrayLike, margin: float = 0.0) -> bool:
 
 
 def random_object_position(rng: np.random.Generator, name: str = "brick", *, margin: float = 0.1,
-                           avoid: npt.ArrayLike | None = None, clearance: float = 0.15) -> np.ndarray:
+                           avoid: npt.ArrayLike | None = None, clearance: float = 0.15,
+                           accept: Callable[[np.ndarray], bool] | None = None) -> np.ndarray:
     """A resting position (3,) [m, world] for object ``name``, uniform over the pushable region
     shrunk by ``margin`` (default 0.1 m: room for a 10 cm push), at least ``clearance`` from each
-    xy in ``avoid`` (n, 2)."""
+    xy in ``avoid`` (n, 2), and where ``accept`` (xy (2,) [m, world] -> bool; e.g. clear of the sensed
+    obstacles) holds. Without ``accept`` the draws are the same as before it existed."""
     obj = get_object(name)
     others = np.zeros((0, 2)) if avoid is None else np.asarray(avoid, dtype=float).reshape(-1, 2)
     for _ in range(10_000):
@@ -185,6 +187,8 @@ def random_object_position(rng: np.random.Generator, name: str = "brick", *, mar
         if not in_pushable_region(xy, margin=0.0) or np.linalg.norm(xy - ARM_AXIS_XY) < MIN_ARM_DISTANCE + margin:
             continue
         if others.size and np.min(np.linalg.norm(others - xy, axis=1)) < clearance:
+            continue
+        if accept is not None and not accept(xy):
             continue
         return np.array([xy[0], xy[1], obj.rest_z])
     raise InvalidInputError("no free position in the pushable region; reduce margin or clearance")
@@ -290,11 +294,13 @@ def park_objects(cell: Cell, keep: str | None = None) -> None:
             cell.set_object_pose(name, [x, y, obj.rest_z], 0.0)
 
 
-def reset_object(cell: Cell, name: str, rng: np.random.Generator, *, margin: float = 0.1) -> np.ndarray:
+def reset_object(cell: Cell, name: str, rng: np.random.Generator, *, margin: float = 0.1,
+                 accept: Callable[[np.ndarray], bool] | None = None) -> np.ndarray:
     """Teleport object ``name`` to a random pushable position with a random yaw, upright, at rest
-    (the automatic reset when it left the reachable region). Returns the new position (3,) [m]."""
+    (the automatic reset when it left the reachable region; ``accept`` as in
+    :func:`random_object_position`). Returns the new position (3,) [m]."""
     avoid = [cell.body_pose(o).position[:2] for o in OBJECTS if o != name and o in cell.object_names]
-    pos = random_object_position(rng, name, margin=margin, avoid=avoid)
+    pos = random_object_position(rng, name, margin=margin, avoid=avoid, accept=accept)
     cell.set_object_pose(name, pos, float(rng.uniform(-np.pi, np.pi)))
     return pos
 

@@ -46,13 +46,76 @@ REACH_OF_PUSHES = ur10_scene.PUSHABLE_RADIUS + 0.25
 ARM_ROOT = "ur10_base"
 
 
-def layout_for(seed: int, n: int, object_name: str, goal: Sequence[float], start: Sequence[float] | None = None,
-               *, clearance: float = 0.02, crossing: bool = False) -> ObstacleLayout:
-    """The seeded layout of ``n`` obstacles that leaves ``object_name`` room at its start (if known) and goal."""
-    pts = [np.asarray(start, dtype=float), np.asarray(goal, dtype=float)] if start is not None else \
-        [np.asarray(goal, dtype=float)]
+def layout_for(seed: int, n: int, object_name: str, goal: Sequence[float] | None = None,
+               start: Sequence[float] | None = None, *, clearance: float = 0.02, crossing: bool = False
+               ) -> ObstacleLayout:
+    """The seeded layout of ``n`` obstacles that leaves ``object_name`` room at its start and goal (each if
+    known). The one definition of a layout: ``push-to``, ``collect pushes``, the environment and ``lfd scene``
+    all draw it here (or by :func:`~lfd.sim.obstacles.draw_layout` with the same seed), so one seed gives the
+    same boxes in each unless a start or goal without room made ``push-to`` redraw."""
+    pts = [np.asarray(p, dtype=float) for p in (start, goal) if p is not None]
     return draw_layout(seed, n, ur10_scene.get_object(object_name).radius, pts, clearance=clearance,
                        crossing=crossing)
+
+
+def push_to_layout(config: Any) -> ObstacleLayout | None:
+    """The layout of a ``push-to`` run (a :class:`~lfd.tasks.ur10.push_to_config.PushToConfig`): its
+    ``obstacles`` boxes from its seed, leaving room at its start and goal (None without obstacles)."""
+    if config.obstacles <= 0:
+        return None
+    return layout_for(config.seed, config.obstacles, config.object, config.goal, config.start,
+                      clearance=config.obstacle_clearance)
+
+
+#: the table survey's generator: ``SeedSequence(seed, spawn_key=(SURVEY_KEY,))``, apart from every trial's
+#: (``(i,)``, ``(i, 1)``) and the cameras' drift (``(2**31,)``)
+SURVEY_KEY = 2**31 + 24
+
+
+def near_pushes(footprints: Sequence[Footprint]) -> tuple[Footprint, ...]:
+    """The footprints within :data:`REACH_OF_PUSHES` of the table centre (the walls' tops, the pillars and the
+    parked objects are out of every push's reach)."""
+    centre = ur10_scene.TABLE_CENTRE[None]
+    return tuple(f for f in footprints if float(footprint_distance(centre, [f])[0]) <= REACH_OF_PUSHES)
+
+
+def survey_obstacles(ctx: Any, seed: int) -> tuple[Footprint, ...]:
+    """The obstacles the four cameras find on the table with the object off it: the object at its parking spot
+    by the wall and the arm at home, one full capture drawn from ``SeedSequence(seed, spawn_key=(SURVEY_KEY,))``
+    (:func:`~lfd.perception.obstacles.find_obstacles`, the footprints near the pushable region). What the
+    collection and the environment know of the boxes: a function of the seed and the scene alone, so every
+    worker of a collection finds the same ones. Leaves the object parked (the caller places it)."""
+    obj = ctx.catalogue
+    x, y = ur10_scene.PARKING[ctx.config.object]
+    ctx.place(np.array([x, y, obj.rest_z]), np.array([1.0, 0.0, 0.0, 0.0]))
+    rng = np.random.default_rng(np.random.SeedSequence(int(seed), spawn_key=(SURVEY_KEY,)))
+    with ctx.cell.ground_truth_fence():
+        cloud = ctx.vision.capture(rng)
+        fps = find_obstacles(cloud, table_z=ctx.vision.table_z, object_threshold=ctx.threshold, object_xy=None,
+                             object_radius=obj.radius)
+    return near_pushes(fps)
+
+
+def clear_of(footprints: Sequence[Footprint], band: float) -> Callable[[np.ndarray], bool]:
+    """A test of positions xy (2,) [m, world]: at least ``band`` [m] from every footprint."""
+    fps = tuple(footprints)
+
+    def accept(xy: np.ndarray) -> bool:
+        return not fps or float(footprint_distance(np.asarray(xy, dtype=float)[None, :2], fps)[0]) >= band
+    return accept
+
+
+#: an object whose points (by vision, after a push) come this near a sensed footprint [m] ended against it
+AGAINST_M = 0.015
+
+
+def gap_by_vision(points_xyz: npt.ArrayLike, footprints: Sequence[Footprint]) -> float:
+    """The smallest distance [m] from the object's points (N, 3) [m, world] (its segmented cloud) to a
+    footprint (inf without points or footprints)."""
+    p = np.asarray(points_xyz, dtype=float).reshape(-1, 3)
+    if not len(p) or not footprints:
+        return float("inf")
+    return float(footprint_distance(p[:, :2], footprints).min())
 
 
 def sense_obstacles(ctx: Any, det: Any, rng: np.random.Generator) -> tuple[Footprint, ...]:
@@ -62,8 +125,7 @@ def sense_obstacles(ctx: Any, det: Any, rng: np.random.Generator) -> tuple[Footp
     xy = det.position[:2] if det.found else None
     fps = find_obstacles(cloud, table_z=ctx.vision.table_z, object_threshold=ctx.threshold, object_xy=xy,
                          object_radius=ctx.catalogue.radius)
-    centre = ur10_scene.TABLE_CENTRE[None]
-    return tuple(f for f in fps if float(footprint_distance(centre, [f])[0]) <= REACH_OF_PUSHES)
+    return near_pushes(fps)
 
 
 def clearance_settings(ctx: Any, clearance: float, spread_k: float, goal: Sequence[float] | None = None,
@@ -189,13 +251,20 @@ def free_path_count(length_m: float, travel_m: float) -> int:
 
 
 __all__ = [
+    "AGAINST_M",
     "ARM_ROOT",
+    "SURVEY_KEY",
     "MAX_PUSH_JOINT_STEP",
     "MAX_RETREAT_JOINT_STEP",
     "SKIP_JOINT_SWEEP",
     "REACH_OF_PUSHES",
     "ContactCounter",
     "clear_first_push",
+    "clear_of",
+    "gap_by_vision",
+    "near_pushes",
+    "push_to_layout",
+    "survey_obstacles",
     "clearance_settings",
     "free_path_count",
     "free_path_length",

@@ -52,8 +52,8 @@ from lfd.tasks.ur10.push_obstacles import (
     clearance_settings,
     free_path_count,
     free_path_length,
-    layout_for,
     obstacle_feasibility_for,
+    push_to_layout,
     sense_obstacles,
     steady_plan,
 )
@@ -494,12 +494,11 @@ def push_to(config: PushToConfig, model: PushEffectModel, out_dir: str | Path, *
     """Set up the cell, place the object, run the closed loop, write the outputs (see the module doc); with
     ``experience``, every push is recorded and learned from, and the learned model is written as
     ``learned_model.h5``. ``layout``: the obstacles (default: ``config.obstacles`` boxes drawn from the seed,
-    :func:`~lfd.tasks.ur10.push_obstacles.layout_for`)."""
+    :func:`~lfd.tasks.ur10.push_obstacles.push_to_layout`)."""
     config.validate()
     rng = np.random.default_rng(config.seed)
-    if layout is None and config.obstacles > 0:
-        layout = layout_for(config.seed, config.obstacles, config.object, config.goal, config.start,
-                            clearance=config.obstacle_clearance)
+    if layout is None:
+        layout = push_to_layout(config)
     ctx = make_push_cell(config, layout)
     try:
         place_start(ctx, config, rng)

@@ -36,10 +36,11 @@ from typing import Any
 import numpy as np
 
 from lfd.errors import DataFileError
-from lfd.io.push_dataset import PushDataset, TrialRecord, vector_attr
+from lfd.io.push_dataset import PushDataset, TrialRecord, dataset_obstacles, vector_attr
 from lfd.parallel import BackendOptions, WorkerPool, WorkerSpec
 from lfd.tasks.ur10.cell import PushCell
 from lfd.tasks.ur10.collection.config import CollectionConfig
+from lfd.tasks.ur10.collection.obstacles import TrialObstacles
 from lfd.tasks.ur10.collection.trial import run_trial
 
 
@@ -77,14 +78,17 @@ def pending_tasks(n: int, episode_len: int, done: dict[int, dict[str, Any]]) -> 
 
 @dataclass
 class CollectionWorker:
-    """What one process collects with: its push cell (kept alive between episodes) and the options."""
+    """What one process collects with: its push cell (kept alive between episodes), the options and, with
+    obstacles, its table survey (the same in every worker: a function of the seed and the scene)."""
 
     push_cell: PushCell
     config: CollectionConfig
+    obstacles: TrialObstacles | None = None
 
     @classmethod
     def build(cls, config: CollectionConfig) -> CollectionWorker:
-        return cls(PushCell(config.cell_config()), config)
+        cell = PushCell(config.cell_config())
+        return cls(cell, config, TrialObstacles.survey(cell, config.seed) if config.obstacles else None)
 
     def close(self) -> None:
         self.push_cell.close()
@@ -103,7 +107,7 @@ def episode_records(worker: CollectionWorker, task: EpisodeTask) -> Iterator[Tri
     for i in task.indices:
         if prev is not None and i != prev + 1:
             start = None  # a gap (should not happen): start afresh
-        rec = run_trial(worker.push_cell, worker.config, i, start)
+        rec = run_trial(worker.push_cell, worker.config, i, start, worker.obstacles)
         yield rec
         start = _next_start(rec.attrs)
         prev = i
@@ -147,6 +151,9 @@ class CollectionSummary:
     vision_median_err_mm: float
     vision_start_median_err_mm: float
     outcomes: dict[str, int] = field(default_factory=dict)
+    #: with obstacles: executed pushes that ended against a box by vision and by ground truth, that touched one
+    #: (ground truth), those where vision and truth agree, and the trials with the arm touching a box
+    obstacle_outcomes: dict[str, int] = field(default_factory=dict)
 
     def metrics(self) -> dict[str, Any]:
         d = asdict(self)
@@ -176,7 +183,25 @@ def summarize(dataset: PushDataset, new_trials: int, wall_s: float) -> Collectio
     tpm = new_trials / (wall_s / 60.0) if wall_s > 0 and new_trials else 0.0
     return CollectionSummary(dataset.path, len(attrs), new_trials, executed, dict(skipped), resets, wall_s, tpm,
                              float(np.median(errs)) if errs else float("nan"),
-                             float(np.median(errs0)) if errs0 else float("nan"), dict(outcomes))
+                             float(np.median(errs0)) if errs0 else float("nan"), dict(outcomes),
+                             obstacle_outcomes(attrs.values()) if dataset_obstacles(dataset) else {})
+
+
+def obstacle_outcomes(attrs: Any) -> dict[str, int]:
+    """Counts over the trials' attributes ``attrs`` (an iterable of dicts) of a collection with obstacles."""
+    out = {"executed": 0, "against_vision": 0, "against_true": 0, "touched_true": 0, "agree": 0,
+           "arm_touched_true": 0}
+    for a in attrs:
+        out["arm_touched_true"] += int(a.get("arm_obstacle_contact_steps_true", 0)) > 0
+        if not bool(a.get("executed")):
+            continue
+        vision, true = bool(a.get("against_obstacle")), bool(a.get("against_obstacle_true"))
+        out["executed"] += 1
+        out["against_vision"] += vision
+        out["against_true"] += true
+        out["agree"] += vision == true
+        out["touched_true"] += int(a.get("obstacle_contact_steps_true", 0)) > 0
+    return out
 
 
 def _comparable(value: Any) -> Any:
@@ -216,6 +241,7 @@ def check_resume_options(ds: PushDataset, config: CollectionConfig) -> None:
         raise DataFileError(f"{ds.path}: its 'collection' attribute is not valid JSON") from None
     stored.setdefault("distance_range", None)
     stored.setdefault("push_distance", 0.10)
+    stored.setdefault("obstacles", 0)
     for key, new in config.file_attrs().items():
         if key in stored and _comparable(stored[key]) != _comparable(new):
             raise DataFileError(f"{ds.path} was collected with {key}={stored[key]!r}, not {new!r}; "
@@ -234,8 +260,12 @@ def collect_pushes(config: CollectionConfig, *, progress: Callable[[int, int], N
     options = BackendOptions(backend, config.workers, ray_address).validate()
     wall0 = time.perf_counter()
     refuse_experience_file(config.out)
-    ds = PushDataset.open(config.out, create={"object": config.object, "surface": config.surface,
-                                               "seed": config.seed, "collection": config.file_attrs()})
+    create: dict[str, Any] = {"object": config.object, "surface": config.surface, "seed": config.seed,
+                              "collection": config.file_attrs()}
+    layout = config.layout()
+    if layout is not None:  # the true boxes, for scoring (each trial records the sensed ones)
+        create |= {"obstacles": int(config.obstacles), "obstacle_layout": layout.as_dict()}
+    ds = PushDataset.open(config.out, create=create)
     check_resume_options(ds, config)
     done = ds.trial_attrs()
     tasks = pending_tasks(config.n, config.episode_len, done)
@@ -275,6 +305,7 @@ __all__ = [
     "check_resume_options",
     "collect_pushes",
     "collection_worker",
+    "obstacle_outcomes",
     "episode_records",
     "pending_tasks",
     "run_episode",

@@ -56,8 +56,14 @@ class CollectionConfig:
     max_attempts: int = 8
     settle_max_s: float = 4.0
     record: str = "full"
+    #: fixed boxes placed on the table from ``seed`` (:meth:`layout`); 0: the study's empty table
+    obstacles: int = 0
 
     def validate(self) -> CollectionConfig:
+        from lfd.sim.obstacles import MAX_OBSTACLES
+
+        if not (isinstance(self.obstacles, int | np.integer) and 0 <= self.obstacles <= MAX_OBSTACLES):
+            raise InvalidInputError(f"obstacles: expected an integer 0 to {MAX_OBSTACLES}, got {self.obstacles!r}")
         self.cell_config().validate()
         check_choice(self.directions, DIRECTION_MODES, "direction mode", plural="modes")
         check_choice(self.record, RECORD_MODES, "record mode", plural="modes")
@@ -84,13 +90,24 @@ class CollectionConfig:
         rng = np.random.default_rng(np.random.SeedSequence(int(self.seed), spawn_key=(int(index), 1)))
         return float(rng.uniform(lo, hi))
 
+    def layout(self) -> Any:
+        """The collection's obstacle layout (:class:`~lfd.sim.obstacles.ObstacleLayout`): ``obstacles`` boxes
+        from ``seed`` (:func:`~lfd.tasks.ur10.push_obstacles.layout_for`, the same boxes as ``push-to``'s and
+        the environment's for that seed), or None without obstacles."""
+        if not self.obstacles:
+            return None
+        from lfd.tasks.ur10.push_obstacles import layout_for
+
+        return layout_for(int(self.seed), int(self.obstacles), self.object)
+
     def cell_config(self) -> PushCellConfig:
-        """The push cell this collection runs in (object, surface, cameras, noise, drift)."""
+        """The push cell this collection runs in (object, surface, cameras, noise, drift, obstacles)."""
+        layout = self.layout()
         return PushCellConfig(self.object, self.surface, seed=self.seed, depth_width=self.depth_width,
                               depth_height=self.depth_height, track_width=self.track_width,
                               track_height=self.track_height, depth_noise_m=self.depth_noise_m,
                               drift_mm=self.drift_mm, drift_deg=self.drift_deg, image_width=self.image_width,
-                              image_height=self.image_height)
+                              image_height=self.image_height, obstacles=layout.boxes if layout else ())
 
     def file_attrs(self) -> dict[str, Any]:
         a = asdict(self)

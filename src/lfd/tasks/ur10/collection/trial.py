@@ -21,6 +21,7 @@ import numpy as np
 from lfd.io.push_dataset import TrialRecord
 from lfd.tasks.ur10.cell import CONTROL_DT, IMAGE_CAMERAS, PushCell
 from lfd.tasks.ur10.collection.config import CollectionConfig, trial_rng
+from lfd.tasks.ur10.collection.obstacles import SKIP_OBSTACLE, TrialObstacles, contact_counter, true_labels
 from lfd.tasks.ur10.cycle import CycleResult, CycleSettings, plan_cycle_push, run_cycle, toppled_by_vision
 from lfd.tasks.ur10.push_primitive import SKIP_NOT_FOUND, PushPlan
 
@@ -153,12 +154,21 @@ class _Trial:
     next_body: tuple[np.ndarray, np.ndarray] | None = None
     cloud1: Any = None
     obj1: Any = None
+    obstacles: TrialObstacles | None = None  # what the trial knows of the obstacles (None: there are none)
+    counter: Any = None  # the obstacle contacts of the push (ground truth, scoring only)
+    obstacle_truth: dict[str, Any] = field(default_factory=dict)
 
 
-def _reset_object(ctx: PushCell, rng: np.random.Generator) -> None:
-    """The study's human intervention, done automatically: the object to a random pushable place."""
+def _placement_ok(trial: _Trial) -> Callable[[np.ndarray], bool] | None:
+    """Where a placement may go: clear of the sensed obstacles (None: anywhere, without obstacles)."""
+    return trial.obstacles.placement_ok() if trial.obstacles is not None else None
+
+
+def _reset_object(ctx: PushCell, rng: np.random.Generator, trial: _Trial) -> None:
+    """The study's human intervention, done automatically: the object to a random pushable place (clear of
+    the sensed obstacles)."""
     with ctx.cell.scoring():  # the reset itself avoids the parked objects' true positions
-        ctx.scene.reset_object(ctx.cell, ctx.config.object, rng)
+        ctx.scene.reset_object(ctx.cell, ctx.config.object, rng, accept=_placement_ok(trial))
     ctx.settle(0.3)
 
 
@@ -182,7 +192,7 @@ def place_object(ctx: PushCell, rng: np.random.Generator, start: list[float] | N
     """Put the arm at home and the object at ``start`` (7,: body pos + quat) or, if None, at a fresh
     random placement (a reset), and let it settle."""
     if start is None:
-        pos = ctx.scene.random_object_position(rng, ctx.config.object)
+        pos = ctx.scene.random_object_position(rng, ctx.config.object, accept=_placement_ok(trial))
         quat = np.array([np.cos(a := rng.uniform(-np.pi, np.pi) / 2), 0.0, 0.0, np.sin(a)])
         trial.resets += 1
     else:
@@ -202,7 +212,7 @@ def find_pushable(ctx: PushCell, rng: np.random.Generator, trial: _Trial) -> Non
         upright = not toppled_by_vision(det, obj.height, rolls=rolls)
         if det.found and in_region(det.position) and upright:
             break
-        _reset_object(ctx, rng)
+        _reset_object(ctx, rng, trial)
         trial.resets += 1
         det = ctx.vision.locate_now(ctx.threshold, rng)
     trial.det = det
@@ -214,16 +224,32 @@ def find_pushable(ctx: PushCell, rng: np.random.Generator, trial: _Trial) -> Non
 
 def choose_push(ctx: PushCell, config: CollectionConfig, rng: np.random.Generator, trial: _Trial,
                 settings: CycleSettings) -> None:
-    """Draw directions (up to ``max_attempts``) until the push at the vision position can be planned;
-    every unplannable one is counted by its skip reason."""
+    """Draw directions (up to ``max_attempts`` planned) until the push at the vision position can be planned;
+    every unplannable one is counted by its skip reason. Among obstacles a direction whose tool line comes near
+    a sensed one is refused before planning (``obstacle``; up to four times ``max_attempts`` draws), and a
+    planned push whose line needs fast joints after it (``joint_sweep``)."""
     det = trial.det
     if not det.found:
         trial.attempts.append(SKIP_NOT_FOUND)
         return
-    for _ in range(config.max_attempts):
+    obst = trial.obstacles
+    planned = 0
+    for _ in range(config.max_attempts * (4 if obst is not None else 1)):
+        if planned >= config.max_attempts:
+            break
         trial.theta = choose_direction(rng, config.directions, det.position, config.keep_reachable,
                                        _in_region(ctx), travel=trial.distance + 0.05)
+        if obst is not None and not obst.arm_clear(det.position[:2], trial.theta, trial.distance):
+            trial.attempts.append(SKIP_OBSTACLE)
+            continue
+        planned += 1
         trial.plan = plan_cycle_push(ctx, det.position[:2], trial.theta, trial.distance, settings)
+        if trial.plan.success and obst is not None:
+            trial.plan, why = obst.steady(trial.plan)
+            if why:
+                trial.attempts.append(why)
+                trial.plan = None
+                continue
         if trial.plan.success:
             break
         trial.attempts.append(trial.plan.reason)
@@ -235,8 +261,11 @@ def push_and_watch(ctx: PushCell, config: CollectionConfig, rng: np.random.Gener
     recorded as what happened: whatever it knocked stays where it is)."""
     trial.rec = rec = _Recorder(ctx, config, rng)
     if trial.plan is not None and trial.plan.success:
+        observer: Callable[[Any], None] | None = rec if rec.full else None
+        if trial.obstacles is not None:  # counts contacts with the boxes (ground truth, scoring only)
+            observer = trial.counter = contact_counter(ctx, observer)
         trial.cycle = run_cycle(ctx, trial.det, trial.theta, trial.distance, rng, settings=settings,
-                                plan=trial.plan, observer=rec if rec.full else None,
+                                plan=trial.plan, observer=observer,
                                 on_track=rec.on_track if rec.full else None)
         if trial.cycle.skipped:
             trial.attempts.append(trial.cycle.reason)
@@ -248,9 +277,11 @@ def after_push(ctx: PushCell, rng: np.random.Generator, trial: _Trial) -> None:
     with ctx.cell.scoring():  # the true end, for the record
         trial.true1, trial.quat1 = ctx.true_centre()
         trial.end_body = ctx.true_body()
+    if trial.obstacles is not None:  # against a box, by ground truth (scoring only)
+        trial.obstacle_truth = true_labels(ctx, trial.counter)
     trial.next_body = trial.end_body
     if trial.cycle is None:
-        _reset_object(ctx, rng)
+        _reset_object(ctx, rng, trial)
         with ctx.cell.scoring():
             trial.next_body = ctx.true_body()
         ctx.place(*trial.end_body)
@@ -258,20 +289,25 @@ def after_push(ctx: PushCell, rng: np.random.Generator, trial: _Trial) -> None:
     trial.cloud1, trial.obj1 = _observe(ctx, rng, trial.record)
 
 
-def run_trial(ctx: PushCell, config: CollectionConfig, index: int, start: list[float] | None) -> TrialRecord:
+def run_trial(ctx: PushCell, config: CollectionConfig, index: int, start: list[float] | None,
+              obstacles: TrialObstacles | None = None) -> TrialRecord:
     """Run trial ``index`` of ``config`` in the push cell ``ctx``, starting from the object pose
     ``start`` (7,: body pos + quat, or None for a fresh random placement). Returns the complete
     record; its ``next_pose`` attribute is the next trial's start (``end_pose``, or a fresh placement
-    when no push could be planned here).
+    when no push could be planned here). ``obstacles``: the cell's table survey
+    (:class:`~lfd.tasks.ur10.collection.obstacles.TrialObstacles`; surveyed here when the collection has
+    obstacles and none is given).
 
     Every decision (is the object pushable, which push, when it is still, what happened) is taken
     from vision under the cell's ground-truth fence (:mod:`lfd.tasks.ur10.cycle`); the true pose is
     read only through :meth:`~lfd.tasks.ur10.cell.PushCell.true_body`, for the record and the
     ``*_true`` labels.
     """
+    if config.obstacles and obstacles is None:
+        obstacles = TrialObstacles.survey(ctx, config.seed)
     rng = trial_rng(config.seed, index)
     wall0 = time.perf_counter()
-    trial = _Trial(record=config.record)
+    trial = _Trial(record=config.record, obstacles=obstacles if config.obstacles else None)
     place_object(ctx, rng, start, trial)
     settings = CycleSettings(push_speed=config.push_speed, vision_hz=config.vision_hz,
                              settle_max_s=config.settle_max_s, defer_tracking=config.record == "end")
@@ -340,6 +376,9 @@ def trial_record(ctx: PushCell, config: CollectionConfig, index: int, trial: _Tr
         "wall_s": wall_s, "episode": index // c.episode_len,
         "cameras": cameras,
     }
+    if trial.obstacles is not None:  # the sensed boxes, the vision labels and (scoring only) the true ones
+        attrs.update(trial.obstacles.labels(obj1))
+        attrs.update(trial.obstacle_truth)
     arrays = _trial_arrays(rec, trial, vis, tru, c.cloud_voxel_m, scene_clouds=c.record == "full")
     images = {cam: (np.asarray(t), frames) for cam, (t, frames) in rec.frames.items()}
     return TrialRecord(index, attrs, arrays, images)
