@@ -34,6 +34,16 @@ steps (push attempts, executed or not) and *terminated* (failure) when the objec
 cameras no longer find it on the table, with the arm at home); with ``terminate_on_success`` also when
 the goal is reached (Fetch never terminates; this saves simulation when evaluating).
 
+Obstacles (``obstacles=N``, ``obstacle_seed``): N fixed boxes on the table, the layout of ``collect pushes
+--obstacles N --seed obstacle_seed`` and of ``push-to`` with that seed
+(:func:`lfd.tasks.ur10.push_obstacles.layout_for`), fixed for the env's life. When the cell is built the
+cameras survey the table with the object parked (:func:`lfd.tasks.ur10.push_obstacles.survey_obstacles`); the
+observation then holds ``obstacles`` (N, 6): per sensed footprint its centre (2,) [m, world], half sides (2,)
+[m], yaw [rad] and 1.0 (rows of boxes not sensed: zeros), never the true boxes. Starts keep the gripper's room
+and goals the object's radius plus 2 cm from every sensed footprint. ``info`` adds, by ground truth for
+scoring, the control steps of the push with the object (``obstacle_contact_steps_true``) and the arm
+(``arm_obstacle_contact_steps_true``) touching a box.
+
 ``render_mode="rgb_array"``: an overhead view of the cell (H, W, 3) uint8 with the goal as a green disc.
 
 The env pickles by its constructor arguments (:meth:`__reduce__`): the copy is a fresh env, its episode
@@ -91,6 +101,7 @@ class UR10PushEnv(gym.Env[dict[str, np.ndarray], Any]):
         render_mode: None or ``rgb_array``; render_width, render_height: its size [px].
         depth_noise_m: the depth cameras' noise std [m]; settle_max_s: longest wait for the object to
             come to rest after a push [s]; push_speed: peak tool speed of the push line [m/s].
+        obstacles: fixed boxes on the table (0 to 6; see the module doc); obstacle_seed: their layout's seed.
     """
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 2}
@@ -100,7 +111,8 @@ class UR10PushEnv(gym.Env[dict[str, np.ndarray], Any]):
                  push_distance: float = 0.10, reward_type: str = "sparse", distance_threshold: float = 0.05,
                  max_pushes: int = 10, min_goal_distance: float = 0.15, terminate_on_success: bool = False,
                  render_mode: str | None = None, render_width: int = 320, render_height: int = 240,
-                 depth_noise_m: float = 0.002, settle_max_s: float = 4.0, push_speed: float = 0.25) -> None:
+                 depth_noise_m: float = 0.002, settle_max_s: float = 4.0, push_speed: float = 0.25,
+                 obstacles: int = 0, obstacle_seed: int = 0) -> None:
         from lfd.tasks.ur10.cell import OBJECT_NAMES, SURFACE_NAMES
 
         self._kwargs: dict[str, Any] = dict(
@@ -109,7 +121,8 @@ class UR10PushEnv(gym.Env[dict[str, np.ndarray], Any]):
             push_distance=push_distance, reward_type=reward_type, distance_threshold=distance_threshold,
             max_pushes=max_pushes, min_goal_distance=min_goal_distance, terminate_on_success=terminate_on_success,
             render_mode=render_mode, render_width=render_width, render_height=render_height,
-            depth_noise_m=depth_noise_m, settle_max_s=settle_max_s, push_speed=push_speed)
+            depth_noise_m=depth_noise_m, settle_max_s=settle_max_s, push_speed=push_speed, obstacles=obstacles,
+            obstacle_seed=obstacle_seed)
         check_choice(object, OBJECT_NAMES, "object")
         check_choice(surface, SURFACE_NAMES, "surface")
         check_choice(action_type, ACTION_TYPES, "action_type")
@@ -138,6 +151,19 @@ class UR10PushEnv(gym.Env[dict[str, np.ndarray], Any]):
                                     f"{push_speed}: expected depth_noise_m >= 0 [m], settle_max_s > 0 [s] and "
                                     "push_speed > 0 [m/s]")
 
+        from lfd.sim.obstacles import MAX_OBSTACLES
+
+        if not (isinstance(obstacles, int | np.integer) and 0 <= obstacles <= MAX_OBSTACLES) or \
+                not isinstance(obstacle_seed, int | np.integer):
+            raise InvalidInputError(f"obstacles {obstacles!r}, obstacle_seed {obstacle_seed!r}: expected integers, "
+                                    f"obstacles 0 to {MAX_OBSTACLES}")
+        self.n_obstacles = int(obstacles)
+        self.layout = None  # the true boxes (an lfd.sim.obstacles.ObstacleLayout): the scene, never observed
+        if self.n_obstacles:
+            from lfd.tasks.ur10.push_obstacles import layout_for
+
+            self.layout = layout_for(int(obstacle_seed), self.n_obstacles, object)
+        self._obstacles: Any = None  # the table survey (lfd.tasks.ur10.collection.obstacles.TrialObstacles)
         self.object_name, self.surface = object, surface
         self.action_type, self.n_directions = action_type, int(n_directions)
         self.length_range = self._kwargs["length_range"]
@@ -149,9 +175,12 @@ class UR10PushEnv(gym.Env[dict[str, np.ndarray], Any]):
         self._render_size = (int(render_width), int(render_height))
         self.action_space = self._make_action_space()
         pos_box = spaces.Box(-3.0, 3.0, shape=(OBS_SIZE,), dtype=np.float64)
-        self.observation_space = spaces.Dict(  # type: ignore[assignment]
-            {"observation": pos_box, "achieved_goal": spaces.Box(-1.0, 1.0, shape=(2,), dtype=np.float64),
-             "desired_goal": spaces.Box(-1.0, 1.0, shape=(2,), dtype=np.float64)})
+        obs_spaces: dict[str, spaces.Space[Any]] = {
+            "observation": pos_box, "achieved_goal": spaces.Box(-1.0, 1.0, shape=(2,), dtype=np.float64),
+            "desired_goal": spaces.Box(-1.0, 1.0, shape=(2,), dtype=np.float64)}
+        if self.n_obstacles:
+            obs_spaces["obstacles"] = spaces.Box(-3.0, 3.0, shape=(self.n_obstacles, 6), dtype=np.float64)
+        self.observation_space = spaces.Dict(obs_spaces)  # type: ignore[assignment]
         self._ctx: Any = None  # the cell is built lazily (constructing an env stays cheap)
         self._renderer: Any = None  # an lfd.viz.push_scene.OverheadView, built on the first render
         self._det: Any = None
@@ -242,8 +271,13 @@ class UR10PushEnv(gym.Env[dict[str, np.ndarray], Any]):
         if self._ctx is None:
             from lfd.tasks.ur10.cell import PushCell, PushCellConfig
 
-            self._ctx = PushCell(PushCellConfig(self.object_name, self.surface,
+            boxes = self.layout.boxes if self.layout is not None else ()
+            self._ctx = PushCell(PushCellConfig(self.object_name, self.surface, obstacles=boxes,
                                                 depth_noise_m=float(self._kwargs["depth_noise_m"])).validate())
+            if self.n_obstacles:
+                from lfd.tasks.ur10.collection.obstacles import TrialObstacles
+
+                self._obstacles = TrialObstacles.survey(self._ctx, int(self._kwargs["obstacle_seed"]))
         return self._ctx
 
     def _settings(self) -> Any:
@@ -258,14 +292,20 @@ class UR10PushEnv(gym.Env[dict[str, np.ndarray], Any]):
         rng = self.np_random
         start = options.get("start")
         goal = options.get("goal")
+        start_ok = goal_ok = None
+        if self._obstacles is not None:  # clear of the sensed obstacles: the gripper's room, the object's band
+            from lfd.tasks.ur10.push_obstacles import clear_of
+
+            start_ok = self._obstacles.placement_ok()
+            goal_ok = clear_of(self._obstacles.footprints, self._obstacles.settings.object_band)
         xy = np.asarray(start, dtype=float).reshape(2) if start is not None else \
-            ur10_scene.random_object_position(rng, self.object_name, margin=0.10)[:2]
+            ur10_scene.random_object_position(rng, self.object_name, margin=0.10, accept=start_ok)[:2]
         yaw = float(options["yaw"]) if options.get("yaw") is not None else float(rng.uniform(-np.pi, np.pi))
         if goal is not None:
             g = np.asarray(goal, dtype=float).reshape(2)
         else:
             for _ in range(1000):
-                g = ur10_scene.random_object_position(rng, self.object_name, margin=0.05)[:2]
+                g = ur10_scene.random_object_position(rng, self.object_name, margin=0.05, accept=goal_ok)[:2]
                 if np.linalg.norm(g - xy) >= self.min_goal_distance:
                     break
             else:
@@ -287,9 +327,21 @@ class UR10PushEnv(gym.Env[dict[str, np.ndarray], Any]):
         obj = np.clip(self._last_pos, -3.0, 3.0)
         tool = np.clip(np.asarray(ctx.arm.tool_pose()[0], dtype=float), -3.0, 3.0)
         vec = np.concatenate([obj, tool, np.clip(obj - tool, -3.0, 3.0), [1.0 if seen else 0.0]])
-        return {"observation": vec.astype(np.float64),
-                "achieved_goal": np.clip(obj[:2], -1.0, 1.0).astype(np.float64),
-                "desired_goal": self._goal.astype(np.float64).copy()}
+        out = {"observation": vec.astype(np.float64),
+               "achieved_goal": np.clip(obj[:2], -1.0, 1.0).astype(np.float64),
+               "desired_goal": self._goal.astype(np.float64).copy()}
+        if self.n_obstacles:
+            out["obstacles"] = self.obstacle_observation()
+        return out
+
+    def obstacle_observation(self) -> np.ndarray:
+        """The sensed obstacles (N, 6): centre x, y [m, world], half sides [m], yaw [rad], 1.0 per footprint the
+        survey found (in its order, at most N); zero rows for the rest."""
+        rows = np.zeros((self.n_obstacles, 6))
+        if self._obstacles is not None:
+            for k, f in enumerate(self._obstacles.footprints[:self.n_obstacles]):
+                rows[k] = [*f.centre, *f.half, f.yaw, 1.0]
+        return np.clip(rows, -3.0, 3.0)
 
     def _true_error(self) -> tuple[float, bool]:
         """Ground-truth distance to the goal [m] and whether the object is on the table: scoring only."""
@@ -345,9 +397,15 @@ class UR10PushEnv(gym.Env[dict[str, np.ndarray], Any]):
         theta, length = self.decode_action(action)
         ctx = self._ctx
         start_det = self._det
+        counter = None
+        if self.n_obstacles:  # contacts with the boxes, by ground truth (scoring only)
+            from lfd.tasks.ur10.collection.obstacles import contact_counter
+
+            counter = contact_counter(ctx, None)
         with ctx.cell.ground_truth_fence():
             if start_det.found:
-                cyc = run_cycle(ctx, start_det, theta, length, self.np_random, settings=self._settings())
+                cyc = run_cycle(ctx, start_det, theta, length, self.np_random, settings=self._settings(),
+                                observer=counter)
                 moved = cyc.push is not None  # the arm moved (an executed push or a collided approach)
                 executed, reason = bool(cyc.executed), str(cyc.reason)
             else:  # the object is not seen: nothing to push at
@@ -364,6 +422,9 @@ class UR10PushEnv(gym.Env[dict[str, np.ndarray], Any]):
                           push_reason=reason if executed else "", theta=float(theta), length_m=float(length),
                           off_table=off_table, toppled=bool(oc is not None and oc.toppled),
                           slipped=bool(oc is not None and oc.slipped), stuck=bool(oc is not None and oc.stuck))
+        if counter is not None:
+            info.update(obstacle_contact_steps_true=int(counter.object_steps),
+                        arm_obstacle_contact_steps_true=int(counter.arm_steps))
         reward = float(self.compute_reward(obs["achieved_goal"], obs["desired_goal"], info))
         terminated = bool(off_table or self.compute_terminated(obs["achieved_goal"], obs["desired_goal"], info))
         truncated = bool(not terminated and self._pushes >= self.max_pushes)

@@ -26,6 +26,7 @@ from __future__ import annotations
 
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 import numpy.typing as npt
@@ -60,6 +61,13 @@ class Footprint:
     def as_dict(self) -> dict[str, object]:
         return {"centre": [float(v) for v in self.centre], "half": [float(v) for v in self.half],
                 "yaw": float(self.yaw), "top": float(self.top)}
+
+    @classmethod
+    def from_dict(cls, d: dict[str, Any]) -> Footprint:
+        """The footprint of :meth:`as_dict` (as a trial's ``obstacles_sensed`` stores it)."""
+        c, h = d["centre"], d["half"]
+        return cls((float(c[0]), float(c[1])), (float(h[0]), float(h[1])), float(d["yaw"]),
+                   float(d.get("top", float("nan"))))
 
 
 def footprint_distance(points_xy: npt.ArrayLike, footprints: Sequence[Footprint]) -> np.ndarray:

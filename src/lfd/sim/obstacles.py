@@ -18,6 +18,7 @@ from __future__ import annotations
 import logging
 from collections.abc import Sequence
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 import numpy.typing as npt
@@ -66,6 +67,13 @@ class ObstacleBox:
         return {"name": self.name, "centre": list(self.centre), "half": list(self.half), "height": self.height,
                 "yaw": self.yaw}
 
+    @classmethod
+    def from_dict(cls, d: dict[str, Any]) -> ObstacleBox:
+        """The box of :meth:`as_dict` (as stored in a dataset's ``obstacle_layout``)."""
+        c, h = d["centre"], d["half"]
+        return cls(str(d["name"]), (float(c[0]), float(c[1])), (float(h[0]), float(h[1])), float(d["height"]),
+                   float(d["yaw"]))
+
 
 @dataclass(frozen=True)
 class ObstacleLayout:
@@ -80,6 +88,22 @@ class ObstacleLayout:
 
     def as_dict(self) -> dict[str, object]:
         return {"seed": self.seed, "boxes": [b.as_dict() for b in self.boxes], "redraws": list(self.redraws)}
+
+    @classmethod
+    def from_dict(cls, d: dict[str, Any] | str) -> ObstacleLayout:
+        """The layout of :meth:`as_dict` (or its JSON text, as a dataset stores it).
+
+        Raises:
+            InvalidInputError: not such a layout."""
+        import json
+
+        try:
+            raw = json.loads(d) if isinstance(d, str) else d
+            return cls(tuple(ObstacleBox.from_dict(b) for b in raw["boxes"]), int(raw["seed"]),
+                       tuple(str(r) for r in raw.get("redraws", [])))
+        except (ValueError, KeyError, TypeError, IndexError) as exc:
+            raise InvalidInputError(f"not an obstacle layout ({exc}); expected the JSON of "
+                                    "ObstacleLayout.as_dict()") from None
 
 
 def draw_boxes(rng: np.random.Generator, n: int,

@@ -248,6 +248,18 @@ def check_resume_options(ds: PushDataset, config: CollectionConfig) -> None:
                                 "resume it with the same setting or choose another --out")
 
 
+def dataset_header(config: CollectionConfig) -> dict[str, Any]:
+    """The file attributes a collection creates its dataset with: object, surface, seed, the options
+    (``collection``) and, with obstacles, their number and the true layout (``obstacle_layout``, for scoring;
+    each trial records the sensed boxes)."""
+    header: dict[str, Any] = {"object": config.object, "surface": config.surface, "seed": config.seed,
+                              "collection": config.file_attrs()}
+    layout = config.layout()
+    if layout is not None:
+        header |= {"obstacles": int(config.obstacles), "obstacle_layout": layout.as_dict()}
+    return header
+
+
 def collect_pushes(config: CollectionConfig, *, progress: Callable[[int, int], None] | None = None,
                    backend: str = "local", ray_address: str | None = None) -> CollectionSummary:
     """Collect ``config.n`` trials into ``config.out`` (resuming what is there); see the module doc.
@@ -260,12 +272,7 @@ def collect_pushes(config: CollectionConfig, *, progress: Callable[[int, int], N
     options = BackendOptions(backend, config.workers, ray_address).validate()
     wall0 = time.perf_counter()
     refuse_experience_file(config.out)
-    create: dict[str, Any] = {"object": config.object, "surface": config.surface, "seed": config.seed,
-                              "collection": config.file_attrs()}
-    layout = config.layout()
-    if layout is not None:  # the true boxes, for scoring (each trial records the sensed ones)
-        create |= {"obstacles": int(config.obstacles), "obstacle_layout": layout.as_dict()}
-    ds = PushDataset.open(config.out, create=create)
+    ds = PushDataset.open(config.out, create=dataset_header(config))
     check_resume_options(ds, config)
     done = ds.trial_attrs()
     tasks = pending_tasks(config.n, config.episode_len, done)
@@ -305,6 +312,7 @@ __all__ = [
     "check_resume_options",
     "collect_pushes",
     "collection_worker",
+    "dataset_header",
     "obstacle_outcomes",
     "episode_records",
     "pending_tasks",
