@@ -317,6 +317,20 @@ def push_obstacles(d: dict) -> str:
                    "runs with arm-obstacle contact"], rows)
 
 
+def collect_obstacles(d: dict) -> str:
+    """A collection among obstacles: its trials, the pushes that ended against a box (vision, ground truth)."""
+    o = d["obstacle_outcomes"]
+    skipped = ", ".join(f"{k} {v}" for k, v in sorted(d["skipped"].items())) or "-"
+    rows = [["object / surface, boxes", f"{d['object']} / {d['surface']}, {d['obstacles']}"],
+            ["trials (executed)", f"{d['trials']} ({d['executed']})"],
+            ["ended against a box, by vision / by ground truth", f"{o['against_vision']} / {o['against_true']}"],
+            ["vision and ground truth agree", f"{o['agree']} of {o['executed']}"],
+            ["touched a box during the push (ground truth)", str(o["touched_true"])],
+            ["trials with the arm touching a box (ground truth)", str(o["arm_touched_true"])],
+            ["redrawn directions", skipped], ["automatic resets", str(d["resets"])]]
+    return _table(["figure", "measured"], rows)
+
+
 def _pairs(seeds: list[int]) -> str:
     s = sorted(seeds)
     return f"{s[0]}-{s[-1]}" if s and s == list(range(s[0], s[-1] + 1)) else ", ".join(map(str, s))
@@ -361,6 +375,8 @@ TABLES: dict[str, tuple[str, Callable[[Any], str]]] = {
     "push-learning-curve": ("push_learning_curve", push_learning_curve),
     "learn-by-doing-slab": ("learn_by_doing_slab_wood", learn_by_doing),
     "push-obstacles": ("push_obstacles", push_obstacles),
+    "collect-obstacles-brick": ("collect_obstacles_brick_wood", collect_obstacles),
+    "collect-obstacles-ball": ("collect_obstacles_ball_rubber", collect_obstacles),
     "learn-by-doing-slab-priors": ("learn_by_doing_slab_wood_seed0", learn_by_doing),
     "learn-by-doing-slab-prior-scores": ("learn_by_doing_slab_wood_seed0", learn_by_doing_priors),
     "learn-by-doing-slab-confirm": ("learn_by_doing_slab_wood_seed1", learn_by_doing),
