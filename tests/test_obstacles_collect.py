@@ -60,6 +60,8 @@ def test_bad_obstacle_counts_are_refused(tmp_path):
         _config(tmp_path, obstacles=7)
     with pytest.raises(InvalidInputError, match="obstacles"):
         UR10PushEnv(obstacles=-1)
+    with pytest.raises(InvalidInputError, match="expected obstacles >= 1"):
+        _config(tmp_path, obstacles=0, directions="obstacles")
     r = CliRunner().invoke(app, ["collect", "pushes", "--object", "brick", "--surface", "wood", "--obstacles", "9",
                                  "--out", str(tmp_path / "x.h5")])
     assert r.exit_code != 0 and "--obstacles" in r.output and not (tmp_path / "x.h5").exists()
@@ -169,3 +171,41 @@ def test_env_observes_the_sensed_boxes(recorded):
         assert footprint_distance(obs["desired_goal"][None], fps)[0] >= survey.settings.object_band
     finally:
         env.close()
+
+
+# ------------------------------------------------------------------ pushes aimed at the boxes (no cell)
+def _obstacles_with(box):
+    from lfd.plan.obstacle_clearance import ClearanceSettings
+
+    st = ClearanceSettings(object_radius=0.045, clearance=0.02, spread_k=0.0, tool_radius=0.05, tool_behind=0.08,
+                           tool_clearance=0.015, approach_offset=0.10, end_room=0.085)
+    return TrialObstacles((box,), st)
+
+
+def test_an_aimed_push_drives_the_object_front_into_the_box_and_keeps_the_gripper_clear():
+    from lfd.tasks.ur10.collection.obstacles import AIM_PRESS
+
+    box = Footprint((0.30, 0.0), (0.05, 0.05), 0.0)  # its near face at x = 0.25
+    obst = _obstacles_with(box)
+    # a 6 cm long object (points 3 cm ahead of and behind its centre) at x = 0.05: face 20 cm ahead of the centre
+    pts = np.array([[0.05 + dx, dy, 0.02] for dx in (-0.03, 0.0, 0.03) for dy in (-0.015, 0.015)])
+    got = []
+    for seed in range(20):
+        aim = obst.aim(np.random.default_rng(seed), (0.05, 0.0), pts, (0.02, 0.20))
+        if aim is None:
+            continue
+        theta, d = aim
+        u = np.array([np.cos(theta), np.sin(theta)])
+        # the line meets the face at 0.20 / cos(theta); the front (3 cm ahead) and the back (3 cm, closed first)
+        face = 0.20 / np.cos(theta)
+        along = (pts[:, :2] - [0.05, 0.0]) @ u
+        assert d == pytest.approx(face - along.max() + along.min() + AIM_PRESS, abs=0.004)
+        assert abs(theta) < np.arctan2(0.05, 0.20) + 1e-9  # toward a point of the box
+        tool_end = np.array([0.05, 0.0]) + d * u
+        assert footprint_distance(tool_end[None], [box])[0] >= 0.015  # the tool stops short of the box
+        got.append(d)
+    assert len(got) >= 10
+    # a box out of reach, or nearer than the shortest push allows: no aimed push
+    assert obst.aim(np.random.default_rng(0), (-0.40, 0.0), pts - [0.45, 0, 0], (0.02, 0.20)) is None
+    near = _obstacles_with(Footprint((0.13, 0.0), (0.05, 0.05), 0.0))
+    assert all(near.aim(np.random.default_rng(s), (0.05, 0.0), pts, (0.02, 0.20)) is None for s in range(10))

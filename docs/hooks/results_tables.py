@@ -326,6 +326,7 @@ def collect_obstacles(d: dict) -> str:
             ["ended against a box, by vision / by ground truth", f"{o['against_vision']} / {o['against_true']}"],
             ["vision and ground truth agree", f"{o['agree']} of {o['executed']}"],
             ["touched a box during the push (ground truth)", str(o["touched_true"])],
+            ["aimed at a box (of them touched one)", f"{o.get('aimed', 0)} ({o.get('aimed_touched_true', 0)})"],
             ["trials with the arm touching a box (ground truth)", str(o["arm_touched_true"])],
             ["redrawn directions", skipped], ["automatic resets", str(d["resets"])]]
     return _table(["figure", "measured"], rows)
@@ -377,6 +378,8 @@ TABLES: dict[str, tuple[str, Callable[[Any], str]]] = {
     "push-obstacles": ("push_obstacles", push_obstacles),
     "collect-obstacles-brick": ("collect_obstacles_brick_wood", collect_obstacles),
     "collect-obstacles-ball": ("collect_obstacles_ball_rubber", collect_obstacles),
+    "collect-obstacles-brick-aimed": ("collect_obstacles_brick_wood_aimed", collect_obstacles),
+    "collect-obstacles-ball-aimed": ("collect_obstacles_ball_rubber_aimed", collect_obstacles),
     "learn-by-doing-slab-priors": ("learn_by_doing_slab_wood_seed0", learn_by_doing),
     "learn-by-doing-slab-prior-scores": ("learn_by_doing_slab_wood_seed0", learn_by_doing_priors),
     "learn-by-doing-slab-confirm": ("learn_by_doing_slab_wood_seed1", learn_by_doing),

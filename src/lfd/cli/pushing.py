@@ -23,7 +23,9 @@ def collect_pushes_cmd(
                                 "needs pip install -e \".[cluster]\")."),
     ray_address: str | None = typer.Option(None, "--ray-address", help="Ray cluster to join with --backend ray "
                                            "[default: $RAY_ADDRESS, else a local Ray with --workers CPUs]."),
-    directions: str = typer.Option("uniform", "--directions", help="uniform, or 32 (the study's discrete set)."),
+    directions: str = typer.Option("uniform", "--directions", help="uniform, 32 (the study's discrete set), or "
+                                   "obstacles (with --obstacles: aimed at the sensed boxes, their length set by the "
+                                   "gripper's band)."),
     keep_reachable: bool = typer.Option(False, "--keep-reachable",
                                         help="Only directions that keep the object in the pushable region."),
     seed: int = typer.Option(0, "--seed", help="Dataset seed; trial i uses a seed derived from (seed, i)."),
@@ -112,7 +114,8 @@ def collect_pushes_cmd(
         o = summary.obstacle_outcomes
         console.print(f"obstacles: of {o['executed']} executed pushes {o['against_vision']} ended against a box by "
                       f"vision, {o['against_true']} by ground truth ({o['agree']} agree), {o['touched_true']} "
-                      f"touched one; trials with the arm touching a box: {o['arm_touched_true']}")
+                      f"touched one; trials with the arm touching a box: {o['arm_touched_true']}; aimed at a box: "
+                      f"{o['aimed']} ({o['aimed_touched_true']} touched one)")
     print_wrote([path, mpath], console=console)
 
 

@@ -152,7 +152,8 @@ class CollectionSummary:
     vision_start_median_err_mm: float
     outcomes: dict[str, int] = field(default_factory=dict)
     #: with obstacles: executed pushes that ended against a box by vision and by ground truth, that touched one
-    #: (ground truth), those where vision and truth agree, and the trials with the arm touching a box
+    #: (ground truth), those where vision and truth agree, the trials with the arm touching a box, and the
+    #: pushes aimed at a box (``--directions obstacles``) and how many of them touched one
     obstacle_outcomes: dict[str, int] = field(default_factory=dict)
 
     def metrics(self) -> dict[str, Any]:
@@ -190,7 +191,7 @@ def summarize(dataset: PushDataset, new_trials: int, wall_s: float) -> Collectio
 def obstacle_outcomes(attrs: Any) -> dict[str, int]:
     """Counts over the trials' attributes ``attrs`` (an iterable of dicts) of a collection with obstacles."""
     out = {"executed": 0, "against_vision": 0, "against_true": 0, "touched_true": 0, "agree": 0,
-           "arm_touched_true": 0}
+           "arm_touched_true": 0, "aimed": 0, "aimed_touched_true": 0}
     for a in attrs:
         out["arm_touched_true"] += int(a.get("arm_obstacle_contact_steps_true", 0)) > 0
         if not bool(a.get("executed")):
@@ -200,7 +201,11 @@ def obstacle_outcomes(attrs: Any) -> dict[str, int]:
         out["against_vision"] += vision
         out["against_true"] += true
         out["agree"] += vision == true
-        out["touched_true"] += int(a.get("obstacle_contact_steps_true", 0)) > 0
+        touched = int(a.get("obstacle_contact_steps_true", 0)) > 0
+        out["touched_true"] += touched
+        if bool(a.get("aimed_at_obstacle")):
+            out["aimed"] += 1
+            out["aimed_touched_true"] += touched
     return out
 
 

@@ -12,7 +12,9 @@ from lfd.learn.push_effect import MIN_PUSH_DISTANCE
 from lfd.tasks.ur10.cell import PushCellConfig
 from lfd.validation import check_choice
 
-DIRECTION_MODES = ("uniform", "32")
+#: ``obstacles``: pushes aimed at the sensed boxes (with ``obstacles``; :meth:`TrialObstacles.aim
+#: <lfd.tasks.ur10.collection.obstacles.TrialObstacles.aim>`), the data on what the boxes do
+DIRECTION_MODES = ("uniform", "32", "obstacles")
 #: What a trial records: ``full`` (tracking samples, joints, images, start/end scene clouds, the objects'
 #: points) or ``end`` (the start and end poses and labels and the objects' points only: no images,
 #: joints, tracking or scene clouds; the push's tracking is rendered only where a decision reads it).
@@ -66,6 +68,8 @@ class CollectionConfig:
             raise InvalidInputError(f"obstacles: expected an integer 0 to {MAX_OBSTACLES}, got {self.obstacles!r}")
         self.cell_config().validate()
         check_choice(self.directions, DIRECTION_MODES, "direction mode", plural="modes")
+        if self.directions == "obstacles" and not self.obstacles:
+            raise InvalidInputError("direction mode 'obstacles' aims pushes at the boxes: expected obstacles >= 1")
         check_choice(self.record, RECORD_MODES, "record mode", plural="modes")
         if self.n < 1 or self.workers < 1 or self.episode_len < 1:
             raise InvalidInputError(f"n, workers and episode_len: expected integers >= 1, got {self.n}, "

@@ -26,7 +26,7 @@ from typing import Any
 
 import numpy as np
 
-from lfd.plan.obstacle_clearance import ClearanceSettings, Footprint, tool_line_clear
+from lfd.plan.obstacle_clearance import ClearanceSettings, Footprint, footprint_distance, tool_line_clear
 from lfd.tasks.ur10.push_obstacles import (
     AGAINST_M,
     ContactCounter,
@@ -44,6 +44,15 @@ CLEARANCE = 0.02
 AGAINST_TRUE_M = 0.005
 #: a drawn direction refused because the tool's line would come near a sensed obstacle
 SKIP_OBSTACLE = "obstacle"
+#: ``--directions obstacles``: an aimed push drives the object's front this far into the box face [m] (a firm
+#: contact; the tool itself stops short of the box)
+AIM_PRESS = 0.01
+#: and its gripper keeps its clearance from every sensed box this much beyond the push's end [m]
+AIM_MARGIN = 0.005
+#: the shortest aimed push [m]
+AIM_MIN_LENGTH = 0.02
+#: with aimed pushes, placements lie within this of a sensed box [m] (and :attr:`TrialObstacles.room` from all)
+AIM_NEAR = 0.25
 
 
 @dataclass(frozen=True)
@@ -64,9 +73,65 @@ class TrialObstacles:
         """How far a placed object's centre keeps from every sensed footprint [m]."""
         return float(self.settings.end_room)
 
-    def placement_ok(self) -> Callable[[np.ndarray], bool]:
-        """The test of a placement xy (2,) [m, world]: :attr:`room` from every sensed footprint."""
-        return clear_of(self.footprints, self.room)
+    def placement_ok(self, near: float | None = None) -> Callable[[np.ndarray], bool]:
+        """The test of a placement xy (2,) [m, world]: :attr:`room` from every sensed footprint (and, with
+        ``near`` [m], within that of one)."""
+        clear = clear_of(self.footprints, self.room)
+        if near is None or not self.footprints:
+            return clear
+
+        def ok(xy: np.ndarray) -> bool:
+            return clear(xy) and float(footprint_distance(np.asarray(xy, dtype=float)[None, :2],
+                                                          self.footprints)[0]) <= near
+        return ok
+
+    def gripper_clear(self, xy: np.ndarray, theta: float, distance: float) -> tuple[np.ndarray, np.ndarray]:
+        """Along the push's tool path (from the pre-push pose, extended back, to ``distance`` [m] past ``xy``),
+        per 5 mm step, whether the gripper's rectangle there (5 cm to either side of the line, nothing ahead of
+        the tool point) keeps the tool's clearance (1.5 cm) from every sensed footprint: (K,) bool, and the
+        steps (K,) [m] along the line. The band of :meth:`arm_clear` without its round cap ahead of the tool."""
+        st = self.settings
+        p = np.asarray(xy, dtype=float).reshape(-1)[:2]
+        u = np.array([np.cos(theta), np.sin(theta)])
+        n = np.array([-u[1], u[0]])
+        t = np.arange(-(st.approach_offset + st.tool_behind), distance + 1e-9, 0.005)
+        off = np.linspace(-st.tool_radius, st.tool_radius, 5)  # 2.5 cm apart: no corner fits between them
+        pts = p + t[:, None, None] * u + off[None, :, None] * n
+        gap = footprint_distance(pts.reshape(-1, 2), self.footprints).reshape(len(t), len(off)).min(axis=1)
+        return gap >= st.tool_clearance, t
+
+    def aim(self, rng: np.random.Generator, xy: np.ndarray, object_points: np.ndarray, lengths: tuple[float, float]
+            ) -> tuple[float, float] | None:
+        """A push (theta [rad], length [m]) from ``xy`` (2,) [m, world] aimed at a sensed box: toward a point drawn
+        uniformly inside a footprint drawn uniformly among those the object can reach; its length such that the
+        object's front (by its points (N, 3) [m, world]: the extent ahead of ``xy`` plus the extent behind it that
+        the tool first closes) ends :data:`AIM_PRESS` inside the box face the line meets. None if no footprint is
+        in reach, that length is outside ``lengths`` (lo, hi) [m], or the gripper would not keep clear
+        (:meth:`gripper_clear`, :data:`AIM_MARGIN` beyond the push's end)."""
+        p = np.asarray(xy, dtype=float).reshape(-1)[:2]
+        q = np.asarray(object_points, dtype=float).reshape(-1, 3)[:, :2] - p
+        if not self.footprints or len(q) < 3:
+            return None
+        reach = lengths[1] + 2.0 * float(np.linalg.norm(q, axis=1).max())  # the object's front can get this far
+        near = [f for f in self.footprints if float(footprint_distance(p[None], [f])[0]) <= reach]
+        if not near:
+            return None
+        f = near[int(rng.integers(len(near)))]
+        local = rng.uniform(-1.0, 1.0, size=2) * np.asarray(f.half)
+        c, s_ = np.cos(f.yaw), np.sin(f.yaw)
+        target = np.asarray(f.centre) + np.array([c * local[0] - s_ * local[1], s_ * local[0] + c * local[1]])
+        theta = float(np.arctan2(target[1] - p[1], target[0] - p[0]))
+        u = np.array([np.cos(theta), np.sin(theta)])
+        t = np.arange(0.0, float(np.linalg.norm(target - p)) + 1e-9, 0.0025)
+        inside = footprint_distance(p + t[:, None] * u, [f]) <= 0.0
+        if not inside.any():
+            return None
+        along = q @ u
+        d = float(t[np.argmax(inside)] - along.max() + along.min() + AIM_PRESS)  # along.min() < 0: behind
+        if not lengths[0] <= d <= lengths[1]:
+            return None
+        ok, _ = self.gripper_clear(p, theta, d + AIM_MARGIN)
+        return (theta, d) if bool(ok.all()) else None
 
     def arm_clear(self, xy: np.ndarray, theta: float, distance: float) -> bool:
         """Whether the push from ``xy`` (2,) [m, world] along ``theta`` [rad] by ``distance`` [m] keeps the
@@ -105,4 +170,5 @@ def true_labels(ctx: Any, counter: ContactCounter | None) -> dict[str, Any]:
             "arm_obstacle_contact_steps_true": int(counter.arm_steps) if counter is not None else 0}
 
 
-__all__ = ["AGAINST_TRUE_M", "CLEARANCE", "SKIP_OBSTACLE", "TrialObstacles", "contact_counter", "true_labels"]
+__all__ = ["AGAINST_TRUE_M", "AIM_MARGIN", "AIM_MIN_LENGTH", "AIM_NEAR", "AIM_PRESS", "CLEARANCE", "SKIP_OBSTACLE",
+           "TrialObstacles", "contact_counter", "true_labels"]

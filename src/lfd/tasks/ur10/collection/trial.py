@@ -20,8 +20,15 @@ import numpy as np
 
 from lfd.io.push_dataset import TrialRecord
 from lfd.tasks.ur10.cell import CONTROL_DT, IMAGE_CAMERAS, PushCell
-from lfd.tasks.ur10.collection.config import CollectionConfig, trial_rng
-from lfd.tasks.ur10.collection.obstacles import SKIP_OBSTACLE, TrialObstacles, contact_counter, true_labels
+from lfd.tasks.ur10.collection.config import MAX_PUSH_DISTANCE, CollectionConfig, trial_rng
+from lfd.tasks.ur10.collection.obstacles import (
+    AIM_MIN_LENGTH,
+    AIM_NEAR,
+    SKIP_OBSTACLE,
+    TrialObstacles,
+    contact_counter,
+    true_labels,
+)
 from lfd.tasks.ur10.cycle import CycleResult, CycleSettings, plan_cycle_push, run_cycle, toppled_by_vision
 from lfd.tasks.ur10.push_primitive import SKIP_NOT_FOUND, PushPlan
 
@@ -155,13 +162,17 @@ class _Trial:
     cloud1: Any = None
     obj1: Any = None
     obstacles: TrialObstacles | None = None  # what the trial knows of the obstacles (None: there are none)
+    aim: bool = False  # pushes aimed at the sensed boxes (``--directions obstacles``)
+    aimed: bool = False  # the push chosen was aimed at one
     counter: Any = None  # the obstacle contacts of the push (ground truth, scoring only)
     obstacle_truth: dict[str, Any] = field(default_factory=dict)
 
 
 def _placement_ok(trial: _Trial) -> Callable[[np.ndarray], bool] | None:
     """Where a placement may go: clear of the sensed obstacles (None: anywhere, without obstacles)."""
-    return trial.obstacles.placement_ok() if trial.obstacles is not None else None
+    if trial.obstacles is None:
+        return None
+    return trial.obstacles.placement_ok(AIM_NEAR if trial.aim else None)
 
 
 def _reset_object(ctx: PushCell, rng: np.random.Generator, trial: _Trial) -> None:
@@ -227,19 +238,30 @@ def choose_push(ctx: PushCell, config: CollectionConfig, rng: np.random.Generato
     """Draw directions (up to ``max_attempts`` planned) until the push at the vision position can be planned;
     every unplannable one is counted by its skip reason. Among obstacles a direction whose tool line comes near
     a sensed one is refused before planning (``obstacle``; up to four times ``max_attempts`` draws), and a
-    planned push whose line needs fast joints after it (``joint_sweep``)."""
+    planned push whose line needs fast joints after it (``joint_sweep``). With ``directions="obstacles"`` each
+    draw is aimed at a sensed box, its length set by the gripper's band (a uniform direction of the trial's own
+    length when no aimed push of at least 2 cm keeps the band)."""
     det = trial.det
     if not det.found:
         trial.attempts.append(SKIP_NOT_FOUND)
         return
     obst = trial.obstacles
     planned = 0
+    own_distance = trial.distance
+    lengths = config.distance_range or (AIM_MIN_LENGTH, MAX_PUSH_DISTANCE)
     for _ in range(config.max_attempts * (4 if obst is not None else 1)):
         if planned >= config.max_attempts:
             break
-        trial.theta = choose_direction(rng, config.directions, det.position, config.keep_reachable,
-                                       _in_region(ctx), travel=trial.distance + 0.05)
-        if obst is not None and not obst.arm_clear(det.position[:2], trial.theta, trial.distance):
+        aimed = obst.aim(rng, det.position[:2], trial.obj0.points.points, lengths) \
+            if obst is not None and trial.aim and trial.obj0.found else None
+        trial.aimed = aimed is not None
+        if aimed is not None:
+            trial.theta, trial.distance = aimed
+        else:
+            trial.distance = own_distance
+            trial.theta = choose_direction(rng, config.directions, det.position, config.keep_reachable,
+                                           _in_region(ctx), travel=trial.distance + 0.05)
+        if obst is not None and aimed is None and not obst.arm_clear(det.position[:2], trial.theta, trial.distance):
             trial.attempts.append(SKIP_OBSTACLE)
             continue
         planned += 1
@@ -307,7 +329,8 @@ def run_trial(ctx: PushCell, config: CollectionConfig, index: int, start: list[f
         obstacles = TrialObstacles.survey(ctx, config.seed)
     rng = trial_rng(config.seed, index)
     wall0 = time.perf_counter()
-    trial = _Trial(record=config.record, obstacles=obstacles if config.obstacles else None)
+    trial = _Trial(record=config.record, obstacles=obstacles if config.obstacles else None,
+                   aim=config.directions == "obstacles")
     place_object(ctx, rng, start, trial)
     settings = CycleSettings(push_speed=config.push_speed, vision_hz=config.vision_hz,
                              settle_max_s=config.settle_max_s, defer_tracking=config.record == "end")
@@ -378,6 +401,7 @@ def trial_record(ctx: PushCell, config: CollectionConfig, index: int, trial: _Tr
     }
     if trial.obstacles is not None:  # the sensed boxes, the vision labels and (scoring only) the true ones
         attrs.update(trial.obstacles.labels(obj1))
+        attrs["aimed_at_obstacle"] = bool(trial.aimed and executed)
         attrs.update(trial.obstacle_truth)
     arrays = _trial_arrays(rec, trial, vis, tru, c.cloud_voxel_m, scene_clouds=c.record == "full")
     images = {cam: (np.asarray(t), frames) for cam, (t, frames) in rec.frames.items()}
