@@ -239,8 +239,9 @@ def choose_push(ctx: PushCell, config: CollectionConfig, rng: np.random.Generato
     every unplannable one is counted by its skip reason. Among obstacles a direction whose tool line comes near
     a sensed one is refused before planning (``obstacle``; up to four times ``max_attempts`` draws), and a
     planned push whose line needs fast joints after it (``joint_sweep``). With ``directions="obstacles"`` each
-    draw is aimed at a sensed box, its length set by the gripper's band (a uniform direction of the trial's own
-    length when no aimed push of at least 2 cm keeps the band)."""
+    draw is aimed at a sensed box (:meth:`~lfd.tasks.ur10.collection.obstacles.TrialObstacles.aim`: its length
+    drives the object into the box, the gripper keeps clear), or, when there is no such push, a uniform
+    direction of the trial's own length under the tests above."""
     det = trial.det
     if not det.found:
         trial.attempts.append(SKIP_NOT_FOUND)
