@@ -433,7 +433,7 @@ CASES: list[tuple[list[str], str]] = [
      r"unknown object 'cat'\. Available objects: \['ball'"),
     (["collect", "pushes", "--object", "ball", "--surface", "ice"],
      r"unknown surface 'ice'\. Available surfaces: \['wood', 'rubber'\]"),
-    ([*PUSH, "--directions", "7"], r"unknown direction mode '7'\. Available modes: \['uniform', '32'\]"),
+    ([*PUSH, "--directions", "7"], r"unknown direction mode '7'\. Available modes: \['uniform', '32', 'obstacles'\]"),
     (["collect", "pushes", "--object", "ball", "--surface", "wood", "--n", "0"],
      r"--n: expected an integer >= 1, got 0"),
     ([*PUSH, "--workers", "0"], r"--workers: expected an integer >= 1, got 0"),
