@@ -345,6 +345,33 @@ def test_a_nudged_top_shifts_but_stays_on_its_support(scattered):
         _restore(cell, snap)
 
 
+def test_a_nudge_keeps_an_off_centre_top_over_its_support(scattered):
+    """The prism lying 6 mm off the small cube's centre (a placement's error): every nudge keeps its centre within
+    the small cube's top in-radius less the margin about the cube's centre, and the two stay stacked."""
+    from lfd.sim.katana_scene import block_info
+    from lfd.tasks.katana.tower.disturb import NUDGE_MARGIN, Disturber
+    from lfd.tasks.katana.tower.grasp import block_geometry
+    from lfd.tasks.katana.tower.scoring import on_tower, true_states
+
+    setup, _ = scattered
+    cell = setup.cell
+    keep_in = block_geometry(block_info("block_small_cube")).top_inradius - NUDGE_MARGIN
+    snap = cell.copy_state()
+    try:
+        spot = cell.site_pose("tower_spot")[0]
+        for seed in (0, 1, 2):
+            cell.set_object_pose("block_small_cube", spot + [0, 0, 0.015])
+            cell.set_object_pose("block_prism", spot + [0.006, 0, 0.03 + 0.0175])
+            rec = Disturber(cell, setup.arm, "nudge", seed=seed).displace("block_prism", "nudge", "clear_tower",
+                                                                           support="block_small_cube")
+            assert np.linalg.norm(np.asarray(rec["to_world"])[:2] - spot[:2]) <= keep_in + 1e-9
+            cell.step(250)
+            st = true_states(cell, ["block_small_cube", "block_prism"])
+            assert on_tower(st, spot) == ["block_small_cube", "block_prism"], seed  # shifted, not toppled
+    finally:
+        _restore(cell, snap)
+
+
 def test_a_wrist_look_finds_the_block_of_its_colour_where_it_lies(scattered):
     from lfd.robots.katana import solve_top_down
     from lfd.sim.katana_scene import radial_yaw

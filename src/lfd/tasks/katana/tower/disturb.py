@@ -12,8 +12,9 @@ Kinds (:data:`DISTURBANCES`):
 - ``knock``: during each transport, one block still lying on the table is knocked 4-8 cm away and turned
   up to 90 degrees, at a random fraction of the transport (after it was localised, before it is picked);
 - ``nudge``: after each placement, the tower's top block is shifted 10-18 mm (never so far that its centre
-  leaves its support's top less 7 mm: it shifts, it does not topple) and turned up to 8 degrees, at a random
-  fraction of the rise that clears the tower, once the fingertips are 1 cm above it (before the placement check).
+  leaves its support's top in-radius less 7 mm, about the support's centre: it shifts, it does not topple) and
+  turned up to 8 degrees, at a random fraction of the rise that clears the tower, once the fingertips are 1 cm
+  above it (before the placement check).
 
 A moved or knocked block lands on a free spot, as the scatter draws them: inside the top-down reach annulus and
 its bearings, graspable
@@ -171,14 +172,19 @@ class Disturber:
         truth = self._truth()
         pos0, yaw0 = truth[name]
         lo, hi = SHIFT_M[kind]
+        keep_in = None  # a nudged top's centre stays within this radius [m] of its support's centre
         if kind == "nudge" and support is not None:
-            hi = min(hi, block_geometry(block_info(support)).top_inradius - NUDGE_MARGIN)
+            keep_in = block_geometry(block_info(support)).top_inradius - NUDGE_MARGIN
+            hi = min(hi, keep_in)
             lo = min(lo, hi)
         for _ in range(200):
             shift = float(self.rng.uniform(lo, hi))
             direction = float(self.rng.uniform(-np.pi, np.pi))
             turn = float(self.rng.uniform(*TURN_RAD[kind])) * float(self.rng.choice([-1.0, 1.0]))
             pos = pos0 + shift * np.array([np.cos(direction), np.sin(direction), 0.0])
+            if keep_in is not None and support is not None and \
+                    np.linalg.norm(pos[:2] - np.asarray(truth[support][0])[:2]) > keep_in:
+                continue  # measured from the support's centre, not from where the top happened to lie
             if kind != "nudge":
                 pos[2] = block_info(name).rest_z
                 if not self.free_spot(name, pos, yaw0 + turn, truth, shift, direction):
