@@ -16,13 +16,19 @@ error, and the stop reasons.
     python experiments/push_to_eval.py --objects brick:wood   # one (run objects in parallel processes)
     python experiments/push_to_eval.py --report               # only rebuild the summary from the results
 
-Models: ``--model-dir DIR`` holds ``<object>_<surface>/model.h5`` (``lfd train-push ... --out DIR``);
+Models: ``--model-dir DIR`` holds ``<object>_<surface>/model.h5`` (``lfd train-push ... --out DIR``); a
+``{kind}`` in DIR is replaced per pair by the kind the held-out rule chose
+(:data:`lfd.tasks.ur10.push_model_choice.PUSH_TO_MODEL_KIND`: ``gp`` or ``linear``), e.g.
+``--model-dir data/push_planning/models/push-frame_{kind}_nudge``;
 the default is ``data/push_planning/models/push-frame_linear_nudge`` (``experiments/push_to_models.py``:
 the 2-12 cm, 0.5-4 cm and -5 to 0.5 cm pushes together; the previous session's models without the nudges are
 ``.../push-frame_linear_short``). ``--region-margin`` and ``--plan-tolerance`` are the loop's settings
 (:class:`lfd.tasks.ur10.push_to_config.PushToConfig`), ``--arm-margin``, ``--no-screen`` (plan without the kinematic
 screen) and ``--adapt`` (the online residual correction) too; with a map at ``--maps/<object>/reachability.h5``
 (``lfd reachability``) the planners also use it (default none); all are recorded in every row.
+``--tolerance`` is the loop's stopping tolerance and the score's (default 3 cm); ``--no-spread`` plans without the
+model's predictive spread (:mod:`lfd.plan.push_spread`). The summary gives the Wilson 95 % interval of the share
+reached, the wall time per run, and how many runs ended within 1, 2 and 3 cm by ground truth.
 ``--pool DIR...`` only summarises several output folders (e.g. seeds) together into ``--out``.
 """
 
@@ -72,7 +78,10 @@ def run_object(spec: str, args: argparse.Namespace) -> list[dict]:
     rfile = out / f"results_{obj}.json"
     done = json.loads(rfile.read_text()) if rfile.exists() else []
     have = {(r["planner"], r["pair"]) for r in done}
-    mpath = Path(args.model_dir) / f"{obj}_{surf}" / "model.h5"
+    from lfd.tasks.ur10.push_model_choice import push_to_model_kind
+
+    mdir = args.model_dir.replace("{kind}", push_to_model_kind(obj, surf))  # the held-out rule's kind per pair
+    mpath = Path(mdir) / f"{obj}_{surf}" / "model.h5"
     model = load_push_model(mpath)
     rmap = None
     mfile = Path(args.maps) / obj / "reachability.h5"
@@ -93,7 +102,8 @@ def run_object(spec: str, args: argparse.Namespace) -> list[dict]:
                                    planner=planner, max_pushes=args.max_pushes, seed=args.seed * 1000 + p["pair"],
                                    region_margin=args.region_margin, arm_margin=args.arm_margin,
                                    plan_tolerance=args.plan_tolerance, revisit_radius=args.revisit_radius,
-                                   kinematic_screen=not args.no_screen, adapt_model=args.adapt)
+                                   kinematic_screen=not args.no_screen, adapt_model=args.adapt,
+                                   tolerance=args.tolerance, use_spread=not args.no_spread)
                 rng = np.random.default_rng(cfg.seed)
                 place_start(ctx, cfg, rng)
                 t0 = time.perf_counter()
@@ -102,7 +112,7 @@ def run_object(spec: str, args: argparse.Namespace) -> list[dict]:
                        "region_margin": args.region_margin, "arm_margin": args.arm_margin,
                        "plan_tolerance": args.plan_tolerance, "revisit_radius": args.revisit_radius,
                        "map": str(mfile) if rmap is not None else None, "kinematic_screen": not args.no_screen,
-                       "adapt_model": args.adapt}
+                       "adapt_model": args.adapt, "tolerance": args.tolerance, "use_spread": not args.no_spread}
                 try:
                     res = run_push_to(ctx, model, cfg, rng, feasible=feas)
                     m = res.metrics()
@@ -173,18 +183,29 @@ def summarize(out: Path, tolerance: float = 0.03, sources: list[Path] | None = N
             "stop_reasons": reasons,
             "mean_wall_s": float(np.mean([r["wall_s"] for r in rs])) if rs else float("nan"),
         }
+    from lfd.learn.rates import wilson_interval
+
     allr = [r for r in rows]
     overall: dict = {"runs": len(allr), "reached_true": int(sum(r["reached_true"] for r in allr))}
     if allr:
         ran = [r for r in allr if r["stop_reason"] != "refused"]
         overall["reached_true_share"] = overall["reached_true"] / len(allr)
+        overall["reached_true_wilson95"] = list(wilson_interval(overall["reached_true"], len(allr)))
         overall["ratio_mean_pushes_to_direct"] = (float(np.mean([r["pushes"] for r in ran]) /
                                                   np.mean([r["direct_line"] for r in ran])) if ran else float("nan"))
+        wall = np.array([r["wall_s"] for r in allr], dtype=float)
+        overall.update({"mean_wall_s": float(wall.mean()), "median_wall_s": float(np.median(wall)),
+                        "total_wall_s": float(wall.sum())})
+        final = np.array([r.get("final_err_true_m", np.inf) for r in allr], dtype=float)
+        overall["final_within_true"] = {f"{c:g}": int(np.sum(final <= c)) for c in (0.01, 0.02, 0.03)}
+        overall["mean_planning_s"] = float(np.mean([r.get("planning_s", np.nan) for r in ran])) if ran else float("nan")
     summary = {"tolerance_m": tolerance, "per_object_planner": table, "overall": overall}
     (out / "summary.json").write_text(json.dumps(summary, indent=1))
-    lines = ["| object | surface | planner | model | runs | within 3 cm (true) | within 3 cm (vision) | mean pushes | "
-             "mean direct line | ratio (all / reached) | first plan mean | median / p90 error [cm] | stops |",
-             "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+    within = f"within {tolerance * 100:g} cm"
+    lines = [f"| object | surface | planner | model | runs | {within} (true) | {within} (vision) | mean pushes | "
+             "mean direct line | ratio (all / reached) | first plan mean | median / p90 error [cm] | mean wall [s] | "
+             "stops |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for t in table.values():
         stops = ", ".join(f"{k} {v}" for k, v in sorted(t["stop_reasons"].items()))
         lines.append(f"| {t['object']} | {t['surface']} | {t['planner']} | {t['model']} | {t['runs']} | "
@@ -192,12 +213,14 @@ def summarize(out: Path, tolerance: float = 0.03, sources: list[Path] | None = N
                      f"{t['mean_pushes']:.2f} | {t['mean_direct_line']:.2f} | {t['ratio_mean_pushes_to_direct']:.2f} / "
                      f"{t['ratio_reached']:.2f} | "
                      f"{t['mean_first_plan']:.2f} | {t['median_err_true_cm']:.1f} / {t['p90_err_true_cm']:.1f} | "
-                     f"{stops} |")
+                     f"{t['mean_wall_s']:.0f} | {stops} |")
     if allr:
         lines.append("")
-        lines.append(f"Overall: {overall['reached_true']} / {overall['runs']} within 3 cm by ground truth "
-                     f"({overall['reached_true_share'] * 100:.1f} %); mean pushes / mean direct line "
-                     f"{overall['ratio_mean_pushes_to_direct']:.2f}.")
+        lo, hi = overall["reached_true_wilson95"]
+        lines.append(f"Overall: {overall['reached_true']} / {overall['runs']} {within} by ground truth "
+                     f"({overall['reached_true_share'] * 100:.1f} %, Wilson 95 % {lo * 100:.1f}-{hi * 100:.1f} %); "
+                     f"mean pushes / mean direct line {overall['ratio_mean_pushes_to_direct']:.2f}; wall time per run "
+                     f"mean {overall['mean_wall_s']:.0f} s (median {overall['median_wall_s']:.0f} s).")
     (out / "summary.md").write_text("\n".join(lines) + "\n")
     return summary
 
@@ -223,6 +246,10 @@ def main(argv: list[str] | None = None) -> int:
                     help="plan without the kinematic screen (only the pushable region, and --maps, bound the pushes)")
     ap.add_argument("--adapt", action="store_true",
                     help="plan with the model corrected by each run's own push residuals (PushToConfig.adapt_model)")
+    ap.add_argument("--tolerance", type=float, default=0.03,
+                    help="the loop stops within this of the goal by vision, and the runs are scored at it [m]")
+    ap.add_argument("--no-spread", action="store_true",
+                    help="plan without the model's predictive spread (PushToConfig.use_spread off)")
     ap.add_argument("--plan-tolerance", type=float, default=None,
                     help="the planners' goal tolerance [m] (default: the 3 cm of the evaluation)")
     ap.add_argument("--out", default="data/experiments/push_to_eval")
@@ -244,7 +271,7 @@ def main(argv: list[str] | None = None) -> int:
             print(f"no results_<object>.json in {', '.join(missing)}", file=sys.stderr)
             return 2
         Path(args.out).mkdir(parents=True, exist_ok=True)
-        summary = summarize(Path(args.out), sources=[Path(d) for d in args.pool])
+        summary = summarize(Path(args.out), args.tolerance, sources=[Path(d) for d in args.pool])
         print((Path(args.out) / "summary.md").read_text())
         return 0
     if not args.report:
@@ -255,7 +282,7 @@ def main(argv: list[str] | None = None) -> int:
     if args.report and not list(Path(args.out).glob("results_*.json")):
         print(f"no results_<object>.json in {args.out}: run the evaluation first (without --report)", file=sys.stderr)
         return 2
-    summary = summarize(Path(args.out))
+    summary = summarize(Path(args.out), args.tolerance)
     print((Path(args.out) / "summary.md").read_text())
     return 0 if summary["overall"].get("runs") else 1
 

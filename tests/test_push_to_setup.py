@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -75,7 +76,10 @@ def test_the_model_steps_are_valid_commands_ending_at_the_default_model(tmp_path
     assert train[0] == "train-push" and "--pool" in train
     out = train[train.index("--out") + 1]
     assert default_model_path("duck", "rubber").name == "model.h5"
-    assert str(tmp_path) in out and out.endswith("push-frame_linear")
+    assert str(tmp_path) in out and out.endswith("push-frame_gp")  # the held-out rule's kind for the duck
+    assert default_model_path("duck", "rubber", tmp_path).parents[1] == Path(out)
+    linear = steps[-2][1]  # the linear model beside it, as before
+    assert linear[linear.index("--model") + 1] == "linear" and linear[-1].endswith("push-frame_linear")
 
 
 def test_a_negative_goal_as_arguments_needs_no_double_dash(tmp_path):

@@ -1,7 +1,7 @@
 """``lfd push-to`` (closed-loop pushing to a goal) and ``lfd reachability`` (the push heat map).
 
-Defaults (under ``$LFD_DATA`` or ``./data``): the model ``models/push/push-frame_linear/<object>_<surface>/model.h5``
-(``lfd train-push``), outputs ``push_to/<object>_<surface>/`` and ``reachability/<object>/``. ``push-to`` plans with
+Defaults (under ``$LFD_DATA`` or ``./data``): the model ``models/push/push-frame_<kind>/<object>_<surface>/model.h5``
+(``lfd train-push``; the kind per pair chosen by the held-out rule, :mod:`lfd.tasks.ur10.push_model_choice`), outputs ``push_to/<object>_<surface>/`` and ``reachability/<object>/``. ``push-to`` plans with
 the kinematic screen (``--no-screen``: off) and a reachability map only when given one (``--reachability``).
 """
 
@@ -22,8 +22,11 @@ def default_model_path(object_name: str, surface: str, data: Path | None = None)
     """Where ``push-to`` looks for a model when ``--model`` is not given (under ``data``, default the data root)."""
     from lfd.paths import default_data_dir
 
+    from lfd.tasks.ur10.push_model_choice import push_to_model_kind
+
     root = default_data_dir() if data is None else data
-    return root / "models" / "push" / "push-frame_linear" / f"{object_name}_{surface}" / "model.h5"
+    kind = push_to_model_kind(object_name, surface)
+    return root / "models" / "push" / f"push-frame_{kind}" / f"{object_name}_{surface}" / "model.h5"
 
 
 #: The pushes of the default push-to model per object and surface (the measured configuration): 2-12 cm pushes,
@@ -50,7 +53,9 @@ def push_model_steps(data: Path, object_name: str, surface: str, seed_offset: in
                      workers: int = 1) -> list[tuple[str, list[str]]]:
     """The commands (title, argv) that make the default push-to model of ``object_name`` on ``surface``: three
     collections (:data:`PUSH_SETS`, each with ``workers`` processes) and one pooled ``train-push`` (push-frame
-    linear, the length as an input, fitted to every push), into ``<data>/pushes/`` and :func:`default_model_path`."""
+    linear, the length as an input, fitted to every push), into ``<data>/pushes/`` and
+    ``<data>/models/push/push-frame_linear/``; for a pair whose held-out rule chose another kind (the GP), one more
+    pooled ``train-push`` of that kind on the same files, into :func:`default_model_path`."""
     key = f"{object_name}_{surface}"
     steps, files = [], []
     for name, n, (lo, hi), seed, image_hz in PUSH_SETS:
@@ -64,9 +69,11 @@ def push_model_steps(data: Path, object_name: str, surface: str, seed_offset: in
         if image_hz is not None:
             argv += ["--image-hz", f"{image_hz:g}"]
         steps.append((f"{n} {name} trials ({lo * 100:g} to {hi * 100:g} cm)", argv))
-    steps.append(("the push model (pooled, push-frame linear)",
-                  ["train-push", *files, "--pool", "--features", "push-frame", "--model", "linear", "--distance",
-                   "yes", "--fit-on", "all", "--out", str(default_model_path(object_name, surface, data).parents[1])]))
+    default = default_model_path(object_name, surface, data)
+    for kind in dict.fromkeys(("linear", default.parents[1].name.removeprefix("push-frame_"))):
+        steps.append((f"the push model (pooled, push-frame {kind})",
+                      ["train-push", *files, "--pool", "--features", "push-frame", "--model", kind, "--distance",
+                       "yes", "--fit-on", "all", "--out", str(data / "models" / "push" / f"push-frame_{kind}")]))
     return steps
 
 
@@ -82,7 +89,8 @@ def push_to_cmd(
     max_pushes: int = typer.Option(10, "--max-pushes", help="Give up after this many pushes."),
     model_path: Path | None = typer.Option(
         None, "--model", help="Push-effect model file (lfd train-push) [default: "
-        "<data>/models/push/push-frame_linear/<object>_<surface>/model.h5; made first when missing]."),
+        "<data>/models/push/push-frame_<kind>/<object>_<surface>/model.h5, the kind (gp or linear) the held-out "
+        "scores chose for the pair; made first when missing]."),
     planner: str = typer.Option("inverse", "--planner", help="inverse (the study's A* over the inverted model) "
                                 "or forward (A* with the forward model)."),
     reachability: Path | None = typer.Option(None, "--reachability", help="Also bound the plans by this "
@@ -90,6 +98,9 @@ def push_to_cmd(
                                              "screen judges every push exactly]."),
     screen: bool = typer.Option(True, "--screen/--no-screen", help="Plan only with pushes the UR-10's closed-form "
                                 "IK can execute (the kinematic screen)."),
+    spread: bool = typer.Option(True, "--spread/--no-spread", help="Plan with the model's predictive spread: the "
+                                "last push costs 1 + its chance to miss the tolerance, the first push is aimed by "
+                                "its expected squared miss (no effect for a model without one)."),
     start: tuple[float, float] | None = typer.Option(None, "--start", help="Place the object at X Y first "
                                                      "[default: a random placement from --seed]."),
     video: bool = typer.Option(False, "--video", help="Also write push_to.mp4 (side camera)."),
@@ -145,7 +156,7 @@ def push_to_cmd(
                           max_pushes=max_pushes, planner=planner, seed=seed,
                           start=tuple(start) if start else None,  # type: ignore[arg-type]
                           video=video, kinematic_screen=screen, viewer=viewer, obstacles=obstacles,
-                          avoid_obstacles=not ignore_obstacles).validate()
+                          avoid_obstacles=not ignore_obstacles, use_spread=spread).validate()
     out_dir = check_out_folder(out or default_data_dir() / "push_to" / f"{object_name}_{surface}")
     console = Console()
     t0 = time.perf_counter()

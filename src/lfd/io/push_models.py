@@ -155,6 +155,9 @@ class _LinearCodec(_RegressorCodec):
     def to_arrays(cls, model: Any) -> tuple[dict[str, Any], dict[str, Any]]:
         attrs, data = super().to_arrays(model)
         data["coef"] = np.asarray(model.coef, dtype=float)
+        if model.resid_std is not None and model.xtx_pinv is not None:  # the predictive spread
+            data["resid_std"] = np.asarray(model.resid_std, dtype=float)
+            data["xtx_pinv"] = np.asarray(model.xtx_pinv, dtype=float)
         return attrs, data
 
     @classmethod
@@ -166,6 +169,9 @@ class _LinearCodec(_RegressorCodec):
                                 bool(attrs.get("uses_distance", False)), _travel(attrs),
                                 _categories(str(attrs.get("categories", ""))), name=str(attrs.get("name", "")),
                                 yaw_resolved=bool(attrs.get("yaw_resolved", False)))
+        if "resid_std" in data and "xtx_pinv" in data:  # older files have no spread (predict_std: None)
+            model.resid_std = np.asarray(data["resid_std"], dtype=float)
+            model.xtx_pinv = np.asarray(data["xtx_pinv"], dtype=float)
         return cls.finish(model, attrs, object_name, surface)
 
 

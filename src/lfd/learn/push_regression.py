@@ -369,6 +369,9 @@ class LinearPushModel(PushRegressorBase):
         categories: the one-hot columns of a universal model (None: one dataset).
         context: (object, surface) a universal model predicts for (see :meth:`bind`).
         extra: free-form metadata stored with the model (training files, seed, ...).
+        resid_std: residual standard deviation (2,) of the targets [m] (None: a model saved without it);
+            with ``xtx_pinv`` (D, D), the pseudo-inverse of the design's Gram matrix, it gives the ordinary
+            least-squares predictive standard deviation ``resid_std * sqrt(1 + x^T xtx_pinv x)``.
     """
 
     features: str
@@ -381,6 +384,8 @@ class LinearPushModel(PushRegressorBase):
     name: str = ""
     kind: str = "linear"
     yaw_resolved: bool = False
+    resid_std: np.ndarray | None = None
+    xtx_pinv: np.ndarray | None = None
 
     def __post_init__(self) -> None:
         self.name = self.name or f"linear-{self.features}" + ("-universal" if self.categories else "")
@@ -403,12 +408,23 @@ class LinearPushModel(PushRegressorBase):
                     yaw_resolved=bool(yaw_resolved and features in YAW_SETS))
         o = None if objects is None else np.asarray(objects, dtype=str)
         f = None if surfaces is None else np.asarray(surfaces, dtype=str)
-        model.coef = fit_linear(model.design(s, t, d, o, f, object_yaw), targets(features, s, e, t))
+        x, y = model.design(s, t, d, o, f, object_yaw), targets(features, s, e, t)
+        model.coef = fit_linear(x, y)
+        rank = int(np.linalg.matrix_rank(x)) if len(x) else 0
+        if len(x) > rank:  # the unbiased residual variance needs more pushes than free weights
+            model.resid_std = np.sqrt(np.sum((y - x @ model.coef) ** 2, axis=0) / (len(x) - rank))
+            model.xtx_pinv = np.linalg.pinv(x.T @ x)
         model.mean_travel = float(np.mean(to_push_frame(s, e, t)[:, 0])) if len(s) else DEFAULT_PUSH_DISTANCE
         return model
 
     def _raw(self, x: np.ndarray) -> np.ndarray:
         return np.asarray(x @ self.coef)
+
+    def _raw_std(self, x: np.ndarray) -> np.ndarray | None:
+        if self.resid_std is None or self.xtx_pinv is None:
+            return None
+        lev = np.einsum("nd,de,ne->n", x, self.xtx_pinv, x)
+        return np.sqrt(1.0 + np.maximum(lev, 0.0))[:, None] * np.asarray(self.resid_std, dtype=float)[None, :]
 
 
 __all__ = [

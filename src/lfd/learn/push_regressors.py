@@ -127,6 +127,9 @@ class SklearnPushModel(PushRegressorBase):
         return model
 
     def _raw(self, x: np.ndarray) -> np.ndarray:
+        gp = self._gp()
+        if gp is not None:
+            return np.stack([g.mean(x) for g in gp], axis=1)
         from threadpoolctl import threadpool_limits
 
         with threadpool_limits(limits=1):
@@ -135,11 +138,72 @@ class SklearnPushModel(PushRegressorBase):
     def _raw_std(self, x: np.ndarray) -> np.ndarray | None:
         if self.kind != "gp":
             return None
+        gp = self._gp()
+        if gp is not None:
+            return np.stack([g.std(x) for g in gp], axis=1)
         from threadpoolctl import threadpool_limits
 
         with threadpool_limits(limits=1):
             return np.stack([np.asarray(est.predict(x, return_std=True)[1], dtype=float)
                              for est in self.estimators], axis=1)
+
+    def _gp(self) -> list[_GPArrays] | None:
+        """The fitted GPs as plain arrays (:class:`_GPArrays`, made once), or None if not of the fixed form."""
+        if self.kind != "gp":
+            return None
+        cached = self.__dict__.get("_gp_cache")
+        if cached is None:
+            cached = [_GPArrays.of(est) for est in self.estimators]
+            self.__dict__["_gp_cache"] = cached
+        return None if any(g is None for g in cached) else cached
+
+
+@dataclass(frozen=True)
+class _GPArrays:
+    """A fitted ``gp`` pipeline (scaler + ``C * RBF(ARD) + White``, normalised targets) as arrays: the same
+    predictive mean and standard deviation as scikit-learn's ``predict``, in plain numpy (a planner asks for
+    thousands of small batches; the pipeline's per-call overhead dominated)."""
+
+    shift: np.ndarray
+    scale: np.ndarray
+    x_train: np.ndarray
+    alpha: np.ndarray
+    k_inv: np.ndarray
+    amplitude: float
+    noise: float
+    y_mean: float
+    y_std: float
+
+    @classmethod
+    def of(cls, pipeline: Any) -> _GPArrays | None:
+        try:
+            scaler, gpr = pipeline[0], pipeline[-1]
+            k = gpr.kernel_
+            amp, ls, noise = float(k.k1.k1.constant_value), np.asarray(k.k1.k2.length_scale, dtype=float), \
+                float(k.k2.noise_level)
+            lower = np.asarray(gpr.L_, dtype=float)
+            eye = np.eye(len(lower))
+            l_inv = np.linalg.solve(lower, eye)
+            return cls(np.asarray(scaler.mean_, dtype=float), np.asarray(scaler.scale_, dtype=float) * ls,
+                       np.asarray(gpr.X_train_, dtype=float) / ls, np.asarray(gpr.alpha_, dtype=float).reshape(-1),
+                       l_inv.T @ l_inv, amp, noise, float(np.asarray(gpr._y_train_mean).reshape(-1)[0]),
+                       float(np.asarray(gpr._y_train_std).reshape(-1)[0]))
+        except (AttributeError, IndexError, TypeError, ValueError, np.linalg.LinAlgError):
+            return None
+
+    def _k(self, x: np.ndarray) -> np.ndarray:
+        z = (np.asarray(x, dtype=float) - self.shift) / self.scale
+        d2 = (np.sum(z * z, axis=1)[:, None] + np.sum(self.x_train ** 2, axis=1)[None, :]
+              - 2.0 * z @ self.x_train.T)
+        return self.amplitude * np.exp(-0.5 * np.maximum(d2, 0.0))
+
+    def mean(self, x: np.ndarray) -> np.ndarray:
+        return np.asarray(self._k(x) @ self.alpha * self.y_std + self.y_mean)
+
+    def std(self, x: np.ndarray) -> np.ndarray:
+        ks = self._k(x)
+        var = self.amplitude + self.noise - np.einsum("ij,jk,ik->i", ks, self.k_inv, ks)
+        return np.asarray(np.sqrt(np.maximum(var, 0.0)) * self.y_std)
 
 
 __all__ = ["MODEL_KINDS", "SKLEARN_KINDS", "SklearnPushModel", "make_estimator"]

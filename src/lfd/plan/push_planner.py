@@ -2,7 +2,10 @@
 
 Both searches cost 1 per push and use the admissible heuristic ``max(0, gap - tolerance) / longest push``
 (a push cannot move the object farther than the longest push the model predicts), so the plans have
-the fewest pushes the (discretised) model allows.
+the fewest pushes the (discretised) model allows. With a model that has a predictive spread
+(``predict_std``) and ``PlannerConfig.spread`` on, the push that ends a plan costs ``1 + P(it lands
+farther than the tolerance from the goal)`` and the first push is re-aimed by the expected squared miss
+(:mod:`lfd.plan.push_spread`); with zero spread the plans are the spread-free ones.
 
 - :func:`plan_inverse` (the study's): A* from the goal over :class:`~lfd.plan.push_graph.PushGraph`
   (the model inverted for every node and direction) until a node lies within ``match`` of the object.
@@ -12,8 +15,8 @@ the fewest pushes the (discretised) model allows.
 Either can exclude first pushes (``exclude_first``: the closed loop's "the best plan that starts
 differently" when the first push cannot be executed) and can *aim* the first push: from the object's
 actual position, choose the direction and length (fine grids around the planned ones) whose predicted
-end is nearest the plan's next node (:func:`aim_push`). Feasibility is injected
-(:data:`~lfd.plan.push_graph.Feasibility`); nothing here knows about MuJoCo.
+end is nearest the plan's next node (:func:`aim_push`; with the spread: the smallest expected squared
+miss). Feasibility is injected (:data:`~lfd.plan.push_graph.Feasibility`); nothing here knows about MuJoCo.
 """
 
 from __future__ import annotations
@@ -36,6 +39,7 @@ from lfd.plan.push_graph import (
     longest_push,
     push_directions,
 )
+from lfd.plan.push_spread import end_spread, expected_sq_miss, miss_probability
 from lfd.validation import check_choice
 
 PLANNERS = ("inverse", "forward")
@@ -112,6 +116,9 @@ class PlannerConfig:
         region_points: (P, 2) points [m, world] over which the longest push is measured.
         length_preference: extra cost per push per 10 cm away from the 10 cm push (tie-break; the
             cost stays >= 1 per push, so the heuristic stays admissible).
+        spread: use the model's predictive spread (:mod:`lfd.plan.push_spread`): the final push costs
+            ``1 + P(miss > tolerance)``, the first push is aimed by the expected squared miss (no effect
+            for a model without ``predict_std``).
     """
 
     thetas: np.ndarray = field(default_factory=push_directions)
@@ -125,6 +132,7 @@ class PlannerConfig:
     distance_bounds: tuple[float, float] = (DEFAULT_PUSH_DISTANCE, DEFAULT_PUSH_DISTANCE)
     region_points: np.ndarray | None = None
     length_preference: float = 0.02
+    spread: bool = True
 
 
 def _heuristic_scale(model: PushEffectModel, cfg: PlannerConfig, extra: np.ndarray) -> float:
@@ -141,12 +149,14 @@ def _predict1(model: PushEffectModel, xy: np.ndarray, theta: np.ndarray, d: np.n
 
 def aim_push(model: PushEffectModel, start_xy: npt.ArrayLike, target_xy: npt.ArrayLike, theta: float,
              distance: float, *, span: float, distance_bounds: tuple[float, float],
-             feasible: Feasibility = always_feasible, n_theta: int = 49, n_distance: int = 17
-             ) -> tuple[float, float, float]:
+             feasible: Feasibility = always_feasible, n_theta: int = 49, n_distance: int = 17,
+             spread: bool = False) -> tuple[float, float, float]:
     """The push (theta [rad], distance [m]) from ``start_xy`` whose predicted end is nearest
     ``target_xy``, searched on a grid of directions within ``span`` of ``theta`` (and of lengths in
-    ``distance_bounds`` if the model uses the length). Returns (theta, distance, miss [m]); the
-    planned push itself is among the candidates, so the miss never grows."""
+    ``distance_bounds`` if the model uses the length); with ``spread``, the one with the smallest expected
+    squared miss (:func:`~lfd.plan.push_spread.expected_sq_miss`, the model's predictive spread). Returns
+    (theta, distance, miss [m] of the predicted end); the planned push itself is among the candidates, so
+    the (expected squared) miss never grows."""
     s = np.asarray(start_xy, dtype=float).reshape(2)
     t = np.asarray(target_xy, dtype=float).reshape(2)
     ths = theta + np.linspace(-span, span, n_theta)
@@ -156,11 +166,12 @@ def aim_push(model: PushEffectModel, start_xy: npt.ArrayLike, target_xy: npt.Arr
         ds = np.array([distance])
     th = np.append(np.repeat(ths, len(ds)), theta)
     d = np.append(np.tile(ds, len(ths)), distance)
-    miss = np.linalg.norm(_predict1(model, s, th, d) - t, axis=1)
+    ends = _predict1(model, s, th, d)
+    miss = np.linalg.norm(ends - t, axis=1)
+    score = expected_sq_miss(ends, t, end_spread(model, np.tile(s, (len(th), 1)), th, d)) if spread else miss
     ok = np.asarray(feasible(np.tile(s, (len(th), 1)), th, d), dtype=bool)
     ok[-1] = True  # the planned push was already judged feasible by the search
-    miss = np.where(ok, miss, np.inf)
-    k = int(np.argmin(miss))
+    k = int(np.argmin(np.where(ok, score, np.inf)))
     return float(th[k] % (2 * np.pi)), float(d[k]), float(miss[k])
 
 
@@ -173,7 +184,7 @@ def _finish(model: PushEffectModel, object_xy: np.ndarray, edges: list[tuple[flo
         th0, d0 = th, d
         if i == 0 and cfg.aim:
             th, d, _ = aim_push(model, pos, end, th, d, span=cfg.aim_span, distance_bounds=cfg.distance_bounds,
-                                feasible=feasible)
+                                feasible=feasible, spread=cfg.spread)
         pred = _predict1(model, pos, np.array([th]), np.array([d]))[0] if i == 0 else end
         pushes.append(PlannedPush(float(th), float(d), pos.copy(), pred.copy(), float(th0), float(d0)))
         pos = pred
@@ -187,6 +198,20 @@ def _push_cost(cfg: PlannerConfig) -> Callable[[float], float]:
     def cost(d: float) -> float:
         return 1.0 + cfg.length_preference * abs(d - DEFAULT_PUSH_DISTANCE) / 0.1
     return cost
+
+
+def _final_miss(model: PushEffectModel, cfg: PlannerConfig, start_xy: np.ndarray, theta: np.ndarray,
+                distance: np.ndarray, goal: np.ndarray) -> np.ndarray:
+    """The extra cost (N,) of pushes that end a plan: ``P(|end - goal| > tolerance)`` under the model's
+    predictive spread (zeros with ``cfg.spread`` off; :func:`~lfd.plan.push_spread.miss_probability`)."""
+    if not cfg.spread or len(start_xy) == 0:
+        return np.zeros(len(start_xy))
+    std = end_spread(model, start_xy, theta, distance)
+    if not std.any():
+        return np.zeros(len(start_xy))
+    mean = np.asarray(model.predict(start_xy, theta, distance if model.uses_distance else None),
+                      dtype=float).reshape(-1, 2)
+    return miss_probability(mean, goal, std, cfg.tolerance)
 
 
 def _key(theta: float, distance: float) -> tuple[float, float]:
@@ -221,19 +246,25 @@ def plan_inverse(model: PushEffectModel, object_xy: npt.ArrayLike, goal_xy: npt.
     def neighbours(node: int) -> Iterable[tuple[int, Any, float]]:
         if isinstance(g, PushGraph):  # fast path: the predecessors as arrays
             src, th, d, st = g.predecessor_arrays(node)
+            # the pushes into the goal node end the plan: their miss probability (0 without a spread)
+            extra = _final_miss(model, cfg, st, th, d, goal) if node == 0 else np.zeros(len(src))
             near = np.flatnonzero(np.linalg.norm(st - obj, axis=1) <= cfg.match)
             for k in near:
                 e = PushEdge(int(src[k]), node, float(th[k]), float(d[k]), (float(st[k, 0]), float(st[k, 1])))
                 if not (excluded and _key(e.theta, e.distance) in excluded):
-                    yield OBJECT, e, cost(e.distance)
-            for a, b, c in zip(src.tolist(), th.tolist(), d.tolist(), strict=True):
-                yield a, (a, node, b, c), cost(c)
+                    yield OBJECT, e, cost(e.distance) + float(extra[k])
+            for a, b, c, x in zip(src.tolist(), th.tolist(), d.tolist(), extra.tolist(), strict=True):
+                yield a, (a, node, b, c), cost(c) + x
             return
-        for e in g.predecessors(node):
+        preds = list(g.predecessors(node))
+        extra = (_final_miss(model, cfg, np.array([e.start_xy(g) for e in preds]).reshape(-1, 2),
+                             np.array([e.theta for e in preds]), np.array([e.distance for e in preds]), goal)
+                 if node == 0 else np.zeros(len(preds)))
+        for e, x in zip(preds, extra.tolist(), strict=True):
             at_object = bool(np.linalg.norm(e.start_xy(g) - obj) <= cfg.match)
             if at_object and not (excluded and _key(e.theta, e.distance) in excluded):
-                yield OBJECT, e, cost(e.distance)
-            yield e.source, e, cost(e.distance)
+                yield OBJECT, e, cost(e.distance) + x
+            yield e.source, e, cost(e.distance) + x
 
     def h(node: int) -> float:
         if node == OBJECT:
@@ -290,7 +321,12 @@ def plan_forward(model: PushEffectModel, object_xy: npt.ArrayLike, goal_xy: npt.
         at_goal = np.linalg.norm(ends - goal, axis=1) <= cfg.tolerance
         # an end that is not the goal must be a start from which some push is feasible
         cont = np.asarray(feas(ends, th[ok], d[ok]), dtype=bool) | at_goal
-        for a, b, e, c in zip(th[ok], d[ok], ends, cont, strict=True):
+        # a push that ends the plan costs its miss probability on top (0 without a spread)
+        extra = np.zeros(len(ends))
+        if at_goal.any():
+            extra[at_goal] = _final_miss(model, cfg, np.tile(here, (int(at_goal.sum()), 1)), th[ok][at_goal],
+                                         d[ok][at_goal], goal)
+        for a, b, e, c, x in zip(th[ok], d[ok], ends, cont, extra, strict=True):
             if not c:
                 continue
             key = cell(e)
@@ -299,7 +335,7 @@ def plan_forward(model: PushEffectModel, object_xy: npt.ArrayLike, goal_xy: npt.
                 m = len(pos)
                 pos.append(e)
                 cells[key] = m
-            yield m, (float(a), float(b)), cost(b)
+            yield m, (float(a), float(b)), cost(b) + float(x)
 
     def h(n: int) -> float:
         return max(0.0, float(np.linalg.norm(pos[n] - goal)) - cfg.tolerance) / longest

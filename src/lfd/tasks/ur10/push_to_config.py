@@ -44,6 +44,9 @@ class PushToConfig:
         obstacles: fixed boxes placed on the table from ``seed`` (:mod:`lfd.sim.obstacles`); the loop then
             senses obstacles with the cameras before planning (never told where they are).
         avoid_obstacles: plan around the sensed obstacles (off: the baseline that ignores them).
+        use_spread: plan with the model's predictive spread where it has one (:mod:`lfd.plan.push_spread`: the
+            final push costs ``1 + P(miss > tolerance)``, the first push and the push back are chosen by the
+            expected squared miss); off: the spread-free plans.
         obstacle_clearance: the free band [m] kept between the obstacles and the object (beyond its radius)
             and the tool; obstacle_spread_k: the band grows by this many predictive standard deviations.
     """
@@ -77,6 +80,7 @@ class PushToConfig:
     avoid_obstacles: bool = True
     obstacle_clearance: float = 0.02
     obstacle_spread_k: float = 1.0
+    use_spread: bool = True
 
     def validate(self) -> PushToConfig:
         if self.viewer:
@@ -146,7 +150,7 @@ def planner_config(config: PushToConfig, model: PushEffectModel) -> PlannerConfi
     tol = config.tolerance if config.plan_tolerance is None else config.plan_tolerance
     return PlannerConfig(distances=dists, tolerance=tol, match=config.match, merge=config.merge,
                          max_expansions=config.max_expansions, distance_bounds=bounds,
-                         region_points=region_grid())
+                         region_points=region_grid(), spread=config.use_spread)
 
 
 __all__ = ["PLAN_DISTANCES", "PushToConfig", "plan_distances", "planner_config"]

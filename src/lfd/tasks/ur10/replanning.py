@@ -54,16 +54,24 @@ def pushes_taken_near(history: list[tuple[np.ndarray, tuple[float, float]]], xy:
 
 
 def pushes_by_predicted_end(model: PushEffectModel, xy: npt.ArrayLike, goal: np.ndarray, thetas: npt.ArrayLike,
-                            distances: Sequence[float], inside: Callable[[np.ndarray], np.ndarray]
-                            ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+                            distances: Sequence[float], inside: Callable[[np.ndarray], np.ndarray],
+                            spread: bool = False) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Every push (theta [rad], distance [m]) from ``xy`` ranked by where the model predicts it ends: those
-    ending ``inside`` (a mask over (N, 2) end points) first, then nearest the goal. Returns theta (N,),
-    distance (N,) and the ranking (N,) (indices, best first)."""
+    ending ``inside`` (a mask over (N, 2) end points) first, then nearest the goal (with ``spread``: by the
+    root expected squared miss of the goal, :func:`~lfd.plan.push_spread.expected_sq_miss`). Returns theta
+    (N,), distance (N,) and the ranking (N,) (indices, best first)."""
     thetas, dists = np.asarray(thetas, dtype=float), np.asarray(distances, dtype=float)
     th, d = np.repeat(thetas, len(dists)), np.tile(dists, len(thetas))
     end = np.asarray(model.predict(np.tile(np.asarray(xy, dtype=float).reshape(2), (len(th), 1)), th,
                                    d if model.uses_distance else None), dtype=float).reshape(-1, 2)
-    cost = np.linalg.norm(end - goal, axis=1) + np.where(inside(end), 0.0, 10.0)
+    if spread:
+        from lfd.plan.push_spread import end_spread, expected_sq_miss
+
+        start = np.tile(np.asarray(xy, dtype=float).reshape(2), (len(th), 1))
+        near = np.sqrt(expected_sq_miss(end, goal, end_spread(model, start, th, d)))
+    else:
+        near = np.linalg.norm(end - goal, axis=1)
+    cost = near + np.where(inside(end), 0.0, 10.0)
     return th, d, np.argsort(cost)
 
 
@@ -74,7 +82,7 @@ def push_back_candidates(ctx: Any, model: PushEffectModel, det: Any, goal: np.nd
     inside the rim, ``arm_margin`` off the arm's disc) and nearest the goal; the reasons of unplannable
     ones go to ``rejected``. ``allowed``: only the pushes it passes are tried (e.g. clear of obstacles)."""
     th, d, order = pushes_by_predicted_end(model, det.position[:2], goal, cfg.thetas, cfg.distances,
-                                           lambda end: in_region_margins(end, 0.05, arm_margin))
+                                           lambda end: in_region_margins(end, 0.05, arm_margin), cfg.spread)
     if allowed is not None:
         ok = np.asarray(allowed(np.tile(det.position[:2], (len(th), 1)), th, d), dtype=bool)
         order = order[ok[order]]
