@@ -1,8 +1,10 @@
 """``lfd push-to`` (closed-loop pushing to a goal) and ``lfd reachability`` (the push heat map).
 
-Defaults (under ``$LFD_DATA`` or ``./data``): the model ``models/push/push-frame_<kind>/<object>_<surface>/model.h5``
-(``lfd train-push``; the kind per pair chosen by the held-out rule, :mod:`lfd.tasks.ur10.push_model_choice`), outputs ``push_to/<object>_<surface>/`` and ``reachability/<object>/``. ``push-to`` plans with
-the kinematic screen (``--no-screen``: off) and a reachability map only when given one (``--reachability``).
+Defaults (under ``$LFD_DATA`` or ``./data``): the model
+``models/push/push-frame_<kind>/<object>_<surface>/model.h5`` (``lfd train-push``; the kind per pair chosen by
+the held-out rule, :mod:`lfd.tasks.ur10.push_model_choice`), outputs ``push_to/<object>_<surface>/`` and
+``reachability/<object>/``. ``push-to`` plans with the kinematic screen (``--no-screen``: off) and a reachability
+map only when given one (``--reachability``).
 """
 
 from __future__ import annotations
@@ -21,7 +23,6 @@ if TYPE_CHECKING:
 def default_model_path(object_name: str, surface: str, data: Path | None = None) -> Path:
     """Where ``push-to`` looks for a model when ``--model`` is not given (under ``data``, default the data root)."""
     from lfd.paths import default_data_dir
-
     from lfd.tasks.ur10.push_model_choice import push_to_model_kind
 
     root = default_data_dir() if data is None else data
