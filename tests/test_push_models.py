@@ -170,7 +170,7 @@ def test_save_load_gives_identical_predictions(tmp_path):
 #: What a model file of each kind holds: the ``kind`` tag, the datasets and the attributes past the common
 #: ones (the layout every earlier file has; a change here breaks old files).
 FILE_LAYOUT = {
-    "linear": (("feature_names", "coef"), ("kind", "yaw_resolved")),
+    "linear": (("feature_names", "coef", "resid_std", "xtx_pinv"), ("kind", "yaw_resolved")),  # + the spread
     "knn": (("feature_names", "estimator_skops"), ("kind", "yaw_resolved")),
     "gbr": (("feature_names", "estimator_skops"), ("kind", "yaw_resolved")),
     "gp": (("feature_names", "estimator_skops"), ("kind", "yaw_resolved")),

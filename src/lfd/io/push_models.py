@@ -15,6 +15,8 @@ Layout::
               seed, lfd_version, meta (JSON: training files, counts, ...)
     /feature_names  (D,) str    the design-matrix columns (incl. one-hot columns of a universal model)
     /coef           (D, 2) f8   linear models: targets = design @ coef
+    /resid_std, /xtx_pinv (2,), (D, D) f8   linear models with their predictive spread (optional):
+                                 std = resid_std * sqrt(1 + x^T xtx_pinv x) per target
     /estimator_skops (B,) u1    scikit-learn models: a skops archive (zip) of the two fitted estimators,
                                  loaded with an explicit list of trusted scikit-learn types (never pickle)
 
