@@ -15,6 +15,8 @@ Layout::
               seed, lfd_version, meta (JSON: training files, counts, ...)
     /feature_names  (D,) str    the design-matrix columns (incl. one-hot columns of a universal model)
     /coef           (D, 2) f8   linear models: targets = design @ coef
+    /resid_std, /xtx_pinv (2,), (D, D) f8   linear models with their predictive spread (optional):
+                                 std = resid_std * sqrt(1 + x^T xtx_pinv x) per target
     /estimator_skops (B,) u1    scikit-learn models: a skops archive (zip) of the two fitted estimators,
                                  loaded with an explicit list of trusted scikit-learn types (never pickle)
 
@@ -155,6 +157,9 @@ class _LinearCodec(_RegressorCodec):
     def to_arrays(cls, model: Any) -> tuple[dict[str, Any], dict[str, Any]]:
         attrs, data = super().to_arrays(model)
         data["coef"] = np.asarray(model.coef, dtype=float)
+        if model.resid_std is not None and model.xtx_pinv is not None:  # the predictive spread
+            data["resid_std"] = np.asarray(model.resid_std, dtype=float)
+            data["xtx_pinv"] = np.asarray(model.xtx_pinv, dtype=float)
         return attrs, data
 
     @classmethod
@@ -166,6 +171,9 @@ class _LinearCodec(_RegressorCodec):
                                 bool(attrs.get("uses_distance", False)), _travel(attrs),
                                 _categories(str(attrs.get("categories", ""))), name=str(attrs.get("name", "")),
                                 yaw_resolved=bool(attrs.get("yaw_resolved", False)))
+        if "resid_std" in data and "xtx_pinv" in data:  # older files have no spread (predict_std: None)
+            model.resid_std = np.asarray(data["resid_std"], dtype=float)
+            model.xtx_pinv = np.asarray(data["xtx_pinv"], dtype=float)
         return cls.finish(model, attrs, object_name, surface)
 
 
