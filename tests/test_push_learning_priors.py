@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import importlib
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -158,3 +161,81 @@ def test_learn_pushing_refuses_a_prior_without_its_data_before_anything_moves(tm
     r = CliRunner().invoke(app, [*base, "--prior", "guess"])
     assert r.exit_code == 2 and "guess" in r.output and "travel" in r.output, r.output
     assert not (tmp_path / "o" / "experience.h5").exists()
+
+
+def test_push_to_learns_from_the_prior_learn_pushing_uses_mapped_through_the_shape_it_measures(tmp_path, monkeypatch):
+    import json
+    from types import SimpleNamespace
+
+    from typer.testing import CliRunner
+
+    from lfd.cli import app
+    from lfd.perception.object_shape import ObjectShape
+    from lfd.tasks.ur10 import prior_sources as ps
+    pt = importlib.import_module("lfd.tasks.ur10.push_to")
+
+    _, prior = fit_on([0.06, 0.08, 0.10], ridge=1e-6)
+    seen = ObjectShape(0.14, 0.08, 0.04)  # what the fake cameras measure once the object is placed
+    given: list = []
+    monkeypatch.setattr(ps, "shape_prior_from_datasets",
+                        lambda paths, **kw: given.append((list(paths), kw)) or prior)
+    monkeypatch.setattr(ps, "sense_shape", lambda ctx, rng, looks=ps.SHAPE_LOOKS: seen)
+    calls: list = []
+
+    def fake_push_to(config, model, out_dir, *, experience, prepare, **kw):
+        assert experience.model().name == ps.travel_prior(ps.TRAVEL_RANGE).name  # before the object is seen
+        prepare("cell")
+        calls.append(experience.model())
+        out = tmp_path / "o"
+        out.mkdir(exist_ok=True)
+        (out / "metrics.json").write_text("{}")
+        res = SimpleNamespace(reached_true=True, stop_reason="reached", pushes=0, direct_line=1, first_plan_pushes=1,
+                              model="m", planner="inverse", final_err_vision_m=0.01, final_err_true_m=0.01)
+        return res, {"metrics": out / "metrics.json"}
+
+    monkeypatch.setattr(pt, "push_to", fake_push_to)
+    r = CliRunner().invoke(app, ["push-to", "--goal", "0.3", "0.2", "--object", "slab", "--surface", "wood",
+                                 "--learn", str(tmp_path / "exp.h5"), "--prior", "shape", "--prior-data", "a.h5",
+                                 "--prior-data", "b.h5", "--out", str(tmp_path / "o")])
+    assert r.exit_code == 0, r.output
+    assert given == [([Path("a.h5"), Path("b.h5")], {"new_object": "slab", "surface": "wood"})]
+    np.testing.assert_allclose(calls[0].coef, prior.at(seen.features()).coef, atol=1e-12)
+    learning = json.loads((tmp_path / "o" / "metrics.json").read_text())["learning"]
+    assert learning["prior"]["kind"] == "shape" and learning["prior"]["shape"]["length_m"] == pytest.approx(0.14)
+
+
+def test_push_to_refuses_a_prior_as_learn_pushing_does_before_anything_moves(tmp_path):
+    from typer.testing import CliRunner
+
+    from lfd.cli import app
+
+    base = ["push-to", "--goal", "0.3", "0.2", "--object", "slab", "--surface", "wood", "--out", str(tmp_path / "o")]
+    learn = ["--learn", str(tmp_path / "exp.h5")]
+    (tmp_path / "m.h5").write_bytes(b"")  # refused for the choice before it is read
+    for extra, message in (([*learn, "--prior", "own"], "expected one --prior-data file of the slab's pushes, got 0"),
+                           ([*learn, "--prior", "shape"], "give the other objects' push datasets"),
+                           ([*learn, "--prior", "guess"], "unknown --prior 'guess'"),
+                           ([*learn, "--prior", "own", "--prior-data", "x.h5", "--model", str(tmp_path / "m.h5")],
+                            "choose one starting point"),
+                           (["--prior", "shape", "--prior-data", "x.h5"], "give --learn DATASET too")):
+        r = CliRunner().invoke(app, [*base, *extra])
+        assert r.exit_code == 2 and message in r.output, (extra, r.output)
+    assert not (tmp_path / "exp.h5").exists() and not (tmp_path / "o" / "metrics.json").exists()
+
+
+def test_push_to_measures_the_object_once_it_is_placed_and_before_the_first_plan(tmp_path, monkeypatch):
+    from types import SimpleNamespace
+
+    pt = importlib.import_module("lfd.tasks.ur10.push_to")
+    from lfd.tasks.ur10.push_to_config import PushToConfig
+
+    order: list[str] = []
+    cell = SimpleNamespace(close=lambda: order.append("close"))
+    monkeypatch.setattr(pt, "make_push_cell", lambda config, layout=None: cell)
+    monkeypatch.setattr(pt, "place_start", lambda ctx, config, rng: order.append("place"))
+    monkeypatch.setattr(pt, "planner_feasibility", lambda ctx, config, rmap=None: None)
+    monkeypatch.setattr(pt, "run_push_to", lambda *a, **k: order.append("run") or SimpleNamespace())
+    monkeypatch.setattr(pt, "write_outputs", lambda result, out_dir, video=None: {})
+    pt.push_to(PushToConfig("slab", "wood", (0.3, 0.2)), travel_prior(RANGE), tmp_path,
+               prepare=lambda ctx: order.append("prepare" if ctx is cell else "?"))
+    assert order == ["place", "prepare", "run", "close"]

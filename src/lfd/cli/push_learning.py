@@ -11,6 +11,7 @@ from pathlib import Path
 import typer
 
 from lfd.cli.app import app
+from lfd.cli.prior_options import own_pushes_option, prior_data_option, prior_option
 
 
 @app.command("learn-pushing")
@@ -22,13 +23,9 @@ def learn_pushing_cmd(
     model_path: Path | None = typer.Option(None, "--model", help="Linear push model to start from (lfd train-push "
                                            "--model linear) [default: none: the experience's pushes alone, an "
                                            "empty one assuming the object travels the commanded length]."),
-    prior_kind: str = typer.Option("travel", "--prior", help="travel (no experience: the object travels the "
-                                   "commanded length), shape (the other objects' pushes in --prior-data, mapped "
-                                   "through the shape the cameras measure) or own (the object's own first "
-                                   "--own-pushes pushes of --prior-data, counted as experience)."),
-    prior_data: list[Path] = typer.Option([], "--prior-data", help="Push datasets for --prior shape (other "
-                                          "objects, same surface; repeat) or --prior own (this object's)."),
-    own_pushes: int = typer.Option(10, "--own-pushes", help="--prior own: how many of the object's first pushes."),
+    prior_kind: str = prior_option(),
+    prior_data: list[Path] = prior_data_option(),
+    own_pushes: int = own_pushes_option(),
     learn: Path | None = typer.Option(None, "--learn", help="Experience file (push dataset; created if missing) "
                                       "[default: <out>/experience.h5]."),
     prior_strength: float = typer.Option(10.0, "--prior-strength", help="How many pushes the starting model "
@@ -50,59 +47,32 @@ def learn_pushing_cmd(
 
     from lfd.cli.progress import print_wrote, progress
     from lfd.cli.stages import command_line_of
-    from lfd.errors import InvalidInputError
     from lfd.io.metrics import write_metrics
-    from lfd.io.push_models import load_push_model
-    from lfd.learn.push_learning import travel_prior
-    from lfd.learn.push_regression import LinearPushModel
     from lfd.paths import default_data_dir
     from lfd.tasks.ur10.learning_campaign import CURVE_JSON, CURVE_PNG, LearnPushingConfig, learn_pushing
-    from lfd.tasks.ur10.prior_sources import PRIORS, own_first_pushes, shape_prior_from_datasets
-    from lfd.tasks.ur10.push_experience import PushExperience
-    from lfd.validation import check_choice, check_number, check_out_file, check_out_folder
+    from lfd.tasks.ur10.prior_sources import starting_point
+    from lfd.validation import check_number, check_out_file, check_out_folder
     from lfd.viz.report import write_report
 
     check_number(prior_strength, "--prior-strength", minimum=0, min_open=True)
-    check_choice(prior_kind, PRIORS, "--prior")
-    if prior_kind != "travel" and model_path is not None:
-        raise InvalidInputError(f"--prior {prior_kind} with --model {model_path}: choose one starting point")
-    if prior_kind == "travel" and prior_data:
-        raise InvalidInputError("--prior-data is for --prior shape or --prior own; --prior travel reads no data")
-    if prior_kind == "own" and len(prior_data) != 1:
-        raise InvalidInputError(f"--prior own: expected one --prior-data file of the {object_name}'s pushes, "
-                                f"got {len(prior_data)}")
     config = LearnPushingConfig(object_name, surface, goals=goals, seed=seed, tolerance=tolerance,
                                 max_pushes=max_pushes, planner=planner).validate()
     out_dir = check_out_folder(out or default_data_dir() / "learn_pushing" / f"{object_name}_{surface}")
     learn_path = check_out_file(learn or out_dir / "experience.h5", (".h5", ".hdf5"), "--learn")
-    shape_prior = shape_prior_from_datasets(prior_data, new_object=object_name, surface=surface) \
-        if prior_kind == "shape" else None
-    own = own_first_pushes(prior_data[0], object_name=object_name, surface=surface, k=own_pushes) \
-        if prior_kind == "own" else None
-    if model_path is not None:
-        prior = load_push_model(model_path, object_name=object_name, surface=surface)
-        if not isinstance(prior, LinearPushModel):
-            raise InvalidInputError(f"--model {model_path}: holds {prior.name!r}, expected a linear push model "
-                                    "(lfd train-push --model linear) to update")
-    else:
-        prior = travel_prior((0.02, 0.12))
-    experience = PushExperience(learn_path, object_name, surface, prior, prior_strength, update=update, own=own)
-    prior_info = {"kind": prior_kind if model_path is None else "model", "strength": prior_strength,
-                  "data": [str(p) for p in prior_data], "own_pushes": experience.own_pushes,
-                  "model": str(model_path) if model_path is not None else None}
-    if shape_prior is not None:
-        prior_info.update(shape_trained_on=shape_prior.objects, shape_ridge=shape_prior.ridge)
+    start = starting_point(prior_kind, prior_data, object_name=object_name, surface=surface, own_pushes=own_pushes,
+                           model_path=model_path)
+    experience = start.experience(learn_path, object_name, surface, prior_strength, update=update)
     console = Console()
+    prior_name = "the shape prior" if start.shape_prior else start.prior.name
     console.print(f"learning by doing: {goals} goals for the {object_name} on {surface}, starting from "
-                  f"{'the shape prior' if shape_prior else prior.name} (counts as {prior_strength:g} pushes), "
+                  f"{prior_name} (counts as {prior_strength:g} pushes), "
                   f"{experience.own_pushes} own pushes and {experience.prior_pushes} pushes in {learn_path}")
     with progress(f"{object_name} on {surface}: goals", goals, console=console) as report:
 
         def on_goal(k: int, row: dict) -> None:
             report(k + 1, goals, f"goal {k + 1}: {row['stop_reason']} in {row['pushes']} pushes")
 
-        doc = learn_pushing(config, experience, out_dir, on_goal=on_goal, shape_prior=shape_prior,
-                            prior_info=prior_info)
+        doc = learn_pushing(config, experience, out_dir, on_goal=on_goal, start=start)
     model_file = experience.save_learned(out_dir / "learned_model.h5")
     s = doc["summary"]
     metrics = {"config": doc["config"], **s, "model_start": experience.learner.prior.name, "prior": doc["prior"],
@@ -119,6 +89,6 @@ def learn_pushing_cmd(
         "first half reached": round(s["first_half_reached"], 3),
         "second half reached": round(s["second_half_reached"], 3),
         "pushes / direct line": round(s["ratio_to_direct"], 3), "pushes learned": experience.learner.n,
-        "start model": experience.learner.prior.name, "prior": prior_info["kind"], "learning": update},
+        "start model": experience.learner.prior.name, "prior": start.kind, "learning": update},
         command=command_line_of(ctx))
     print_wrote([out_dir / CURVE_JSON, out_dir / CURVE_PNG, model_file, metrics_file, page], console=console)

@@ -13,8 +13,10 @@ from typing import TYPE_CHECKING
 import typer
 
 from lfd.cli.app import app
+from lfd.cli.prior_options import own_pushes_option, prior_data_option, prior_option
 
 if TYPE_CHECKING:
+    from lfd.tasks.ur10.cell import PushCell
     from lfd.tasks.ur10.push_to_config import PushToConfig
 
 
@@ -96,8 +98,11 @@ def push_to_cmd(
     learn: Path | None = typer.Option(None, "--learn", help="Learn by doing: append every executed push to this "
                                       "push dataset (created if missing; one of this object and surface) and plan "
                                       "each push with the model updated by all its pushes. Starts from --model "
-                                      "when given, else from the dataset's pushes alone (an empty one: the object "
-                                      "assumed to travel the commanded length). Writes learned_model.h5."),
+                                      "when given, else from --prior and the dataset's pushes. Writes "
+                                      "learned_model.h5."),
+    prior_kind: str = prior_option(),
+    prior_data: list[Path] = prior_data_option(),
+    own_pushes: int = own_pushes_option(),
     prior_strength: float = typer.Option(10.0, "--prior-strength", help="With --learn: how many pushes the "
                                          "starting model counts as against the learned ones."),
     setup_workers: int | None = typer.Option(None, "--setup-workers", help="Processes for the collections "
@@ -158,14 +163,17 @@ def push_to_cmd(
 
         rmap = load_reachability(reachability)
     setup_s: dict[str, float] = {}
-    experience = None
-    if learn is not None:
-        check_out_file(learn, (".h5", ".hdf5"), "--learn")
-    if learn is not None and model_path is None:
-        from lfd.learn.push_learning import travel_prior
-        from lfd.tasks.ur10.push_experience import PushExperience
+    experience, starting = None, None
+    if learn is not None:  # the starting point shared with learn-pushing (lfd.tasks.ur10.prior_sources)
+        from lfd.tasks.ur10.prior_sources import starting_point
 
-        experience = PushExperience(learn, object_name, surface, travel_prior((0.02, 0.12)), prior_strength)
+        check_out_file(learn, (".h5", ".hdf5"), "--learn")
+        starting = starting_point(prior_kind, prior_data, object_name=object_name, surface=surface,
+                                  own_pushes=own_pushes, model_path=model_path)
+        experience = starting.experience(learn, object_name, surface, prior_strength)
+    elif prior_kind != "travel" or prior_data:
+        raise InvalidInputError(f"--prior {prior_kind} / --prior-data: a prior is where learning starts; give "
+                                "--learn DATASET too")
     elif not mpath.exists():
         workers = setup_workers or default_setup_workers()
         steps = push_model_steps(default_data_dir(), object_name, surface, workers=workers)
@@ -177,17 +185,20 @@ def push_to_cmd(
 
     model = experience.model() if experience is not None else load_push_model(
         mpath, object_name=object_name, surface=surface)
-    if learn is not None and experience is None:
-        from lfd.learn.push_regression import LinearPushModel
-        from lfd.tasks.ur10.push_experience import PushExperience
+    prepare = None
+    if experience is not None and starting is not None:
+        prior_name = "the shape prior (mapped once the cameras measure the object)" if starting.shape_prior else \
+            experience.learner.prior.name
+        console.print(f"learning by doing: {experience.prior_pushes} pushes in {learn} and {experience.own_pushes} "
+                      f"own pushes to start from, the prior {prior_name} counting as {prior_strength:g}")
+        if starting.shape_prior is not None:
+            from lfd.tasks.ur10.learning_campaign import STREAM_SHAPE, campaign_rng
+            from lfd.tasks.ur10.prior_sources import adopt_shape_prior
 
-        if not isinstance(model, LinearPushModel):
-            raise InvalidInputError(f"--learn needs a linear push model to update; {mpath} holds "
-                                    f"{model.name!r} (train one with lfd train-push --model linear)")
-        experience = PushExperience(learn, object_name, surface, model, prior_strength)
-    if experience is not None:
-        console.print(f"learning by doing: {experience.prior_pushes} pushes in {learn} to start from, the "
-                      f"prior {experience.learner.prior.name} counting as {prior_strength:g}")
+            exp, st = experience, starting
+
+            def prepare(cell_ctx: PushCell) -> None:
+                adopt_shape_prior(cell_ctx, exp, st, campaign_rng(seed, STREAM_SHAPE, 0))
     first_push_s: list[float] = []
 
     def on_push(done: int, most: int) -> None:
@@ -198,12 +209,16 @@ def push_to_cmd(
     for line in _obstacle_redraws(config):
         console.print(f"[yellow]obstacle layout redrawn: {line}[/]")
     with console.status(f"pushing the {object_name} to ({gx:.3f}, {gy:.3f})") as status:
-        result, files = push_to(config, model, out_dir, reachability=rmap, on_push=on_push, experience=experience)
-    if setup_s or first_push_s:  # the set-up's cost beside the run's figures (not part of the result itself)
+        result, files = push_to(config, model, out_dir, reachability=rmap, on_push=on_push, experience=experience,
+                                prepare=prepare)
+    if setup_s or first_push_s or starting is not None:  # the set-up's cost beside the run's figures, and the prior
         from lfd.io.metrics import read_metrics, write_metrics
 
+        extra: dict[str, object] = {} if starting is None or experience is None else {"learning": {
+            "prior": starting.info, "experience": str(learn), "pushes_learned": experience.learner.n}}
         write_metrics(files["metrics"], {**read_metrics(files["metrics"]), "model_setup_s": setup_s,
-                                         "first_push_after_s": round(first_push_s[0], 2) if first_push_s else None})
+                                         "first_push_after_s": round(first_push_s[0], 2) if first_push_s else None,
+                                         **extra})
     colour = "green" if result.reached_true else "red"
     console.print(f"[{colour}]{result.stop_reason}[/]: {result.pushes} pushes (direct line {result.direct_line}, "
                   f"first plan {result.first_plan_pushes}) with {result.model} / {result.planner}; final error "

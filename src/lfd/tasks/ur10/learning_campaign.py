@@ -27,11 +27,9 @@ from typing import Any
 import numpy as np
 
 from lfd.errors import InvalidInputError, UnreachableError
-from lfd.learn.push_priors import ShapePrior
-from lfd.perception.object_shape import MIN_SHAPE_POINTS, ObjectShape, measure_shape, median_shape
 from lfd.sim import ur10_scene
-from lfd.tasks.ur10.cell import PushCell
 from lfd.tasks.ur10.feasibility import planner_feasibility
+from lfd.tasks.ur10.prior_sources import SHAPE_LOOKS, StartingPoint, adopt_shape_prior, sense_shape
 from lfd.tasks.ur10.push_experience import PushExperience
 from lfd.tasks.ur10.push_geometry import in_region
 from lfd.tasks.ur10.push_to import make_push_cell, place_start, run_push_to
@@ -78,8 +76,6 @@ class LearnPushingConfig:
 
 #: The seed's streams: each goal's push-to run, each goal's candidates, each placement, the shape's looks.
 STREAM_PUSH, STREAM_GOAL, STREAM_PLACE, STREAM_SHAPE = 0, 1, 2, 3
-#: Looks at the object to measure its shape for a shape prior (the median is kept).
-SHAPE_LOOKS = 3
 
 
 def campaign_rng(seed: int, stream: int, k: int) -> np.random.Generator:
@@ -97,30 +93,14 @@ def draw_goal(rng: np.random.Generator, object_name: str, seen_xy: np.ndarray, m
     raise UnreachableError(f"no goal {min_distance} m from ({seen_xy[0]:.2f}, {seen_xy[1]:.2f}) in 1000 draws")
 
 
-def sense_shape(ctx: PushCell, rng: np.random.Generator, looks: int = SHAPE_LOOKS) -> ObjectShape:
-    """The object's shape as the cameras measure it: the median over ``looks`` views of its segmented points.
-
-    Raises:
-        UnreachableError: the cameras do not see the object.
-    """
-    shapes = []
-    with ctx.cell.ground_truth_fence():
-        for _ in range(looks):
-            det = ctx.vision.locate_now(ctx.threshold, rng)
-            if det.found and len(det.points) >= MIN_SHAPE_POINTS:
-                shapes.append(measure_shape(np.asarray(det.points.points, dtype=float),
-                                            table_z=ctx.vision.table_z))
-    if not shapes:
-        raise UnreachableError(f"the cameras do not see the {ctx.config.object}: no shape to map a prior through")
-    return median_shape(shapes)
-
-
 def learn_pushing(config: LearnPushingConfig, experience: PushExperience, out_dir: str | Path, *,
                   on_goal: Callable[[int, dict[str, Any]], None] | None = None,
-                  shape_prior: ShapePrior | None = None, prior_info: dict[str, Any] | None = None) -> dict[str, Any]:
+                  start: StartingPoint | None = None) -> dict[str, Any]:
     """Run the campaign (see the module doc); returns the curve document also written to ``learning_curve.json``.
-    ``on_goal(k, row)`` after each goal. ``shape_prior``: once the object is placed, measure its shape
-    (:func:`sense_shape`) and start from the shape prior's model of it. ``prior_info``: kept in the document."""
+    ``on_goal(k, row)`` after each goal. ``start``: where ``experience`` started
+    (:func:`~lfd.tasks.ur10.prior_sources.starting_point`), kept in the document as its prior; with a shape
+    prior, once the object is placed its shape is measured and learning starts from the prior's model of it
+    (:func:`~lfd.tasks.ur10.prior_sources.adopt_shape_prior`)."""
     config.validate()
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
@@ -129,13 +109,11 @@ def learn_pushing(config: LearnPushingConfig, experience: PushExperience, out_di
     placing = replace(config.push_to_config((0.3, 0.2)), min_start_distance=0.0)  # a goal-free random placement
     ctx = make_push_cell(placing)
     resets = 0
-    info = dict(prior_info or {})
+    info = start.info if start is not None else {}
     try:
         place_start(ctx, placing, campaign_rng(config.seed, STREAM_PLACE, len(rows)))
-        if shape_prior is not None:
-            shape = sense_shape(ctx, campaign_rng(config.seed, STREAM_SHAPE, len(rows)))
-            experience.set_prior(shape_prior.at(shape.features()))
-            info["shape"] = shape.as_dict()
+        if start is not None:
+            adopt_shape_prior(ctx, experience, start, campaign_rng(config.seed, STREAM_SHAPE, len(rows)))
         for k in range(len(rows), config.goals):
             rng = campaign_rng(config.seed, STREAM_PUSH, k)
             with ctx.cell.ground_truth_fence():

@@ -489,12 +489,13 @@ def write_outputs(result: PushToResult, out_dir: str | Path, *, video: Path | No
 
 def push_to(config: PushToConfig, model: PushEffectModel, out_dir: str | Path, *,
             reachability: Any | None = None, on_push: Callable[[int, int], None] | None = None,
-            experience: PushExperience | None = None, layout: Any | None = None
-            ) -> tuple[PushToResult, dict[str, Path]]:
+            experience: PushExperience | None = None, layout: Any | None = None,
+            prepare: Callable[[PushCell], None] | None = None) -> tuple[PushToResult, dict[str, Path]]:
     """Set up the cell, place the object, run the closed loop, write the outputs (see the module doc); with
     ``experience``, every push is recorded and learned from, and the learned model is written as
     ``learned_model.h5``. ``layout``: the obstacles (default: ``config.obstacles`` boxes drawn from the seed,
-    :func:`~lfd.tasks.ur10.push_obstacles.layout_for`)."""
+    :func:`~lfd.tasks.ur10.push_obstacles.layout_for`). ``prepare(ctx)``: called once the object is placed,
+    before the loop (learning by doing measures the object there for a shape prior)."""
     config.validate()
     rng = np.random.default_rng(config.seed)
     if layout is None and config.obstacles > 0:
@@ -503,6 +504,8 @@ def push_to(config: PushToConfig, model: PushEffectModel, out_dir: str | Path, *
     ctx = make_push_cell(config, layout)
     try:
         place_start(ctx, config, rng)
+        if prepare is not None:
+            prepare(ctx)
         recorder = None
         if config.video:
             from lfd.viz.video import StreamingVideo
