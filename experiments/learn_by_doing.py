@@ -50,6 +50,8 @@ CAMPAIGNS = ("prior", "learning", "shape-prior", "shape", "own", "reference")
 REFERENCE_SEEDS = {"ball": 31, "duck": 32}
 STUDY_OBJECTS = ("ball", "duck", "brick")
 RIDGES = (0.01, 0.1, 1.0, 10.0, float("inf"))
+#: The issue's goal for a learning run over its last 10 goals: the share within 3 cm and pushes per direct line.
+GOAL_SHARE, GOAL_RATIO = 0.95, 1.2
 
 
 def lfd(args: list[str], log: Path) -> None:
@@ -164,8 +166,10 @@ def main(argv: list[str] | None = None) -> int:
     out.mkdir(parents=True, exist_ok=True)
     log = out / "commands.log"
     data = ["--data-dir", str(root)]
+    # the object's own reference pushes only when a campaign or the scores need them (collecting costs CPU)
+    needs_own = args.score_priors or bool({"own", "reference"} & set(chosen))
     pushes = reference_pushes(root, args.object, args.surface, REFERENCE_SEEDS.get(args.object, 21),
-                              args.reference_pushes, log)
+                              args.reference_pushes, log) if needs_own else None
     other_pushes = [reference_pushes(root, o, args.surface, REFERENCE_SEEDS.get(o, 21), args.reference_pushes, log)
                     for o in others]
     summary_path = out / "summary.json"
@@ -173,6 +177,7 @@ def main(argv: list[str] | None = None) -> int:
     summary.update({"object": args.object, "surface": args.surface, "goals": args.goals, "seed": args.seed,
                     "others": others, "own_pushes": args.own_pushes})
     if args.score_priors:
+        assert pushes is not None
         summary["prior_scores"] = score_priors(pushes, other_pushes, args.own_pushes)
         print(json.dumps(summary["prior_scores"]["rmse_m"], indent=1))
     common = ["--object", args.object, "--surface", args.surface, "--goals", str(args.goals), "--seed", str(args.seed)]
@@ -194,8 +199,8 @@ def main(argv: list[str] | None = None) -> int:
         raise SystemExit(f"a campaign failed; see {out}/<campaign>.log")
     summary.setdefault("commands", {}).update({c: "lfd " + " ".join(a) for c, a in argvs.items()})
     summary.setdefault("campaigns", {})
-    lines = ["| campaign | all goals within 3 cm | ratio | last 10 within 3 cm (95 % CI) | ratio | own pushes |",
-             "|---|---|---|---|---|---|"]
+    lines = ["| campaign | all goals within 3 cm | ratio | last 10 within 3 cm (95 % CI) | ratio | own pushes | "
+             "goal met |", "|---|---|---|---|---|---|---|"]
     for c in CAMPAIGNS:
         f = out / c / "learning_curve.json"
         if not f.exists():
@@ -207,11 +212,15 @@ def main(argv: list[str] | None = None) -> int:
                  "prior": doc.get("prior", {})}
         if c in ("learning", "shape", "own"):
             entry["pushes_to_95_over_10"] = first_level(rows)
+        # the goal over the last 10 goals: >= 95 % within 3 cm and <= 1.2 pushes per direct-line count
+        entry["goal_met_last10"] = bool(len(rows) >= 10 and s_last["share"] >= GOAL_SHARE
+                                        and s_last["ratio_to_direct"] <= GOAL_RATIO)
         summary["campaigns"][c] = entry
         lo, hi = s_last["share_ci95"]
         lines.append(f"| {c} | {s_all['reached_true']}/{s_all['goals']} | {s_all['ratio_to_direct']:.2f} | "
                      f"{s_last['reached_true']}/{s_last['goals']} ({lo * 100:.0f}-{hi * 100:.0f} %) | "
-                     f"{s_last['ratio_to_direct']:.2f} | {entry['experience_end']} |")
+                     f"{s_last['ratio_to_direct']:.2f} | {entry['experience_end']} | "
+                     f"{'yes' if entry['goal_met_last10'] else 'no'} |")
     docs = {c: json.loads((out / c / "learning_curve.json").read_text()) for c in CAMPAIGNS
             if (out / c / "learning_curve.json").exists()}
     if docs:

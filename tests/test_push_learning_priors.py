@@ -239,3 +239,21 @@ def test_push_to_measures_the_object_once_it_is_placed_and_before_the_first_plan
     pt.push_to(PushToConfig("slab", "wood", (0.3, 0.2)), travel_prior(RANGE), tmp_path,
                prepare=lambda ctx: order.append("prepare" if ctx is cell else "?"))
     assert order == ["place", "prepare", "run", "close"]
+
+
+def test_a_campaign_puts_back_an_object_it_sees_toppled_outside_the_region_or_not_at_all():
+    from lfd.perception.pointcloud import Detection, PointCloud
+    from lfd.tasks.ur10.learning_campaign import reset_reason
+
+    def seen(xy, top):  # a can's cloud: a column of points up to ``top`` above the table [m]
+        z = np.linspace(0.0, top, 200)
+        pts = np.column_stack([np.full(200, xy[0]), np.full(200, xy[1]), z])
+        return Detection(True, np.array([xy[0], xy[1], top / 2]), 200, PointCloud(pts, np.zeros((200, 3), np.uint8)))
+
+    assert reset_reason(seen((0.4, 0.0), 0.14), 0.14) == ""  # upright inside the region
+    assert reset_reason(seen((0.4, 0.0), 0.06), 0.14) == "toppled"  # lying on its side: its top 6 cm up
+    assert reset_reason(seen((0.4, 0.0), 0.06), 0.14, rolls=True) == ""  # a ball has no upright
+    assert reset_reason(seen((0.9, 0.0), 0.14), 0.14) == "outside the region"
+    assert reset_reason(Detection(False, np.full(3, np.nan), 0, PointCloud(np.zeros((0, 3)), np.zeros((0, 3),
+                                                                                                      np.uint8))),
+                        0.14) == "not seen"

@@ -300,6 +300,43 @@ def learn_by_doing(d: dict) -> str:
     return _table(head, rows)
 
 
+def learn_by_doing_goal(d: dict) -> str:
+    """The campaigns as above, with whether each met the goal over its last 10 goals (>= 95 % within 3 cm at
+    <= 1.2 pushes per direct-line count) and, for a learning run, the pushes of its own it took."""
+    rows = []
+    for key, label in LEARN_BY_DOING_LABELS.items():
+        c = d["campaigns"].get(key)
+        if c is None:
+            continue
+        a, last = c["all"], c["last10"]
+        lo, hi = last["share_ci95"]
+        met = last["goals"] >= 10 and last["share"] >= 0.95 and last["ratio_to_direct"] <= 1.2
+        took = c.get("pushes_to_95_over_10")
+        rows.append([label, f"{a['reached_true']}/{a['goals']}", _f(a["ratio_to_direct"]),
+                     f"{last['reached_true']}/{last['goals']} ({lo * 100:.0f}-{hi * 100:.0f} %)",
+                     _f(last["ratio_to_direct"]), "yes" if met else "no",
+                     "-" if key in ("prior", "shape-prior", "reference") else
+                     (str(took) if took is not None else "not reached")])
+    return _table([f"{d['object']} on {d['surface']}, seed {d['seed']}", "goals within 3 cm (true)",
+                   "pushes / direct line", "last 10 within 3 cm (95 % CI)", "pushes / direct line (last 10)",
+                   ">= 95 % at <= 1.2 over the last 10", "own pushes when 10 goals in a row first reached 95 %"],
+                  rows)
+
+
+def learning_cost(d: dict) -> str:
+    """Wall and CPU time per push of push-to with and without learning, on the same seeded goals."""
+    s = d["summary"]
+    rows = [[label, f"{s[m]['runs']} ({s[m]['pushes']} pushes)", _f(s[m]["wall_per_push_s"]),
+             _f(s[m]["cpu_per_push_s"])] for m, label in (("plain", "without --learn"), ("learn", "with --learn"))]
+    ls = s["learn"]
+    rows.append(["of which recording the push", "", _f(ls["record_wall_per_push_s"], 3),
+                 _f(ls["record_cpu_per_push_s"], 3)])
+    rows.append(["of which updating the model", "", _f(ls["update_wall_per_push_s"] * 1000, 3) + " ms",
+                 _f(ls["update_cpu_per_push_s"] * 1000, 3) + " ms"])
+    return _table([f"push-to, the {d['object']} on {d['surface']}, {d['goals']} goals (seed {d['seed']})",
+                   "runs", "wall per push [s]", "CPU per push [s]"], rows)
+
+
 def push_obstacles(d: dict) -> str:
     rows = []
     for key, r in d.items():
@@ -366,6 +403,9 @@ TABLES: dict[str, tuple[str, Callable[[Any], str]]] = {
     "learn-by-doing-slab-confirm": ("learn_by_doing_slab_wood_seed1", learn_by_doing),
     "learn-by-doing-brick": ("learn_by_doing_brick_wood_seed0", learn_by_doing),
     "learn-by-doing-brick-prior-scores": ("learn_by_doing_brick_wood_seed0", learn_by_doing_priors),
+    "learn-by-doing-slab-30": ("learn_by_doing_slab_wood_30_seed0", learn_by_doing_goal),
+    "learn-by-doing-can-30": ("learn_by_doing_can_wood_30_seed0", learn_by_doing_goal),
+    "learning-cost": ("learning_cost_slab_wood_seed0", learning_cost),
 }
 
 

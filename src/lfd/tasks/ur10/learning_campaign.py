@@ -7,8 +7,8 @@ separate streams of the seed (:func:`campaign_rng`), so campaigns with the same 
 same goal sequence: goal ``k`` is the first of its seeded candidates far enough from the object as seen, which is
 the same candidate unless the object happens to sit near it. Every executed push goes into the experience file
 (:class:`~lfd.tasks.ur10.push_experience.PushExperience`) and the next plan uses the updated model. When the
-cameras see the object outside the region, or do not see it, it is put back at a seeded placement (a reset,
-counted). A refused goal (no plan) is recorded and skipped.
+cameras see the object outside the region, toppled, or do not see it, it is put back at a seeded placement (a
+reset, counted, its reason in the goal's row). A refused goal (no plan) is recorded and skipped.
 
 The learning curve (``learning_curve.json`` / ``.png``) is one row per goal: the pushes of experience before it,
 reached by ground truth (scoring only), pushes, direct-line count and their ratio. Goals already in
@@ -28,6 +28,7 @@ import numpy as np
 
 from lfd.errors import InvalidInputError, UnreachableError
 from lfd.sim import ur10_scene
+from lfd.tasks.ur10.cycle import toppled_by_vision
 from lfd.tasks.ur10.feasibility import planner_feasibility
 from lfd.tasks.ur10.prior_sources import SHAPE_LOOKS, StartingPoint, adopt_shape_prior, sense_shape
 from lfd.tasks.ur10.push_experience import PushExperience
@@ -93,6 +94,19 @@ def draw_goal(rng: np.random.Generator, object_name: str, seen_xy: np.ndarray, m
     raise UnreachableError(f"no goal {min_distance} m from ({seen_xy[0]:.2f}, {seen_xy[1]:.2f}) in 1000 draws")
 
 
+def reset_reason(det: Any, upright_height: float, *, rolls: bool = False) -> str:
+    """Why the object must be put back before a goal, by vision: ``not seen``, ``outside the region`` (2 cm in
+    from its edge), ``toppled`` (its visible top off ``upright_height`` [m] by over 20 %; never for an object that
+    ``rolls``), or ``""``: it can be pushed from where it is."""
+    if not det.found:
+        return "not seen"
+    if not in_region(det.position[:2], 0.02)[0]:
+        return "outside the region"
+    if toppled_by_vision(det, upright_height, rolls=rolls):
+        return "toppled"
+    return ""
+
+
 def learn_pushing(config: LearnPushingConfig, experience: PushExperience, out_dir: str | Path, *,
                   on_goal: Callable[[int, dict[str, Any]], None] | None = None,
                   start: StartingPoint | None = None) -> dict[str, Any]:
@@ -118,7 +132,8 @@ def learn_pushing(config: LearnPushingConfig, experience: PushExperience, out_di
             rng = campaign_rng(config.seed, STREAM_PUSH, k)
             with ctx.cell.ground_truth_fence():
                 det = ctx.vision.locate_now(ctx.threshold, rng)
-            if not det.found or not in_region(det.position[:2], 0.02)[0]:  # by vision: put it back
+            why = reset_reason(det, ctx.catalogue.height, rolls=config.object == "ball")
+            if why:  # by vision: put it back
                 place_start(ctx, placing, campaign_rng(config.seed, STREAM_PLACE, k + 1))
                 resets += 1
                 with ctx.cell.ground_truth_fence():
@@ -127,7 +142,8 @@ def learn_pushing(config: LearnPushingConfig, experience: PushExperience, out_di
                              config.min_goal_distance)
             cfg = config.push_to_config(goal)
             before = experience.learner.n
-            row: dict[str, Any] = {"goal_index": k, "goal": list(goal), "experience_before": before}
+            row: dict[str, Any] = {"goal_index": k, "goal": list(goal), "experience_before": before,
+                                   "reset_before": why}
             try:
                 res = run_push_to(ctx, experience.model(), cfg, rng, feasible=planner_feasibility(ctx, cfg),
                                   experience=experience)
@@ -177,4 +193,5 @@ def write_curve(path: Path, config: LearnPushingConfig, rows: list[dict[str, Any
 
 
 __all__ = ["CURVE_JSON", "CURVE_PNG", "SHAPE_LOOKS", "STREAM_GOAL", "STREAM_PLACE", "STREAM_PUSH", "STREAM_SHAPE",
-           "LearnPushingConfig", "campaign_rng", "draw_goal", "learn_pushing", "sense_shape", "write_curve"]
+           "LearnPushingConfig", "campaign_rng", "draw_goal", "learn_pushing", "reset_reason", "sense_shape",
+           "write_curve"]
