@@ -152,6 +152,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--reference-pushes", type=int, default=150)
     ap.add_argument("--score-priors", action="store_true", help="score the priors offline first")
     ap.add_argument("--parallel", type=int, default=1, help="campaigns run at once")
+    ap.add_argument("--summarise-only", action="store_true", help="run nothing: summarise the campaigns' folders "
+                    "as they are (a partial campaign is summarised over the goals it ran)")
     ap.add_argument("--root", default="data", help="data root of the lfd commands")
     ap.add_argument("--out", default=None,
                     help="default: <root>/experiments/learn_by_doing/<object>_<surface>_seed<seed>")
@@ -187,7 +189,7 @@ def main(argv: list[str] | None = None) -> int:
              "own": ["--prior", "own", "--prior-data", str(pushes), "--own-pushes", str(args.own_pushes)],
              "reference": ["--no-update", "--model", str(ref_model)]}
     argvs = {c: [*data, "learn-pushing", *common, *extra[c], "--out", str(out / c)] for c in chosen}
-    pending = [c for c in chosen if not _done(out / c, args.goals)]
+    pending = [] if args.summarise_only else [c for c in chosen if not _done(out / c, args.goals)]
     procs: list[subprocess.Popen] = []
     for c in pending:
         while len([p for p in procs if p.poll() is None]) >= max(1, args.parallel):
@@ -208,8 +210,8 @@ def main(argv: list[str] | None = None) -> int:
         doc = json.loads(f.read_text())
         rows = doc["goals"]
         s_all, s_last = window_stats(rows), window_stats(rows[-10:])
-        entry = {"all": s_all, "last10": s_last, "experience_end": rows[-1]["experience_after"] if rows else 0,
-                 "prior": doc.get("prior", {})}
+        entry = {"all": s_all, "last10": s_last, "complete": len(rows) >= args.goals,
+                 "experience_end": rows[-1]["experience_after"] if rows else 0, "prior": doc.get("prior", {})}
         if c in ("learning", "shape", "own"):
             entry["pushes_to_95_over_10"] = first_level(rows)
         # the issue's goal over the last 10 goals: >= 95 % within 3 cm and <= 1.2 pushes per direct-line count

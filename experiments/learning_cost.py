@@ -105,7 +105,14 @@ def main(argv: list[str] | None = None) -> int:
                     w1, c1 = clocks()
                     row = {"goal_index": k, "goal": list(goal), "mode": mode, "pushes": res.pushes,
                            "reached_true": res.reached_true, "stop_reason": res.stop_reason,
-                           "wall_s": w1 - w, "cpu_s": c1 - c, "planning_s": res.planning_s}
+                           "wall_s": w1 - w, "cpu_s": c1 - c, "planning_s": res.planning_s,
+                           # what the pushes were like: tries of a plan's first pushes, pushes refused before
+                           # one executed (each a cycle attempt), push-backs, mean length [m]
+                           "first_tries": sum(st.first_tries for st in res.steps),
+                           "rejected": sum(len(st.rejected) for st in res.steps),
+                           "push_backs": sum(bool(st.push_back) for st in res.steps),
+                           "mean_distance_m": float(np.mean([st.distance for st in res.steps])) if res.steps
+                           else float("nan")}
                     if mode == "learn":
                         row.update({key: float(sum(v[before[key]:])) for key, v in exp.timing.items()})
                     runs.append(row)
@@ -127,7 +134,9 @@ def main(argv: list[str] | None = None) -> int:
         mode: {"runs": sum(r["mode"] == mode for r in runs), "pushes": sum(r["pushes"] for r in runs
                                                                           if r["mode"] == mode),
                "wall_per_push_s": per_push(mode, "wall_s"), "cpu_per_push_s": per_push(mode, "cpu_s"),
-               "planning_per_push_s": per_push(mode, "planning_s")} for mode in ("plain", "learn")}
+               "planning_per_push_s": per_push(mode, "planning_s"),
+               "rejected_per_push": per_push(mode, "rejected"), "first_tries_per_push": per_push(mode, "first_tries")}
+        for mode in ("plain", "learn")}
     summary["learn"].update({key + "_per_push_s": per_push("learn", key)
                              for key in ("record_wall", "record_cpu", "update_wall", "update_cpu")})
     summary["learn"].update(open_file_wall_s=open_s[0], open_file_cpu_s=open_s[1], save_model_wall_s=save_s[0],
