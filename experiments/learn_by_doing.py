@@ -50,6 +50,8 @@ CAMPAIGNS = ("prior", "learning", "shape-prior", "shape", "own", "reference")
 REFERENCE_SEEDS = {"ball": 31, "duck": 32}
 STUDY_OBJECTS = ("ball", "duck", "brick")
 RIDGES = (0.01, 0.1, 1.0, 10.0, float("inf"))
+#: The issue's goal for a learning run over its last 10 goals: the share within 3 cm and pushes per direct line.
+GOAL_SHARE, GOAL_RATIO = 0.95, 1.2
 
 
 def lfd(args: list[str], log: Path) -> None:
@@ -150,6 +152,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--reference-pushes", type=int, default=150)
     ap.add_argument("--score-priors", action="store_true", help="score the priors offline first")
     ap.add_argument("--parallel", type=int, default=1, help="campaigns run at once")
+    ap.add_argument("--summarise-only", action="store_true", help="run nothing: summarise the campaigns' folders "
+                    "as they are (a partial campaign is summarised over the goals it ran)")
     ap.add_argument("--root", default="data", help="data root of the lfd commands")
     ap.add_argument("--out", default=None,
                     help="default: <root>/experiments/learn_by_doing/<object>_<surface>_seed<seed>")
@@ -164,8 +168,10 @@ def main(argv: list[str] | None = None) -> int:
     out.mkdir(parents=True, exist_ok=True)
     log = out / "commands.log"
     data = ["--data-dir", str(root)]
+    # the object's own reference pushes only when a campaign or the scores need them (collecting costs CPU)
+    needs_own = args.score_priors or bool({"own", "reference"} & set(chosen))
     pushes = reference_pushes(root, args.object, args.surface, REFERENCE_SEEDS.get(args.object, 21),
-                              args.reference_pushes, log)
+                              args.reference_pushes, log) if needs_own else None
     other_pushes = [reference_pushes(root, o, args.surface, REFERENCE_SEEDS.get(o, 21), args.reference_pushes, log)
                     for o in others]
     summary_path = out / "summary.json"
@@ -173,6 +179,7 @@ def main(argv: list[str] | None = None) -> int:
     summary.update({"object": args.object, "surface": args.surface, "goals": args.goals, "seed": args.seed,
                     "others": others, "own_pushes": args.own_pushes})
     if args.score_priors:
+        assert pushes is not None
         summary["prior_scores"] = score_priors(pushes, other_pushes, args.own_pushes)
         print(json.dumps(summary["prior_scores"]["rmse_m"], indent=1))
     common = ["--object", args.object, "--surface", args.surface, "--goals", str(args.goals), "--seed", str(args.seed)]
@@ -182,7 +189,7 @@ def main(argv: list[str] | None = None) -> int:
              "own": ["--prior", "own", "--prior-data", str(pushes), "--own-pushes", str(args.own_pushes)],
              "reference": ["--no-update", "--model", str(ref_model)]}
     argvs = {c: [*data, "learn-pushing", *common, *extra[c], "--out", str(out / c)] for c in chosen}
-    pending = [c for c in chosen if not _done(out / c, args.goals)]
+    pending = [] if args.summarise_only else [c for c in chosen if not _done(out / c, args.goals)]
     procs: list[subprocess.Popen] = []
     for c in pending:
         while len([p for p in procs if p.poll() is None]) >= max(1, args.parallel):
@@ -194,8 +201,8 @@ def main(argv: list[str] | None = None) -> int:
         raise SystemExit(f"a campaign failed; see {out}/<campaign>.log")
     summary.setdefault("commands", {}).update({c: "lfd " + " ".join(a) for c, a in argvs.items()})
     summary.setdefault("campaigns", {})
-    lines = ["| campaign | all goals within 3 cm | ratio | last 10 within 3 cm (95 % CI) | ratio | own pushes |",
-             "|---|---|---|---|---|---|"]
+    lines = ["| campaign | all goals within 3 cm | ratio | last 10 within 3 cm (95 % CI) | ratio | own pushes | "
+             "goal met |", "|---|---|---|---|---|---|---|"]
     for c in CAMPAIGNS:
         f = out / c / "learning_curve.json"
         if not f.exists():
@@ -203,15 +210,19 @@ def main(argv: list[str] | None = None) -> int:
         doc = json.loads(f.read_text())
         rows = doc["goals"]
         s_all, s_last = window_stats(rows), window_stats(rows[-10:])
-        entry = {"all": s_all, "last10": s_last, "experience_end": rows[-1]["experience_after"] if rows else 0,
-                 "prior": doc.get("prior", {})}
+        entry = {"all": s_all, "last10": s_last, "complete": len(rows) >= args.goals,
+                 "experience_end": rows[-1]["experience_after"] if rows else 0, "prior": doc.get("prior", {})}
         if c in ("learning", "shape", "own"):
             entry["pushes_to_95_over_10"] = first_level(rows)
+        # the issue's goal over the last 10 goals: >= 95 % within 3 cm and <= 1.2 pushes per direct-line count
+        entry["goal_met_last10"] = bool(len(rows) >= 10 and s_last["share"] >= GOAL_SHARE
+                                        and s_last["ratio_to_direct"] <= GOAL_RATIO)
         summary["campaigns"][c] = entry
         lo, hi = s_last["share_ci95"]
         lines.append(f"| {c} | {s_all['reached_true']}/{s_all['goals']} | {s_all['ratio_to_direct']:.2f} | "
                      f"{s_last['reached_true']}/{s_last['goals']} ({lo * 100:.0f}-{hi * 100:.0f} %) | "
-                     f"{s_last['ratio_to_direct']:.2f} | {entry['experience_end']} |")
+                     f"{s_last['ratio_to_direct']:.2f} | {entry['experience_end']} | "
+                     f"{'yes' if entry['goal_met_last10'] else 'no'} |")
     docs = {c: json.loads((out / c / "learning_curve.json").read_text()) for c in CAMPAIGNS
             if (out / c / "learning_curve.json").exists()}
     if docs:
