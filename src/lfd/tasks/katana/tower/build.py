@@ -235,6 +235,15 @@ class TowerBuilder:
                 reacquired += 1
                 self.reacquisitions += 1
                 continue
+            if tracker is not None and tracker.moves and reacquired < MAX_REACQUIRE and not self.motion.line_clear(
+                    self.arm.tool_pose()[0][:2], z_hover, info.grasp_height, yaw,
+                    grasp_opening(spec.gripper_open, est.label)):
+                # the target moved during the approach: the descent planned for the old spot is checked again here
+                self.log.add("grasp_replanned", self.t, label=est.label, xy=est.xy, yaw=yaw,
+                             reason="the descent at the block's new spot is not clear with this yaw")
+                reacquired += 1
+                self.reacquisitions += 1
+                continue
             attempt += 1
             self.grasp_attempts += 1
             with self.log.phase("descent"):

@@ -311,6 +311,11 @@ class TowerMotion:
                         return float((cand + np.pi) % (2 * np.pi) - np.pi), float(top)
         return None
 
+    def line_clear(self, xy: np.ndarray, z_high: float, z_low: float, yaw: float, opening: float) -> bool:
+        """True if the vertical line above ``xy`` [m, world] from ``z_high`` down to ``z_low`` at tool ``yaw``
+        [rad] passes :meth:`_line_ok` with the fingers ``opening`` [m] apart."""
+        return self._line_ok(xy, z_high, z_low, yaw, fingers=finger_joint_positions(opening))
+
     def _line_ok(self, xy: np.ndarray, z_high: float, z_low: float, yaw: float, step: float = 0.02,
                  fingers: dict[str, float] | None = None) -> bool:
         """Top-down IK solutions every ``step`` [m] down the vertical line, each warm-started from the one
