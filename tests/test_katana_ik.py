@@ -108,11 +108,10 @@ def test_clearance_agrees_with_the_simulators_contacts_near_the_pedestal():
     """Top-down poses down a vertical line next to the pedestal: the IK model's clearance is negative exactly where
     the simulated arm, set to the same joints, touches the pedestal, and the near-miss poses are not in contact."""
     from lfd.tasks.katana.setup import katana_cell
-    from lfd.tasks.katana.tower.motion import raised_obstacle_geoms
 
     setup = katana_cell()
     cell, arm, ik = setup.cell, setup.arm, setup.ik
-    pedestal = raised_obstacle_geoms(cell, arm.obstacle_geoms)
+    pedestal = cell.geoms_above(arm.obstacle_geoms, 0.0)
     assert len(pedestal) == 1  # the table top is not raised above itself
     qadr = [cell.model.jnt_qposadr[cell.joint_id(j)] for j in KATANA.joints]
     signs = []

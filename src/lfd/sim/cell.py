@@ -242,6 +242,20 @@ class Cell:
         return self.data.sensordata[adr:adr + dim].copy()
 
     # ---------------------------------------------------------------- contacts
+    def geoms_above(self, geoms: set[int], z: float) -> list[int]:
+        """The geoms of ``geoms`` (sorted ids) whose bounding box reaches above world height ``z`` [m] at the
+        current state: of an arm's fixed obstacles, those standing on a table top at ``z`` (a pedestal), not the
+        table itself."""
+        m, d = self.model, self.data
+        mujoco.mj_kinematics(m, d)
+        signs = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)], dtype=float)
+        out = []
+        for g in sorted(geoms):
+            corners = (m.geom_aabb[g, :3] + signs * m.geom_aabb[g, 3:]) @ d.geom_xmat[g].reshape(3, 3).T
+            if float((corners + d.geom_xpos[g])[:, 2].max()) > z + 1e-3:
+                out.append(g)
+        return out
+
     def body_geoms(self, body_names: list[str] | tuple[str, ...], subtree: bool = True) -> set[int]:
         """Ids of the geoms belonging to the given bodies (and their descendants if ``subtree``)."""
         roots = {self.body_id(n) for n in body_names}

@@ -10,7 +10,6 @@ from __future__ import annotations
 
 from typing import Any, Protocol
 
-import mujoco
 import numpy as np
 
 from lfd.control.motion import Observer, follow_joint_path, move_straight, move_to_joints, plan_straight, wait
@@ -98,21 +97,6 @@ def retime(path: np.ndarray, q0: np.ndarray, control_dt: float, max_velocity: np
     return np.stack([np.interp(u, idx, full[:, j]) for j in range(full.shape[1])], axis=1)
 
 
-def raised_obstacle_geoms(cell: Cell, geoms: set[int], table_z: float = 0.0) -> list[int]:
-    """The geoms of ``geoms`` that stand above the table top at world ``table_z`` [m] (the pedestal, not the
-    table itself), from the model's bounding boxes at the current state."""
-    m, d = cell.model, cell.data
-    mujoco.mj_kinematics(m, d)
-    out = []
-    for g in sorted(geoms):
-        half = m.geom_aabb[g, 3:]
-        corners = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)]) * half
-        top = float(((m.geom_aabb[g, :3] + corners) @ d.geom_xmat[g].reshape(3, 3).T + d.geom_xpos[g])[:, 2].max())
-        if top > table_z + 1e-3:
-            out.append(g)
-    return out
-
-
 class TowerMotion:
     """The arm's moves during a build; ``cell`` is used for time, stepping and kinematic frames only."""
 
@@ -122,7 +106,7 @@ class TowerMotion:
         self.paced = config.pace == "servo"
         #: joint-space moves' peak speed, as a fraction of each servo's limit
         self.joint_speed_scale = SERVO_FRACTION if self.paced else FIXED_JOINT_SPEED_SCALE
-        self.raised_obstacles = raised_obstacle_geoms(cell, arm.obstacle_geoms)
+        self.raised_obstacles = cell.geoms_above(arm.obstacle_geoms, 0.0)
 
     @property
     def t(self) -> float:
