@@ -308,20 +308,29 @@ LEARN_BY_DOING_LABELS = {
     "reference": "150 random pushes of the object (reference), not learning"}
 
 
-def learn_by_doing(d: dict) -> str:
-    rows = []
+def _campaigns(d: dict) -> list[tuple[str, dict, list[str]]]:
+    """(key, campaign, its common cells: label, goals reached, pushes per direct line, the last 10 with their
+    interval and pushes per direct line) of each campaign of a learning-by-doing summary, in label order."""
+    out = []
     for key, label in LEARN_BY_DOING_LABELS.items():
         c = d["campaigns"].get(key)
         if c is None:
             continue
         a, last = c["all"], c["last10"]
         lo, hi = last["share_ci95"]
+        out.append((key, c, [label, f"{a['reached_true']}/{a['goals']}", _f(a["ratio_to_direct"]),
+                             f"{last['reached_true']}/{last['goals']} ({lo * 100:.0f}-{hi * 100:.0f} %)",
+                             _f(last["ratio_to_direct"])]))
+    return out
+
+
+def learn_by_doing(d: dict) -> str:
+    rows = []
+    for key, c, cells in _campaigns(d):
         own = c.get("experience_end", "")
         if key in ("prior", "shape-prior", "reference"):
             own = f"({own} made, not learned)"
-        rows.append([label, f"{a['reached_true']}/{a['goals']}", _f(a["ratio_to_direct"]),
-                     f"{last['reached_true']}/{last['goals']} ({lo * 100:.0f}-{hi * 100:.0f} %)",
-                     _f(last["ratio_to_direct"]), str(own)])
+        rows.append([*cells, str(own)])
     head = [f"{d['object']} on {d['surface']}, seed {d['seed']}", f"all {d['goals']} goals within 3 cm",
             "pushes / direct line", "last 10 within 3 cm (95 % CI)", "pushes / direct line (last 10)",
             "own pushes at the end"]
@@ -332,17 +341,11 @@ def learn_by_doing_goal(d: dict) -> str:
     """The campaigns as above, with whether each met the goal over its last 10 goals (>= 95 % within 3 cm at
     <= 1.2 pushes per direct-line count) and, for a learning run, the pushes of its own it took."""
     rows = []
-    for key, label in LEARN_BY_DOING_LABELS.items():
-        c = d["campaigns"].get(key)
-        if c is None:
-            continue
-        a, last = c["all"], c["last10"]
-        lo, hi = last["share_ci95"]
+    for key, c, cells in _campaigns(d):
+        last = c["last10"]
         met = last["goals"] >= 10 and last["share"] >= 0.95 and last["ratio_to_direct"] <= 1.2
         took = c.get("pushes_to_95_over_10")
-        rows.append([label, f"{a['reached_true']}/{a['goals']}", _f(a["ratio_to_direct"]),
-                     f"{last['reached_true']}/{last['goals']} ({lo * 100:.0f}-{hi * 100:.0f} %)",
-                     _f(last["ratio_to_direct"]), "yes" if met else "no",
+        rows.append([*cells, "yes" if met else "no",
                      "-" if key in ("prior", "shape-prior", "reference") else
                      (str(took) if took is not None else "not reached")])
     return _table([f"{d['object']} on {d['surface']}, seed {d['seed']}", "goals within 3 cm (true)",
