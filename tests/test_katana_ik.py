@@ -142,7 +142,7 @@ def test_grasp_lines_keep_the_arm_off_the_pedestal():
     setup = katana_cell()
     motion = TowerMotion(setup.cell, setup.arm, setup.ik, TowerConfig(), BuildLog())
     xy = np.array([-0.124, 0.127])
-    assert not motion._line_ok(xy, 0.08, 0.015, -1.18)
+    assert not motion.line_clear(xy, 0.08, 0.015, -1.18)
     assert not motion.line_clear(xy, 0.08, 0.015, -1.18, 0.055) and motion.line_clear(xy, 0.08, 0.015, 0.39, 0.055)
     yaw, top = motion.line_yaw(xy, 0.08, 0.015, [-1.18, 0.39])
     assert abs(yaw - 0.39) < 1e-6 or abs(abs(yaw - 0.39) - np.pi) < 1e-6

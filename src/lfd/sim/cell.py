@@ -44,6 +44,9 @@ def _name_error(kind: str, name: str, available: list[str]) -> SceneError:
     return SceneError(f"{kind} '{name}' does not exist. Available {kind} names: {available}")
 
 
+#: Signs of a box's eight corners about its centre, in units of its half sizes.
+_BOX_SIGNS = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)], dtype=float)
+
 class Cell:
     """A loaded MuJoCo scene. Build with :meth:`load` (shipped cells) or :meth:`from_file`."""
 
@@ -242,19 +245,17 @@ class Cell:
         return self.data.sensordata[adr:adr + dim].copy()
 
     # ---------------------------------------------------------------- contacts
+    def geom_box_corners(self, g: int) -> np.ndarray:
+        """World corners (8, 3) [m] of geom ``g``'s bounding box, from the poses of the last kinematics pass."""
+        c, h = self.model.geom_aabb[g, :3], self.model.geom_aabb[g, 3:]
+        return (c + h * _BOX_SIGNS) @ self.data.geom_xmat[g].reshape(3, 3).T + self.data.geom_xpos[g]
+
     def geoms_above(self, geoms: set[int], z: float) -> list[int]:
         """The geoms of ``geoms`` (sorted ids) whose bounding box reaches above world height ``z`` [m] at the
         current state: of an arm's fixed obstacles, those standing on a table top at ``z`` (a pedestal), not the
         table itself."""
-        m, d = self.model, self.data
-        mujoco.mj_kinematics(m, d)
-        signs = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)], dtype=float)
-        out = []
-        for g in sorted(geoms):
-            corners = (m.geom_aabb[g, :3] + signs * m.geom_aabb[g, 3:]) @ d.geom_xmat[g].reshape(3, 3).T
-            if float((corners + d.geom_xpos[g])[:, 2].max()) > z + 1e-3:
-                out.append(g)
-        return out
+        mujoco.mj_kinematics(self.model, self.data)
+        return [g for g in sorted(geoms) if float(self.geom_box_corners(g)[:, 2].max()) > z + 1e-3]
 
     def body_geoms(self, body_names: list[str] | tuple[str, ...], subtree: bool = True) -> set[int]:
         """Ids of the geoms belonging to the given bodies (and their descendants if ``subtree``)."""

@@ -218,22 +218,18 @@ def katana_keep_out(cell: Cell, spec: ArmSpec, yaw: float, *, clearance: float =
     ring = np.column_stack([np.cos(az), np.sin(az)])
     pts = [np.column_stack([(r0 + reach_clearance) * ring, np.full(len(az), z)]) for z, r0, _ in rows if r0 > 0]
 
-    def corners(g: int) -> np.ndarray:  # world corners of a geom's bounding box
-        c, h = m.geom_aabb[g, :3], m.geom_aabb[g, 3:]
-        local = c + h * np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)])
-        return local @ d.geom_xmat[g].reshape(3, 3).T + d.geom_xpos[g]
-
     site = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SITE, spec.tool_site)
     tool_body = mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_BODY, int(m.site_bodyid[site]))
     tool2world_rot = d.site_xmat[site].reshape(3, 3)
     down2base = b_rot.T @ top_down_rotation(yaw)
     gripper = [g for g in cell.body_geoms([tool_body]) if m.geom_contype[g] or m.geom_conaffinity[g]]
     # gripper corners relative to the tool point, in the base frame, with the tool pointing down at yaw
-    offsets = np.vstack([((corners(g) - d.site_xpos[site]) @ tool2world_rot) @ down2base.T for g in gripper])
+    offsets = np.vstack([((cell.geom_box_corners(g) - d.site_xpos[site]) @ tool2world_rot) @ down2base.T
+                         for g in gripper])
     obstacles = cell.body_geoms(list(spec.obstacle_bodies), subtree=False) if spec.obstacle_bodies else set()
     n_obst = 0
     for g in sorted(obstacles):
-        c = (corners(g) - b_pos) @ b_rot
+        c = (cell.geom_box_corners(g) - b_pos) @ b_rot
         if c[:, 2].max() <= table_z + 1e-6:
             continue  # the table top and what is under it: the floor keeps the reference above them
         lo, hi = c.min(axis=0) - clearance, c.max(axis=0) + clearance

@@ -216,12 +216,13 @@ class TowerBuilder:
         if self.watching and self.seen_at.get(est.index, 0) < self.carries:
             self.recheck_overhead(est)
         attempt = reacquired = 0
+        opening = grasp_opening(spec.gripper_open, est.label)
         while True:
             z_want = max(self.clear_height(), self.tower_top + info.grasp_height + 0.03)
             yaw, z_hover = self.grasp_line(est, z_want)
             with self.log.phase("clear"):
                 self.motion.rise(self.clear_height())
-            self.arm.set_gripper(grasp_opening(spec.gripper_open, est.label))
+            self.arm.set_gripper(opening)
             hover = np.array([est.xy[0], est.xy[1], z_hover])
             tracker = self.sense.tracker(est, hover, yaw) if self.watching else None
             self._begin("approach", est.label, hover)
@@ -236,8 +237,7 @@ class TowerBuilder:
                 self.reacquisitions += 1
                 continue
             if tracker is not None and tracker.moves and reacquired < MAX_REACQUIRE and not self.motion.line_clear(
-                    self.arm.tool_pose()[0][:2], z_hover, info.grasp_height, yaw,
-                    grasp_opening(spec.gripper_open, est.label)):
+                    self.arm.tool_pose()[0][:2], z_hover, info.grasp_height, yaw, opening):
                 # the target moved during the approach: the descent planned for the old spot is checked again here
                 self.log.add("grasp_replanned", self.t, label=est.label, xy=est.xy, yaw=yaw,
                              reason="the descent at the block's new spot is not clear with this yaw")

@@ -286,28 +286,22 @@ class TowerMotion:
         both ends of the vertical line above ``xy`` [m, world] from ``z_low`` up to the highest top in
         [``z_min_high``, ``z_high``] (1 cm steps), on one wrist branch, and the arm (fingers ``opening`` [m]
         apart, default fully open) :data:`LINE_CLEARANCE` off the pedestal: (exact yaw [rad, world], top [m])."""
-        fingers = finger_joint_positions(self.arm.spec.gripper_open if opening is None else opening)
         tops = np.arange(z_high, (z_high if z_min_high is None else z_min_high) - 1e-9, -0.01)
         for top in tops:
             for y in yaws:
                 for cand in (y, y + np.pi):
-                    if self._line_ok(xy, top, z_low, cand, fingers=fingers):
+                    if self.line_clear(xy, top, z_low, cand, opening):
                         return float((cand + np.pi) % (2 * np.pi) - np.pi), float(top)
         return None
 
-    def line_clear(self, xy: np.ndarray, z_high: float, z_low: float, yaw: float, opening: float) -> bool:
-        """True if the vertical line above ``xy`` [m, world] from ``z_high`` down to ``z_low`` at tool ``yaw``
-        [rad] passes :meth:`_line_ok` with the fingers ``opening`` [m] apart."""
-        return self._line_ok(xy, z_high, z_low, yaw, fingers=finger_joint_positions(opening))
-
-    def _line_ok(self, xy: np.ndarray, z_high: float, z_low: float, yaw: float, step: float = 0.02,
-                 fingers: dict[str, float] | None = None) -> bool:
-        """Top-down IK solutions every ``step`` [m] down the vertical line, each warm-started from the one
-        above and no joint jumping more than 0.3 rad between them (one wrist branch all the way), each keeping
-        the arm (finger slides at ``fingers`` [m], default fully open) :data:`LINE_CLEARANCE` [m] from the
-        raised fixed obstacles on the robot's kinematic model."""
-        if fingers is None:
-            fingers = finger_joint_positions(self.arm.spec.gripper_open)
+    def line_clear(self, xy: np.ndarray, z_high: float, z_low: float, yaw: float, opening: float | None = None,
+                   step: float = 0.02) -> bool:
+        """True if the vertical line above ``xy`` [m, world] from ``z_high`` down to ``z_low`` at tool ``yaw`` [rad]
+        has top-down IK solutions every ``step`` [m], each warm-started from the one above and no joint jumping more
+        than 0.3 rad between them (one wrist branch all the way), each keeping the arm (fingers ``opening`` [m]
+        apart, default fully open) :data:`LINE_CLEARANCE` [m] from the raised fixed obstacles on the robot's
+        kinematic model."""
+        fingers = finger_joint_positions(self.arm.spec.gripper_open if opening is None else opening)
         zs = np.unique(np.concatenate([np.arange(z_high, z_low, -step), [z_low]]))[::-1]
         q_prev = None
         for z in zs:
