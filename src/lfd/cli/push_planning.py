@@ -19,7 +19,6 @@ from lfd.cli.prior_options import own_pushes_option, prior_data_option, prior_op
 
 if TYPE_CHECKING:
     from lfd.tasks.ur10.cell import PushCell
-    from lfd.tasks.ur10.push_to_config import PushToConfig
 
 
 def default_model_path(object_name: str, surface: str, data: Path | None = None) -> Path:
@@ -218,11 +217,14 @@ def push_to_cmd(
             first_push_s.append(time.perf_counter() - t0)
         status.update(f"push {done} of at most {most}")
 
-    for line in _obstacle_redraws(config):
+    from lfd.tasks.ur10.push_obstacles import push_to_layout
+
+    layout = push_to_layout(config)  # drawn once: the redraws are shown here, the same layout is pushed among
+    for line in (layout.redraws if layout is not None else ()):
         console.print(f"[yellow]obstacle layout redrawn: {line}[/]")
     with console.status(f"pushing the {object_name} to ({gx:.3f}, {gy:.3f})") as status:
         result, files = push_to(config, model, out_dir, reachability=rmap, on_push=on_push, experience=experience,
-                                prepare=prepare)
+                                prepare=prepare, layout=layout)
     if setup_s or first_push_s or starting is not None:  # the set-up's cost beside the run's figures, and the prior
         from lfd.io.metrics import read_metrics, write_metrics
 
@@ -252,16 +254,6 @@ def push_to_cmd(
     page = write_report(out_dir, f"lfd push-to: the {object_name} on {surface} to ({gx:.3f}, {gy:.3f})", headline,
                         command=command_line_of(ctx))
     print_wrote([*files.values(), page], console=console)
-
-
-def _obstacle_redraws(config: PushToConfig) -> list[str]:
-    """The redraws of ``config``'s obstacle layout (the same draw ``push_to`` makes from the seed)."""
-    from lfd.tasks.ur10.push_obstacles import layout_for
-
-    if config.obstacles <= 0:
-        return []
-    return list(layout_for(config.seed, config.obstacles, config.object, config.goal, config.start,
-                           clearance=config.obstacle_clearance).redraws)
 
 
 @app.command("reachability")
